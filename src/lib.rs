@@ -1,0 +1,14 @@
+//! granresp: stress response functions of static 2D frictional granular layers
+//! (Atman & Claudin), by discrete-element dynamics.
+//!
+//! Data flow: [`scene`] -> [`protocol::prepare`] -> [`engine::World`] stepped to equilibrium
+//! ([`protocol::run_to_equilibrium`]) -> checkpoint ([`io::checkpoint`]).
+
+pub mod contact;
+pub mod engine;
+pub mod force;
+pub mod grains;
+pub mod integrate;
+pub mod neighbors;
+pub mod protocol;
+pub mod scene;

@@ -1,0 +1,228 @@
+//! Cell binning and the half Verlet neighbour list in CSR form, with a skin.
+//!
+//! A pair `(i, j)`, `i < j` in storage rows, is listed when `|x_i - x_j| < r_i + r_j + skin`
+//! (minimum image in x). The list stays valid until some grain has moved more than
+//! `skin / 2` since the build, so the rebuild test is `max |x - x_build| > skin / 2`.
+//! Pairs of two fixed grains are never listed: they exert no force that matters.
+//! Per-build scratch (cell counts, cell contents) lives in a `bumpalo` arena reset each build.
+
+use crate::grains::{Grains, morton_key};
+use bumpalo::Bump;
+use bumpalo::collections::Vec as BumpVec;
+
+/// Half neighbour list: the partners of row `i` are `partner[offsets[i]..offsets[i+1]]`,
+/// all greater than `i`, ascending. A pair's index in `partner` is its **slot**.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct NeighborList {
+    /// Row starts, `len = n + 1`.
+    pub offsets: Vec<u32>,
+    /// Partner row of each slot.
+    pub partner: Vec<u32>,
+    /// Number of builds so far.
+    pub builds: u64,
+}
+
+/// The cell grid of one build: `nx` periodic columns of width `W / nx`, `ny` rows of height
+/// `cell` starting at `y0`.
+#[derive(Clone, Copy, Debug)]
+pub struct CellGrid {
+    pub nx: u32,
+    pub ny: u32,
+    pub cell_w: f64,
+    pub cell_h: f64,
+    pub y0: f64,
+}
+
+impl CellGrid {
+    /// Cells no smaller than `min_cell` (the largest pair cutoff), covering all grains.
+    pub fn covering(g: &Grains, width: f64, min_cell: f64) -> CellGrid {
+        let nx = ((width / min_cell).floor() as u32).max(1);
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        for &y in &g.y {
+            lo = lo.min(y);
+            hi = hi.max(y);
+        }
+        if !lo.is_finite() {
+            lo = 0.0;
+            hi = 0.0;
+        }
+        let ny = (((hi - lo) / min_cell).floor() as u32).saturating_add(1).min(1 << 20);
+        CellGrid { nx, ny, cell_w: width / nx as f64, cell_h: min_cell, y0: lo }
+    }
+
+    /// Cell coordinates of a point.
+    #[inline]
+    pub fn cell_of(&self, x: f64, y: f64) -> (u32, u32) {
+        let cx = ((x / self.cell_w) as i64).clamp(0, self.nx as i64 - 1) as u32;
+        let cy = (((y - self.y0) / self.cell_h) as i64).clamp(0, self.ny as i64 - 1) as u32;
+        (cx, cy)
+    }
+
+    /// Morton keys of every grain's cell.
+    pub fn morton_keys(&self, g: &Grains) -> Vec<u64> {
+        g.x.iter()
+            .zip(&g.y)
+            .map(|(&x, &y)| {
+                let (cx, cy) = self.cell_of(x, y);
+                morton_key(cx, cy)
+            })
+            .collect()
+    }
+}
+
+/// Minimum-image difference `a - b` on a periodic axis of length `w`.
+#[inline(always)]
+pub fn wrap_delta(d: f64, w: f64) -> f64 {
+    if d > 0.5 * w {
+        d - w
+    } else if d < -0.5 * w {
+        d + w
+    } else {
+        d
+    }
+}
+
+impl NeighborList {
+    /// Number of listed pairs.
+    pub fn len(&self) -> usize {
+        self.partner.len()
+    }
+
+    /// True when no pair is listed.
+    pub fn is_empty(&self) -> bool {
+        self.partner.is_empty()
+    }
+
+    /// Rebuilds the list from the current positions and records them as `x_build, y_build`.
+    pub fn build(&mut self, g: &mut Grains, width: f64, skin: f64, arena: &mut Bump) {
+        arena.reset();
+        let n = g.len();
+        let r_max = g.r.iter().cloned().fold(0.0, f64::max);
+        let grid = CellGrid::covering(g, width, 2.0 * r_max + skin);
+        let ncell = (grid.nx * grid.ny) as usize;
+
+        // Counting sort of rows by cell (scratch in the arena).
+        let cell_of_row = arena.alloc_slice_fill_copy(n, 0u32);
+        let start = arena.alloc_slice_fill_copy(ncell + 1, 0u32);
+        for k in 0..n {
+            let (cx, cy) = grid.cell_of(g.x[k], g.y[k]);
+            let c = cy * grid.nx + cx;
+            cell_of_row[k] = c;
+            start[c as usize + 1] += 1;
+        }
+        for c in 0..ncell {
+            start[c + 1] += start[c];
+        }
+        let fill = arena.alloc_slice_copy(&start[..ncell]);
+        let items = arena.alloc_slice_fill_copy(n, 0u32);
+        for k in 0..n {
+            let c = cell_of_row[k] as usize;
+            items[fill[c] as usize] = k as u32;
+            fill[c] += 1;
+        }
+
+        // Distinct periodic x-neighbours of a column (fewer than 3 when nx < 3).
+        let mut row_partners: BumpVec<u32> = BumpVec::with_capacity_in(64, arena);
+        self.offsets.clear();
+        self.partner.clear();
+        self.offsets.push(0);
+        for i in 0..n {
+            let c = cell_of_row[i];
+            let (cx, cy) = (c % grid.nx, c / grid.nx);
+            let mut cols = [cx, (cx + 1) % grid.nx, (cx + grid.nx - 1) % grid.nx];
+            let ncols = match grid.nx {
+                1 => 1,
+                2 => 2,
+                _ => 3,
+            };
+            cols[..ncols].sort_unstable();
+            row_partners.clear();
+            let fixed_i = g.is_fixed(i);
+            for ry in cy.saturating_sub(1)..=(cy + 1).min(grid.ny - 1) {
+                for &rx in &cols[..ncols] {
+                    let cell = (ry * grid.nx + rx) as usize;
+                    for &j in &items[start[cell] as usize..start[cell + 1] as usize] {
+                        let ju = j as usize;
+                        if ju <= i || (fixed_i && g.is_fixed(ju)) {
+                            continue;
+                        }
+                        let dx = wrap_delta(g.x[i] - g.x[ju], width);
+                        let dy = g.y[i] - g.y[ju];
+                        let cut = g.r[i] + g.r[ju] + skin;
+                        if dx * dx + dy * dy < cut * cut {
+                            row_partners.push(j);
+                        }
+                    }
+                }
+            }
+            row_partners.sort_unstable();
+            self.partner.extend_from_slice(&row_partners);
+            self.offsets.push(self.partner.len() as u32);
+        }
+        drop(row_partners);
+        g.x_build.copy_from_slice(&g.x);
+        g.y_build.copy_from_slice(&g.y);
+        self.builds += 1;
+    }
+
+    /// Rows of each slot (`i` of the pair), expanded from the CSR offsets.
+    pub fn slot_rows(&self) -> impl Iterator<Item = (usize, usize, usize)> + '_ {
+        (0..self.offsets.len().saturating_sub(1)).flat_map(move |i| {
+            (self.offsets[i] as usize..self.offsets[i + 1] as usize).map(move |s| (s, i, self.partner[s] as usize))
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::grains::GrainRecord;
+
+    fn brute_pairs(g: &Grains, w: f64, skin: f64) -> Vec<(u32, u32)> {
+        let mut v = Vec::new();
+        for i in 0..g.len() {
+            for j in i + 1..g.len() {
+                if g.is_fixed(i) && g.is_fixed(j) {
+                    continue;
+                }
+                let dx = wrap_delta(g.x[i] - g.x[j], w);
+                let dy = g.y[i] - g.y[j];
+                let c = g.r[i] + g.r[j] + skin;
+                if dx * dx + dy * dy < c * c {
+                    v.push((i as u32, j as u32));
+                }
+            }
+        }
+        v
+    }
+
+    #[test]
+    fn cell_list_equals_brute_force_with_periodic_x() {
+        // A pseudo-random cloud (LCG, no dependency on the code under test).
+        let mut s = 12345u64;
+        let mut next = || {
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for &w in &[3.0, 5.5, 20.0] {
+            let recs: Vec<GrainRecord> = (0..300)
+                .map(|k| GrainRecord {
+                    tag: k,
+                    x: next() * w,
+                    y: next() * 15.0,
+                    r: 1.0 / 3.0 + next() / 3.0,
+                    vx: 0.0,
+                    vy: 0.0,
+                    omega: 0.0,
+                    fixed: k % 17 == 0,
+                })
+                .collect();
+            let mut g = Grains::from_records(&recs, 1.0);
+            let mut nl = NeighborList::default();
+            let mut arena = Bump::new();
+            nl.build(&mut g, w, 0.1, &mut arena);
+            let got: Vec<(u32, u32)> = nl.slot_rows().map(|(_, i, j)| (i as u32, j as u32)).collect();
+            assert_eq!(got, brute_pairs(&g, w, 0.1), "width {w}");
+        }
+    }
+}

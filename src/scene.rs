@@ -1,0 +1,402 @@
+//! The scene: every physical and numerical parameter of a run (SPEC sections 1-5), as a
+//! versioned TOML document, the paper presets, and the validation that turns it into
+//! typed parameters or refuses it with a one-line error naming the key.
+//!
+//! Units are those of SPEC section 1: lengths in mean diameters `<D>` (with the default
+//! radii), areal density `rho`, gravity `g`; forces in the same units (`<m> g = 7 pi/27`).
+
+use serde::{Deserialize, Serialize};
+use std::fmt::Write as _;
+
+/// The scene format version this build reads and writes.
+pub const SCENE_VERSION: u32 = 1;
+
+/// A complete scene. `deny_unknown_fields` everywhere: a misspelt key is an error, not a
+/// silently ignored parameter.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scene {
+    /// Scene format version; must equal [`SCENE_VERSION`].
+    pub version: u32,
+    #[serde(default)]
+    pub grains: GrainParams,
+    #[serde(default)]
+    pub contact: ContactParams,
+    #[serde(default)]
+    pub gravity: GravityParams,
+    #[serde(default)]
+    pub layer: LayerParams,
+    #[serde(default)]
+    pub numerics: NumericsParams,
+    #[serde(default)]
+    pub equilibrium: EquilibriumParams,
+    #[serde(default)]
+    pub overload: OverloadParams,
+}
+
+/// Grain size distribution and material.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct GrainParams {
+    /// Smallest radius `Rmin`; radii are uniform in `[Rmin, Rmax]`.
+    pub r_min: f64,
+    /// Largest radius `Rmax` (the paper: `2 Rmin`).
+    pub r_max: f64,
+    /// Areal density `rho`: mass `m = rho pi r^2`, moment of inertia `m r^2 / 2`.
+    pub density: f64,
+}
+
+/// Contact law (SPEC section 2): Kelvin-Voigt normal force and Coulomb-limited tangential spring.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ContactParams {
+    /// Normal stiffness `kn` (force per length).
+    pub kn: f64,
+    /// Tangential stiffness `kt` (force per length).
+    pub kt: f64,
+    /// Coulomb friction coefficient `mu`; `mu = 0` makes a frictionless scene (no history, no rotation).
+    pub mu: f64,
+    /// Normal damping ratio `zeta`: `gn = 2 zeta sqrt(m_eff kn)`; 1 is critical damping.
+    pub zeta: f64,
+    /// Tangential viscous damping coefficient `gt` (force per velocity), default 0.
+    pub gt: f64,
+    /// Clip the normal force at zero (`fn >= 0`, no cohesion), as SPEC section 2 says.
+    /// `false` lets the dashpot pull at the end of a collision (LAMMPS' default without
+    /// `limit_damping`); then the textbook restitution `exp(-pi zeta/sqrt(1-zeta^2))` holds exactly.
+    pub limit_damping: bool,
+}
+
+/// Gravity `(0, -g)`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct GravityParams {
+    /// Gravitational acceleration `g` (downwards).
+    pub g: f64,
+}
+
+/// The layer prepared for deposition (SPEC section 4).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LayerParams {
+    /// Rows of the initial grid (`N = n_rows * n_cols` mobile grains).
+    pub n_rows: usize,
+    /// Columns of the initial grid; the paper's aspect ratio is `n_cols = 4 n_rows`.
+    pub n_cols: usize,
+    /// Uniform initial velocity components in `[-v0, v0]` (units `sqrt(g <D>)`).
+    pub v0: f64,
+    /// Periodic width `W`; 0 means the grid's width `n_cols * 2 Rmax`.
+    pub width: f64,
+}
+
+/// Time step, neighbour lists and re-ordering.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct NumericsParams {
+    /// Time step; 0 means automatic: `t_c / steps_per_contact` for the stiffest mode.
+    pub dt: f64,
+    /// Steps per undamped contact duration `t_c` of the stiffest mode when `dt = 0`.
+    pub steps_per_contact: f64,
+    /// Verlet skin (length): pairs closer than `r_i + r_j + skin` are listed; the list is
+    /// rebuilt when a grain has moved more than `skin / 2` since the last build.
+    pub skin: f64,
+    /// Re-sort grains into Morton order every this many neighbour rebuilds (0: never).
+    pub sort_every_rebuilds: u32,
+    /// A run stops as blown up when an overlap exceeds this fraction of the smaller radius.
+    pub max_overlap_fraction: f64,
+}
+
+/// The equilibrium criteria (SPEC section 4), tested every `check_interval` steps.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct EquilibriumParams {
+    /// Steps between two tests of the criteria (the paper: 100).
+    pub check_interval: u64,
+    /// Criterion 3: relative tolerance on (bottom force - weight - overloads) / (weight + overloads).
+    pub bottom_force_tol: f64,
+    /// Criterion 5: kinetic energy per grain below this, in units of `<m> g <D>`.
+    pub kinetic_energy_tol: f64,
+    /// Criterion 4: least number of contacts of every mobile grain.
+    pub min_contacts: u32,
+    /// Give up (an error of the run) after this many steps without equilibrium.
+    pub max_steps: u64,
+}
+
+/// The overload of SPEC section 5.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct OverloadParams {
+    /// Overload `F0` in units of the mean grain weight `<m> g`.
+    pub f0: f64,
+    /// Steps of the linear ramp from 0 to `F0`.
+    pub ramp_steps: u64,
+}
+
+impl Default for GrainParams {
+    fn default() -> Self {
+        Self { r_min: 1.0 / 3.0, r_max: 2.0 / 3.0, density: 1.0 }
+    }
+}
+impl Default for ContactParams {
+    fn default() -> Self {
+        Self { kn: 1000.0, kt: 750.0, mu: 0.5, zeta: 1.0, gt: 0.0, limit_damping: true }
+    }
+}
+impl Default for GravityParams {
+    fn default() -> Self {
+        Self { g: 1.0 }
+    }
+}
+impl Default for LayerParams {
+    fn default() -> Self {
+        Self { n_rows: 20, n_cols: 80, v0: 0.2, width: 0.0 }
+    }
+}
+impl Default for NumericsParams {
+    fn default() -> Self {
+        Self {
+            dt: 0.0,
+            steps_per_contact: 50.0,
+            skin: 0.1,
+            sort_every_rebuilds: 20,
+            max_overlap_fraction: 0.5,
+        }
+    }
+}
+impl Default for EquilibriumParams {
+    fn default() -> Self {
+        Self {
+            check_interval: 100,
+            bottom_force_tol: 1e-4,
+            kinetic_energy_tol: 1e-8,
+            min_contacts: 2,
+            max_steps: 20_000_000,
+        }
+    }
+}
+impl Default for OverloadParams {
+    fn default() -> Self {
+        Self { f0: 5.0, ramp_steps: 10_000 }
+    }
+}
+
+impl Default for Scene {
+    fn default() -> Self {
+        Self {
+            version: SCENE_VERSION,
+            grains: GrainParams::default(),
+            contact: ContactParams::default(),
+            gravity: GravityParams::default(),
+            layer: LayerParams::default(),
+            numerics: NumericsParams::default(),
+            equilibrium: EquilibriumParams::default(),
+            overload: OverloadParams::default(),
+        }
+    }
+}
+
+/// A refused scene: the offending key and why, printed as one line.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{key}: {reason}")]
+pub struct SceneError {
+    /// Dotted TOML key, e.g. `contact.kn`.
+    pub key: String,
+    /// What is wrong with its value.
+    pub reason: String,
+}
+
+fn refuse(key: &str, reason: impl Into<String>) -> SceneError {
+    SceneError { key: key.to_string(), reason: reason.into() }
+}
+
+/// The paper's sizes: `paper-N` with `N = n_rows * 4 n_rows`.
+pub const PRESETS: [(&str, usize); 5] = [
+    ("paper-100", 5),
+    ("paper-400", 10),
+    ("paper-1600", 20),
+    ("paper-3600", 30),
+    ("paper-6400", 40),
+];
+
+impl Scene {
+    /// The scene of a named preset (`paper-100` ... `paper-6400`).
+    pub fn preset(name: &str) -> Result<Scene, SceneError> {
+        let Some(&(_, rows)) = PRESETS.iter().find(|(n, _)| *n == name) else {
+            let names: Vec<&str> = PRESETS.iter().map(|(n, _)| *n).collect();
+            return Err(refuse("preset", format!("unknown preset '{name}' (known: {})", names.join(", "))));
+        };
+        let mut s = Scene::default();
+        s.layer.n_rows = rows;
+        s.layer.n_cols = 4 * rows;
+        Ok(s)
+    }
+
+    /// Parses a TOML scene; unknown keys and wrong types are refused naming the key.
+    pub fn from_toml(text: &str) -> Result<Scene, SceneError> {
+        let scene: Scene = toml::from_str(text).map_err(|e| {
+            let msg = e.message().replace('\n', " ");
+            let where_ = e
+                .span()
+                .map(|sp| {
+                    let line = text[..sp.start.min(text.len())].matches('\n').count() + 1;
+                    format!("line {line}")
+                })
+                .unwrap_or_else(|| "scene".to_string());
+            refuse(&where_, msg.trim().to_string())
+        })?;
+        if scene.version != SCENE_VERSION {
+            return Err(refuse(
+                "version",
+                format!("scene version {} is not supported (this build reads {SCENE_VERSION})", scene.version),
+            ));
+        }
+        Ok(scene)
+    }
+
+    /// Mobile grains of the initial grid.
+    pub fn n_mobile(&self) -> usize {
+        self.layer.n_rows * self.layer.n_cols
+    }
+
+    /// The periodic width `W`: the explicit one, or the grid's `n_cols * 2 Rmax`.
+    pub fn width(&self) -> f64 {
+        if self.layer.width > 0.0 {
+            self.layer.width
+        } else {
+            self.layer.n_cols as f64 * 2.0 * self.grains.r_max
+        }
+    }
+
+    /// Mean grain mass `<m> = rho pi <r^2>` for radii uniform in `[Rmin, Rmax]`.
+    pub fn mean_mass(&self) -> f64 {
+        let (a, b) = (self.grains.r_min, self.grains.r_max);
+        let mean_r2 = (a * a + a * b + b * b) / 3.0;
+        self.grains.density * std::f64::consts::PI * mean_r2
+    }
+
+    /// Mean diameter `<D> = Rmin + Rmax`.
+    pub fn mean_diameter(&self) -> f64 {
+        self.grains.r_min + self.grains.r_max
+    }
+
+    /// Mean grain weight `<m> g` (the unit of `F0`).
+    pub fn mean_weight(&self) -> f64 {
+        self.mean_mass() * self.gravity.g
+    }
+
+    /// Checks every parameter; the first impossible value is refused naming its key.
+    pub fn validate(&self) -> Result<(), SceneError> {
+        let positive = |key: &str, v: f64| {
+            if v.is_finite() && v > 0.0 { Ok(()) } else { Err(refuse(key, format!("must be a finite number > 0, got {v}"))) }
+        };
+        let non_negative = |key: &str, v: f64| {
+            if v.is_finite() && v >= 0.0 { Ok(()) } else { Err(refuse(key, format!("must be a finite number >= 0, got {v}"))) }
+        };
+        let g = &self.grains;
+        positive("grains.r_min", g.r_min)?;
+        positive("grains.r_max", g.r_max)?;
+        if g.r_max < g.r_min {
+            return Err(refuse("grains.r_max", format!("Rmax = {} is smaller than Rmin = {}", g.r_max, g.r_min)));
+        }
+        positive("grains.density", g.density)?;
+        let c = &self.contact;
+        positive("contact.kn", c.kn)?;
+        non_negative("contact.kt", c.kt)?;
+        non_negative("contact.mu", c.mu)?;
+        if c.mu > 0.0 && c.kt <= 0.0 {
+            return Err(refuse("contact.kt", "must be > 0 when contact.mu > 0 (a frictional contact needs a tangential spring)"));
+        }
+        non_negative("contact.zeta", c.zeta)?;
+        non_negative("contact.gt", c.gt)?;
+        non_negative("gravity.g", self.gravity.g)?;
+        let l = &self.layer;
+        if l.n_rows == 0 {
+            return Err(refuse("layer.n_rows", "must be at least 1 (N = 0 grains)"));
+        }
+        if l.n_cols == 0 {
+            return Err(refuse("layer.n_cols", "must be at least 1 (N = 0 grains)"));
+        }
+        non_negative("layer.v0", l.v0)?;
+        non_negative("layer.width", l.width)?;
+        let n = &self.numerics;
+        non_negative("numerics.dt", n.dt)?;
+        positive("numerics.steps_per_contact", n.steps_per_contact)?;
+        positive("numerics.skin", n.skin)?;
+        positive("numerics.max_overlap_fraction", n.max_overlap_fraction)?;
+        let min_width = 2.0 * 2.0 * g.r_max + n.skin;
+        let w = self.width();
+        if !(w >= min_width) {
+            return Err(refuse(
+                "layer.width",
+                format!("width {w} is smaller than two largest grains plus the skin ({min_width})"),
+            ));
+        }
+        let e = &self.equilibrium;
+        if e.check_interval == 0 {
+            return Err(refuse("equilibrium.check_interval", "must be at least 1 step"));
+        }
+        positive("equilibrium.bottom_force_tol", e.bottom_force_tol)?;
+        positive("equilibrium.kinetic_energy_tol", e.kinetic_energy_tol)?;
+        if e.max_steps == 0 {
+            return Err(refuse("equilibrium.max_steps", "must be at least 1"));
+        }
+        non_negative("overload.f0", self.overload.f0)?;
+        crate::integrate::TimeStep::choose(self)?;
+        Ok(())
+    }
+
+    /// The complete scene as commented TOML, every parameter with its value and meaning:
+    /// the starting point of a user's own scene (`granresp scene --preset NAME`).
+    pub fn to_commented_toml(&self, title: &str) -> String {
+        let f = |v: f64| format!("{v:?}");
+        let mut out = format!(
+            "# granresp scene: {title}\n# Every parameter with its value; lengths in units where <D> = Rmin + Rmax.\n"
+        );
+        let section = |o: &mut String, name: &str| {
+            let _ = writeln!(o, "\n[{name}]");
+        };
+        let kv = |o: &mut String, key: &str, value: String, doc: &str| {
+            let _ = writeln!(o, "{key} = {value:<22} # {doc}");
+        };
+        kv(&mut out, "version", SCENE_VERSION.to_string(), "scene format version");
+        let g = &self.grains;
+        section(&mut out, "grains");
+        kv(&mut out, "r_min", f(g.r_min), "smallest radius Rmin; radii uniform in [Rmin, Rmax]");
+        kv(&mut out, "r_max", f(g.r_max), "largest radius Rmax (paper: 2 Rmin)");
+        kv(&mut out, "density", f(g.density), "areal density: m = density*pi*r^2, I = m r^2/2");
+        let c = &self.contact;
+        section(&mut out, "contact");
+        kv(&mut out, "kn", f(c.kn), "normal stiffness (paper: 1000)");
+        kv(&mut out, "kt", f(c.kt), "tangential stiffness (paper: 750)");
+        kv(&mut out, "mu", f(c.mu), "Coulomb friction; 0 = frictionless (no history, no rotation)");
+        kv(&mut out, "zeta", f(c.zeta), "normal damping ratio, gn = 2 zeta sqrt(m_eff kn); 1 = critical");
+        kv(&mut out, "gt", f(c.gt), "tangential viscous damping (force per velocity)");
+        kv(&mut out, "limit_damping", c.limit_damping.to_string(), "clip fn >= 0 (no cohesion)");
+        section(&mut out, "gravity");
+        kv(&mut out, "g", f(self.gravity.g), "gravity (0, -g)");
+        let l = &self.layer;
+        section(&mut out, "layer");
+        kv(&mut out, "n_rows", l.n_rows.to_string(), "rows of the initial grid");
+        kv(&mut out, "n_cols", l.n_cols.to_string(), "columns of the initial grid (paper: 4 n_rows)");
+        kv(&mut out, "v0", f(l.v0), "initial velocity components uniform in [-v0, v0]");
+        kv(&mut out, "width", f(l.width), "periodic width W; 0 = n_cols * 2 Rmax");
+        let n = &self.numerics;
+        section(&mut out, "numerics");
+        kv(&mut out, "dt", f(n.dt), "time step; 0 = t_c / steps_per_contact (stiffest mode)");
+        kv(&mut out, "steps_per_contact", f(n.steps_per_contact), "steps per undamped contact duration t_c");
+        kv(&mut out, "skin", f(n.skin), "Verlet skin; rebuild when a grain moved skin/2");
+        kv(&mut out, "sort_every_rebuilds", n.sort_every_rebuilds.to_string(), "Morton re-sort every this many rebuilds (0 = never)");
+        kv(&mut out, "max_overlap_fraction", f(n.max_overlap_fraction), "blow-up: overlap above this fraction of the smaller radius");
+        let e = &self.equilibrium;
+        section(&mut out, "equilibrium");
+        kv(&mut out, "check_interval", e.check_interval.to_string(), "steps between tests of the five criteria (paper: 100)");
+        kv(&mut out, "bottom_force_tol", f(e.bottom_force_tol), "criterion 3: |F_bottom - weight - loads| / (weight + loads)");
+        kv(&mut out, "kinetic_energy_tol", f(e.kinetic_energy_tol), "criterion 5: kinetic energy per grain / (<m> g <D>)");
+        kv(&mut out, "min_contacts", e.min_contacts.to_string(), "criterion 4: least contacts of every mobile grain");
+        kv(&mut out, "max_steps", e.max_steps.to_string(), "give up after this many steps");
+        let ov = &self.overload;
+        section(&mut out, "overload");
+        kv(&mut out, "f0", f(ov.f0), "overload F0 in mean grain weights <m> g");
+        kv(&mut out, "ramp_steps", ov.ramp_steps.to_string(), "steps of the linear ramp 0 -> F0");
+        out
+    }
+}
