@@ -254,3 +254,41 @@ impl<F: Friction> World<F> {
         -(0..g.len()).filter(|&k| g.is_fixed(k)).map(|k| g.fy[k]).sum::<f64>()
     }
 }
+
+/// A world of either friction kind, as read from a checkpoint or chosen from a scene.
+#[derive(Clone, Debug)]
+pub enum AnyWorld {
+    Frictional(World<crate::contact::Frictional>),
+    Frictionless(World<crate::contact::Frictionless>),
+}
+
+/// Runs `$body` with `$w` bound to the concrete world inside an [`AnyWorld`] (monomorphised
+/// per friction kind, no runtime flag in the hot loop).
+#[macro_export]
+macro_rules! with_world {
+    ($any:expr, $w:ident => $body:expr) => {
+        match $any {
+            $crate::engine::AnyWorld::Frictional($w) => $body,
+            $crate::engine::AnyWorld::Frictionless($w) => $body,
+        }
+    };
+}
+
+impl AnyWorld {
+    /// A world at step 0 for `grains`: frictional when `mu > 0`, frictionless otherwise.
+    pub fn new(grains: Grains, dyn_: Dynamics) -> AnyWorld {
+        if dyn_.law.mu > 0.0 {
+            AnyWorld::Frictional(World::new(grains, dyn_))
+        } else {
+            AnyWorld::Frictionless(World::new(grains, dyn_))
+        }
+    }
+
+    /// Which parts of the physics are active.
+    pub fn physics(&self) -> &'static str {
+        match self {
+            AnyWorld::Frictional(_) => crate::contact::Frictional::NAME,
+            AnyWorld::Frictionless(_) => crate::contact::Frictionless::NAME,
+        }
+    }
+}

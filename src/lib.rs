@@ -9,6 +9,8 @@ pub mod engine;
 pub mod force;
 pub mod grains;
 pub mod integrate;
+pub mod io;
+pub mod layer;
 pub mod neighbors;
 pub mod protocol;
 pub mod scene;

@@ -208,6 +208,74 @@ fn refuse(key: &str, reason: impl Into<String>) -> SceneError {
     SceneError { key: key.to_string(), reason: reason.into() }
 }
 
+/// 1-based line of a byte offset.
+fn line_of(text: &str, pos: usize) -> usize {
+    let pos = pos.min(text.len());
+    text.as_bytes()[..pos].iter().filter(|&&b| b == b'\n').count() + 1
+}
+
+/// Collapses a (possibly multi-line) message into one trimmed line.
+fn one_line(msg: &str) -> String {
+    msg.split_whitespace().collect::<Vec<_>>().join(" ")
+}
+
+fn dotted(prefix: &str, key: &str) -> String {
+    if prefix.is_empty() { key.to_string() } else { format!("{prefix}.{key}") }
+}
+
+/// Refuses the first key of `doc` that `schema` (the serialized default scene) does not know,
+/// naming its dotted path, its line and the keys that would have been accepted there.
+fn check_known_keys(
+    text: &str,
+    doc: &toml::de::DeTable<'_>,
+    schema: &toml::Table,
+    prefix: &str,
+) -> Result<(), SceneError> {
+    let mut entries: Vec<_> = doc.iter().collect();
+    entries.sort_by_key(|(k, _)| k.span().start);
+    for (key, value) in entries {
+        let name: &str = key.get_ref();
+        let path = dotted(prefix, name);
+        match schema.get(name) {
+            None => {
+                let known: Vec<&str> = schema.keys().map(String::as_str).collect();
+                let place = if prefix.is_empty() { "at the top level".to_string() } else { format!("in [{prefix}]") };
+                return Err(refuse(
+                    &path,
+                    format!(
+                        "unknown key (line {}); known keys {place}: {}",
+                        line_of(text, key.span().start),
+                        known.join(", ")
+                    ),
+                ));
+            }
+            Some(toml::Value::Table(sub)) => {
+                // A non-table value here is a type error, reported by the deserializer.
+                if let Some(inner) = value.get_ref().as_table() {
+                    check_known_keys(text, inner, sub, &path)?;
+                }
+            }
+            Some(_) => {}
+        }
+    }
+    Ok(())
+}
+
+/// The dotted key whose key or (non-table) value span holds the byte offset `pos`.
+fn key_at(doc: &toml::de::DeTable<'_>, pos: usize, prefix: &str) -> Option<String> {
+    for (key, value) in doc.iter() {
+        let path = dotted(prefix, key.get_ref());
+        if let Some(inner) = value.get_ref().as_table() {
+            if let Some(found) = key_at(inner, pos, &path) {
+                return Some(found);
+            }
+        } else if key.span().contains(&pos) || value.span().contains(&pos) {
+            return Some(path);
+        }
+    }
+    None
+}
+
 /// The paper's sizes: `paper-N` with `N = n_rows * 4 n_rows`.
 pub const PRESETS: [(&str, usize); 5] = [
     ("paper-100", 5),
@@ -230,18 +298,42 @@ impl Scene {
         Ok(s)
     }
 
-    /// Parses a TOML scene; unknown keys and wrong types are refused naming the key.
+    /// Parses and validates a TOML scene: syntax errors, unknown keys, wrong types, a wrong
+    /// `version` and every refusal of [`Scene::validate`] give one line naming the dotted key
+    /// (`contact.kk: unknown key (line 5) ...`), or the line when no key applies.
     pub fn from_toml(text: &str) -> Result<Scene, SceneError> {
+        let scene = Scene::parse_toml(text)?;
+        scene.validate()?;
+        Ok(scene)
+    }
+
+    /// Parses a TOML scene and checks its `version`, without [`Scene::validate`] (for tools
+    /// that want to print or repair an impossible scene). Same one-line errors as
+    /// [`Scene::from_toml`].
+    pub fn parse_toml(text: &str) -> Result<Scene, SceneError> {
+        let doc = toml::de::DeTable::parse(text).map_err(|e| {
+            let at = e.span().map_or_else(|| "scene".to_string(), |sp| format!("line {}", line_of(text, sp.start)));
+            refuse(&at, one_line(e.message()))
+        })?;
+        let schema = toml::Table::try_from(Scene::default()).expect("the default scene serializes to a TOML table");
+        check_known_keys(text, doc.get_ref(), &schema, "")?;
         let scene: Scene = toml::from_str(text).map_err(|e| {
-            let msg = e.message().replace('\n', " ");
-            let where_ = e
-                .span()
-                .map(|sp| {
-                    let line = text[..sp.start.min(text.len())].matches('\n').count() + 1;
-                    format!("line {line}")
-                })
-                .unwrap_or_else(|| "scene".to_string());
-            refuse(&where_, msg.trim().to_string())
+            let msg = one_line(e.message());
+            let located = e.span().and_then(|sp| {
+                key_at(doc.get_ref(), sp.start, "").map(|key| (key, line_of(text, sp.start)))
+            });
+            match located {
+                Some((key, line)) => refuse(&key, format!("{msg} (line {line})")),
+                None => {
+                    // `missing field `version``: the only field without a default.
+                    let named = msg.strip_prefix("missing field `").and_then(|r| r.split('`').next());
+                    match (named, e.span()) {
+                        (Some(key), _) => refuse(key, msg.clone()),
+                        (None, Some(sp)) => refuse(&format!("line {}", line_of(text, sp.start)), msg),
+                        (None, None) => refuse("scene", msg),
+                    }
+                }
+            }
         })?;
         if scene.version != SCENE_VERSION {
             return Err(refuse(
@@ -324,10 +416,15 @@ impl Scene {
         positive("numerics.max_overlap_fraction", n.max_overlap_fraction)?;
         let min_width = 2.0 * 2.0 * g.r_max + n.skin;
         let w = self.width();
-        if !(w >= min_width) {
+        if w.is_nan() || w < min_width {
+            let which = if l.width > 0.0 {
+                format!("width {w}")
+            } else {
+                format!("width {w} (automatic, n_cols * 2 Rmax)")
+            };
             return Err(refuse(
                 "layer.width",
-                format!("width {w} is smaller than two largest grains plus the skin ({min_width})"),
+                format!("{which} is smaller than two largest grains plus the skin, 4 Rmax + skin = {min_width}"),
             ));
         }
         let e = &self.equilibrium;
@@ -347,7 +444,9 @@ impl Scene {
     /// The complete scene as commented TOML, every parameter with its value and meaning:
     /// the starting point of a user's own scene (`granresp scene --preset NAME`).
     pub fn to_commented_toml(&self, title: &str) -> String {
-        let f = |v: f64| format!("{v:?}");
+        // Shortest round-trip form, so that reading the text back gives the same bits; NaN
+        // spelt as TOML spells it (`inf`, `-inf` already are).
+        let f = |v: f64| if v.is_nan() { "nan".to_string() } else { format!("{v:?}") };
         let mut out = format!(
             "# granresp scene: {title}\n# Every parameter with its value; lengths in units where <D> = Rmin + Rmax.\n"
         );
@@ -357,7 +456,7 @@ impl Scene {
         let kv = |o: &mut String, key: &str, value: String, doc: &str| {
             let _ = writeln!(o, "{key} = {value:<22} # {doc}");
         };
-        kv(&mut out, "version", SCENE_VERSION.to_string(), "scene format version");
+        kv(&mut out, "version", self.version.to_string(), "scene format version");
         let g = &self.grains;
         section(&mut out, "grains");
         kv(&mut out, "r_min", f(g.r_min), "smallest radius Rmin; radii uniform in [Rmin, Rmax]");

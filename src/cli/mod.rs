@@ -1,0 +1,77 @@
+//! Subcommands of `granresp` (SPEC section 9).
+
+mod deposit;
+mod progress;
+mod run;
+
+use anyhow::{Context, Result};
+use clap::{Parser, Subcommand};
+use granresp::scene::Scene;
+use std::path::{Path, PathBuf};
+
+/// Stress response functions of static 2D granular layers (Atman & Claudin) by DEM.
+#[derive(Parser)]
+#[command(version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Rain a layer onto the fixed bottom until static; writes layer.ckpt, summary.json,
+    /// grains.csv and contacts.csv into --out.
+    Deposit(deposit::DepositArgs),
+    /// Plain dynamics of explicit grains for --steps steps; writes final.csv, energy.csv,
+    /// summary.json into --out.
+    Run(run::RunArgs),
+    /// Print the complete, commented scene TOML of a preset.
+    Scene {
+        /// paper-100, paper-400, paper-1600, paper-3600 or paper-6400.
+        #[arg(long)]
+        preset: String,
+    },
+    /// The main job on a built-in default: deposit a paper-400 layer (seed 1) into --out.
+    Demo {
+        /// Output directory.
+        #[arg(long, default_value = "demo-out")]
+        out: PathBuf,
+        /// Worker threads (results do not depend on it).
+        #[arg(long, default_value_t = 1)]
+        threads: usize,
+    },
+}
+
+/// Parses the command line and runs the subcommand.
+pub fn run() -> Result<()> {
+    let cli = Cli::parse();
+    match cli.command {
+        Command::Deposit(a) => deposit::deposit(a),
+        Command::Run(a) => run::run(a),
+        Command::Scene { preset } => {
+            let scene = Scene::preset(&preset)?;
+            print!("{}", scene.to_commented_toml(&preset));
+            Ok(())
+        }
+        Command::Demo { out, threads } => deposit::deposit(deposit::DepositArgs::demo(out, threads)),
+    }
+}
+
+/// Reads and validates a scene file.
+fn read_scene(path: &Path) -> Result<Scene> {
+    let text = std::fs::read_to_string(path).with_context(|| format!("{}: cannot read scene", path.display()))?;
+    let scene = Scene::from_toml(&text).with_context(|| format!("{}", path.display()))?;
+    scene.validate().with_context(|| format!("{}", path.display()))?;
+    Ok(scene)
+}
+
+/// Creates the output directory.
+fn make_out_dir(out: &Path) -> Result<()> {
+    std::fs::create_dir_all(out).with_context(|| format!("{}: cannot create output directory", out.display()))
+}
+
+/// A rayon pool of `threads` workers; the whole run executes inside it.
+fn thread_pool(threads: usize) -> Result<rayon::ThreadPool> {
+    anyhow::ensure!(threads >= 1, "--threads: must be at least 1, got {threads}");
+    rayon::ThreadPoolBuilder::new().num_threads(threads).build().context("cannot start the thread pool")
+}

@@ -1,0 +1,242 @@
+//! Checkpoints: a versioned, checksummed binary image of a whole [`Layer`] (grains in
+//! storage order, neighbour list, pair states, counters, scene, seed, random stream), written
+//! atomically. Loading and continuing is bit-identical to not stopping.
+//!
+//! Layout (little endian): magic `GRANRESP-CKPT\0\0\0` (16 bytes), format version (u32),
+//! payload length (u64), CRC-32 of the payload (u32), payload.
+
+use crate::contact::PairStates;
+use crate::engine::{AnyWorld, Counters, Dynamics, World};
+use crate::grains::Grains;
+use crate::integrate::TimeStep;
+use crate::io::atomic::write_atomic;
+use crate::layer::Layer;
+use crate::neighbors::NeighborList;
+use crate::scene::Scene;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use std::path::Path;
+use std::time::Duration;
+
+const MAGIC: &[u8; 16] = b"GRANRESP-CKPT\0\0\0";
+/// Checkpoint format version written by this build.
+pub const CHECKPOINT_VERSION: u32 = 1;
+const HEADER: usize = 16 + 4 + 8 + 4;
+
+/// Why a checkpoint could not be read.
+#[derive(Debug, thiserror::Error)]
+pub enum CheckpointError {
+    #[error("{path}: cannot read: {source}")]
+    Io { path: String, source: std::io::Error },
+    #[error("{path}: not a granresp checkpoint (wrong magic bytes)")]
+    Foreign { path: String },
+    #[error("{path}: checkpoint format version {found} is not supported (this build reads {CHECKPOINT_VERSION})")]
+    Version { path: String, found: u32 },
+    #[error("{path}: truncated checkpoint: {found} bytes, expected {expected}")]
+    Truncated { path: String, found: usize, expected: usize },
+    #[error("{path}: corrupted checkpoint: checksum mismatch")]
+    Corrupted { path: String },
+    #[error("{path}: inconsistent checkpoint: {what}")]
+    Inconsistent { path: String, what: String },
+}
+
+/// Serialises a layer to checkpoint bytes.
+pub fn to_bytes(layer: &Layer) -> Vec<u8> {
+    let mut p = Vec::new();
+    put_bytes(&mut p, toml::to_string(&layer.scene).expect("a scene always serialises").as_bytes());
+    put_u64(&mut p, layer.seed);
+    p.extend_from_slice(&layer.rng.get_seed());
+    put_u64(&mut p, layer.rng.get_stream());
+    p.extend_from_slice(&layer.rng.get_word_pos().to_le_bytes());
+    put_f64(&mut p, layer.time_step.dt);
+    crate::with_world!(&layer.world, w => {
+        p.push(u8::from(matches!(layer.world, AnyWorld::Frictional(_))));
+        put_world(&mut p, w);
+    });
+    let mut out = Vec::with_capacity(HEADER + p.len());
+    out.extend_from_slice(MAGIC);
+    out.extend_from_slice(&CHECKPOINT_VERSION.to_le_bytes());
+    out.extend_from_slice(&(p.len() as u64).to_le_bytes());
+    out.extend_from_slice(&crc32fast::hash(&p).to_le_bytes());
+    out.extend_from_slice(&p);
+    out
+}
+
+fn put_world<F: crate::contact::Friction>(p: &mut Vec<u8>, w: &World<F>) {
+    put_u64(p, w.step);
+    let c = &w.counters;
+    for v in [c.rebuilds, c.sorts, c.rebuilds_since_sort as u64, w.neighbors.builds] {
+        put_u64(p, v);
+    }
+    let mut g = w.grains.clone();
+    put_u64(p, g.len() as u64);
+    for col in g.f64_columns_mut() {
+        for &v in col.iter() {
+            put_f64(p, v);
+        }
+    }
+    put_u32s(p, &g.tag);
+    put_u32s(p, &w.neighbors.offsets);
+    put_u32s(p, &w.neighbors.partner);
+    put_u64(p, w.pairs.s.len() as u64);
+    for &s in &w.pairs.s {
+        put_f64(p, s);
+    }
+    put_bytes(p, &w.pairs.sliding);
+}
+
+/// Writes a checkpoint atomically (temporary file, then rename).
+pub fn save(layer: &Layer, path: &Path) -> std::io::Result<()> {
+    write_atomic(path, &to_bytes(layer))
+}
+
+/// Reads a checkpoint file.
+pub fn load(path: &Path) -> Result<Layer, CheckpointError> {
+    let name = path.display().to_string();
+    let bytes = std::fs::read(path).map_err(|source| CheckpointError::Io { path: name.clone(), source })?;
+    from_bytes(&bytes, &name)
+}
+
+/// Parses checkpoint bytes; `name` is used in error messages.
+pub fn from_bytes(bytes: &[u8], name: &str) -> Result<Layer, CheckpointError> {
+    let path = name.to_string();
+    if bytes.len() < 16 || &bytes[..16] != MAGIC {
+        return Err(CheckpointError::Foreign { path });
+    }
+    if bytes.len() < HEADER {
+        return Err(CheckpointError::Truncated { path, found: bytes.len(), expected: HEADER });
+    }
+    let version = u32::from_le_bytes(bytes[16..20].try_into().unwrap());
+    if version != CHECKPOINT_VERSION {
+        return Err(CheckpointError::Version { path, found: version });
+    }
+    let len = u64::from_le_bytes(bytes[20..28].try_into().unwrap()) as usize;
+    let crc = u32::from_le_bytes(bytes[28..32].try_into().unwrap());
+    let expected = HEADER.saturating_add(len);
+    if bytes.len() != expected {
+        return Err(CheckpointError::Truncated { path, found: bytes.len(), expected });
+    }
+    let payload = &bytes[HEADER..];
+    if crc32fast::hash(payload) != crc {
+        return Err(CheckpointError::Corrupted { path });
+    }
+    let bad = |what: &str| CheckpointError::Inconsistent { path: path.clone(), what: what.to_string() };
+    let mut r = Reader { b: payload, at: 0 };
+    let scene_text = String::from_utf8(r.bytes().ok_or_else(|| bad("scene"))?.to_vec()).map_err(|_| bad("scene is not UTF-8"))?;
+    let scene = Scene::from_toml(&scene_text).map_err(|e| bad(&format!("scene: {e}")))?;
+    let seed = r.u64().ok_or_else(|| bad("seed"))?;
+    let rng_seed: [u8; 32] = r.take(32).ok_or_else(|| bad("rng"))?.try_into().unwrap();
+    let stream = r.u64().ok_or_else(|| bad("rng stream"))?;
+    let word_pos = u128::from_le_bytes(r.take(16).ok_or_else(|| bad("rng position"))?.try_into().unwrap());
+    let mut rng = ChaCha8Rng::from_seed(rng_seed);
+    rng.set_stream(stream);
+    rng.set_word_pos(word_pos);
+    let dt = r.f64().ok_or_else(|| bad("dt"))?;
+    let time_step = TimeStep::choose(&scene).map_err(|e| bad(&format!("scene: {e}")))?;
+    if time_step.dt.to_bits() != dt.to_bits() {
+        return Err(bad("the time step differs from the one of its scene"));
+    }
+    let frictional = r.take(1).ok_or_else(|| bad("friction flag"))?[0] == 1;
+    let dyn_ = Dynamics::new(&scene, dt);
+    let world = if frictional {
+        AnyWorld::Frictional(read_world(&mut r, dyn_).ok_or_else(|| bad("world state"))?)
+    } else {
+        AnyWorld::Frictionless(read_world(&mut r, dyn_).ok_or_else(|| bad("world state"))?)
+    };
+    if r.at != payload.len() {
+        return Err(bad("trailing bytes after the world state"));
+    }
+    if frictional != (scene.contact.mu > 0.0) {
+        return Err(bad("friction flag disagrees with contact.mu"));
+    }
+    Ok(Layer { scene, seed, rng, time_step, world })
+}
+
+fn read_world<F: crate::contact::Friction>(r: &mut Reader, dyn_: Dynamics) -> Option<World<F>> {
+    let step = r.u64()?;
+    let (rebuilds, sorts, since, builds) = (r.u64()?, r.u64()?, r.u64()?, r.u64()?);
+    let n = r.u64()? as usize;
+    let mut g = Grains::default();
+    for col in g.f64_columns_mut() {
+        *col = (0..n).map(|_| r.f64()).collect::<Option<Vec<f64>>>()?;
+    }
+    g.tag = r.u32s()?;
+    if g.tag.len() != n {
+        return None;
+    }
+    g.row_of = vec![u32::MAX; n];
+    for (row, &t) in g.tag.iter().enumerate() {
+        let slot = g.row_of.get_mut(t as usize)?;
+        if *slot != u32::MAX {
+            return None;
+        }
+        *slot = row as u32;
+    }
+    let offsets = r.u32s()?;
+    let partner = r.u32s()?;
+    if offsets.len() != n + 1 || *offsets.last()? as usize != partner.len() || partner.iter().any(|&j| j as usize >= n) {
+        return None;
+    }
+    let ns = r.u64()? as usize;
+    let s = (0..ns).map(|_| r.f64()).collect::<Option<Vec<f64>>>()?;
+    let sliding = r.bytes()?.to_vec();
+    if F::ON && (s.len() != partner.len() || sliding.len() != partner.len()) {
+        return None;
+    }
+    let neighbors = NeighborList { offsets, partner, builds };
+    let counters = Counters {
+        rebuilds,
+        sorts,
+        rebuilds_since_sort: since as u32,
+        t_force: Duration::ZERO,
+        t_neighbor: Duration::ZERO,
+        t_integrate: Duration::ZERO,
+    };
+    Some(World::from_parts(g, neighbors, PairStates { s, sliding }, dyn_, step, counters))
+}
+
+fn put_u64(p: &mut Vec<u8>, v: u64) {
+    p.extend_from_slice(&v.to_le_bytes());
+}
+fn put_f64(p: &mut Vec<u8>, v: f64) {
+    p.extend_from_slice(&v.to_le_bytes());
+}
+fn put_bytes(p: &mut Vec<u8>, b: &[u8]) {
+    put_u64(p, b.len() as u64);
+    p.extend_from_slice(b);
+}
+fn put_u32s(p: &mut Vec<u8>, v: &[u32]) {
+    put_u64(p, v.len() as u64);
+    for &x in v {
+        p.extend_from_slice(&x.to_le_bytes());
+    }
+}
+
+struct Reader<'a> {
+    b: &'a [u8],
+    at: usize,
+}
+
+impl<'a> Reader<'a> {
+    fn take(&mut self, n: usize) -> Option<&'a [u8]> {
+        let end = self.at.checked_add(n)?;
+        let s = self.b.get(self.at..end)?;
+        self.at = end;
+        Some(s)
+    }
+    fn u64(&mut self) -> Option<u64> {
+        Some(u64::from_le_bytes(self.take(8)?.try_into().ok()?))
+    }
+    fn f64(&mut self) -> Option<f64> {
+        Some(f64::from_le_bytes(self.take(8)?.try_into().ok()?))
+    }
+    fn bytes(&mut self) -> Option<&'a [u8]> {
+        let n = usize::try_from(self.u64()?).ok()?;
+        self.take(n)
+    }
+    fn u32s(&mut self) -> Option<Vec<u32>> {
+        let n = usize::try_from(self.u64()?).ok()?;
+        let raw = self.take(n.checked_mul(4)?)?;
+        Some(raw.chunks_exact(4).map(|c| u32::from_le_bytes(c.try_into().unwrap())).collect())
+    }
+}

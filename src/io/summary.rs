@@ -1,0 +1,207 @@
+//! Run summaries (SPEC section 8): one JSON document per run with the field names scripts
+//! rely on, and the same facts as human-readable terminal lines.
+
+use crate::protocol::{Criteria, LayerGeometry};
+use crate::scene::Scene;
+use serde::Serialize;
+use std::path::Path;
+
+/// Neighbour-list statistics of a run.
+#[derive(Clone, Debug, Serialize)]
+pub struct NeighborReport {
+    pub rebuilds: u64,
+    /// Steps per rebuild on average.
+    pub mean_rebuild_interval_steps: f64,
+    pub morton_sorts: u64,
+    pub skin: f64,
+    /// Listed pairs at the end.
+    pub listed_pairs: usize,
+}
+
+/// Seconds spent in each stage of the step.
+#[derive(Clone, Debug, Serialize)]
+pub struct StageSeconds {
+    pub force: f64,
+    pub neighbor: f64,
+    pub integrate: f64,
+}
+
+/// `summary.json` of a deposition, a plain run, or any run to equilibrium.
+#[derive(Clone, Debug, Serialize)]
+pub struct RunSummary {
+    pub command: String,
+    pub version: String,
+    pub seed: u64,
+    /// Mobile grains.
+    pub n_grains: usize,
+    /// Fixed bottom grains.
+    pub n_fixed: usize,
+    /// Steps of this run.
+    pub steps: u64,
+    /// Steps since the layer was prepared.
+    pub total_steps: u64,
+    pub simulated_time: f64,
+    pub dt: f64,
+    pub dt_reason: String,
+    pub dt_stability_limit: f64,
+    pub wall_s: f64,
+    pub cpu_s: Option<f64>,
+    /// (mobile + fixed grains) x steps / wall time.
+    pub particle_steps_per_s: f64,
+    pub threads: usize,
+    pub physics: String,
+    pub h: f64,
+    pub h_over_mean_d: f64,
+    pub h_over_max_d: f64,
+    pub width: f64,
+    pub width_over_h: f64,
+    pub bottom_force: f64,
+    pub total_weight: f64,
+    pub criteria: Option<Criteria>,
+    pub neighbor: NeighborReport,
+    pub stage_seconds: StageSeconds,
+    pub scene: Scene,
+}
+
+impl RunSummary {
+    /// Builds the geometry fields from a measured layer.
+    pub fn set_geometry(&mut self, geo: &LayerGeometry) {
+        self.h = geo.h;
+        self.h_over_mean_d = geo.h_over_mean_d;
+        self.h_over_max_d = geo.h_over_max_d;
+        self.width_over_h = geo.width_over_h;
+    }
+
+    /// Human-readable report lines.
+    pub fn terminal_lines(&self) -> Vec<String> {
+        let mut v = vec![format!(
+            "{}: {} steps (t = {:.3}), {:.2} s wall, {:.3e} particle-steps/s on {} thread{}",
+            self.command,
+            self.steps,
+            self.simulated_time,
+            self.wall_s,
+            self.particle_steps_per_s,
+            self.threads,
+            if self.threads == 1 { "" } else { "s" }
+        )];
+        v.push(format!("  physics: {}", self.physics));
+        v.push(format!(
+            "  dt = {:.4e} ({}; stability limit {:.4e})",
+            self.dt, self.dt_reason, self.dt_stability_limit
+        ));
+        v.push(format!(
+            "  layer: {} mobile + {} fixed grains, h = {:.3} = {:.2} <D> = {:.2} Dmax, W = {:.3} = {:.2} h",
+            self.n_grains, self.n_fixed, self.h, self.h_over_mean_d, self.h_over_max_d, self.width, self.width_over_h
+        ));
+        if let Some(c) = &self.criteria {
+            let e = &self.scene.equilibrium;
+            let mark = |ok: bool| if ok { "ok" } else { "NOT MET" };
+            v.push(format!(
+                "  criteria ({}): 1 contacts changed {} [{}] | 2 sliding {} [{}] | 3 bottom force rel. error {:.2e} (tol {:.0e}) [{}] | 4 min contacts {} [{}] | 5 KE/grain {:.2e} <m>g<D> (tol {:.0e}) [{}]",
+                if c.all_hold { "all hold" } else { "not all hold" },
+                c.contacts_changed,
+                mark(c.contacts_changed == 0),
+                c.sliding_contacts,
+                mark(c.sliding_contacts == 0),
+                c.bottom_force_rel_error,
+                e.bottom_force_tol,
+                mark(c.bottom_force_rel_error <= e.bottom_force_tol),
+                c.min_contacts,
+                mark(c.min_contacts >= e.min_contacts),
+                c.kinetic_energy_per_grain,
+                e.kinetic_energy_tol,
+                mark(c.kinetic_energy_per_grain <= e.kinetic_energy_tol),
+            ));
+        }
+        v.push(format!(
+            "  neighbours: {} rebuilds, one every {:.0} steps; {} Morton sorts; {} listed pairs; time force {:.2} s, neighbour {:.2} s, integrate {:.2} s",
+            self.neighbor.rebuilds,
+            self.neighbor.mean_rebuild_interval_steps,
+            self.neighbor.morton_sorts,
+            self.neighbor.listed_pairs,
+            self.stage_seconds.force,
+            self.stage_seconds.neighbor,
+            self.stage_seconds.integrate
+        ));
+        v
+    }
+}
+
+/// Writes any serialisable value as pretty JSON, atomically.
+pub fn write_json<T: Serialize>(path: &Path, value: &T) -> std::io::Result<()> {
+    let mut text = serde_json::to_string_pretty(value).map_err(std::io::Error::other)?;
+    text.push('\n');
+    crate::io::atomic::write_atomic(path, text.as_bytes())
+}
+
+/// CPU time of this process (user + system), from `/proc/self/stat` on Linux.
+pub fn cpu_seconds() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    let rest = &stat[stat.rfind(')')? + 2..];
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let ticks: f64 = f.get(11)?.parse::<f64>().ok()? + f.get(12)?.parse::<f64>().ok()?;
+    Some(ticks / 100.0)
+}
+
+/// What a finished run was, for [`summarize`].
+pub struct RunFacts<'a> {
+    pub command: &'a str,
+    pub steps: u64,
+    pub wall_s: f64,
+    pub cpu_s: Option<f64>,
+    pub threads: usize,
+    pub criteria: Option<Criteria>,
+}
+
+/// The summary of a layer after a run.
+pub fn summarize(layer: &crate::layer::Layer, facts: RunFacts) -> RunSummary {
+    let scene = &layer.scene;
+    crate::with_world!(&layer.world, w => {
+        let g = &w.grains;
+        let n_fixed = (0..g.len()).filter(|&k| g.is_fixed(k)).count();
+        let geo = LayerGeometry::measure(g, w.dyn_.width, scene.mean_diameter(), 2.0 * scene.grains.r_max);
+        let total_weight: f64 = (0..g.len()).filter(|&k| !g.is_fixed(k)).map(|k| w.dyn_.gravity / g.inv_mass[k]).sum();
+        let c = &w.counters;
+        let mut s = RunSummary {
+            command: facts.command.to_string(),
+            version: env!("CARGO_PKG_VERSION").to_string(),
+            seed: layer.seed,
+            n_grains: g.len() - n_fixed,
+            n_fixed,
+            steps: facts.steps,
+            total_steps: w.step,
+            simulated_time: w.step as f64 * w.dt(),
+            dt: w.dt(),
+            dt_reason: layer.time_step.reason.clone(),
+            dt_stability_limit: layer.time_step.limit,
+            wall_s: facts.wall_s,
+            cpu_s: facts.cpu_s,
+            particle_steps_per_s: g.len() as f64 * facts.steps as f64 / facts.wall_s.max(1e-12),
+            threads: facts.threads,
+            physics: layer.world.physics().to_string(),
+            h: 0.0,
+            h_over_mean_d: 0.0,
+            h_over_max_d: 0.0,
+            width: w.dyn_.width,
+            width_over_h: 0.0,
+            bottom_force: w.bottom_force(),
+            total_weight,
+            criteria: facts.criteria,
+            neighbor: NeighborReport {
+                rebuilds: c.rebuilds,
+                mean_rebuild_interval_steps: w.step as f64 / c.rebuilds.max(1) as f64,
+                morton_sorts: c.sorts,
+                skin: w.dyn_.skin,
+                listed_pairs: w.neighbors.len(),
+            },
+            stage_seconds: StageSeconds {
+                force: c.t_force.as_secs_f64(),
+                neighbor: c.t_neighbor.as_secs_f64(),
+                integrate: c.t_integrate.as_secs_f64(),
+            },
+            scene: scene.clone(),
+        };
+        s.set_geometry(&geo);
+        s
+    })
+}
