@@ -18,7 +18,7 @@ pub struct TimeStep {
     pub dt: f64,
     /// Undamped contact duration `t_c = pi / omega` of the stiffest mode.
     pub t_c: f64,
-    /// Stability limit of the stiffest mode, `2 (sqrt(1 + zeta^2) - zeta) / omega`.
+    /// Stability limit, the smallest over the modes of `2 (sqrt(1 + zeta^2) - zeta) / omega`.
     pub limit: f64,
     /// Which mode is the stiffest.
     pub mode: &'static str,
@@ -44,10 +44,10 @@ impl TimeStep {
             modes.push(("tangential-rotational", omega_t, zeta_t));
         }
         let (mode, omega, _) = modes.iter().cloned().fold(modes[0], |a, b| if b.1 > a.1 { b } else { a });
-        let limit = modes
+        let (limit, limit_mode) = modes
             .iter()
-            .map(|&(_, w, z)| 2.0 * ((1.0 + z * z).sqrt() - z) / w)
-            .fold(f64::INFINITY, f64::min);
+            .map(|&(name, w, z)| (2.0 * ((1.0 + z * z).sqrt() - z) / w, name))
+            .fold((f64::INFINITY, ""), |a, b| if b.0 < a.0 { b } else { a });
         let t_c = PI / omega;
         let n = &scene.numerics;
         let (dt, reason) = if n.dt > 0.0 {
@@ -55,11 +55,11 @@ impl TimeStep {
         } else {
             (t_c / n.steps_per_contact, format!("automatic t_c/{} of the {mode} mode", n.steps_per_contact))
         };
-        if !(dt < limit) {
+        if dt.is_nan() || dt >= limit {
             return Err(SceneError {
                 key: if n.dt > 0.0 { "numerics.dt".into() } else { "numerics.steps_per_contact".into() },
                 reason: format!(
-                    "dt = {dt:.6e} is above the stability limit {limit:.6e} of the stiffest ({mode}) mode"
+                    "dt = {dt:.6e} is above the stability limit {limit:.6e} set by the damped {limit_mode} mode"
                 ),
             });
         }

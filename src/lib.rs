@@ -6,6 +6,7 @@
 
 pub mod contact;
 pub mod engine;
+pub mod figures;
 pub mod force;
 pub mod grains;
 pub mod integrate;
@@ -13,4 +14,6 @@ pub mod io;
 pub mod layer;
 pub mod neighbors;
 pub mod protocol;
+pub mod response;
 pub mod scene;
+pub mod stress;

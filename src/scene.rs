@@ -129,16 +129,34 @@ pub struct OverloadParams {
     pub f0: f64,
     /// Steps of the linear ramp from 0 to `F0`.
     pub ramp_steps: u64,
+    /// Tolerance of the sum rule `|integral of delta sigma_zz dx - F0| / F0`; the response runs
+    /// tighten criterion 3 to half of it (relative to `F0`, not to the whole weight).
+    pub sum_rule_tol: f64,
+    /// Criterion 5 of the response runs, kinetic energy per grain in `<m> g <D>`: the loaded
+    /// layer must be at rest well beyond the deposition's threshold for the sum rule and the
+    /// horizontal balance to hold to ~1e-4 of `F0` (measured on paper-100).
+    pub kinetic_energy_tol: f64,
 }
 
 impl Default for GrainParams {
     fn default() -> Self {
-        Self { r_min: 1.0 / 3.0, r_max: 2.0 / 3.0, density: 1.0 }
+        Self {
+            r_min: 1.0 / 3.0,
+            r_max: 2.0 / 3.0,
+            density: 1.0,
+        }
     }
 }
 impl Default for ContactParams {
     fn default() -> Self {
-        Self { kn: 1000.0, kt: 750.0, mu: 0.5, zeta: 1.0, gt: 0.0, limit_damping: true }
+        Self {
+            kn: 1000.0,
+            kt: 750.0,
+            mu: 0.5,
+            zeta: 1.0,
+            gt: 0.0,
+            limit_damping: true,
+        }
     }
 }
 impl Default for GravityParams {
@@ -148,7 +166,12 @@ impl Default for GravityParams {
 }
 impl Default for LayerParams {
     fn default() -> Self {
-        Self { n_rows: 20, n_cols: 80, v0: 0.2, width: 0.0 }
+        Self {
+            n_rows: 20,
+            n_cols: 80,
+            v0: 0.2,
+            width: 0.0,
+        }
     }
 }
 impl Default for NumericsParams {
@@ -175,7 +198,12 @@ impl Default for EquilibriumParams {
 }
 impl Default for OverloadParams {
     fn default() -> Self {
-        Self { f0: 5.0, ramp_steps: 10_000 }
+        Self {
+            f0: 5.0,
+            ramp_steps: 10_000,
+            sum_rule_tol: 0.01,
+            kinetic_energy_tol: 1e-12,
+        }
     }
 }
 
@@ -205,13 +233,20 @@ pub struct SceneError {
 }
 
 fn refuse(key: &str, reason: impl Into<String>) -> SceneError {
-    SceneError { key: key.to_string(), reason: reason.into() }
+    SceneError {
+        key: key.to_string(),
+        reason: reason.into(),
+    }
 }
 
 /// 1-based line of a byte offset.
 fn line_of(text: &str, pos: usize) -> usize {
     let pos = pos.min(text.len());
-    text.as_bytes()[..pos].iter().filter(|&&b| b == b'\n').count() + 1
+    text.as_bytes()[..pos]
+        .iter()
+        .filter(|&&b| b == b'\n')
+        .count()
+        + 1
 }
 
 /// Collapses a (possibly multi-line) message into one trimmed line.
@@ -220,7 +255,11 @@ fn one_line(msg: &str) -> String {
 }
 
 fn dotted(prefix: &str, key: &str) -> String {
-    if prefix.is_empty() { key.to_string() } else { format!("{prefix}.{key}") }
+    if prefix.is_empty() {
+        key.to_string()
+    } else {
+        format!("{prefix}.{key}")
+    }
 }
 
 /// Refuses the first key of `doc` that `schema` (the serialized default scene) does not know,
@@ -239,7 +278,11 @@ fn check_known_keys(
         match schema.get(name) {
             None => {
                 let known: Vec<&str> = schema.keys().map(String::as_str).collect();
-                let place = if prefix.is_empty() { "at the top level".to_string() } else { format!("in [{prefix}]") };
+                let place = if prefix.is_empty() {
+                    "at the top level".to_string()
+                } else {
+                    format!("in [{prefix}]")
+                };
                 return Err(refuse(
                     &path,
                     format!(
@@ -290,7 +333,10 @@ impl Scene {
     pub fn preset(name: &str) -> Result<Scene, SceneError> {
         let Some(&(_, rows)) = PRESETS.iter().find(|(n, _)| *n == name) else {
             let names: Vec<&str> = PRESETS.iter().map(|(n, _)| *n).collect();
-            return Err(refuse("preset", format!("unknown preset '{name}' (known: {})", names.join(", "))));
+            return Err(refuse(
+                "preset",
+                format!("unknown preset '{name}' (known: {})", names.join(", ")),
+            ));
         };
         let mut s = Scene::default();
         s.layer.n_rows = rows;
@@ -311,11 +357,23 @@ impl Scene {
     /// that want to print or repair an impossible scene). Same one-line errors as
     /// [`Scene::from_toml`].
     pub fn parse_toml(text: &str) -> Result<Scene, SceneError> {
-        let doc = toml::de::DeTable::parse(text).map_err(|e| {
-            let at = e.span().map_or_else(|| "scene".to_string(), |sp| format!("line {}", line_of(text, sp.start)));
-            refuse(&at, one_line(e.message()))
+        let doc = toml::de::DeTable::parse(text).map_err(|e| match e.span() {
+            Some(sp) => {
+                let line = line_of(text, sp.start);
+                let content = text.lines().nth(line - 1).unwrap_or("").trim();
+                let mut shown: String = content.chars().take(60).collect();
+                if shown.len() < content.len() {
+                    shown.push_str("...");
+                }
+                refuse(
+                    &format!("line {line}"),
+                    format!("{} in `{shown}`", one_line(e.message())),
+                )
+            }
+            None => refuse("scene", one_line(e.message())),
         })?;
-        let schema = toml::Table::try_from(Scene::default()).expect("the default scene serializes to a TOML table");
+        let schema = toml::Table::try_from(Scene::default())
+            .expect("the default scene serializes to a TOML table");
         check_known_keys(text, doc.get_ref(), &schema, "")?;
         let scene: Scene = toml::from_str(text).map_err(|e| {
             let msg = one_line(e.message());
@@ -326,10 +384,18 @@ impl Scene {
                 Some((key, line)) => refuse(&key, format!("{msg} (line {line})")),
                 None => {
                     // `missing field `version``: the only field without a default.
-                    let named = msg.strip_prefix("missing field `").and_then(|r| r.split('`').next());
+                    let named = msg
+                        .strip_prefix("missing field `")
+                        .and_then(|r| r.split('`').next());
                     match (named, e.span()) {
+                        (Some("version"), _) => refuse(
+                            "version",
+                            format!("missing: every scene starts with `version = {SCENE_VERSION}`"),
+                        ),
                         (Some(key), _) => refuse(key, msg.clone()),
-                        (None, Some(sp)) => refuse(&format!("line {}", line_of(text, sp.start)), msg),
+                        (None, Some(sp)) => {
+                            refuse(&format!("line {}", line_of(text, sp.start)), msg)
+                        }
                         (None, None) => refuse("scene", msg),
                     }
                 }
@@ -338,7 +404,10 @@ impl Scene {
         if scene.version != SCENE_VERSION {
             return Err(refuse(
                 "version",
-                format!("scene version {} is not supported (this build reads {SCENE_VERSION})", scene.version),
+                format!(
+                    "scene version {} is not supported (this build reads {SCENE_VERSION})",
+                    scene.version
+                ),
             ));
         }
         Ok(scene)
@@ -378,16 +447,30 @@ impl Scene {
     /// Checks every parameter; the first impossible value is refused naming its key.
     pub fn validate(&self) -> Result<(), SceneError> {
         let positive = |key: &str, v: f64| {
-            if v.is_finite() && v > 0.0 { Ok(()) } else { Err(refuse(key, format!("must be a finite number > 0, got {v}"))) }
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(refuse(key, format!("must be a finite number > 0, got {v}")))
+            }
         };
         let non_negative = |key: &str, v: f64| {
-            if v.is_finite() && v >= 0.0 { Ok(()) } else { Err(refuse(key, format!("must be a finite number >= 0, got {v}"))) }
+            if v.is_finite() && v >= 0.0 {
+                Ok(())
+            } else {
+                Err(refuse(
+                    key,
+                    format!("must be a finite number >= 0, got {v}"),
+                ))
+            }
         };
         let g = &self.grains;
         positive("grains.r_min", g.r_min)?;
         positive("grains.r_max", g.r_max)?;
         if g.r_max < g.r_min {
-            return Err(refuse("grains.r_max", format!("Rmax = {} is smaller than Rmin = {}", g.r_max, g.r_min)));
+            return Err(refuse(
+                "grains.r_max",
+                format!("Rmax = {} is smaller than Rmin = {}", g.r_max, g.r_min),
+            ));
         }
         positive("grains.density", g.density)?;
         let c = &self.contact;
@@ -395,7 +478,10 @@ impl Scene {
         non_negative("contact.kt", c.kt)?;
         non_negative("contact.mu", c.mu)?;
         if c.mu > 0.0 && c.kt <= 0.0 {
-            return Err(refuse("contact.kt", "must be > 0 when contact.mu > 0 (a frictional contact needs a tangential spring)"));
+            return Err(refuse(
+                "contact.kt",
+                "must be > 0 when contact.mu > 0 (a frictional contact needs a tangential spring)",
+            ));
         }
         non_negative("contact.zeta", c.zeta)?;
         non_negative("contact.gt", c.gt)?;
@@ -424,12 +510,17 @@ impl Scene {
             };
             return Err(refuse(
                 "layer.width",
-                format!("{which} is smaller than two largest grains plus the skin, 4 Rmax + skin = {min_width}"),
+                format!(
+                    "{which} is smaller than two largest grains plus the skin, 4 Rmax + skin = {min_width}"
+                ),
             ));
         }
         let e = &self.equilibrium;
         if e.check_interval == 0 {
-            return Err(refuse("equilibrium.check_interval", "must be at least 1 step"));
+            return Err(refuse(
+                "equilibrium.check_interval",
+                "must be at least 1 step",
+            ));
         }
         positive("equilibrium.bottom_force_tol", e.bottom_force_tol)?;
         positive("equilibrium.kinetic_energy_tol", e.kinetic_energy_tol)?;
@@ -437,6 +528,8 @@ impl Scene {
             return Err(refuse("equilibrium.max_steps", "must be at least 1"));
         }
         non_negative("overload.f0", self.overload.f0)?;
+        positive("overload.sum_rule_tol", self.overload.sum_rule_tol)?;
+        positive("overload.kinetic_energy_tol", self.overload.kinetic_energy_tol)?;
         crate::integrate::TimeStep::choose(self)?;
         Ok(())
     }
@@ -446,7 +539,13 @@ impl Scene {
     pub fn to_commented_toml(&self, title: &str) -> String {
         // Shortest round-trip form, so that reading the text back gives the same bits; NaN
         // spelt as TOML spells it (`inf`, `-inf` already are).
-        let f = |v: f64| if v.is_nan() { "nan".to_string() } else { format!("{v:?}") };
+        let f = |v: f64| {
+            if v.is_nan() {
+                "nan".to_string()
+            } else {
+                format!("{v:?}")
+            }
+        };
         let mut out = format!(
             "# granresp scene: {title}\n# Every parameter with its value; lengths in units where <D> = Rmin + Rmax.\n"
         );
@@ -456,46 +555,178 @@ impl Scene {
         let kv = |o: &mut String, key: &str, value: String, doc: &str| {
             let _ = writeln!(o, "{key} = {value:<22} # {doc}");
         };
-        kv(&mut out, "version", self.version.to_string(), "scene format version");
+        kv(
+            &mut out,
+            "version",
+            self.version.to_string(),
+            "scene format version",
+        );
         let g = &self.grains;
         section(&mut out, "grains");
-        kv(&mut out, "r_min", f(g.r_min), "smallest radius Rmin; radii uniform in [Rmin, Rmax]");
-        kv(&mut out, "r_max", f(g.r_max), "largest radius Rmax (paper: 2 Rmin)");
-        kv(&mut out, "density", f(g.density), "areal density: m = density*pi*r^2, I = m r^2/2");
+        kv(
+            &mut out,
+            "r_min",
+            f(g.r_min),
+            "smallest radius Rmin; radii uniform in [Rmin, Rmax]",
+        );
+        kv(
+            &mut out,
+            "r_max",
+            f(g.r_max),
+            "largest radius Rmax (paper: 2 Rmin)",
+        );
+        kv(
+            &mut out,
+            "density",
+            f(g.density),
+            "areal density: m = density*pi*r^2, I = m r^2/2",
+        );
         let c = &self.contact;
         section(&mut out, "contact");
         kv(&mut out, "kn", f(c.kn), "normal stiffness (paper: 1000)");
         kv(&mut out, "kt", f(c.kt), "tangential stiffness (paper: 750)");
-        kv(&mut out, "mu", f(c.mu), "Coulomb friction; 0 = frictionless (no history, no rotation)");
-        kv(&mut out, "zeta", f(c.zeta), "normal damping ratio, gn = 2 zeta sqrt(m_eff kn); 1 = critical");
-        kv(&mut out, "gt", f(c.gt), "tangential viscous damping (force per velocity)");
-        kv(&mut out, "limit_damping", c.limit_damping.to_string(), "clip fn >= 0 (no cohesion)");
+        kv(
+            &mut out,
+            "mu",
+            f(c.mu),
+            "Coulomb friction; 0 = frictionless (no history, no rotation)",
+        );
+        kv(
+            &mut out,
+            "zeta",
+            f(c.zeta),
+            "normal damping ratio, gn = 2 zeta sqrt(m_eff kn); 1 = critical",
+        );
+        kv(
+            &mut out,
+            "gt",
+            f(c.gt),
+            "tangential viscous damping (force per velocity)",
+        );
+        kv(
+            &mut out,
+            "limit_damping",
+            c.limit_damping.to_string(),
+            "clip fn >= 0 (no cohesion)",
+        );
         section(&mut out, "gravity");
         kv(&mut out, "g", f(self.gravity.g), "gravity (0, -g)");
         let l = &self.layer;
         section(&mut out, "layer");
-        kv(&mut out, "n_rows", l.n_rows.to_string(), "rows of the initial grid");
-        kv(&mut out, "n_cols", l.n_cols.to_string(), "columns of the initial grid (paper: 4 n_rows)");
-        kv(&mut out, "v0", f(l.v0), "initial velocity components uniform in [-v0, v0]");
-        kv(&mut out, "width", f(l.width), "periodic width W; 0 = n_cols * 2 Rmax");
+        kv(
+            &mut out,
+            "n_rows",
+            l.n_rows.to_string(),
+            "rows of the initial grid",
+        );
+        kv(
+            &mut out,
+            "n_cols",
+            l.n_cols.to_string(),
+            "columns of the initial grid (paper: 4 n_rows)",
+        );
+        kv(
+            &mut out,
+            "v0",
+            f(l.v0),
+            "initial velocity components uniform in [-v0, v0]",
+        );
+        kv(
+            &mut out,
+            "width",
+            f(l.width),
+            "periodic width W; 0 = n_cols * 2 Rmax",
+        );
         let n = &self.numerics;
         section(&mut out, "numerics");
-        kv(&mut out, "dt", f(n.dt), "time step; 0 = t_c / steps_per_contact (stiffest mode)");
-        kv(&mut out, "steps_per_contact", f(n.steps_per_contact), "steps per undamped contact duration t_c");
-        kv(&mut out, "skin", f(n.skin), "Verlet skin; rebuild when a grain moved skin/2");
-        kv(&mut out, "sort_every_rebuilds", n.sort_every_rebuilds.to_string(), "Morton re-sort every this many rebuilds (0 = never)");
-        kv(&mut out, "max_overlap_fraction", f(n.max_overlap_fraction), "blow-up: overlap above this fraction of the smaller radius");
+        kv(
+            &mut out,
+            "dt",
+            f(n.dt),
+            "time step; 0 = t_c / steps_per_contact (stiffest mode)",
+        );
+        kv(
+            &mut out,
+            "steps_per_contact",
+            f(n.steps_per_contact),
+            "steps per undamped contact duration t_c",
+        );
+        kv(
+            &mut out,
+            "skin",
+            f(n.skin),
+            "Verlet skin; rebuild when a grain moved skin/2",
+        );
+        kv(
+            &mut out,
+            "sort_every_rebuilds",
+            n.sort_every_rebuilds.to_string(),
+            "Morton re-sort every this many rebuilds (0 = never)",
+        );
+        kv(
+            &mut out,
+            "max_overlap_fraction",
+            f(n.max_overlap_fraction),
+            "blow-up: overlap above this fraction of the smaller radius",
+        );
         let e = &self.equilibrium;
         section(&mut out, "equilibrium");
-        kv(&mut out, "check_interval", e.check_interval.to_string(), "steps between tests of the five criteria (paper: 100)");
-        kv(&mut out, "bottom_force_tol", f(e.bottom_force_tol), "criterion 3: |F_bottom - weight - loads| / (weight + loads)");
-        kv(&mut out, "kinetic_energy_tol", f(e.kinetic_energy_tol), "criterion 5: kinetic energy per grain / (<m> g <D>)");
-        kv(&mut out, "min_contacts", e.min_contacts.to_string(), "criterion 4: least contacts of every mobile grain");
-        kv(&mut out, "max_steps", e.max_steps.to_string(), "give up after this many steps");
+        kv(
+            &mut out,
+            "check_interval",
+            e.check_interval.to_string(),
+            "steps between tests of the five criteria (paper: 100)",
+        );
+        kv(
+            &mut out,
+            "bottom_force_tol",
+            f(e.bottom_force_tol),
+            "criterion 3: |F_bottom - weight - loads| / (weight + loads)",
+        );
+        kv(
+            &mut out,
+            "kinetic_energy_tol",
+            f(e.kinetic_energy_tol),
+            "criterion 5: kinetic energy per grain / (<m> g <D>)",
+        );
+        kv(
+            &mut out,
+            "min_contacts",
+            e.min_contacts.to_string(),
+            "criterion 4: least contacts of every mobile grain",
+        );
+        kv(
+            &mut out,
+            "max_steps",
+            e.max_steps.to_string(),
+            "give up after this many steps",
+        );
         let ov = &self.overload;
         section(&mut out, "overload");
-        kv(&mut out, "f0", f(ov.f0), "overload F0 in mean grain weights <m> g");
-        kv(&mut out, "ramp_steps", ov.ramp_steps.to_string(), "steps of the linear ramp 0 -> F0");
+        kv(
+            &mut out,
+            "f0",
+            f(ov.f0),
+            "overload F0 in mean grain weights <m> g",
+        );
+        kv(
+            &mut out,
+            "ramp_steps",
+            ov.ramp_steps.to_string(),
+            "steps of the linear ramp 0 -> F0",
+        );
+        kv(
+            &mut out,
+            "sum_rule_tol",
+            f(ov.sum_rule_tol),
+            "tolerance of |integral of delta sigma_zz dx - F0| / F0",
+        );
+        kv(
+            &mut out,
+            "kinetic_energy_tol",
+            f(ov.kinetic_energy_tol),
+            "criterion 5 of the response runs (KE per grain / <m> g <D>)",
+        );
         out
     }
 }

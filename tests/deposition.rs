@@ -74,3 +74,16 @@ fn different_seeds_give_different_layers() {
     let b = deposit("paper-100", 2, 1);
     assert_ne!(checkpoint::to_bytes(&a), checkpoint::to_bytes(&b));
 }
+
+/// A layer too soft for its weight (kn = 10: the bottom overlaps reach several radii) stops
+/// with a blow-up message naming the likely cause, not a panic.
+#[test]
+fn too_soft_a_layer_stops_with_a_blow_up_message() {
+    let mut scene = Scene::preset("paper-100").unwrap();
+    scene.contact.kn = 10.0;
+    scene.contact.kt = 7.5;
+    let mut layer = Layer::prepare(&scene, 1).unwrap();
+    let err = with_world!(&mut layer.world, w => run_to_equilibrium(w, &scene, 0.0, &mut |_| {})).unwrap_err();
+    let msg = err.to_string();
+    assert!(msg.contains("blew up") && msg.contains("overlap") && msg.contains("likely cause"), "{msg}");
+}

@@ -1,0 +1,204 @@
+//! Ensemble averages (SPEC section 7): `h delta_sigma / F0` over overload points and layers
+//! on the common grid `x/h = k * DX_OVER_H`, each value with its standard error and count;
+//! peak height and full width at half maximum of the bottom response with jackknife errors.
+
+use crate::response::overload::{DX_OVER_H, PointResponse};
+use serde::Serialize;
+use std::collections::BTreeMap;
+
+/// The stress components of the line probes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Serialize)]
+pub enum Component {
+    SigmaZz,
+    SigmaXz,
+}
+
+impl Component {
+    /// Column value in `ensemble.csv`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Component::SigmaZz => "sigma_zz",
+            Component::SigmaXz => "sigma_xz",
+        }
+    }
+}
+
+/// One averaged value.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct EnsembleRow {
+    pub component: Component,
+    pub depth_over_h: f64,
+    pub x_over_h: f64,
+    pub mean: f64,
+    /// Standard error of the mean, `sd / sqrt(count)` (NaN for a single value).
+    pub stderr: f64,
+    pub count: usize,
+}
+
+/// A measured point with the thickness `h` of its layer and the overload `F0`.
+pub struct Sample<'a> {
+    pub h: f64,
+    pub f0: f64,
+    pub point: &'a PointResponse,
+}
+
+/// `h (loaded - unloaded) / F0` of every point, per (component, depth key, grid index).
+fn collect(samples: &[Sample]) -> BTreeMap<(Component, i64, i32), Vec<f64>> {
+    let mut m: BTreeMap<(Component, i64, i32), Vec<f64>> = BTreeMap::new();
+    for s in samples {
+        for d in &s.point.depths {
+            let key = depth_key(d.depth_over_h);
+            for (n, &k) in d.grid.iter().enumerate() {
+                let scale = s.h / s.f0;
+                m.entry((Component::SigmaZz, key, k)).or_default().push(scale * (d.szz_loaded[n] - d.szz_unloaded[n]));
+                m.entry((Component::SigmaXz, key, k)).or_default().push(scale * (d.sxz_loaded[n] - d.sxz_unloaded[n]));
+            }
+        }
+    }
+    m
+}
+
+/// Depths are keyed in units of 1e-6 h so that equal fractions from different layers meet.
+fn depth_key(depth_over_h: f64) -> i64 {
+    (depth_over_h * 1e6).round() as i64
+}
+
+/// Mean and standard error of values.
+pub fn mean_stderr(v: &[f64]) -> (f64, f64) {
+    let n = v.len() as f64;
+    let mean = v.iter().sum::<f64>() / n;
+    if v.len() < 2 {
+        return (mean, f64::NAN);
+    }
+    let var = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0);
+    (mean, (var / n).sqrt())
+}
+
+/// The ensemble of samples.
+pub fn ensemble(samples: &[Sample]) -> Vec<EnsembleRow> {
+    collect(samples)
+        .into_iter()
+        .map(|((component, dk, k), v)| {
+            let (mean, stderr) = mean_stderr(&v);
+            EnsembleRow {
+                component,
+                depth_over_h: dk as f64 * 1e-6,
+                x_over_h: k as f64 * DX_OVER_H,
+                mean,
+                stderr,
+                count: v.len(),
+            }
+        })
+        .collect()
+}
+
+/// `ensemble.csv`: `component,depth_over_h,x_over_h,mean,stderr,count`.
+pub fn ensemble_csv(rows: &[EnsembleRow]) -> String {
+    let mut s = String::from("component,depth_over_h,x_over_h,mean,stderr,count\n");
+    for r in rows {
+        s.push_str(&format!(
+            "{},{},{},{:?},{:?},{}\n",
+            r.component.name(),
+            r.depth_over_h,
+            r.x_over_h,
+            r.mean,
+            r.stderr,
+            r.count
+        ));
+    }
+    s
+}
+
+/// Peak height and full width at half maximum (in `x/h`) of a profile on the grid `xs`,
+/// interpolating linearly where it crosses half the peak.
+pub fn peak_and_fwhm(xs: &[f64], ys: &[f64]) -> (f64, f64) {
+    let Some((ip, &peak)) = ys.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1)) else {
+        return (f64::NAN, f64::NAN);
+    };
+    let half = 0.5 * peak;
+    let cross = |range: &mut dyn Iterator<Item = usize>, step: isize| -> f64 {
+        for i in range {
+            let j = (i as isize - step) as usize;
+            if ys[i] < half {
+                let t = (half - ys[i]) / (ys[j] - ys[i]);
+                return xs[i] + t * (xs[j] - xs[i]);
+            }
+        }
+        f64::NAN
+    };
+    let right = cross(&mut (ip + 1..ys.len()), 1);
+    let left = cross(&mut (0..ip).rev(), -1);
+    (peak, right - left)
+}
+
+/// Bottom-response statistics of a set of points.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct PeakStats {
+    /// Peak of the mean `h delta sigma_zz / F0` at the bottom.
+    pub peak: f64,
+    pub peak_stderr: f64,
+    /// Full width at half maximum over `h`.
+    pub fwhm_over_h: f64,
+    pub fwhm_stderr: f64,
+    pub points: usize,
+}
+
+/// Peak and width of the mean bottom response, with jackknife standard errors over points.
+pub fn bottom_peak(samples: &[Sample]) -> Option<PeakStats> {
+    let mean_profile = |skip: Option<usize>| -> (Vec<f64>, Vec<f64>) {
+        let kept: Vec<&Sample> =
+            samples.iter().enumerate().filter(|(i, _)| Some(*i) != skip).map(|(_, s)| s).collect();
+        let rows: Vec<Sample> = kept.iter().map(|s| Sample { h: s.h, f0: s.f0, point: s.point }).collect();
+        let e = ensemble(&rows);
+        let bottom: Vec<&EnsembleRow> = e
+            .iter()
+            .filter(|r| r.component == Component::SigmaZz && depth_key(r.depth_over_h) == depth_key(1.0))
+            .collect();
+        (bottom.iter().map(|r| r.x_over_h).collect(), bottom.iter().map(|r| r.mean).collect())
+    };
+    let (xs, ys) = mean_profile(None);
+    if xs.is_empty() {
+        return None;
+    }
+    let (peak, fwhm) = peak_and_fwhm(&xs, &ys);
+    let n = samples.len();
+    let (mut pk, mut fw) = (Vec::new(), Vec::new());
+    if n > 1 {
+        for i in 0..n {
+            let (x, y) = mean_profile(Some(i));
+            let (p, f) = peak_and_fwhm(&x, &y);
+            pk.push(p);
+            fw.push(f);
+        }
+    }
+    let jack = |v: &[f64]| {
+        if v.len() < 2 {
+            return f64::NAN;
+        }
+        let m = v.iter().sum::<f64>() / v.len() as f64;
+        ((v.len() as f64 - 1.0) / v.len() as f64 * v.iter().map(|x| (x - m).powi(2)).sum::<f64>()).sqrt()
+    };
+    Some(PeakStats { peak, peak_stderr: jack(&pk), fwhm_over_h: fwhm, fwhm_stderr: jack(&fw), points: n })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fwhm_of_a_gaussian() {
+        // Gaussian of sigma 0.5: FWHM = 2 sqrt(2 ln 2) sigma = 1.17741.
+        let xs: Vec<f64> = (-200..=200).map(|k| k as f64 * 0.01).collect();
+        let ys: Vec<f64> = xs.iter().map(|x| 3.0 * (-x * x / (2.0 * 0.25)).exp()).collect();
+        let (p, w) = peak_and_fwhm(&xs, &ys);
+        assert!((p - 3.0).abs() < 1e-12);
+        assert!((w - 2.0 * (2.0f64 * 2f64.ln()).sqrt() * 0.5).abs() < 1e-4, "{w}");
+    }
+
+    #[test]
+    fn mean_and_stderr() {
+        let (m, e) = mean_stderr(&[1.0, 2.0, 3.0, 4.0]);
+        assert_eq!(m, 2.5);
+        assert!((e - (1.6666666666666667f64 / 4.0).sqrt()).abs() < 1e-15);
+    }
+}

@@ -1,0 +1,188 @@
+//! One overload: from the unloaded reference equilibrium, a vertical downward force `F0` on
+//! one surface grain, ramped linearly over `ramp_steps`, then held until the equilibrium
+//! criteria hold with the bottom carrying weight + `F0`; line-probe profiles of the unloaded
+//! and loaded layers at every depth, and the sum-rule residual of each.
+
+use crate::contact::Friction;
+use crate::engine::World;
+use crate::grains::Tag;
+use crate::neighbors::wrap_delta;
+use crate::protocol::{Criteria, LayerGeometry, RunError, run_to_equilibrium};
+use crate::scene::Scene;
+use crate::stress::probe::{HorizontalProbe, total_down, windowed};
+use serde::Serialize;
+use std::time::Instant;
+
+/// Grid step of the response profiles in `x/h`; grids of all layers share its multiples.
+pub const DX_OVER_H: f64 = 0.05;
+
+/// What a response measurement asks for.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ResponseSetup {
+    /// Overload in force units (`F0` times the mean grain weight).
+    pub f0: f64,
+    /// Depths as fractions `z/h`; 1 is the bottom probe.
+    pub depths_over_h: Vec<f64>,
+    /// Probe length rule `l = window_over_z * z` (the paper: 0.77).
+    pub window_over_z: f64,
+}
+
+/// The reference (unloaded) layer's probes and profiles, shared by every overload point.
+#[derive(Clone, Debug)]
+pub struct Reference<F: Friction> {
+    pub world: World<F>,
+    pub geometry: LayerGeometry,
+    pub probes: Vec<HorizontalProbe>,
+    /// Contacts of the reference state.
+    pub contacts: Vec<crate::contact::Contact>,
+}
+
+impl<F: Friction> Reference<F> {
+    /// Probes of a static reference layer.
+    pub fn new(world: World<F>, scene: &Scene, setup: &ResponseSetup) -> Reference<F> {
+        let geometry = LayerGeometry::measure(&world.grains, world.dyn_.width, scene.mean_diameter(), 2.0 * scene.grains.r_max);
+        let probes: Vec<HorizontalProbe> = setup
+            .depths_over_h
+            .iter()
+            .map(|&d| {
+                let bottom = (d - 1.0).abs() < 1e-12;
+                HorizontalProbe::new(&world.grains, geometry.y_top, d * geometry.h, bottom, geometry.y_bottom_top)
+            })
+            .collect();
+        let contacts = world.contacts();
+        Reference { world, geometry, probes, contacts }
+    }
+}
+
+/// Profiles of one depth for one overload point, on the grid `x/h = k * DX_OVER_H`.
+#[derive(Clone, Debug, Serialize)]
+pub struct DepthProfile {
+    pub depth_over_h: f64,
+    pub depth: f64,
+    /// Probe length `l`.
+    pub window: f64,
+    /// Grid indices `k` (x/h = k * DX_OVER_H), x measured from the overload point, wrapped.
+    pub grid: Vec<i32>,
+    pub szz_unloaded: Vec<f64>,
+    pub szz_loaded: Vec<f64>,
+    pub sxz_unloaded: Vec<f64>,
+    pub sxz_loaded: Vec<f64>,
+    /// `|integral of delta sigma_zz dx - F0| / F0`, from the crossing forces (exact integral).
+    pub sum_rule_residual: f64,
+    /// `|integral of delta sigma_xz dx| / F0` (the horizontal load is zero).
+    pub horizontal_residual: f64,
+}
+
+/// The result of one overload point.
+#[derive(Clone, Debug, Serialize)]
+pub struct PointResponse {
+    pub tag: Tag,
+    /// x of the overloaded grain in the reference layer.
+    pub x0: f64,
+    pub steps: u64,
+    pub wall_s: f64,
+    pub criteria: Criteria,
+    pub depths: Vec<DepthProfile>,
+}
+
+/// Grid indices covering `[-W/2, W/2)` for a layer of thickness `h`.
+pub fn grid_indices(width: f64, h: f64) -> Vec<i32> {
+    let kmax = ((0.5 * width / h) / DX_OVER_H).floor() as i32;
+    (-kmax..=kmax).filter(|&k| (k as f64 * DX_OVER_H * h) < 0.5 * width).collect()
+}
+
+/// Ramps `F0` onto grain `tag` of `world` over `ramp_steps`, holds it until static, and
+/// returns the number of steps.
+pub fn load_and_relax<F: Friction>(
+    world: &mut World<F>,
+    scene: &Scene,
+    loads: &[(Tag, f64)],
+    progress: &mut dyn FnMut(&crate::protocol::Status),
+) -> Result<(u64, Criteria), RunError> {
+    let ramp = scene.overload.ramp_steps.max(1);
+    let start = world.step;
+    for s in 1..=ramp {
+        let frac = s as f64 / ramp as f64;
+        for &(tag, f) in loads {
+            let row = world.grains.row_of[tag as usize] as usize;
+            world.grains.ext_fy[row] = -f * frac;
+        }
+        world.step();
+    }
+    let total: f64 = loads.iter().map(|l| l.1).sum();
+    let out = run_to_equilibrium(world, scene, total, progress)?;
+    Ok((world.step - start, out.criteria))
+}
+
+/// The response of the reference layer to `F0` on grain `tag`.
+pub fn respond_point<F: Friction>(
+    reference: &Reference<F>,
+    scene: &Scene,
+    setup: &ResponseSetup,
+    tag: Tag,
+) -> Result<PointResponse, RunError> {
+    let t0 = Instant::now();
+    let mut w = reference.world.clone();
+    let (steps, criteria) = load_and_relax(&mut w, scene, &[(tag, setup.f0)], &mut |_| {})?;
+    let g_ref = &reference.world.grains;
+    let x0 = g_ref.x[g_ref.row_of[tag as usize] as usize];
+    let contacts = w.contacts();
+    let (h, width) = (reference.geometry.h, w.dyn_.width);
+    let grid = grid_indices(width, h);
+    let xs: Vec<f64> = grid.iter().map(|&k| k as f64 * DX_OVER_H * h).collect();
+    let depths = reference
+        .probes
+        .iter()
+        .map(|probe| {
+            let ref_cross = &probe.crossings(g_ref, &reference.contacts, &[tag]);
+            let loaded = probe.crossings(&w.grains, &contacts, &[tag]);
+            let window = setup.window_over_z * probe.depth;
+            let (szz_u, sxz_u) = windowed(ref_cross, x0, width, window, &xs);
+            let (szz_l, sxz_l) = windowed(&loaded, x0, width, window, &xs);
+            let dz = total_down(&loaded) - total_down(ref_cross);
+            let dx: f64 = loaded.iter().map(|c| c.horizontal).sum::<f64>() - ref_cross.iter().map(|c| c.horizontal).sum::<f64>();
+            DepthProfile {
+                depth_over_h: probe.depth / h,
+                depth: probe.depth,
+                window,
+                grid: grid.clone(),
+                szz_unloaded: szz_u,
+                szz_loaded: szz_l,
+                sxz_unloaded: sxz_u,
+                sxz_loaded: sxz_l,
+                sum_rule_residual: (dz - setup.f0).abs() / setup.f0,
+                horizontal_residual: dx.abs() / setup.f0,
+            }
+        })
+        .collect();
+    Ok(PointResponse { tag, x0, steps, wall_s: t0.elapsed().as_secs_f64(), criteria, depths })
+}
+
+/// x of a tag relative to `x0`, wrapped into `[-W/2, W/2)`.
+pub fn relative_x(x: f64, x0: f64, width: f64) -> f64 {
+    wrap_delta(x - x0, width)
+}
+
+/// The scene of the response runs: criterion 3 tightened so that the bottom force is right
+/// to `sum_rule_tol / 2` of `F0` (the deposition's tolerance is relative to the whole weight,
+/// far too loose for a response of a few grain weights).
+pub fn response_scene(scene: &Scene, f0: f64, weight: f64) -> Scene {
+    let mut s = scene.clone();
+    let tol = 0.5 * scene.overload.sum_rule_tol * f0 / (weight + f0);
+    s.equilibrium.bottom_force_tol = scene.equilibrium.bottom_force_tol.min(tol);
+    s.equilibrium.kinetic_energy_tol = scene.overload.kinetic_energy_tol;
+    s
+}
+
+/// Relaxes a deposited layer to the response scene's criteria (no load) and measures its probes.
+pub fn prepare_reference<F: Friction>(
+    mut world: World<F>,
+    scene: &Scene,
+    setup: &ResponseSetup,
+) -> Result<(Reference<F>, Scene), RunError> {
+    let g = &world.grains;
+    let weight: f64 = (0..g.len()).filter(|&k| !g.is_fixed(k)).map(|k| world.dyn_.gravity / g.inv_mass[k]).sum();
+    let rs = response_scene(scene, setup.f0, weight);
+    run_to_equilibrium(&mut world, &rs, 0.0, &mut |_| {})?;
+    Ok((Reference::new(world, scene, setup), rs))
+}

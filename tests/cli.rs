@@ -1,0 +1,93 @@
+//! The command-line contract (SPEC section 9): verbs, outputs, one-line errors, exit codes.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn granresp(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_granresp")).args(args).output().expect("binary runs")
+}
+
+fn stderr_line(o: &Output) -> String {
+    let s = String::from_utf8_lossy(&o.stderr).to_string();
+    assert_eq!(s.trim_end().lines().count(), 1, "error is not one line: {s}");
+    s
+}
+
+#[test]
+fn scene_prints_a_preset_that_reads_back() {
+    let o = granresp(&["scene", "--preset", "paper-100"]);
+    assert!(o.status.success());
+    let text = String::from_utf8(o.stdout).unwrap();
+    assert!(text.contains("n_rows = 5"), "{text}");
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("s.toml");
+    std::fs::write(&path, &text).unwrap();
+    let out = dir.path().join("L");
+    let o = granresp(&["deposit", "--scene", path.to_str().unwrap(), "--seed", "2", "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for f in ["layer.ckpt", "summary.json", "grains.csv", "contacts.csv"] {
+        assert!(out.join(f).exists(), "{f} missing");
+    }
+    let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    for key in ["steps", "dt", "wall_s", "particle_steps_per_s", "seed", "n_grains", "h_over_mean_d", "width"] {
+        assert!(summary.get(key).is_some(), "summary.json lacks {key}");
+    }
+    let c = &summary["criteria"];
+    for key in ["contacts_changed", "sliding_contacts", "bottom_force_rel_error", "min_contacts", "kinetic_energy_per_grain"] {
+        assert!(c.get(key).is_some(), "criteria lack {key}");
+    }
+    assert_eq!(c["all_hold"], serde_json::Value::Bool(true));
+    assert_eq!(summary["n_grains"], 100);
+    assert_eq!(summary["seed"], 2);
+    let header = std::fs::read_to_string(out.join("contacts.csv")).unwrap();
+    assert!(header.starts_with("i,j,xc,yc,nx,ny,fn,ft,sliding\n"));
+    let grains = std::fs::read_to_string(out.join("grains.csv")).unwrap();
+    assert!(grains.starts_with("id,x,y,r,vx,vy,omega,fixed\n"));
+}
+
+#[test]
+fn bad_scene_gives_one_line_naming_the_key_and_keeps_old_outputs() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("L");
+    std::fs::create_dir_all(&out).unwrap();
+    std::fs::write(out.join("summary.json"), "old").unwrap();
+    let path = dir.path().join("bad.toml");
+    std::fs::write(&path, "version = 1\n[contact]\nkn = -5.0\n").unwrap();
+    let o = granresp(&["deposit", "--scene", path.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    let e = stderr_line(&o);
+    assert!(e.contains("contact.kn") && e.contains("bad.toml"), "{e}");
+    assert_eq!(std::fs::read_to_string(out.join("summary.json")).unwrap(), "old");
+    let o = granresp(&["scene", "--preset", "paper-7"]);
+    assert!(!o.status.success());
+    assert!(stderr_line(&o).contains("paper-7"));
+    let o = granresp(&["deposit", "--resume", "/nonexistent.ckpt", "--out", out.to_str().unwrap()]);
+    assert!(!o.status.success());
+    assert!(stderr_line(&o).contains("/nonexistent.ckpt"));
+}
+
+#[test]
+fn run_of_a_two_grain_table_writes_final_energy_and_summary() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("s.toml");
+    std::fs::write(&scene, "version = 1\n[gravity]\ng = 0.0\n[contact]\nmu = 0.0\nzeta = 0.0\n[layer]\nwidth = 20.0\n").unwrap();
+    let grains = dir.path().join("g.csv");
+    std::fs::write(&grains, "id,x,y,r,vx,vy,omega,fixed\n0,5.0,1.0,0.5,1.0,0.0,0.0,0\n1,7.0,1.0,0.5,-1.0,0.0,0.0,0\n").unwrap();
+    let out = dir.path().join("R");
+    let o = granresp(&[
+        "run", "--scene", scene.to_str().unwrap(), "--grains", grains.to_str().unwrap(), "--steps", "4000", "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let energy = std::fs::read_to_string(out.join("energy.csv")).unwrap();
+    let mut lines = energy.lines();
+    assert_eq!(lines.next(), Some("step,time,kinetic,elastic,potential"));
+    // Undamped, frictionless, no gravity: the collision returns all kinetic energy, 2 * 1/2 m v^2.
+    let m = std::f64::consts::PI * 0.25;
+    let last: Vec<f64> = energy.lines().last().unwrap().split(',').map(|v| v.parse().unwrap()).collect();
+    assert!((last[2] - m).abs() < 1e-3 * m, "kinetic energy after the collision {} vs {m}", last[2]);
+    let fin = std::fs::read_to_string(out.join("final.csv")).unwrap();
+    let rows: Vec<Vec<f64>> = fin.lines().skip(1).map(|l| l.split(',').map(|v| v.parse().unwrap()).collect()).collect();
+    assert!(rows[0][4] < -0.99 && rows[1][4] > 0.99, "the grains must have bounced: {fin}");
+    assert!(Path::new(&out.join("summary.json")).exists());
+}
