@@ -9,6 +9,7 @@ use crate::integrate::{drift, kick};
 use crate::neighbors::{CellGrid, NeighborList};
 use bumpalo::Bump;
 use std::marker::PhantomData;
+use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
 /// Constants of the dynamics of one run.
@@ -70,7 +71,9 @@ pub struct World<F: Friction> {
     /// What the last force evaluation saw.
     pub last: KernelReport,
     buffers: ForceBuffers,
-    arena: Bump,
+    /// Per-rebuild scratch; in a Mutex only so that a World can be shared read-only across
+    /// threads (rebuilds reach it through `get_mut`, never locking).
+    arena: Mutex<Bump>,
     scratch: Vec<f64>,
     _friction: PhantomData<F>,
 }
@@ -88,7 +91,7 @@ impl<F: Friction> Clone for World<F> {
             counters: self.counters,
             last: self.last,
             buffers: ForceBuffers::default(),
-            arena: Bump::new(),
+            arena: Mutex::new(Bump::new()),
             scratch: Vec::new(),
             _friction: PhantomData,
         }
@@ -108,7 +111,7 @@ impl<F: Friction> World<F> {
             counters: Counters::default(),
             last: KernelReport::default(),
             buffers: ForceBuffers::default(),
-            arena: Bump::new(),
+            arena: Mutex::new(Bump::new()),
             scratch: Vec::new(),
             _friction: PhantomData,
         };
@@ -137,7 +140,7 @@ impl<F: Friction> World<F> {
             counters,
             last: KernelReport::default(),
             buffers: ForceBuffers::default(),
-            arena: Bump::new(),
+            arena: Mutex::new(Bump::new()),
             scratch: Vec::new(),
             _friction: PhantomData,
         }
@@ -201,7 +204,7 @@ impl<F: Friction> World<F> {
         } else {
             self.counters.rebuilds_since_sort += 1;
         }
-        self.neighbors.build(&mut self.grains, self.dyn_.width, self.dyn_.skin, &mut self.arena);
+        self.neighbors.build(&mut self.grains, self.dyn_.width, self.dyn_.skin, self.arena.get_mut().unwrap_or_else(|e| e.into_inner()));
         if F::ON {
             self.table.restore(&self.neighbors, &self.grains.tag, &mut self.pairs);
         }
@@ -246,6 +249,12 @@ impl<F: Friction> World<F> {
     pub fn potential_energy(&self) -> f64 {
         let g = &self.grains;
         (0..g.len()).filter(|&k| g.inv_mass[k] > 0.0).map(|k| self.dyn_.gravity * g.y[k] / g.inv_mass[k]).sum()
+    }
+
+    /// Force exerted on the fixed grains: `(f_x, -f_y)`, i.e. horizontal and downward.
+    pub fn bottom_force_vector(&self) -> (f64, f64) {
+        let g = &self.grains;
+        (0..g.len()).filter(|&k| g.is_fixed(k)).fold((0.0, 0.0), |(x, y), k| (x + g.fx[k], y - g.fy[k]))
     }
 
     /// Vertical force exerted on the fixed grains, downward positive.

@@ -170,14 +170,8 @@ pub fn profiles(
 
 /// Pixel size `(width, height)` that [`force_network`] / [`response_network`] will use for this
 /// domain width, these grains and this overload mark, or None if the input would be refused.
-pub fn network_size(
-    width: f64,
-    grains: &[(f64, f64, f64)],
-    mark: Option<(f64, f64)>,
-) -> Option<(u32, u32)> {
-    NetworkPlan::new(Path::new("network"), "", width, grains, &[], mark, true)
-        .ok()
-        .map(|p| p.size)
+pub fn network_size(width: f64, grains: &[(f64, f64, f64)], mark: Option<(f64, f64)>) -> Option<(u32, u32)> {
+    NetworkPlan::new(Path::new("network"), "", width, grains, &[], mark, true).ok().map(|p| p.size)
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -218,10 +212,7 @@ fn render_svg<F: Figure>(tmp: &Path, fig: &F) -> Result<(), FigureError> {
     };
     match catch_unwind(AssertUnwindSafe(run)) {
         Ok(Ok(())) => Ok(()),
-        Ok(Err(m)) => Err(FigureError::Render {
-            path: tmp.to_path_buf(),
-            message: one_line(&m),
-        }),
+        Ok(Err(m)) => Err(FigureError::Render { path: tmp.to_path_buf(), message: one_line(&m) }),
         Err(p) => Err(FigureError::Render {
             path: tmp.to_path_buf(),
             message: format!("plotters panicked: {}", one_line(&panic_message(&*p))),
@@ -237,10 +228,7 @@ fn render_png<F: Figure>(tmp: &Path, fig: &F) -> Result<(), FigureError> {
     };
     match catch_unwind(AssertUnwindSafe(run)) {
         Ok(Ok(())) => Ok(()),
-        Ok(Err(m)) => Err(FigureError::Render {
-            path: tmp.to_path_buf(),
-            message: one_line(&m),
-        }),
+        Ok(Err(m)) => Err(FigureError::Render { path: tmp.to_path_buf(), message: one_line(&m) }),
         Err(p) => Err(FigureError::Render {
             path: tmp.to_path_buf(),
             message: format!("plotters panicked: {}", one_line(&panic_message(&*p))),
@@ -267,10 +255,7 @@ fn write_both<F: Figure>(stem: &Path, fig: &F) -> Result<[PathBuf; 2], FigureErr
     for (tmp, dst) in [(&tmp_svg, &svg), (&tmp_png, &png)] {
         if let Err(source) = std::fs::rename(tmp, dst) {
             cleanup();
-            return Err(FigureError::Io {
-                path: dst.clone(),
-                source,
-            });
+            return Err(FigureError::Io { path: dst.clone(), source });
         }
     }
     Ok([svg, png])
@@ -292,12 +277,7 @@ fn clip_segment(
     let dy = b.1 - a.1;
     let mut t0 = 0.0f64;
     let mut t1 = 1.0f64;
-    for (p, q) in [
-        (-dx, a.0 - x0),
-        (dx, x1 - a.0),
-        (-dy, a.1 - y0),
-        (dy, y1 - a.1),
-    ] {
+    for (p, q) in [(-dx, a.0 - x0), (dx, x1 - a.0), (-dy, a.1 - y0), (dy, y1 - a.1)] {
         if p == 0.0 {
             if q < 0.0 {
                 return None;
@@ -320,12 +300,7 @@ fn clip_segment(
     if t1 < t0 {
         return None;
     }
-    Some((
-        (a.0 + t0 * dx, a.1 + t0 * dy),
-        (a.0 + t1 * dx, a.1 + t1 * dy),
-        t0 == 0.0,
-        t1 == 1.0,
-    ))
+    Some(((a.0 + t0 * dx, a.1 + t0 * dy), (a.0 + t1 * dx, a.1 + t1 * dy), t0 == 0.0, t1 == 1.0))
 }
 
 /// A closed polyline approximating a circle, clipped to `rect`: the runs of consecutive
@@ -365,24 +340,15 @@ fn clipped_circle(c: (f64, f64), r: f64, rect: (f64, f64, f64, f64)) -> Vec<Vec<
 }
 
 fn nonfinite(stem: &Path, what: String) -> FigureError {
-    FigureError::NonFinite {
-        stem: stem.to_path_buf(),
-        what,
-    }
+    FigureError::NonFinite { stem: stem.to_path_buf(), what }
 }
 
 fn invalid(stem: &Path, what: String) -> FigureError {
-    FigureError::Invalid {
-        stem: stem.to_path_buf(),
-        what,
-    }
+    FigureError::Invalid { stem: stem.to_path_buf(), what }
 }
 
 fn empty(stem: &Path, what: String) -> FigureError {
-    FigureError::Empty {
-        stem: stem.to_path_buf(),
-        what,
-    }
+    FigureError::Empty { stem: stem.to_path_buf(), what }
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -395,8 +361,8 @@ const NET_YLAB: u32 = 64;
 /// Largest segment width, in mean grain diameters.
 const MAX_WIDTH_D: f64 = 0.8;
 /// Overload arrow: length above the marked point, in mean diameters.
-const ARROW_TOP_D: f64 = 3.0;
-const ARROW_TIP_D: f64 = 0.55;
+const ARROW_TOP_D: f64 = 2.5;
+const ARROW_TIP_D: f64 = 0.3;
 const ARROW_HEAD_D: f64 = 0.9;
 
 const GRAIN_GREY: RGBColor = RGBColor(185, 185, 185);
@@ -458,10 +424,7 @@ impl<'a> NetworkPlan<'a> {
             if ![s.x0, s.y0, s.x1, s.y1, s.value].iter().all(|v| v.is_finite()) {
                 return Err(nonfinite(
                     stem,
-                    format!(
-                        "segment {i} is ({}, {}) - ({}, {}) value {}",
-                        s.x0, s.y0, s.x1, s.y1, s.value
-                    ),
+                    format!("segment {i} is ({}, {}) - ({}, {}) value {}", s.x0, s.y0, s.x1, s.y1, s.value),
                 ));
             }
             vmax = vmax.max(s.value.abs());
@@ -482,16 +445,12 @@ impl<'a> NetworkPlan<'a> {
         yhi += pad;
         let yspan = yhi - ylo;
         if !(yspan.is_finite() && yspan > 0.0 && (width / yspan).is_finite()) {
-            return Err(invalid(
-                stem,
-                format!("data span {yspan} (width {width}) cannot be drawn"),
-            ));
+            return Err(invalid(stem, format!("data span {yspan} (width {width}) cannot be drawn")));
         }
         let plot_w = f64::from(NETWORK_WIDTH_PX - 2 * NET_MARGIN - NET_YLAB);
         let frame_h = NET_TITLE_H + 2 * NET_MARGIN + NET_XLAB;
         let wanted = (plot_w * yspan / width).ceil();
-        let h = (f64::from(frame_h) + wanted)
-            .clamp(f64::from(NETWORK_MIN_HEIGHT_PX), f64::from(NETWORK_MAX_HEIGHT_PX))
+        let h = (f64::from(frame_h) + wanted).clamp(f64::from(NETWORK_MIN_HEIGHT_PX), f64::from(NETWORK_MAX_HEIGHT_PX))
             as u32;
         let plot_h = f64::from(h - frame_h);
         let scale = (plot_w / width).min(plot_h / yspan);
@@ -499,16 +458,11 @@ impl<'a> NetworkPlan<'a> {
         let (hx, hy) = (0.5 * plot_w / scale, 0.5 * plot_h / scale);
         let x_range = (xc - hx, xc + hx);
         let y_range = (yc - hy, yc + hy);
-        if ![x_range.0, x_range.1, y_range.0, y_range.1, scale]
-            .iter()
-            .all(|v| v.is_finite())
+        if ![x_range.0, x_range.1, y_range.0, y_range.1, scale].iter().all(|v| v.is_finite())
             || x_range.1 <= x_range.0
             || y_range.1 <= y_range.0
         {
-            return Err(invalid(
-                stem,
-                format!("data range x {x_range:?}, y {y_range:?} cannot be drawn"),
-            ));
+            return Err(invalid(stem, format!("data range x {x_range:?}, y {y_range:?} cannot be drawn")));
         }
         Ok(Self {
             title,
@@ -541,25 +495,14 @@ impl Figure for NetworkPlan<'_> {
         let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
         root.fill(&WHITE).map_err(e)?;
         let (top, body) = root.split_vertically(NET_TITLE_H);
-        let title_style = ("sans-serif", 26)
-            .into_font()
-            .color(&BLACK)
-            .pos(Pos::new(HPos::Center, VPos::Center));
-        top.draw_text(
-            self.title,
-            &title_style,
-            ((self.size.0 / 2) as i32, (NET_TITLE_H / 2) as i32 + 4),
-        )
-        .map_err(e)?;
+        let title_style = ("sans-serif", 26).into_font().color(&BLACK).pos(Pos::new(HPos::Center, VPos::Center));
+        top.draw_text(self.title, &title_style, ((self.size.0 / 2) as i32, (NET_TITLE_H / 2) as i32 + 4)).map_err(e)?;
 
         let mut chart = ChartBuilder::on(&body)
             .margin(NET_MARGIN)
             .x_label_area_size(NET_XLAB)
             .y_label_area_size(NET_YLAB)
-            .build_cartesian_2d(
-                self.x_range.0..self.x_range.1,
-                self.y_range.0..self.y_range.1,
-            )
+            .build_cartesian_2d(self.x_range.0..self.x_range.1, self.y_range.0..self.y_range.1)
             .map_err(e)?;
         chart
             .configure_mesh()
@@ -591,31 +534,15 @@ impl Figure for NetworkPlan<'_> {
                 }
             }
         }
-        chart
-            .draw_series(
-                whole
-                    .into_iter()
-                    .map(|(c, rpx)| Circle::new(c, rpx, grain_style)),
-            )
-            .map_err(e)?;
-        chart
-            .draw_series(runs.into_iter().map(|p| PathElement::new(p, grain_style)))
-            .map_err(e)?;
+        chart.draw_series(whole.into_iter().map(|(c, rpx)| Circle::new(c, rpx, grain_style))).map_err(e)?;
+        chart.draw_series(runs.into_iter().map(|p| PathElement::new(p, grain_style))).map_err(e)?;
 
         // Contacts: decreased (grey) first, then increased (black) on top.
         if self.vmax > 0.0 {
             let full_px = MAX_WIDTH_D * self.mean_d * self.scale;
-            let passes: &[bool] = if self.response {
-                &[false, true]
-            } else {
-                &[true]
-            };
+            let passes: &[bool] = if self.response { &[false, true] } else { &[true] };
             for &positive in passes {
-                let base = if !self.response || positive {
-                    BLACK
-                } else {
-                    DECREASE_GREY
-                };
+                let base = if !self.response || positive { BLACK } else { DECREASE_GREY };
                 let mut lines = Vec::new();
                 let mut caps = Vec::new();
                 for sg in self.segments {
@@ -626,11 +553,7 @@ impl Figure for NetworkPlan<'_> {
                     if wpx < 0.02 {
                         continue;
                     }
-                    let (stroke, alpha) = if wpx < 1.0 {
-                        (1u32, wpx)
-                    } else {
-                        (wpx.round() as u32, 1.0)
-                    };
+                    let (stroke, alpha) = if wpx < 1.0 { (1u32, wpx) } else { (wpx.round() as u32, 1.0) };
                     let style = ShapeStyle::from(&base.mix(alpha)).stroke_width(stroke);
                     for s in shifts {
                         let a = (sg.x0 + s, sg.y0);
@@ -671,22 +594,12 @@ impl Figure for NetworkPlan<'_> {
                 .map_err(e)?;
             chart
                 .draw_series(std::iter::once(Polygon::new(
-                    vec![
-                        (mx - 0.4 * d, head_base),
-                        (mx + 0.4 * d, head_base),
-                        (mx, tip),
-                    ],
+                    vec![(mx - 0.4 * d, head_base), (mx + 0.4 * d, head_base), (mx, tip)],
                     MARK_RED.filled(),
                 )))
                 .map_err(e)?;
             let rpx = (0.18 * d * self.scale).round().max(3.0);
-            chart
-                .draw_series(std::iter::once(Circle::new(
-                    (mx, my),
-                    rpx,
-                    MARK_RED.filled(),
-                )))
-                .map_err(e)?;
+            chart.draw_series(std::iter::once(Circle::new((mx, my), rpx, MARK_RED.filled()))).map_err(e)?;
         }
         Ok(())
     }
@@ -754,27 +667,18 @@ impl<'a> ProfilePlan<'a> {
                 return Err(empty(stem, format!("{name} has no points")));
             }
             if cv.x.len() != cv.y.len() {
-                return Err(invalid(
-                    stem,
-                    format!("{name} has {} x but {} y", cv.x.len(), cv.y.len()),
-                ));
+                return Err(invalid(stem, format!("{name} has {} x but {} y", cv.x.len(), cv.y.len())));
             }
             if let Some(err) = &cv.err
                 && err.len() != cv.x.len()
             {
-                return Err(invalid(
-                    stem,
-                    format!("{name} has {} x but {} err", cv.x.len(), err.len()),
-                ));
+                return Err(invalid(stem, format!("{name} has {} x but {} err", cv.x.len(), err.len())));
             }
             for i in 0..cv.x.len() {
                 let (x, y) = (cv.x[i], cv.y[i]);
                 let s = cv.err.as_ref().map_or(0.0, |e| e[i]);
                 if !(x.is_finite() && y.is_finite() && s.is_finite()) {
-                    return Err(nonfinite(
-                        stem,
-                        format!("{name} point {i} is x = {x}, y = {y}, err = {s}"),
-                    ));
+                    return Err(nonfinite(stem, format!("{name} point {i} is x = {x}, y = {y}, err = {s}")));
                 }
                 if s < 0.0 {
                     return Err(invalid(stem, format!("{name} point {i} has err = {s} < 0")));
@@ -794,17 +698,11 @@ impl<'a> ProfilePlan<'a> {
         let y_range = (y_range.0, y_range.1 + 0.12 * (y_range.1 - y_range.0));
         for v in [x_range.0, x_range.1, y_range.0, y_range.1] {
             if !v.is_finite() {
-                return Err(invalid(
-                    stem,
-                    format!("data range x {x_range:?}, y {y_range:?} is too large to draw"),
-                ));
+                return Err(invalid(stem, format!("data range x {x_range:?}, y {y_range:?} is too large to draw")));
             }
         }
         if !((x_range.1 - x_range.0).is_finite() && (y_range.1 - y_range.0).is_finite()) {
-            return Err(invalid(
-                stem,
-                format!("data range x {x_range:?}, y {y_range:?} is too large to draw"),
-            ));
+            return Err(invalid(stem, format!("data range x {x_range:?}, y {y_range:?} is too large to draw")));
         }
         // Legend on the side whose upper part holds fewer points.
         let (mut left, mut right) = (0usize, 0usize);
@@ -824,16 +722,7 @@ impl<'a> ProfilePlan<'a> {
                 }
             }
         }
-        Ok(Self {
-            title,
-            x_label,
-            y_label,
-            curves,
-            order,
-            x_range,
-            y_range,
-            legend_left: left < right,
-        })
+        Ok(Self { title, x_label, y_label, curves, order, x_range, y_range, legend_left: left < right })
     }
 }
 
@@ -850,10 +739,7 @@ impl Figure for ProfilePlan<'_> {
             .margin(18)
             .x_label_area_size(58)
             .y_label_area_size(84)
-            .build_cartesian_2d(
-                self.x_range.0..self.x_range.1,
-                self.y_range.0..self.y_range.1,
-            )
+            .build_cartesian_2d(self.x_range.0..self.x_range.1, self.y_range.0..self.y_range.1)
             .map_err(e)?;
         chart
             .configure_mesh()
@@ -881,12 +767,9 @@ impl Figure for ProfilePlan<'_> {
             let Some(err) = &cv.err else { continue };
             let color = PALETTE[c % PALETTE.len()];
             let idx = &self.order[c];
-            let mut poly: Vec<(f64, f64)> =
-                idx.iter().map(|&i| (cv.x[i], cv.y[i] + err[i])).collect();
+            let mut poly: Vec<(f64, f64)> = idx.iter().map(|&i| (cv.x[i], cv.y[i] + err[i])).collect();
             poly.extend(idx.iter().rev().map(|&i| (cv.x[i], cv.y[i] - err[i])));
-            chart
-                .draw_series(std::iter::once(Polygon::new(poly, color.mix(0.22).filled())))
-                .map_err(e)?;
+            chart.draw_series(std::iter::once(Polygon::new(poly, color.mix(0.22).filled()))).map_err(e)?;
         }
 
         let mut labelled = false;
@@ -912,10 +795,7 @@ impl Figure for ProfilePlan<'_> {
             }
             if marked {
                 chart
-                    .draw_series(
-                        idx.iter()
-                            .map(|&i| Circle::new((cv.x[i], cv.y[i]), 4, color.filled())),
-                    )
+                    .draw_series(idx.iter().map(|&i| Circle::new((cv.x[i], cv.y[i]), 4, color.filled())))
                     .map_err(e)?;
             }
         }
@@ -959,9 +839,6 @@ mod tests {
 
     #[test]
     fn suffix_keeps_stem_extension() {
-        assert_eq!(
-            with_suffix(Path::new("a/fig.n400"), ".tmp.png"),
-            PathBuf::from("a/fig.n400.tmp.png")
-        );
+        assert_eq!(with_suffix(Path::new("a/fig.n400"), ".tmp.png"), PathBuf::from("a/fig.n400.tmp.png"));
     }
 }

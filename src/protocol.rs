@@ -77,7 +77,8 @@ pub struct Criteria {
     pub contacts_changed: u64,
     /// 2. Contacts at the Coulomb limit at the last step.
     pub sliding_contacts: u64,
-    /// 3. `|F_bottom - (weight + loads)| / (weight + loads)`.
+    /// 3. `|F_bottom - (0, weight + loads)| / (weight + loads)`, `F_bottom` the force vector
+    /// on the fixed grains (downward positive; its horizontal part must vanish too).
     pub bottom_force_rel_error: f64,
     /// 4. Least number of contacts of a mobile grain.
     pub min_contacts: u32,
@@ -116,7 +117,11 @@ impl EquilibriumMonitor {
         let mobile: Vec<usize> = (0..g.len()).filter(|&k| !g.is_fixed(k)).collect();
         let min_contacts = mobile.iter().map(|&k| count[k]).min().unwrap_or(0);
         let weight: f64 = mobile.iter().map(|&k| w.dyn_.gravity / g.inv_mass[k]).sum::<f64>() + load;
-        let bottom_err = if weight > 0.0 { (w.bottom_force() - weight).abs() / weight } else { w.bottom_force().abs() };
+        // The whole force vector on the bottom against (0, weight + loads): the horizontal
+        // part catches a layer that still sways, which the kinetic energy hardly sees.
+        let (bx, by) = w.bottom_force_vector();
+        let miss = bx.hypot(by - weight);
+        let bottom_err = if weight > 0.0 { miss / weight } else { miss };
         let ke = w.kinetic_energy() / mobile.len().max(1) as f64 / energy_unit;
         let all_hold = changed == 0
             && sliding == 0
@@ -195,6 +200,18 @@ pub fn run_to_equilibrium<F: Friction>(
     load: f64,
     progress: &mut dyn FnMut(&Status),
 ) -> Result<Outcome, RunError> {
+    run_to_equilibrium_observed(w, scene, load, progress, |_| {})
+}
+
+/// [`run_to_equilibrium`] calling `each_step` after every step (e.g. to record which
+/// contacts slid); the plain version passes a no-op that compiles away.
+pub fn run_to_equilibrium_observed<F: Friction, O: FnMut(&World<F>)>(
+    w: &mut World<F>,
+    scene: &Scene,
+    load: f64,
+    progress: &mut dyn FnMut(&Status),
+    mut each_step: O,
+) -> Result<Outcome, RunError> {
     let p = &scene.equilibrium;
     let unit = energy_unit(scene);
     let start = Instant::now();
@@ -206,7 +223,10 @@ pub fn run_to_equilibrium<F: Friction>(
     let ext: f64 = g.ext_fx.iter().chain(&g.ext_fy).map(|f| f.abs()).sum();
     let energy_bound = 2.0 * (w.kinetic_energy() + w.potential_energy().max(0.0) + ext * height) + 1e-6 * unit;
     loop {
-        w.run(p.check_interval);
+        for _ in 0..p.check_interval {
+            w.step();
+            each_step(w);
+        }
         let steps = w.step - step0;
         let g = &w.grains;
         if g.x.iter().chain(&g.y).chain(&g.vx).chain(&g.vy).any(|v| !v.is_finite()) {

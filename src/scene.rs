@@ -129,8 +129,9 @@ pub struct OverloadParams {
     pub f0: f64,
     /// Steps of the linear ramp from 0 to `F0`.
     pub ramp_steps: u64,
-    /// Tolerance of the sum rule `|integral of delta sigma_zz dx - F0| / F0`; the response runs
-    /// tighten criterion 3 to half of it (relative to `F0`, not to the whole weight).
+    /// Tolerance of the sum rule `|integral of delta sigma_zz dx - F0| / F0` (and of the
+    /// horizontal balance); the response runs tighten criterion 3 to a tenth of it, relative
+    /// to `F0` rather than to the whole weight.
     pub sum_rule_tol: f64,
     /// Criterion 5 of the response runs, kinetic energy per grain in `<m> g <D>`: the loaded
     /// layer must be at rest well beyond the deposition's threshold for the sum rule and the

@@ -21,9 +21,10 @@
 //!   contact lasts `4/omega0`. "No rebound at zeta = 1" is true of the unclipped oscillator
 //!   only (which never separates in finite time); the clipped one always separates.
 //!
-//! Measurement. Crossing times of `x = 0` are interpolated linearly between steps; both
-//! crossings lie on force-free straight segments of the discrete trajectory (the clipped
-//! force is zero before the exit), so the interpolation adds no error. Per collision, the
+//! Measurement. Crossing times of `x = 0` are interpolated linearly between steps. The entry
+//! lies on a force-free straight segment, and so does the clipped exit (the force is zero
+//! from `t_f` on): no interpolation error; the unclipped exit, where the dashpot still pulls,
+//! is off by at most `zeta (omega0 dt)^2/(4 pi) < 2.2e-4` of the duration. Per collision, the
 //! Kelvin-Voigt force jumps from 0 to `gn v` at the first touch; with a fixed step the
 //! impulse of that jump is sampled by the midpoint rule of the leapfrog, an error
 //! `2 zeta omega0 dt (theta - 1/2)` of the relative velocity, `theta` the fraction of the
@@ -239,7 +240,9 @@ fn per_collision_spread_is_the_onset_jump() {
         let predicted = 2.0 * zeta * a.omega0 * a.dt * half_width;
         let dev = a.e_each.iter().map(|&e| (e / a.e - 1.0).abs()).fold(0.0, f64::max);
         let ratio = dev / predicted;
-        println!("zeta {zeta}: max per-collision deviation {dev:.4e}, first-order prediction {predicted:.4e}, ratio {ratio:.4}");
+        println!(
+            "zeta {zeta}: max per-collision deviation {dev:.4e}, first-order prediction {predicted:.4e}, ratio {ratio:.4}"
+        );
         assert!(
             (ratio - 1.0).abs() < 2.0 * a.omega0 * a.dt,
             "zeta {zeta}: deviation {dev:.4e} vs first-order onset-jump prediction {predicted:.4e}"
@@ -282,7 +285,7 @@ fn restitution_error_is_first_order_in_dt() {
 /// are first order in `dt` (`restitution_error_is_first_order_in_dt`), the Richardson
 /// extrapolation `2 q(dt/2) - q(dt)` from `t_c/50` and `t_c/100` removes the `O(dt)` term; it
 /// must match every analytic result of (a), (b), (c) within 1%, including the settings whose
-/// `t_c/50` value is outside 1% (ignored tests above). Measured: all within 2e-3.
+/// `t_c/50` value is outside 1% (ignored tests above). Measured: all within 8.1e-4.
 #[test]
 fn richardson_extrapolation_matches_every_analytic_result() {
     let mut settings: Vec<(f64, bool, (f64, f64))> = Vec::new();

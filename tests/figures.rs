@@ -3,8 +3,8 @@
 use std::path::{Path, PathBuf};
 
 use granresp::figures::{
-    Curve, FigureError, NETWORK_MIN_HEIGHT_PX, NETWORK_WIDTH_PX, PROFILE_SIZE_PX, Segment,
-    force_network, network_size, profiles, response_network,
+    Curve, FigureError, NETWORK_MIN_HEIGHT_PX, NETWORK_WIDTH_PX, PROFILE_SIZE_PX, Segment, force_network, network_size,
+    profiles, response_network,
 };
 
 const COLS: usize = 6;
@@ -48,17 +48,21 @@ fn contacts(g: &[(f64, f64, f64)], value: impl Fn(f64, f64) -> f64) -> Vec<Segme
     s
 }
 
+/// A deterministic pseudo-random number in [0, 1) from a position.
+fn hash01(x: f64, y: f64) -> f64 {
+    let mut h = (x.to_bits() ^ y.to_bits().rotate_left(29)).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+    h ^= h >> 31;
+    h = h.wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    h ^= h >> 29;
+    (h >> 11) as f64 / (1u64 << 53) as f64
+}
+
 fn gaussian_curves() -> Vec<Curve> {
     let x: Vec<f64> = (0..41).map(|k| -2.0 + 0.1 * k as f64).collect();
     let make = |label: &str, w: f64, a: f64| {
         let y: Vec<f64> = x.iter().map(|x| a * (-x * x / (2.0 * w * w)).exp()).collect();
         let err = y.iter().map(|y| 0.04 + 0.1 * y).collect();
-        Curve {
-            label: label.to_string(),
-            x: x.clone(),
-            y,
-            err: Some(err),
-        }
+        Curve { label: label.to_string(), x: x.clone(), y, err: Some(err) }
     };
     vec![make("N = 400", 0.4, 1.0), make("N = 1600", 0.6, 0.7)]
 }
@@ -78,11 +82,7 @@ fn png_size(path: &Path) -> (u32, u32) {
 fn check_svg(path: &Path, size: (u32, u32), title: &str) {
     let s = std::fs::read_to_string(path).unwrap();
     let body = s.trim_start();
-    let body = if body.starts_with("<?xml") {
-        body[body.find("?>").unwrap() + 2..].trim_start()
-    } else {
-        body
-    };
+    let body = if body.starts_with("<?xml") { body[body.find("?>").unwrap() + 2..].trim_start() } else { body };
     assert!(body.starts_with("<svg"), "{} does not start with <svg", path.display());
     assert!(s.contains(&format!("width=\"{}\"", size.0)), "SVG width");
     assert!(s.contains(&format!("height=\"{}\"", size.1)), "SVG height");
@@ -121,7 +121,8 @@ fn force_network_writes_svg_and_png() {
     let g = crystal();
     assert_eq!(g.len(), 30);
     let top = g.iter().map(|p| p.1).fold(f64::MIN, f64::max);
-    let segs = contacts(&g, |x, y| (top + 0.5 - y) * (1.0 + 0.3 * (2.0 * x).sin()));
+    // Load growing with depth times a broad (exponential-like) spread, as in a real packing.
+    let segs = contacts(&g, |x, y| (top + 1.0 - y) * -(0.05 + 0.9 * hash01(x, y)).ln());
     assert!(segs.iter().any(|s| s.x1 < 0.0 || s.x1 > WIDTH), "a segment crosses the boundary");
     let stem = dir.path().join("force");
     let title = "Force chains, hexagonal crystal";
@@ -140,7 +141,8 @@ fn response_network_writes_svg_and_png() {
     let top = g.iter().map(|p| p.1).fold(f64::MIN, f64::max);
     let segs = contacts(&g, |x, y| {
         let depth = top + 0.5 - y;
-        (-(x - 3.0).powi(2) / (0.5 + depth)).exp() - 0.25 * (x - 3.0).cos().abs()
+        let cone = (-(x - 3.25).powi(2) / (0.3 + 0.5 * depth)).exp() / (1.0 + depth);
+        cone * if hash01(x, y) < 0.3 { -0.7 } else { 1.0 } - 0.05 * hash01(y, x)
     });
     assert!(segs.iter().any(|s| s.value > 0.0) && segs.iter().any(|s| s.value < 0.0));
     let stem = dir.path().join("response.n30");
@@ -178,18 +180,8 @@ fn profiles_write_svg_and_png() {
 fn degenerate_profiles_still_draw() {
     let dir = tempfile::tempdir().unwrap();
     // All y equal, one point, no band, no label: ranges are widened, no panic.
-    let flat = Curve {
-        label: String::new(),
-        x: vec![1.0, 2.0, 3.0],
-        y: vec![0.0; 3],
-        err: None,
-    };
-    let single = Curve {
-        label: "one point".into(),
-        x: vec![5.0],
-        y: vec![5.0],
-        err: Some(vec![0.0]),
-    };
+    let flat = Curve { label: String::new(), x: vec![1.0, 2.0, 3.0], y: vec![0.0; 3], err: None };
+    let single = Curve { label: "one point".into(), x: vec![5.0], y: vec![5.0], err: Some(vec![0.0]) };
     let stem = dir.path().join("flat");
     profiles(&stem, "flat", "x", "y", std::slice::from_ref(&flat)).unwrap();
     let stem = dir.path().join("single");
@@ -226,28 +218,12 @@ fn bad_profile_input_is_an_error() {
 
     let mut c = gaussian_curves();
     c[0].y.pop();
-    assert!(matches!(
-        profiles(&stem, "t", "x", "y", &c),
-        Err(FigureError::Invalid { .. })
-    ));
+    assert!(matches!(profiles(&stem, "t", "x", "y", &c), Err(FigureError::Invalid { .. })));
 
-    let c = vec![Curve {
-        label: "empty".into(),
-        x: vec![],
-        y: vec![],
-        err: None,
-    }];
-    assert!(matches!(
-        profiles(&stem, "t", "x", "y", &c),
-        Err(FigureError::Empty { .. })
-    ));
+    let c = vec![Curve { label: "empty".into(), x: vec![], y: vec![], err: None }];
+    assert!(matches!(profiles(&stem, "t", "x", "y", &c), Err(FigureError::Empty { .. })));
 
-    let c = vec![Curve {
-        label: "huge".into(),
-        x: vec![-f64::MAX, f64::MAX],
-        y: vec![0.0, 1.0],
-        err: None,
-    }];
+    let c = vec![Curve { label: "huge".into(), x: vec![-f64::MAX, f64::MAX], y: vec![0.0, 1.0], err: None }];
     assert!(profiles(&stem, "t", "x", "y", &c).is_err());
     no_files_in(dir.path());
 }
@@ -259,16 +235,10 @@ fn bad_network_input_is_an_error() {
     let g = crystal();
     let segs = contacts(&g, |_, _| 1.0);
 
-    assert!(matches!(
-        force_network(&stem, "t", WIDTH, &[], &segs),
-        Err(FigureError::Empty { .. })
-    ));
+    assert!(matches!(force_network(&stem, "t", WIDTH, &[], &segs), Err(FigureError::Empty { .. })));
     let mut bad = segs.clone();
     bad[2].value = f64::NAN;
-    assert!(matches!(
-        force_network(&stem, "t", WIDTH, &g, &bad),
-        Err(FigureError::NonFinite { .. })
-    ));
+    assert!(matches!(force_network(&stem, "t", WIDTH, &g, &bad), Err(FigureError::NonFinite { .. })));
     let mut bad = segs.clone();
     bad[0].x1 = f64::NEG_INFINITY;
     assert!(response_network(&stem, "t", WIDTH, &g, &bad, None).is_err());
@@ -277,10 +247,7 @@ fn bad_network_input_is_an_error() {
     assert!(force_network(&stem, "t", WIDTH, &bg, &segs).is_err());
     let mut bg = g.clone();
     bg[4].2 = 0.0;
-    assert!(matches!(
-        force_network(&stem, "t", WIDTH, &bg, &segs),
-        Err(FigureError::Invalid { .. })
-    ));
+    assert!(matches!(force_network(&stem, "t", WIDTH, &bg, &segs), Err(FigureError::Invalid { .. })));
     assert!(force_network(&stem, "t", f64::NAN, &g, &segs).is_err());
     assert!(force_network(&stem, "t", 0.0, &g, &segs).is_err());
     assert!(response_network(&stem, "t", WIDTH, &g, &segs, Some((f64::NAN, 1.0))).is_err());

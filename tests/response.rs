@@ -22,7 +22,7 @@ fn sum_rule_holds_at_every_depth_of_a_paper_100_layer() {
     let points = overload_points(&reference.world.grains, scene.width(), 6.0);
     assert!(points.len() >= 3, "{} points", points.len());
     for &p in &points[..3] {
-        let r = respond_point(&reference, &rs, &setup, p).unwrap();
+        let (r, _) = respond_point(&reference, &rs, &setup, p).unwrap();
         for d in &r.depths {
             eprintln!("point {p} depth {} steps {} residual {:e} horizontal {:e}", d.depth_over_h, r.steps, d.sum_rule_residual, d.horizontal_residual);
             assert!(d.sum_rule_residual < scene.overload.sum_rule_tol);

@@ -2,7 +2,10 @@
 
 mod deposit;
 mod progress;
+mod respond;
 mod run;
+mod sweep;
+mod validate;
 
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
@@ -25,6 +28,15 @@ enum Command {
     /// Plain dynamics of explicit grains for --steps steps; writes final.csv, energy.csv,
     /// summary.json into --out.
     Run(run::RunArgs),
+    /// Overload surface grains of a deposited layer one at a time and measure the response
+    /// with line probes: points.csv, ensemble.csv, summary.json and figures into --out.
+    Respond(respond::RespondArgs),
+    /// The paper's study as one command: deposit every realization of every size (reusing
+    /// checkpoints), respond, average per size, and plot the collapse (Fig. 4).
+    Sweep(sweep::SweepArgs),
+    /// The paper's validity tests of the overload on a layer: linearity in F0,
+    /// reversibility (load, unload), additivity (two overloads).
+    Validate(validate::ValidateArgs),
     /// Print the complete, commented scene TOML of a preset.
     Scene {
         /// paper-100, paper-400, paper-1600, paper-3600 or paper-6400.
@@ -48,6 +60,9 @@ pub fn run() -> Result<()> {
     match cli.command {
         Command::Deposit(a) => deposit::deposit(a),
         Command::Run(a) => run::run(a),
+        Command::Respond(a) => respond::respond(a),
+        Command::Validate(a) => validate::validate(a),
+        Command::Sweep(a) => sweep::sweep(a),
         Command::Scene { preset } => {
             let scene = Scene::preset(&preset)?;
             print!("{}", scene.to_commented_toml(&preset));

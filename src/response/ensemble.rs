@@ -11,6 +11,7 @@ use std::collections::BTreeMap;
 pub enum Component {
     SigmaZz,
     SigmaXz,
+    SigmaXx,
 }
 
 impl Component {
@@ -19,6 +20,7 @@ impl Component {
         match self {
             Component::SigmaZz => "sigma_zz",
             Component::SigmaXz => "sigma_xz",
+            Component::SigmaXx => "sigma_xx",
         }
     }
 }
@@ -52,6 +54,7 @@ fn collect(samples: &[Sample]) -> BTreeMap<(Component, i64, i32), Vec<f64>> {
                 let scale = s.h / s.f0;
                 m.entry((Component::SigmaZz, key, k)).or_default().push(scale * (d.szz_loaded[n] - d.szz_unloaded[n]));
                 m.entry((Component::SigmaXz, key, k)).or_default().push(scale * (d.sxz_loaded[n] - d.sxz_unloaded[n]));
+                m.entry((Component::SigmaXx, key, k)).or_default().push(scale * (d.sxx_loaded[n] - d.sxx_unloaded[n]));
             }
         }
     }

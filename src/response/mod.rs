@@ -3,4 +3,8 @@
 
 pub mod ensemble;
 pub mod overload;
+pub mod plots;
+pub mod report;
+pub mod study;
 pub mod surface;
+pub mod validity;

@@ -6,10 +6,9 @@
 use crate::contact::Friction;
 use crate::engine::World;
 use crate::grains::Tag;
-use crate::neighbors::wrap_delta;
-use crate::protocol::{Criteria, LayerGeometry, RunError, run_to_equilibrium};
+use crate::protocol::{Criteria, LayerGeometry, RunError, run_to_equilibrium, run_to_equilibrium_observed};
 use crate::scene::Scene;
-use crate::stress::probe::{HorizontalProbe, total_down, windowed};
+use crate::stress::probe::{HorizontalProbe, sigma_xx_profile, total_down, windowed};
 use serde::Serialize;
 use std::time::Instant;
 
@@ -35,6 +34,8 @@ pub struct Reference<F: Friction> {
     pub probes: Vec<HorizontalProbe>,
     /// Contacts of the reference state.
     pub contacts: Vec<crate::contact::Contact>,
+    /// Largest radius.
+    pub r_max: f64,
 }
 
 impl<F: Friction> Reference<F> {
@@ -50,7 +51,8 @@ impl<F: Friction> Reference<F> {
             })
             .collect();
         let contacts = world.contacts();
-        Reference { world, geometry, probes, contacts }
+        let r_max = world.grains.r.iter().cloned().fold(0.0, f64::max);
+        Reference { world, geometry, probes, contacts, r_max }
     }
 }
 
@@ -67,6 +69,9 @@ pub struct DepthProfile {
     pub szz_loaded: Vec<f64>,
     pub sxz_unloaded: Vec<f64>,
     pub sxz_loaded: Vec<f64>,
+    /// `sigma_xx` from vertical probes of height `l` centred at the line's height.
+    pub sxx_unloaded: Vec<f64>,
+    pub sxx_loaded: Vec<f64>,
     /// `|integral of delta sigma_zz dx - F0| / F0`, from the crossing forces (exact integral).
     pub sum_rule_residual: f64,
     /// `|integral of delta sigma_xz dx| / F0` (the horizontal load is zero).
@@ -91,56 +96,84 @@ pub fn grid_indices(width: f64, h: f64) -> Vec<i32> {
     (-kmax..=kmax).filter(|&k| (k as f64 * DX_OVER_H * h) < 0.5 * width).collect()
 }
 
-/// Ramps `F0` onto grain `tag` of `world` over `ramp_steps`, holds it until static, and
-/// returns the number of steps.
+/// Ramps the vertical loads `(tag, F)` (downward positive) linearly from their current
+/// values to the given ones over `ramp_steps`, holds them until static, and returns the
+/// steps taken. `each_step` sees the world after every step.
 pub fn load_and_relax<F: Friction>(
     world: &mut World<F>,
     scene: &Scene,
     loads: &[(Tag, f64)],
-    progress: &mut dyn FnMut(&crate::protocol::Status),
+    mut each_step: impl FnMut(&World<F>),
 ) -> Result<(u64, Criteria), RunError> {
     let ramp = scene.overload.ramp_steps.max(1);
     let start = world.step;
+    let initial: Vec<f64> =
+        loads.iter().map(|&(tag, _)| -world.grains.ext_fy[world.grains.row_of[tag as usize] as usize]).collect();
     for s in 1..=ramp {
         let frac = s as f64 / ramp as f64;
-        for &(tag, f) in loads {
+        for (&(tag, f), &f_start) in loads.iter().zip(&initial) {
             let row = world.grains.row_of[tag as usize] as usize;
-            world.grains.ext_fy[row] = -f * frac;
+            world.grains.ext_fy[row] = -(f_start + (f - f_start) * frac);
         }
         world.step();
+        each_step(world);
     }
-    let total: f64 = loads.iter().map(|l| l.1).sum();
-    let out = run_to_equilibrium(world, scene, total, progress)?;
+    let g = &world.grains;
+    let total: f64 = -g.ext_fy.iter().sum::<f64>();
+    let out = run_to_equilibrium_observed(world, scene, total, &mut |_| {}, each_step)?;
     Ok((world.step - start, out.criteria))
 }
 
-/// The response of the reference layer to `F0` on grain `tag`.
+/// The response of the reference layer to `F0` on grain `tag`, with the loaded world.
 pub fn respond_point<F: Friction>(
     reference: &Reference<F>,
     scene: &Scene,
     setup: &ResponseSetup,
     tag: Tag,
-) -> Result<PointResponse, RunError> {
+) -> Result<(PointResponse, World<F>), RunError> {
     let t0 = Instant::now();
     let mut w = reference.world.clone();
-    let (steps, criteria) = load_and_relax(&mut w, scene, &[(tag, setup.f0)], &mut |_| {})?;
+    let (steps, criteria) = load_and_relax(&mut w, scene, &[(tag, setup.f0)], |_| {})?;
     let g_ref = &reference.world.grains;
     let x0 = g_ref.x[g_ref.row_of[tag as usize] as usize];
+    let depths = measure(reference, &w, &[tag], x0, setup.f0, setup.window_over_z);
+    Ok((PointResponse { tag, x0, steps, wall_s: t0.elapsed().as_secs_f64(), criteria, depths }, w))
+}
+
+/// Profiles of a loaded state `w` against the reference at every probe depth, x measured
+/// from `x0`; `loaded` are the tags that carry the loads (members of every `U`), `f0` the
+/// total vertical load the sum rule expects.
+pub fn measure<F: Friction>(
+    reference: &Reference<F>,
+    w: &World<F>,
+    loaded: &[Tag],
+    x0: f64,
+    f0: f64,
+    window_over_z: f64,
+) -> Vec<DepthProfile> {
+    let g_ref = &reference.world.grains;
     let contacts = w.contacts();
     let (h, width) = (reference.geometry.h, w.dyn_.width);
     let grid = grid_indices(width, h);
     let xs: Vec<f64> = grid.iter().map(|&k| k as f64 * DX_OVER_H * h).collect();
-    let depths = reference
+    reference
         .probes
         .iter()
         .map(|probe| {
-            let ref_cross = &probe.crossings(g_ref, &reference.contacts, &[tag]);
-            let loaded = probe.crossings(&w.grains, &contacts, &[tag]);
-            let window = setup.window_over_z * probe.depth;
+            let ref_cross = &probe.crossings(g_ref, &reference.contacts, loaded);
+            let loaded_cross = probe.crossings(&w.grains, &contacts, loaded);
+            let window = window_over_z * probe.depth;
             let (szz_u, sxz_u) = windowed(ref_cross, x0, width, window, &xs);
-            let (szz_l, sxz_l) = windowed(&loaded, x0, width, window, &xs);
-            let dz = total_down(&loaded) - total_down(ref_cross);
-            let dx: f64 = loaded.iter().map(|c| c.horizontal).sum::<f64>() - ref_cross.iter().map(|c| c.horizontal).sum::<f64>();
+            let (szz_l, sxz_l) = windowed(&loaded_cross, x0, width, window, &xs);
+            let reach = 4.0 * reference.r_max;
+            let sxx = |g: &crate::grains::Grains, c: &[crate::contact::Contact]| {
+                sigma_xx_profile(g_ref, g, c, x0, width, probe.y_line, window, reach, &xs)
+            };
+            let sxx_u = sxx(g_ref, &reference.contacts);
+            let sxx_l = sxx(&w.grains, &contacts);
+            let dz = total_down(&loaded_cross) - total_down(ref_cross);
+            let dx: f64 = loaded_cross.iter().map(|c| c.horizontal).sum::<f64>()
+                - ref_cross.iter().map(|c| c.horizontal).sum::<f64>();
             DepthProfile {
                 depth_over_h: probe.depth / h,
                 depth: probe.depth,
@@ -150,25 +183,21 @@ pub fn respond_point<F: Friction>(
                 szz_loaded: szz_l,
                 sxz_unloaded: sxz_u,
                 sxz_loaded: sxz_l,
-                sum_rule_residual: (dz - setup.f0).abs() / setup.f0,
-                horizontal_residual: dx.abs() / setup.f0,
+                sxx_unloaded: sxx_u,
+                sxx_loaded: sxx_l,
+                sum_rule_residual: (dz - f0).abs() / f0,
+                horizontal_residual: dx.abs() / f0,
             }
         })
-        .collect();
-    Ok(PointResponse { tag, x0, steps, wall_s: t0.elapsed().as_secs_f64(), criteria, depths })
-}
-
-/// x of a tag relative to `x0`, wrapped into `[-W/2, W/2)`.
-pub fn relative_x(x: f64, x0: f64, width: f64) -> f64 {
-    wrap_delta(x - x0, width)
+        .collect()
 }
 
 /// The scene of the response runs: criterion 3 tightened so that the bottom force is right
-/// to `sum_rule_tol / 2` of `F0` (the deposition's tolerance is relative to the whole weight,
+/// to `sum_rule_tol / 10` of `F0` (the deposition's tolerance is relative to the whole weight,
 /// far too loose for a response of a few grain weights).
 pub fn response_scene(scene: &Scene, f0: f64, weight: f64) -> Scene {
     let mut s = scene.clone();
-    let tol = 0.5 * scene.overload.sum_rule_tol * f0 / (weight + f0);
+    let tol = 0.1 * scene.overload.sum_rule_tol * f0 / (weight + f0);
     s.equilibrium.bottom_force_tol = scene.equilibrium.bottom_force_tol.min(tol);
     s.equilibrium.kinetic_energy_tol = scene.overload.kinetic_energy_tol;
     s

@@ -102,3 +102,46 @@ pub fn windowed(crossings: &[Crossing], x0: f64, w: f64, l: f64, xs: &[f64]) -> 
     }
     (szz, sxz)
 }
+
+/// `sigma_xx` from vertical line probes (SPEC section 6, the horizontal probe turned by 90
+/// degrees): for a vertical line at `x_L = x0 + x`, the left set is the grains lying wholly
+/// left of it in the **reference** layer (`wrap(x_ref - x_L) + r <= 0`, minimum image);
+/// `sigma_xx(x) = (1/l) sum f_x` over the contacts between a left grain and a grain that is
+/// not, whose contact point is within `reach` of the line and at a height in
+/// `[y_L - l/2, y_L + l/2)`; `f` is the force the left grain exerts (compression positive).
+#[allow(clippy::too_many_arguments)]
+pub fn sigma_xx_profile(
+    reference: &Grains,
+    g: &Grains,
+    contacts: &[Contact],
+    x0: f64,
+    width: f64,
+    y_line: f64,
+    l: f64,
+    reach: f64,
+    xs: &[f64],
+) -> Vec<f64> {
+    let ref_x = |row: usize| reference.x[reference.row_of[g.tag[row] as usize] as usize];
+    let mut out = vec![0.0; xs.len()];
+    for c in contacts {
+        if !(y_line - 0.5 * l..y_line + 0.5 * l).contains(&c.yc) {
+            continue;
+        }
+        let f = &c.force;
+        let fx_i = f.fn_ * f.nx - f.ft * f.ny;
+        let (xi, xj) = (ref_x(c.i), ref_x(c.j));
+        for (k, &x) in xs.iter().enumerate() {
+            let xl = x0 + x;
+            if wrap_delta(c.xc - xl, width).abs() > reach {
+                continue;
+            }
+            let left_i = wrap_delta(xi - xl, width) + g.r[c.i] <= 0.0;
+            let left_j = wrap_delta(xj - xl, width) + g.r[c.j] <= 0.0;
+            if left_i != left_j {
+                // Exerted by the left grain: on j (-F_i) if i is left, else on i (F_i).
+                out[k] += if left_i { -fx_i } else { fx_i } / l;
+            }
+        }
+    }
+    out
+}

@@ -1,0 +1,155 @@
+//! Response outputs: `points.csv` (every point's profiles) and the response summary.
+
+use crate::protocol::Criteria;
+use crate::response::ensemble::PeakStats;
+use crate::response::overload::{DX_OVER_H, PointResponse};
+use crate::scene::Scene;
+use serde::Serialize;
+use std::fmt::Write as _;
+
+/// Header of `points.csv`. Paper conventions: `depth` is `z`, measured down from the top
+/// surface; `x` is measured from the overload point, wrapped into `[-W/2, W/2)`.
+pub const POINTS_HEADER: &str = "layer,point,tag,x0,depth_over_h,depth,window,x_over_h,x,\
+sigma_zz_unloaded,sigma_zz_loaded,delta_sigma_zz,sigma_xz_unloaded,sigma_xz_loaded,delta_sigma_xz,\
+sigma_xx_unloaded,sigma_xx_loaded,delta_sigma_xx";
+
+/// Appends the rows of one point of layer `layer` (thickness `h`) to a `points.csv` text.
+pub fn append_point_rows(out: &mut String, layer: usize, index: usize, h: f64, p: &PointResponse) {
+    for d in &p.depths {
+        for (n, &k) in d.grid.iter().enumerate() {
+            let xoh = k as f64 * DX_OVER_H;
+            let _ = writeln!(
+                out,
+                "{layer},{index},{},{:?},{:?},{:?},{:?},{:?},{:?},{:?},{:?},{:?},{:?},{:?},{:?},{:?},{:?},{:?}",
+                p.tag,
+                p.x0,
+                d.depth_over_h,
+                d.depth,
+                d.window,
+                xoh,
+                xoh * h,
+                d.szz_unloaded[n],
+                d.szz_loaded[n],
+                d.szz_loaded[n] - d.szz_unloaded[n],
+                d.sxz_unloaded[n],
+                d.sxz_loaded[n],
+                d.sxz_loaded[n] - d.sxz_unloaded[n],
+                d.sxx_unloaded[n],
+                d.sxx_loaded[n],
+                d.sxx_loaded[n] - d.sxx_unloaded[n],
+            );
+        }
+    }
+}
+
+/// Per-point facts in the response summary.
+#[derive(Clone, Debug, Serialize)]
+pub struct PointSummary {
+    pub layer: usize,
+    pub tag: u32,
+    pub x0: f64,
+    pub steps: u64,
+    pub wall_s: f64,
+    pub criteria: Criteria,
+    /// `|integral delta sigma_zz dx - F0| / F0` per depth (same order as `depths_over_h`).
+    pub sum_rule_residuals: Vec<f64>,
+    /// `|integral delta sigma_xz dx| / F0` per depth.
+    pub horizontal_residuals: Vec<f64>,
+}
+
+impl PointSummary {
+    /// The summary of one point.
+    pub fn of(layer: usize, p: &PointResponse) -> PointSummary {
+        PointSummary {
+            layer,
+            tag: p.tag,
+            x0: p.x0,
+            steps: p.steps,
+            wall_s: p.wall_s,
+            criteria: p.criteria,
+            sum_rule_residuals: p.depths.iter().map(|d| d.sum_rule_residual).collect(),
+            horizontal_residuals: p.depths.iter().map(|d| d.horizontal_residual).collect(),
+        }
+    }
+}
+
+/// `summary.json` of a response run.
+#[derive(Clone, Debug, Serialize)]
+pub struct ResponseSummary {
+    pub command: String,
+    pub version: String,
+    pub method: String,
+    pub layers: Vec<String>,
+    pub seeds: Vec<u64>,
+    pub n_grains: usize,
+    pub h: Vec<f64>,
+    pub h_over_mean_d: Vec<f64>,
+    pub width: f64,
+    /// `F0` in mean grain weights and in force units.
+    pub f0_weights: f64,
+    pub f0: f64,
+    pub depths_over_h: Vec<f64>,
+    pub window_over_z: f64,
+    /// Steps that relaxed each unloaded layer to the response criteria.
+    pub reference_steps: Vec<u64>,
+    pub points: Vec<PointSummary>,
+    pub max_sum_rule_residual: f64,
+    pub max_horizontal_residual: f64,
+    pub sum_rule_tol: f64,
+    /// False when any residual exceeds `sum_rule_tol`: an error of the run.
+    pub sum_rule_ok: bool,
+    pub bottom_peak: Option<PeakStats>,
+    pub wall_s: f64,
+    pub cpu_s: Option<f64>,
+    pub threads: usize,
+    pub scene: Scene,
+}
+
+impl ResponseSummary {
+    /// Recomputes the residual maxima and the verdict from the points.
+    pub fn judge(&mut self) {
+        let all = |f: fn(&PointSummary) -> &Vec<f64>| {
+            self.points.iter().flat_map(|p| f(p).iter().cloned()).fold(0.0, f64::max)
+        };
+        self.max_sum_rule_residual = all(|p| &p.sum_rule_residuals);
+        self.max_horizontal_residual = all(|p| &p.horizontal_residuals);
+        self.sum_rule_ok =
+            self.max_sum_rule_residual <= self.sum_rule_tol && self.max_horizontal_residual <= self.sum_rule_tol;
+    }
+
+    /// Human-readable lines.
+    pub fn terminal_lines(&self) -> Vec<String> {
+        let mut v = vec![format!(
+            "{}: {} points on {} layer(s), F0 = {} <m>g, {:.1} s wall on {} thread(s)",
+            self.command,
+            self.points.len(),
+            self.layers.len(),
+            self.f0_weights,
+            self.wall_s,
+            self.threads
+        )];
+        let steps: Vec<u64> = self.points.iter().map(|p| p.steps).collect();
+        if !steps.is_empty() {
+            v.push(format!(
+                "  steps per point: min {} / mean {:.0} / max {}",
+                steps.iter().min().unwrap(),
+                steps.iter().sum::<u64>() as f64 / steps.len() as f64,
+                steps.iter().max().unwrap()
+            ));
+        }
+        v.push(format!(
+            "  sum rule |int d sigma_zz dx - F0|/F0: max {:.2e}; |int d sigma_xz dx|/F0: max {:.2e} (tol {:.0e}) [{}]",
+            self.max_sum_rule_residual,
+            self.max_horizontal_residual,
+            self.sum_rule_tol,
+            if self.sum_rule_ok { "ok" } else { "VIOLATED" }
+        ));
+        if let Some(p) = &self.bottom_peak {
+            v.push(format!(
+                "  bottom response h dsigma_zz/F0: peak {:.3} +- {:.3}, FWHM {:.3} +- {:.3} h ({} points)",
+                p.peak, p.peak_stderr, p.fwhm_over_h, p.fwhm_stderr, p.points
+            ));
+        }
+        v
+    }
+}
