@@ -3,7 +3,8 @@
 //! neighbour rebuilds and re-orderings.
 //!
 //! Per pair `i-j` (`n` the unit normal from `j` to `i`, `t = (-n_y, n_x)`):
-//! - overlap `delta = r_i + r_j - |x_i - x_j|`, normal velocity `v_n = (v_i - v_j) . n`;
+//! - overlap `delta = r_i + r_j - |x_i - x_j|`, normal velocity `v_n = (v_i - v_j) . n`
+//!   (dashpots see the predicted full-step velocities, the spring increment the half-step ones);
 //! - `f_n = kn delta - g_n v_n`, `g_n = 2 zeta sqrt(m_eff kn)`, `m_eff = 1/(1/m_i + 1/m_j)`,
 //!   clipped at `f_n >= 0` when `limit_damping`;
 //! - tangential velocity at the contact `v_t = (v_i - v_j) . t - (r_i w_i + r_j w_j)`;
@@ -94,28 +95,44 @@ pub struct PairForce {
 pub struct PairKinematics {
     pub dx: f64,
     pub dy: f64,
+    /// Relative velocity that advances the tangential spring (the half-step velocity in the
+    /// integrator: the midpoint of the step, so `s` is second order).
     pub dvx: f64,
     pub dvy: f64,
+    /// `r_i w_i + r_j w_j` with the same velocities.
+    pub spin: f64,
+    /// Relative velocity seen by the dashpots: the full-step velocity predicted as
+    /// `v(n+1/2) + dt/2 a(n)`, which keeps the damped part second order in `dt`.
+    pub dvx_damp: f64,
+    pub dvy_damp: f64,
+    pub spin_damp: f64,
     pub ri: f64,
     pub rj: f64,
-    /// `r_i w_i + r_j w_j`.
-    pub spin: f64,
     /// `1/m_i + 1/m_j`.
     pub inv_mass_sum: f64,
 }
 
 impl PairKinematics {
-    /// Kinematics of rows `i, j` (minimum image in x).
+    /// Kinematics of rows `i, j` (minimum image in x). `half_dt` predicts the dashpot
+    /// velocities from the forces still in `g.fx, g.fy, g.torque` (the kernel passes `dt/2`;
+    /// a report on a state at the end of a step passes 0).
     #[inline(always)]
-    pub fn of(g: &Grains, i: usize, j: usize, width: f64) -> PairKinematics {
+    pub fn of(g: &Grains, i: usize, j: usize, width: f64, half_dt: f64) -> PairKinematics {
+        let (dvx, dvy) = (g.vx[i] - g.vx[j], g.vy[i] - g.vy[j]);
+        let spin = g.r[i] * g.omega[i] + g.r[j] * g.omega[j];
+        let (hi, hj) = (half_dt * g.inv_mass[i], half_dt * g.inv_mass[j]);
+        let (ti, tj) = (half_dt * g.inv_inertia[i], half_dt * g.inv_inertia[j]);
         PairKinematics {
             dx: wrap_delta(g.x[i] - g.x[j], width),
             dy: g.y[i] - g.y[j],
-            dvx: g.vx[i] - g.vx[j],
-            dvy: g.vy[i] - g.vy[j],
+            dvx,
+            dvy,
+            spin,
+            dvx_damp: dvx + hi * g.fx[i] - hj * g.fx[j],
+            dvy_damp: dvy + hi * g.fy[i] - hj * g.fy[j],
+            spin_damp: spin + g.r[i] * ti * g.torque[i] + g.r[j] * tj * g.torque[j],
             ri: g.r[i],
             rj: g.r[j],
-            spin: g.r[i] * g.omega[i] + g.r[j] * g.omega[j],
             inv_mass_sum: g.inv_mass[i] + g.inv_mass[j],
         }
     }
@@ -136,7 +153,7 @@ impl ContactLaw {
         let d = d2.sqrt();
         let (nx, ny) = (k.dx / d, k.dy / d);
         let delta = rs - d;
-        let vn = k.dvx * nx + k.dvy * ny;
+        let vn = k.dvx_damp * nx + k.dvy_damp * ny;
         let gn = self.two_zeta_sqrt_kn * (1.0 / k.inv_mass_sum).sqrt();
         let mut fn_ = self.kn * delta - gn * vn;
         if self.limit_damping && fn_ < 0.0 {
@@ -145,12 +162,13 @@ impl ContactLaw {
         let (mut ft, mut sliding) = (0.0, false);
         if F::ON {
             let vt = -k.dvx * ny + k.dvy * nx - k.spin;
+            let vt_damp = -k.dvx_damp * ny + k.dvy_damp * nx - k.spin_damp;
             *s += vt * self.dt;
-            ft = -self.kt * *s - self.gt * vt;
+            ft = -self.kt * *s - self.gt * vt_damp;
             let limit = self.mu * fn_.max(0.0);
             if ft.abs() > limit {
                 ft = limit.copysign(ft);
-                *s = -(ft + self.gt * vt) / self.kt;
+                *s = -(ft + self.gt * vt_damp) / self.kt;
                 sliding = true;
             }
         }
@@ -158,12 +176,14 @@ impl ContactLaw {
     }
 }
 
-/// State parallel to the neighbour-list slots: the tangential displacement `s` and whether
-/// the contact slid at the last force evaluation. Empty in a frictionless scene.
+/// State parallel to the neighbour-list slots: the tangential displacement `s`, whether the
+/// contact slid, and the normal force the kernel used at the last force evaluation (so that
+/// reports satisfy `|f_t| <= mu f_n` exactly as the dynamics did). Empty in a frictionless scene.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct PairStates {
     pub s: Vec<f64>,
     pub sliding: Vec<u8>,
+    pub fn_: Vec<f64>,
 }
 
 /// Key of an unordered pair of tags.
@@ -195,11 +215,14 @@ impl PairTable {
     pub fn restore(&self, nl: &NeighborList, tags: &[Tag], st: &mut PairStates) {
         st.s.clear();
         st.sliding.clear();
+        st.fn_.clear();
         for (_, i, j) in nl.slot_rows() {
             let (s, sl) = self.map.get(&pair_key(tags[i], tags[j])).copied().unwrap_or((0.0, 0));
             st.s.push(s);
             st.sliding.push(sl);
         }
+        // Rebuilds happen between two force evaluations, which rewrite every touching slot.
+        st.fn_.resize(st.s.len(), 0.0);
     }
 
     /// Number of stored histories.
@@ -226,7 +249,8 @@ pub struct Contact {
 }
 
 /// Every touching pair of the current state, evaluated with the law (without advancing any
-/// history: the stored `s` gives `f_t = -kt s`, and `sliding` is the flag of the last step).
+/// history). With friction, `f_n`, `f_t = -kt s` and `sliding` are those of the last force
+/// evaluation; without, `f_n` is re-evaluated from the end-of-step velocities.
 pub fn contacts<F: Friction>(
     g: &Grains,
     nl: &NeighborList,
@@ -236,11 +260,12 @@ pub fn contacts<F: Friction>(
 ) -> Vec<Contact> {
     let mut out = Vec::new();
     for (slot, i, j) in nl.slot_rows() {
-        let k = PairKinematics::of(g, i, j, width);
+        let k = PairKinematics::of(g, i, j, width, 0.0);
         let mut dummy = 0.0;
         let frozen = ContactLaw { mu: 0.0, kt: 0.0, gt: 0.0, ..*law };
         if let Some(mut f) = frozen.apply::<Frictionless>(&k, &mut dummy) {
             if F::ON {
+                f.fn_ = st.fn_[slot];
                 f.ft = -law.kt * st.s[slot];
                 f.sliding = st.sliding[slot] != 0;
             }

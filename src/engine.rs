@@ -182,7 +182,8 @@ impl<F: Friction> World<F> {
     fn compute_forces(&mut self) {
         let t = Instant::now();
         let d = self.dyn_;
-        self.last = self.buffers.compute::<F>(&mut self.grains, &self.neighbors, &mut self.pairs, &d.law, d.width, d.gravity);
+        self.last =
+            self.buffers.compute::<F>(&mut self.grains, &self.neighbors, &mut self.pairs, &d.law, d.width, d.gravity);
         self.counters.t_force += t.elapsed();
     }
 
@@ -204,7 +205,12 @@ impl<F: Friction> World<F> {
         } else {
             self.counters.rebuilds_since_sort += 1;
         }
-        self.neighbors.build(&mut self.grains, self.dyn_.width, self.dyn_.skin, self.arena.get_mut().unwrap_or_else(|e| e.into_inner()));
+        self.neighbors.build(
+            &mut self.grains,
+            self.dyn_.width,
+            self.dyn_.skin,
+            self.arena.get_mut().unwrap_or_else(|e| e.into_inner()),
+        );
         if F::ON {
             self.table.restore(&self.neighbors, &self.grains.tag, &mut self.pairs);
         }

@@ -63,6 +63,7 @@ fn kernel_rows<F: Friction>(
     rows: std::ops::Range<usize>,
     s: &mut [f64],
     sliding: &mut [u8],
+    normal: &mut [f64],
     law: &ContactLaw,
     width: f64,
     fx: &mut [f64],
@@ -75,11 +76,12 @@ fn kernel_rows<F: Friction>(
     for i in rows {
         for slot in nl.offsets[i] as usize..nl.offsets[i + 1] as usize {
             let j = nl.partner[slot] as usize;
-            let k = PairKinematics::of(g, i, j, width);
+            let k = PairKinematics::of(g, i, j, width, 0.5 * law.dt);
             let hist = if F::ON { &mut s[slot - slot0] } else { &mut no_history };
             let Some(f) = law.apply::<F>(&k, hist) else {
                 if F::ON {
                     sliding[slot - slot0] = 0;
+                    normal[slot - slot0] = 0.0;
                 }
                 continue;
             };
@@ -94,6 +96,7 @@ fn kernel_rows<F: Friction>(
                 tq[i] -= k.ri * f.ft;
                 tq[j] -= k.rj * f.ft;
                 sliding[slot - slot0] = f.sliding as u8;
+                normal[slot - slot0] = f.fn_;
                 rep.sliding += f.sliding as u32;
             }
             rep.touching += 1;
@@ -125,13 +128,14 @@ impl ForceBuffers {
         let split_slot = nl.offsets[starts[1]] as usize;
         let (s0, s1) = if F::ON { st.s.split_at_mut(split_slot) } else { (&mut [][..], &mut [][..]) };
         let (l0, l1) = if F::ON { st.sliding.split_at_mut(split_slot) } else { (&mut [][..], &mut [][..]) };
+        let (n0, n1) = if F::ON { st.fn_.split_at_mut(split_slot) } else { (&mut [][..], &mut [][..]) };
         let [fx0, fx1] = &mut self.fx;
         let [fy0, fy1] = &mut self.fy;
         let [tq0, tq1] = &mut self.tq;
         let gr: &Grains = g;
         let (r0, r1) = rayon::join(
-            || kernel_rows::<F>(gr, nl, starts[0]..starts[1], s0, l0, law, width, fx0, fy0, tq0),
-            || kernel_rows::<F>(gr, nl, starts[1]..starts[2], s1, l1, law, width, fx1, fy1, tq1),
+            || kernel_rows::<F>(gr, nl, starts[0]..starts[1], s0, l0, n0, law, width, fx0, fy0, tq0),
+            || kernel_rows::<F>(gr, nl, starts[1]..starts[2], s1, l1, n1, law, width, fx1, fy1, tq1),
         );
         for k in 0..n {
             let weight = if g.inv_mass[k] > 0.0 { gravity / g.inv_mass[k] } else { 0.0 };

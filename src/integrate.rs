@@ -1,10 +1,11 @@
 //! Velocity Verlet for translation and rotation, and the choice of the time step.
 //!
 //! One step: `v += dt/2 f/m` (and `w += dt/2 tau/I`), `x += dt v` (x wrapped into `[0, W)`),
-//! forces at the new positions with the half-step velocities (as LAMMPS' `fix nve/sphere`),
-//! `v += dt/2 f/m`. Second order for velocity-independent forces; the dashpot term sees the
-//! half-step velocity, which makes the damped part first order in `dt` (measured in the
-//! collision tests).
+//! forces at the new positions, `v += dt/2 f/m`. The tangential spring advances with the
+//! half-step (midpoint) velocity; the dashpots see the full-step velocity predicted as
+//! `v(n+1/2) + dt/2 a(n)`. With the half-step velocity alone (LAMMPS' `fix nve/sphere`) the
+//! dashpot lags by `dt/2` and the damped part is first order in `dt`; with the prediction
+//! it is second order (measured in `tests/collision.rs`).
 
 use crate::contact::Friction;
 use crate::grains::Grains;

@@ -29,7 +29,12 @@ impl Layer {
     }
 
     /// A layer of explicit grains (a grain table), at step 0.
-    pub fn from_records(scene: &Scene, seed: u64, rng: ChaCha8Rng, records: &[GrainRecord]) -> Result<Layer, SceneError> {
+    pub fn from_records(
+        scene: &Scene,
+        seed: u64,
+        rng: ChaCha8Rng,
+        records: &[GrainRecord],
+    ) -> Result<Layer, SceneError> {
         scene.validate()?;
         let time_step = TimeStep::choose(scene)?;
         let grains = Grains::from_records(records, scene.grains.density);

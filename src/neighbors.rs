@@ -104,21 +104,19 @@ impl NeighborList {
         // Counting sort of rows by cell (scratch in the arena).
         let cell_of_row = arena.alloc_slice_fill_copy(n, 0u32);
         let start = arena.alloc_slice_fill_copy(ncell + 1, 0u32);
-        for k in 0..n {
-            let (cx, cy) = grid.cell_of(g.x[k], g.y[k]);
-            let c = cy * grid.nx + cx;
-            cell_of_row[k] = c;
-            start[c as usize + 1] += 1;
+        for ((cell, &x), &y) in cell_of_row.iter_mut().zip(&g.x).zip(&g.y) {
+            let (cx, cy) = grid.cell_of(x, y);
+            *cell = cy * grid.nx + cx;
+            start[*cell as usize + 1] += 1;
         }
         for c in 0..ncell {
             start[c + 1] += start[c];
         }
         let fill = arena.alloc_slice_copy(&start[..ncell]);
         let items = arena.alloc_slice_fill_copy(n, 0u32);
-        for k in 0..n {
-            let c = cell_of_row[k] as usize;
-            items[fill[c] as usize] = k as u32;
-            fill[c] += 1;
+        for (k, &c) in cell_of_row.iter().enumerate() {
+            items[fill[c as usize] as usize] = k as u32;
+            fill[c as usize] += 1;
         }
 
         // Distinct periodic x-neighbours of a column (fewer than 3 when nx < 3).
@@ -126,8 +124,7 @@ impl NeighborList {
         self.offsets.clear();
         self.partner.clear();
         self.offsets.push(0);
-        for i in 0..n {
-            let c = cell_of_row[i];
+        for (i, &c) in cell_of_row.iter().enumerate() {
             let (cx, cy) = (c % grid.nx, c / grid.nx);
             let mut cols = [cx, (cx + 1) % grid.nx, (cx + grid.nx - 1) % grid.nx];
             let ncols = match grid.nx {

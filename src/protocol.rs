@@ -77,8 +77,8 @@ pub struct Criteria {
     pub contacts_changed: u64,
     /// 2. Contacts at the Coulomb limit at the last step.
     pub sliding_contacts: u64,
-    /// 3. `|F_bottom - (0, weight + loads)| / (weight + loads)`, `F_bottom` the force vector
-    /// on the fixed grains (downward positive; its horizontal part must vanish too).
+    /// 3. `|F_bottom - (0, weight + loads)| / (weight + loads)`, with `F_bottom` the force
+    ///    vector on the fixed grains (downward positive; its horizontal part must vanish too).
     pub bottom_force_rel_error: f64,
     /// 4. Least number of contacts of a mobile grain.
     pub min_contacts: u32,
@@ -305,6 +305,13 @@ impl LayerGeometry {
         let fixed: Vec<usize> = (0..g.len()).filter(|&k| g.is_fixed(k)).collect();
         let y_bottom_top = fixed.iter().map(|&k| g.y[k] + g.r[k]).sum::<f64>() / fixed.len().max(1) as f64;
         let h = y_top - y_bottom_top;
-        LayerGeometry { h, h_over_mean_d: h / mean_d, h_over_max_d: h / max_d, width_over_h: w / h, y_bottom_top, y_top }
+        LayerGeometry {
+            h,
+            h_over_mean_d: h / mean_d,
+            h_over_max_d: h / max_d,
+            width_over_h: w / h,
+            y_bottom_top,
+            y_top,
+        }
     }
 }

@@ -141,23 +141,12 @@ pub struct OverloadParams {
 
 impl Default for GrainParams {
     fn default() -> Self {
-        Self {
-            r_min: 1.0 / 3.0,
-            r_max: 2.0 / 3.0,
-            density: 1.0,
-        }
+        Self { r_min: 1.0 / 3.0, r_max: 2.0 / 3.0, density: 1.0 }
     }
 }
 impl Default for ContactParams {
     fn default() -> Self {
-        Self {
-            kn: 1000.0,
-            kt: 750.0,
-            mu: 0.5,
-            zeta: 1.0,
-            gt: 0.0,
-            limit_damping: true,
-        }
+        Self { kn: 1000.0, kt: 750.0, mu: 0.5, zeta: 1.0, gt: 0.0, limit_damping: true }
     }
 }
 impl Default for GravityParams {
@@ -167,23 +156,12 @@ impl Default for GravityParams {
 }
 impl Default for LayerParams {
     fn default() -> Self {
-        Self {
-            n_rows: 20,
-            n_cols: 80,
-            v0: 0.2,
-            width: 0.0,
-        }
+        Self { n_rows: 20, n_cols: 80, v0: 0.2, width: 0.0 }
     }
 }
 impl Default for NumericsParams {
     fn default() -> Self {
-        Self {
-            dt: 0.0,
-            steps_per_contact: 50.0,
-            skin: 0.1,
-            sort_every_rebuilds: 20,
-            max_overlap_fraction: 0.5,
-        }
+        Self { dt: 0.0, steps_per_contact: 50.0, skin: 0.1, sort_every_rebuilds: 20, max_overlap_fraction: 0.5 }
     }
 }
 impl Default for EquilibriumParams {
@@ -199,12 +177,7 @@ impl Default for EquilibriumParams {
 }
 impl Default for OverloadParams {
     fn default() -> Self {
-        Self {
-            f0: 5.0,
-            ramp_steps: 10_000,
-            sum_rule_tol: 0.01,
-            kinetic_energy_tol: 1e-12,
-        }
+        Self { f0: 5.0, ramp_steps: 10_000, sum_rule_tol: 0.01, kinetic_energy_tol: 1e-12 }
     }
 }
 
@@ -234,20 +207,13 @@ pub struct SceneError {
 }
 
 fn refuse(key: &str, reason: impl Into<String>) -> SceneError {
-    SceneError {
-        key: key.to_string(),
-        reason: reason.into(),
-    }
+    SceneError { key: key.to_string(), reason: reason.into() }
 }
 
 /// 1-based line of a byte offset.
 fn line_of(text: &str, pos: usize) -> usize {
     let pos = pos.min(text.len());
-    text.as_bytes()[..pos]
-        .iter()
-        .filter(|&&b| b == b'\n')
-        .count()
-        + 1
+    text.as_bytes()[..pos].iter().filter(|&&b| b == b'\n').count() + 1
 }
 
 /// Collapses a (possibly multi-line) message into one trimmed line.
@@ -256,11 +222,7 @@ fn one_line(msg: &str) -> String {
 }
 
 fn dotted(prefix: &str, key: &str) -> String {
-    if prefix.is_empty() {
-        key.to_string()
-    } else {
-        format!("{prefix}.{key}")
-    }
+    if prefix.is_empty() { key.to_string() } else { format!("{prefix}.{key}") }
 }
 
 /// Refuses the first key of `doc` that `schema` (the serialized default scene) does not know,
@@ -279,11 +241,7 @@ fn check_known_keys(
         match schema.get(name) {
             None => {
                 let known: Vec<&str> = schema.keys().map(String::as_str).collect();
-                let place = if prefix.is_empty() {
-                    "at the top level".to_string()
-                } else {
-                    format!("in [{prefix}]")
-                };
+                let place = if prefix.is_empty() { "at the top level".to_string() } else { format!("in [{prefix}]") };
                 return Err(refuse(
                     &path,
                     format!(
@@ -321,23 +279,15 @@ fn key_at(doc: &toml::de::DeTable<'_>, pos: usize, prefix: &str) -> Option<Strin
 }
 
 /// The paper's sizes: `paper-N` with `N = n_rows * 4 n_rows`.
-pub const PRESETS: [(&str, usize); 5] = [
-    ("paper-100", 5),
-    ("paper-400", 10),
-    ("paper-1600", 20),
-    ("paper-3600", 30),
-    ("paper-6400", 40),
-];
+pub const PRESETS: [(&str, usize); 5] =
+    [("paper-100", 5), ("paper-400", 10), ("paper-1600", 20), ("paper-3600", 30), ("paper-6400", 40)];
 
 impl Scene {
     /// The scene of a named preset (`paper-100` ... `paper-6400`).
     pub fn preset(name: &str) -> Result<Scene, SceneError> {
         let Some(&(_, rows)) = PRESETS.iter().find(|(n, _)| *n == name) else {
             let names: Vec<&str> = PRESETS.iter().map(|(n, _)| *n).collect();
-            return Err(refuse(
-                "preset",
-                format!("unknown preset '{name}' (known: {})", names.join(", ")),
-            ));
+            return Err(refuse("preset", format!("unknown preset '{name}' (known: {})", names.join(", "))));
         };
         let mut s = Scene::default();
         s.layer.n_rows = rows;
@@ -366,37 +316,27 @@ impl Scene {
                 if shown.len() < content.len() {
                     shown.push_str("...");
                 }
-                refuse(
-                    &format!("line {line}"),
-                    format!("{} in `{shown}`", one_line(e.message())),
-                )
+                refuse(&format!("line {line}"), format!("{} in `{shown}`", one_line(e.message())))
             }
             None => refuse("scene", one_line(e.message())),
         })?;
-        let schema = toml::Table::try_from(Scene::default())
-            .expect("the default scene serializes to a TOML table");
+        let schema = toml::Table::try_from(Scene::default()).expect("the default scene serializes to a TOML table");
         check_known_keys(text, doc.get_ref(), &schema, "")?;
         let scene: Scene = toml::from_str(text).map_err(|e| {
             let msg = one_line(e.message());
-            let located = e.span().and_then(|sp| {
-                key_at(doc.get_ref(), sp.start, "").map(|key| (key, line_of(text, sp.start)))
-            });
+            let located =
+                e.span().and_then(|sp| key_at(doc.get_ref(), sp.start, "").map(|key| (key, line_of(text, sp.start))));
             match located {
                 Some((key, line)) => refuse(&key, format!("{msg} (line {line})")),
                 None => {
                     // `missing field `version``: the only field without a default.
-                    let named = msg
-                        .strip_prefix("missing field `")
-                        .and_then(|r| r.split('`').next());
+                    let named = msg.strip_prefix("missing field `").and_then(|r| r.split('`').next());
                     match (named, e.span()) {
-                        (Some("version"), _) => refuse(
-                            "version",
-                            format!("missing: every scene starts with `version = {SCENE_VERSION}`"),
-                        ),
-                        (Some(key), _) => refuse(key, msg.clone()),
-                        (None, Some(sp)) => {
-                            refuse(&format!("line {}", line_of(text, sp.start)), msg)
+                        (Some("version"), _) => {
+                            refuse("version", format!("missing: every scene starts with `version = {SCENE_VERSION}`"))
                         }
+                        (Some(key), _) => refuse(key, msg.clone()),
+                        (None, Some(sp)) => refuse(&format!("line {}", line_of(text, sp.start)), msg),
                         (None, None) => refuse("scene", msg),
                     }
                 }
@@ -405,10 +345,7 @@ impl Scene {
         if scene.version != SCENE_VERSION {
             return Err(refuse(
                 "version",
-                format!(
-                    "scene version {} is not supported (this build reads {SCENE_VERSION})",
-                    scene.version
-                ),
+                format!("scene version {} is not supported (this build reads {SCENE_VERSION})", scene.version),
             ));
         }
         Ok(scene)
@@ -421,11 +358,7 @@ impl Scene {
 
     /// The periodic width `W`: the explicit one, or the grid's `n_cols * 2 Rmax`.
     pub fn width(&self) -> f64 {
-        if self.layer.width > 0.0 {
-            self.layer.width
-        } else {
-            self.layer.n_cols as f64 * 2.0 * self.grains.r_max
-        }
+        if self.layer.width > 0.0 { self.layer.width } else { self.layer.n_cols as f64 * 2.0 * self.grains.r_max }
     }
 
     /// Mean grain mass `<m> = rho pi <r^2>` for radii uniform in `[Rmin, Rmax]`.
@@ -458,20 +391,14 @@ impl Scene {
             if v.is_finite() && v >= 0.0 {
                 Ok(())
             } else {
-                Err(refuse(
-                    key,
-                    format!("must be a finite number >= 0, got {v}"),
-                ))
+                Err(refuse(key, format!("must be a finite number >= 0, got {v}")))
             }
         };
         let g = &self.grains;
         positive("grains.r_min", g.r_min)?;
         positive("grains.r_max", g.r_max)?;
         if g.r_max < g.r_min {
-            return Err(refuse(
-                "grains.r_max",
-                format!("Rmax = {} is smaller than Rmin = {}", g.r_max, g.r_min),
-            ));
+            return Err(refuse("grains.r_max", format!("Rmax = {} is smaller than Rmin = {}", g.r_max, g.r_min)));
         }
         positive("grains.density", g.density)?;
         let c = &self.contact;
@@ -504,24 +431,16 @@ impl Scene {
         let min_width = 2.0 * 2.0 * g.r_max + n.skin;
         let w = self.width();
         if w.is_nan() || w < min_width {
-            let which = if l.width > 0.0 {
-                format!("width {w}")
-            } else {
-                format!("width {w} (automatic, n_cols * 2 Rmax)")
-            };
+            let which =
+                if l.width > 0.0 { format!("width {w}") } else { format!("width {w} (automatic, n_cols * 2 Rmax)") };
             return Err(refuse(
                 "layer.width",
-                format!(
-                    "{which} is smaller than two largest grains plus the skin, 4 Rmax + skin = {min_width}"
-                ),
+                format!("{which} is smaller than two largest grains plus the skin, 4 Rmax + skin = {min_width}"),
             ));
         }
         let e = &self.equilibrium;
         if e.check_interval == 0 {
-            return Err(refuse(
-                "equilibrium.check_interval",
-                "must be at least 1 step",
-            ));
+            return Err(refuse("equilibrium.check_interval", "must be at least 1 step"));
         }
         positive("equilibrium.bottom_force_tol", e.bottom_force_tol)?;
         positive("equilibrium.kinetic_energy_tol", e.kinetic_energy_tol)?;
@@ -541,11 +460,7 @@ impl Scene {
         // Shortest round-trip form, so that reading the text back gives the same bits; NaN
         // spelt as TOML spells it (`inf`, `-inf` already are).
         let f = |v: f64| {
-            if v.is_nan() {
-                "nan".to_string()
-            } else {
-                format!("{v:?}")
-            }
+            if v.is_nan() { "nan".to_string() } else { format!("{v:?}") }
         };
         let mut out = format!(
             "# granresp scene: {title}\n# Every parameter with its value; lengths in units where <D> = Rmin + Rmax.\n"
@@ -556,108 +471,33 @@ impl Scene {
         let kv = |o: &mut String, key: &str, value: String, doc: &str| {
             let _ = writeln!(o, "{key} = {value:<22} # {doc}");
         };
-        kv(
-            &mut out,
-            "version",
-            self.version.to_string(),
-            "scene format version",
-        );
+        kv(&mut out, "version", self.version.to_string(), "scene format version");
         let g = &self.grains;
         section(&mut out, "grains");
-        kv(
-            &mut out,
-            "r_min",
-            f(g.r_min),
-            "smallest radius Rmin; radii uniform in [Rmin, Rmax]",
-        );
-        kv(
-            &mut out,
-            "r_max",
-            f(g.r_max),
-            "largest radius Rmax (paper: 2 Rmin)",
-        );
-        kv(
-            &mut out,
-            "density",
-            f(g.density),
-            "areal density: m = density*pi*r^2, I = m r^2/2",
-        );
+        kv(&mut out, "r_min", f(g.r_min), "smallest radius Rmin; radii uniform in [Rmin, Rmax]");
+        kv(&mut out, "r_max", f(g.r_max), "largest radius Rmax (paper: 2 Rmin)");
+        kv(&mut out, "density", f(g.density), "areal density: m = density*pi*r^2, I = m r^2/2");
         let c = &self.contact;
         section(&mut out, "contact");
         kv(&mut out, "kn", f(c.kn), "normal stiffness (paper: 1000)");
         kv(&mut out, "kt", f(c.kt), "tangential stiffness (paper: 750)");
-        kv(
-            &mut out,
-            "mu",
-            f(c.mu),
-            "Coulomb friction; 0 = frictionless (no history, no rotation)",
-        );
-        kv(
-            &mut out,
-            "zeta",
-            f(c.zeta),
-            "normal damping ratio, gn = 2 zeta sqrt(m_eff kn); 1 = critical",
-        );
-        kv(
-            &mut out,
-            "gt",
-            f(c.gt),
-            "tangential viscous damping (force per velocity)",
-        );
-        kv(
-            &mut out,
-            "limit_damping",
-            c.limit_damping.to_string(),
-            "clip fn >= 0 (no cohesion)",
-        );
+        kv(&mut out, "mu", f(c.mu), "Coulomb friction; 0 = frictionless (no history, no rotation)");
+        kv(&mut out, "zeta", f(c.zeta), "normal damping ratio, gn = 2 zeta sqrt(m_eff kn); 1 = critical");
+        kv(&mut out, "gt", f(c.gt), "tangential viscous damping (force per velocity)");
+        kv(&mut out, "limit_damping", c.limit_damping.to_string(), "clip fn >= 0 (no cohesion)");
         section(&mut out, "gravity");
         kv(&mut out, "g", f(self.gravity.g), "gravity (0, -g)");
         let l = &self.layer;
         section(&mut out, "layer");
-        kv(
-            &mut out,
-            "n_rows",
-            l.n_rows.to_string(),
-            "rows of the initial grid",
-        );
-        kv(
-            &mut out,
-            "n_cols",
-            l.n_cols.to_string(),
-            "columns of the initial grid (paper: 4 n_rows)",
-        );
-        kv(
-            &mut out,
-            "v0",
-            f(l.v0),
-            "initial velocity components uniform in [-v0, v0]",
-        );
-        kv(
-            &mut out,
-            "width",
-            f(l.width),
-            "periodic width W; 0 = n_cols * 2 Rmax",
-        );
+        kv(&mut out, "n_rows", l.n_rows.to_string(), "rows of the initial grid");
+        kv(&mut out, "n_cols", l.n_cols.to_string(), "columns of the initial grid (paper: 4 n_rows)");
+        kv(&mut out, "v0", f(l.v0), "initial velocity components uniform in [-v0, v0]");
+        kv(&mut out, "width", f(l.width), "periodic width W; 0 = n_cols * 2 Rmax");
         let n = &self.numerics;
         section(&mut out, "numerics");
-        kv(
-            &mut out,
-            "dt",
-            f(n.dt),
-            "time step; 0 = t_c / steps_per_contact (stiffest mode)",
-        );
-        kv(
-            &mut out,
-            "steps_per_contact",
-            f(n.steps_per_contact),
-            "steps per undamped contact duration t_c",
-        );
-        kv(
-            &mut out,
-            "skin",
-            f(n.skin),
-            "Verlet skin; rebuild when a grain moved skin/2",
-        );
+        kv(&mut out, "dt", f(n.dt), "time step; 0 = t_c / steps_per_contact (stiffest mode)");
+        kv(&mut out, "steps_per_contact", f(n.steps_per_contact), "steps per undamped contact duration t_c");
+        kv(&mut out, "skin", f(n.skin), "Verlet skin; rebuild when a grain moved skin/2");
         kv(
             &mut out,
             "sort_every_rebuilds",
@@ -690,38 +530,13 @@ impl Scene {
             f(e.kinetic_energy_tol),
             "criterion 5: kinetic energy per grain / (<m> g <D>)",
         );
-        kv(
-            &mut out,
-            "min_contacts",
-            e.min_contacts.to_string(),
-            "criterion 4: least contacts of every mobile grain",
-        );
-        kv(
-            &mut out,
-            "max_steps",
-            e.max_steps.to_string(),
-            "give up after this many steps",
-        );
+        kv(&mut out, "min_contacts", e.min_contacts.to_string(), "criterion 4: least contacts of every mobile grain");
+        kv(&mut out, "max_steps", e.max_steps.to_string(), "give up after this many steps");
         let ov = &self.overload;
         section(&mut out, "overload");
-        kv(
-            &mut out,
-            "f0",
-            f(ov.f0),
-            "overload F0 in mean grain weights <m> g",
-        );
-        kv(
-            &mut out,
-            "ramp_steps",
-            ov.ramp_steps.to_string(),
-            "steps of the linear ramp 0 -> F0",
-        );
-        kv(
-            &mut out,
-            "sum_rule_tol",
-            f(ov.sum_rule_tol),
-            "tolerance of |integral of delta sigma_zz dx - F0| / F0",
-        );
+        kv(&mut out, "f0", f(ov.f0), "overload F0 in mean grain weights <m> g");
+        kv(&mut out, "ramp_steps", ov.ramp_steps.to_string(), "steps of the linear ramp 0 -> F0");
+        kv(&mut out, "sum_rule_tol", f(ov.sum_rule_tol), "tolerance of |integral of delta sigma_zz dx - F0| / F0");
         kv(
             &mut out,
             "kinetic_energy_tol",

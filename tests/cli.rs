@@ -28,12 +28,15 @@ fn scene_prints_a_preset_that_reads_back() {
     for f in ["layer.ckpt", "summary.json", "grains.csv", "contacts.csv"] {
         assert!(out.join(f).exists(), "{f} missing");
     }
-    let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     for key in ["steps", "dt", "wall_s", "particle_steps_per_s", "seed", "n_grains", "h_over_mean_d", "width"] {
         assert!(summary.get(key).is_some(), "summary.json lacks {key}");
     }
     let c = &summary["criteria"];
-    for key in ["contacts_changed", "sliding_contacts", "bottom_force_rel_error", "min_contacts", "kinetic_energy_per_grain"] {
+    for key in
+        ["contacts_changed", "sliding_contacts", "bottom_force_rel_error", "min_contacts", "kinetic_energy_per_grain"]
+    {
         assert!(c.get(key).is_some(), "criteria lack {key}");
     }
     assert_eq!(c["all_hold"], serde_json::Value::Bool(true));
@@ -70,12 +73,21 @@ fn bad_scene_gives_one_line_naming_the_key_and_keeps_old_outputs() {
 fn run_of_a_two_grain_table_writes_final_energy_and_summary() {
     let dir = tempfile::tempdir().unwrap();
     let scene = dir.path().join("s.toml");
-    std::fs::write(&scene, "version = 1\n[gravity]\ng = 0.0\n[contact]\nmu = 0.0\nzeta = 0.0\n[layer]\nwidth = 20.0\n").unwrap();
+    std::fs::write(&scene, "version = 1\n[gravity]\ng = 0.0\n[contact]\nmu = 0.0\nzeta = 0.0\n[layer]\nwidth = 20.0\n")
+        .unwrap();
     let grains = dir.path().join("g.csv");
-    std::fs::write(&grains, "id,x,y,r,vx,vy,omega,fixed\n0,5.0,1.0,0.5,1.0,0.0,0.0,0\n1,7.0,1.0,0.5,-1.0,0.0,0.0,0\n").unwrap();
+    std::fs::write(&grains, "id,x,y,r,vx,vy,omega,fixed\n0,5.0,1.0,0.5,1.0,0.0,0.0,0\n1,7.0,1.0,0.5,-1.0,0.0,0.0,0\n")
+        .unwrap();
     let out = dir.path().join("R");
     let o = granresp(&[
-        "run", "--scene", scene.to_str().unwrap(), "--grains", grains.to_str().unwrap(), "--steps", "4000", "--out",
+        "run",
+        "--scene",
+        scene.to_str().unwrap(),
+        "--grains",
+        grains.to_str().unwrap(),
+        "--steps",
+        "4000",
+        "--out",
         out.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));

@@ -34,9 +34,9 @@
 //! `PHASES` entry phases spread uniformly over one step (midpoint rule in `theta`, exact for
 //! the linear term); `per_collision_spread_is_the_onset_jump` checks that bound.
 //!
-//! Tests marked `#[ignore]` fail on the current integrator (see each one): `World::step`
-//! hands the dashpot the half-step velocity, a systematic first-order error
-//! (`restitution_error_is_first_order_in_dt` measures its order).
+//! The integrator hands the dashpots the predicted full-step velocity `v(n+1/2) + dt/2 a(n)`;
+//! with the half-step velocity alone (an earlier version) the errors were first order, e.g.
+//! `e` 13% low at `zeta = 0.7`; now they are second order (`restitution_error_is_second_order_in_dt`).
 mod common;
 
 use granresp::contact::Frictionless;
@@ -174,18 +174,15 @@ fn unclipped_zeta_0_1_matches_textbook_restitution_and_duration() {
 }
 
 /// (a) `limit_damping = false`, `zeta = 0.3`: `e = exp(-pi zeta/sqrt(1-zeta^2))` and
-/// `T = pi/omega_d`, within 1%. Measured: `e` 1.01% low (the half-step dashpot velocity;
-/// `restitution_error_is_first_order_in_dt`), `T` 0.88% short.
+/// `T = pi/omega_d`, within 1%. Measured: `e` -1.97e-3, `T` +2.7e-4.
 #[test]
-#[ignore = "fails: first-order dashpot in World::step (src/engine.rs, src/integrate.rs), e -1.01% at t_c/50"]
 fn unclipped_zeta_0_3_matches_textbook_restitution_and_duration() {
     check(0.3, false, textbook(0.3));
 }
 
 /// (a) `limit_damping = false`, `zeta = 0.7`: `e = exp(-pi zeta/sqrt(1-zeta^2)) = 0.0460` and
-/// `T = pi/omega_d`, within 1%. Measured: `e` 13.4% low (the half-step dashpot velocity).
+/// `T = pi/omega_d`, within 1%. Measured: `e` -4.3e-3, `T` +1.7e-3.
 #[test]
-#[ignore = "fails: first-order dashpot in World::step (src/engine.rs, src/integrate.rs), e 13% low at t_c/50"]
 fn unclipped_zeta_0_7_matches_textbook_restitution_and_duration() {
     check(0.7, false, textbook(0.7));
 }
@@ -205,9 +202,8 @@ fn clipped_zeta_0_3_matches_schwager_poeschel() {
 }
 
 /// (b) clipped, `zeta = 0.7`: `e = exp(-2 zeta arccos(zeta)/s) = 0.2103`,
-/// `T = (2 arccos(zeta)/s + 2 zeta)/omega0`, within 1%. Measured: `e` 2.5% low, `T` 1.8% short.
+/// `T = (2 arccos(zeta)/s + 2 zeta)/omega0`, within 1%. Measured: `e` -3.6e-3, `T` +1.5e-3.
 #[test]
-#[ignore = "fails: first-order dashpot in World::step (src/engine.rs, src/integrate.rs), e -2.5%, T -1.8% at t_c/50"]
 fn clipped_zeta_0_7_matches_schwager_poeschel() {
     check(0.7, true, clipped(0.7));
 }
@@ -215,10 +211,9 @@ fn clipped_zeta_0_7_matches_schwager_poeschel() {
 /// (c) critical damping, clipped (the default contact law): the force vanishes at
 /// `t_f = 2/omega0` with `x' = -v e^-2`, so the grains rebound with `e = exp(-2)` and the
 /// contact lasts `4/omega0`; both within 1%. The criterion is this positive analytic `e`,
-/// not "no rebound": the clipped critical oscillator always separates. Measured: `e` 4.2%
-/// low, `T` 2.2% short.
+/// not "no rebound": the clipped critical oscillator always separates (the unclipped one
+/// does not: `unclipped_critical_damping_never_rebounds`). Measured: `e` -4.9e-3, `T` +2.7e-3.
 #[test]
-#[ignore = "fails: first-order dashpot in World::step (src/engine.rs, src/integrate.rs), e -4.2%, T -2.2% at t_c/50"]
 fn clipped_critical_damping_rebounds_with_e_exp_minus_2() {
     check(1.0, true, clipped(1.0));
 }
@@ -256,13 +251,11 @@ fn sci(v: &[f64]) -> String {
 }
 
 /// (d) Order in `dt` of the unclipped `zeta = 0.3` restitution and duration at `t_c/50`,
-/// `t_c/100`, `t_c/200`. Measured (phase-averaged): `e` errors -1.01e-2, -5.05e-3, -2.50e-3
-/// (ratios 2.0, 2.0), duration errors -8.8e-3, -4.3e-3, -2.1e-3 (ratios 2.0, 2.0): first
-/// order, from the dashpot fed with the half-step velocity `v(t - dt/2)` (a lag that adds
-/// `zeta omega0 dt` to both the damping and the stiffness). Asserted: every halving divides
-/// the error by more than 1.6 (convergence at least first order), errors stay of one sign.
+/// `t_c/100`, `t_c/200`. Measured (phase-averaged): `e` errors -1.97e-3, -4.24e-4, -9.65e-5
+/// (ratios 4.6, 4.4), duration errors +2.68e-4, +6.86e-5, +1.74e-5 (ratios 3.9, 4.0): second
+/// order. Asserted: every halving divides the error by more than 3.
 #[test]
-fn restitution_error_is_first_order_in_dt() {
+fn restitution_error_is_second_order_in_dt() {
     let (ea, ta) = textbook(0.3);
     let mut e_err = Vec::new();
     let mut t_err = Vec::new();
@@ -276,16 +269,15 @@ fn restitution_error_is_first_order_in_dt() {
         for k in 0..2 {
             let ratio = errs[k] / errs[k + 1];
             println!("ratio {ratio:.3}");
-            assert!(ratio > 1.6, "error ratio {ratio:.3} between dt and dt/2: {}", sci(errs));
+            assert!(ratio > 3.0, "error ratio {ratio:.3} between dt and dt/2: {}", sci(errs));
         }
     }
 }
 
 /// The contact law itself, apart from the time integration: since the phase-averaged errors
-/// are first order in `dt` (`restitution_error_is_first_order_in_dt`), the Richardson
-/// extrapolation `2 q(dt/2) - q(dt)` from `t_c/50` and `t_c/100` removes the `O(dt)` term; it
-/// must match every analytic result of (a), (b), (c) within 1%, including the settings whose
-/// `t_c/50` value is outside 1% (ignored tests above). Measured: all within 8.1e-4.
+/// are second order in `dt` (`restitution_error_is_second_order_in_dt`), the Richardson
+/// extrapolation `(4 q(dt/2) - q(dt))/3` from `t_c/50` and `t_c/100` removes the `O(dt^2)`
+/// term; it must match every analytic result of (a), (b), (c) within 1e-3.
 #[test]
 fn richardson_extrapolation_matches_every_analytic_result() {
     let mut settings: Vec<(f64, bool, (f64, f64))> = Vec::new();
@@ -297,11 +289,38 @@ fn richardson_extrapolation_matches_every_analytic_result() {
     for (zeta, limit, (ea, ta)) in settings {
         let a = averaged(zeta, limit, 50.0);
         let b = averaged(zeta, limit, 100.0);
-        let e = 2.0 * b.e - a.e;
-        let t = (2.0 * b.duration - a.duration) * a.omega0;
+        let e = (4.0 * b.e - a.e) / 3.0;
+        let t = (4.0 * b.duration - a.duration) / 3.0 * a.omega0;
         let (e_err, t_err) = (e / ea - 1.0, t / ta - 1.0);
         println!("zeta {zeta} limit_damping {limit}: extrapolated e rel err {e_err:+.3e}, T rel err {t_err:+.3e}");
-        assert!(e_err.abs() < 0.01, "zeta {zeta} limit {limit}: extrapolated e off by {e_err:+.3e}");
-        assert!(t_err.abs() < 0.01, "zeta {zeta} limit {limit}: extrapolated T off by {t_err:+.3e}");
+        assert!(e_err.abs() < 1e-3, "zeta {zeta} limit {limit}: extrapolated e off by {e_err:+.3e}");
+        assert!(t_err.abs() < 1e-3, "zeta {zeta} limit {limit}: extrapolated T off by {t_err:+.3e}");
     }
+}
+
+/// (c) critical damping without the clip (`limit_damping = false`): `x = v t exp(-omega0 t)`
+/// never returns to zero, so the grains never separate: no rebound. Checked over 20 contact
+/// times: the overlap stays positive after the first touch and the relative velocity decays
+/// below `1e-6 v` (analytically `v (omega0 t - 1) exp(-omega0 t)`, about `e^-60` by then).
+#[test]
+fn unclipped_critical_damping_never_rebounds() {
+    let s = scene(1.0, false, 50.0);
+    let dt = TimeStep::choose(&s).unwrap().dt;
+    let recs = [
+        common::mobile(0, 20.0, 5.0, R, 0.5 * V, 0.0, 0.0),
+        common::mobile(1, 20.0 + 2.0 * R + 3.5 * V * dt, 5.0, R, -0.5 * V, 0.0, 0.0),
+    ];
+    let mut w = common::world::<Frictionless>(&s, &recs);
+    let t_c = PI / (s.contact.kn / (0.5 * common::disk_mass(1.0, R))).sqrt();
+    let mut touched = false;
+    for _ in 0..(20.0 * t_c / dt) as u64 {
+        w.step();
+        let (a, b) = (common::row(&w, 0), common::row(&w, 1));
+        let overlap = 2.0 * R - (w.grains.x[b] - w.grains.x[a]);
+        touched |= overlap > 0.0;
+        assert!(!touched || overlap > 0.0, "the grains separated: a rebound");
+    }
+    let (a, b) = (common::row(&w, 0), common::row(&w, 1));
+    let dv = (w.grains.vx[b] - w.grains.vx[a]).abs();
+    assert!(touched && dv < 1e-6 * V, "relative velocity {dv:e} after 20 contact times");
 }

@@ -44,20 +44,6 @@ fn contact_on_mobile(w: &World<Frictional>) -> Option<(Contact, f64, f64)> {
     Some((c, sign * fx, sign * fy))
 }
 
-/// The normal force the kernel used at the last step: the dashpot saw the half-step
-/// velocity `v(n+1/2) = v(n+1) - (dt/2) f/m` (`World::step`), while `World::contacts`
-/// re-evaluates it with the full-step velocity.
-fn kernel_fn(w: &World<Frictional>, c: &Contact) -> f64 {
-    let g = &w.grains;
-    let h = 0.5 * w.dt();
-    let vh = |k: usize| (g.vx[k] - h * g.fx[k] * g.inv_mass[k], g.vy[k] - h * g.fy[k] * g.inv_mass[k]);
-    let ((vxi, vyi), (vxj, vyj)) = (vh(c.i), vh(c.j));
-    let vn = (vxi - vxj) * c.force.nx + (vyi - vyj) * c.force.ny;
-    let law = &w.dyn_.law;
-    let gn = law.two_zeta_sqrt_kn * (1.0 / (g.inv_mass[c.i] + g.inv_mass[c.j])).sqrt();
-    (law.kn * c.force.delta - gn * vn).max(0.0)
-}
-
 /// What one ramp measured.
 struct Ramp {
     mu: f64,
@@ -71,10 +57,8 @@ struct Ramp {
     worst_fy: f64,
     f_slip: f64,
     sliding_steps: u64,
-    /// Largest `| |ft|/(mu fn) - 1 |` while sliding, `fn` the kernel's.
+    /// Largest `| |ft|/(mu fn) - 1 |` while sliding, `fn` the kernel's (as `contacts()` reports it).
     worst_coulomb: f64,
-    /// Same with `fn` as `World::contacts` reports it.
-    worst_reported: f64,
 }
 
 /// Runs the ramp up to `F = 1.2 mu P`, checking at every step that the contact exists, sticks
@@ -109,7 +93,6 @@ fn ramp() -> Ramp {
         f_slip: f64::NAN,
         sliding_steps: 0,
         worst_coulomb: 0.0,
-        worst_reported: 0.0,
     };
     let mut n = 0u64;
     loop {
@@ -138,9 +121,7 @@ fn ramp() -> Ramp {
         if f_push >= mu * P + 2.0 * lag {
             assert!(c.force.sliding, "sticks at F = {:.6} mu P", f_push / (mu * P));
             out.sliding_steps += 1;
-            let fn_k = kernel_fn(&w, &c);
-            out.worst_coulomb = out.worst_coulomb.max((c.force.ft.abs() / (mu * fn_k) - 1.0).abs());
-            out.worst_reported = out.worst_reported.max((c.force.ft.abs() / (mu * c.force.fn_) - 1.0).abs());
+            out.worst_coulomb = out.worst_coulomb.max((c.force.ft.abs() / (mu * c.force.fn_) - 1.0).abs());
         }
     }
     println!(
@@ -157,8 +138,8 @@ fn ramp() -> Ramp {
         (lag + out.increment) / (mu * P)
     );
     println!(
-        "sliding over {} steps: max | |ft|/(mu fn) - 1 | = {:.3e} with the kernel's fn, {:.3e} with World::contacts' fn",
-        out.sliding_steps, out.worst_coulomb, out.worst_reported
+        "sliding over {} steps: max | |ft|/(mu fn) - 1 | = {:.3e} (World::contacts reports the kernel's fn)",
+        out.sliding_steps, out.worst_coulomb
     );
     out
 }
@@ -185,16 +166,4 @@ fn stick_below_and_slide_at_mu_fn() {
     assert!((slip - 1.0).abs() <= bound / (r.mu * P) + 1e-6, "slip at F = {slip:.7} mu P");
     assert!(r.sliding_steps > 1000, "too short a sliding phase");
     assert!(r.worst_coulomb <= 1e-9, "sliding |ft| differs from mu fn by {:.3e}", r.worst_coulomb);
-}
-
-/// The `(f_n, f_t)` that `World::contacts` reports for a sliding contact satisfy
-/// `|f_t| = mu f_n` to 1e-9 relative (what a user reading `contacts.csv` would check).
-/// Fails: `contacts()` takes `f_t = -kt s` from the last force evaluation but re-evaluates
-/// `f_n` with the full-step velocity, while the kernel's dashpot saw the half-step one; they
-/// differ by `gn (dt/2) a_n`: measured 2.7e-6 relative here (`zeta = 1`).
-#[test]
-#[ignore = "fails: World::contacts (src/contact.rs contacts()) re-evaluates fn with full-step velocities; |ft|/(mu fn) - 1 = 2.7e-6"]
-fn reported_sliding_contacts_are_at_the_coulomb_limit() {
-    let r = ramp();
-    assert!(r.worst_reported <= 1e-9, "reported sliding |ft| differs from mu fn by {:.3e}", r.worst_reported);
 }

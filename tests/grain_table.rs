@@ -3,8 +3,7 @@
 
 use granresp::grains::GrainRecord;
 use granresp::io::grain_table::{
-    GrainTableError, grain_table_string, parse_grain_table, read_grain_table, write_atomic,
-    write_grain_table,
+    GrainTableError, grain_table_string, parse_grain_table, read_grain_table, write_atomic, write_grain_table,
 };
 
 const HEADER: &str = "id,x,y,r,vx,vy,omega,fixed";
@@ -47,14 +46,7 @@ fn assert_bit_equal(a: &[GrainRecord], b: &[GrainRecord]) {
     for (p, q) in a.iter().zip(b) {
         assert_eq!(p.tag, q.tag);
         assert_eq!(p.fixed, q.fixed);
-        for (u, v) in [
-            (p.x, q.x),
-            (p.y, q.y),
-            (p.r, q.r),
-            (p.vx, q.vx),
-            (p.vy, q.vy),
-            (p.omega, q.omega),
-        ] {
+        for (u, v) in [(p.x, q.x), (p.y, q.y), (p.r, q.r), (p.vx, q.vx), (p.vy, q.vy), (p.omega, q.omega)] {
             assert_eq!(u.to_bits(), v.to_bits(), "{u:?} vs {v:?} (grain {})", p.tag);
         }
     }
@@ -67,11 +59,7 @@ fn string_round_trip_is_bit_exact() {
     assert!(text.starts_with("id,x,y,r,vx,vy,omega,fixed\n"));
     assert_eq!(text.lines().count(), recs.len() + 1);
     for line in text.lines().skip(1) {
-        assert_eq!(
-            line.split(',').count(),
-            8,
-            "no extra columns on write: {line}"
-        );
+        assert_eq!(line.split(',').count(), 8, "no extra columns on write: {line}");
         assert!(line.ends_with(",0") || line.ends_with(",1"), "{line}");
     }
     let back = parse_grain_table(&text, "mem.csv").unwrap();
@@ -85,19 +73,13 @@ fn file_round_trip_is_bit_exact_and_atomic() {
     let path = dir.path().join("grains.csv");
     let recs = awkward_records();
     write_grain_table(&path, &recs).unwrap();
-    assert!(
-        !dir.path().join("grains.csv.tmp").exists(),
-        "temporary file left behind"
-    );
+    assert!(!dir.path().join("grains.csv.tmp").exists(), "temporary file left behind");
     let back = read_grain_table(&path).unwrap();
     assert_bit_equal(&recs, &back);
     // Overwriting replaces the whole file.
     write_grain_table(&path, &recs[..3]).unwrap();
     assert_eq!(read_grain_table(&path).unwrap().len(), 3);
-    let names: Vec<_> = std::fs::read_dir(dir.path())
-        .unwrap()
-        .map(|e| e.unwrap().file_name())
-        .collect();
+    let names: Vec<_> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
     assert_eq!(names, ["grains.csv"]);
 }
 
@@ -140,7 +122,8 @@ fn extra_columns_are_accepted_and_ignored() {
 
 #[test]
 fn crlf_bom_blank_lines_and_spaces_are_tolerated() {
-    let text = "\u{feff}id, x, y, r, vx, vy, omega, fixed\r\n\r\n0, 1.0, 2.0, 0.5, 0, 0, 0, 0\r\n\n1,3,2,0.5,-1e-3,+2,0,1\r\n";
+    let text =
+        "\u{feff}id, x, y, r, vx, vy, omega, fixed\r\n\r\n0, 1.0, 2.0, 0.5, 0, 0, 0, 0\r\n\n1,3,2,0.5,-1e-3,+2,0,1\r\n";
     let recs = parse_grain_table(text, "win.csv").unwrap();
     assert_eq!(recs.len(), 2);
     assert_eq!(recs[1].vx, -1e-3);
@@ -152,19 +135,10 @@ fn crlf_bom_blank_lines_and_spaces_are_tolerated() {
 fn refusal(text: &str, line: Option<usize>, fragments: &[&str]) -> GrainTableError {
     let err = parse_grain_table(text, "bad/grains.csv").expect_err("accepted a bad table");
     let msg = err.to_string();
-    assert!(
-        !msg.contains('\n') && !msg.contains('\r'),
-        "not one line: {msg:?}"
-    );
-    assert!(
-        msg.starts_with("bad/grains.csv: "),
-        "file not named first: {msg}"
-    );
+    assert!(!msg.contains('\n') && !msg.contains('\r'), "not one line: {msg:?}");
+    assert!(msg.starts_with("bad/grains.csv: "), "file not named first: {msg}");
     if let Some(line) = line {
-        assert!(
-            msg.contains(&format!("line {line}:")),
-            "line {line} not named: {msg}"
-        );
+        assert!(msg.contains(&format!("line {line}:")), "line {line} not named: {msg}");
     }
     for f in fragments {
         assert!(msg.contains(f), "{f:?} missing from: {msg}");
@@ -194,48 +168,20 @@ fn empty_tables_are_refused() {
 #[test]
 fn missing_or_wrong_header_is_refused_naming_the_column() {
     // No header: the first grain line is taken for one.
-    let e = refusal(
-        &format!("{OK0}\n{OK1}\n"),
-        Some(1),
-        &["column 1", "`0`", "`id`"],
-    );
+    let e = refusal(&format!("{OK0}\n{OK1}\n"), Some(1), &["column 1", "`0`", "`id`"]);
     assert!(matches!(e, GrainTableError::Header { column: 1, .. }));
-    refusal(
-        "id,x,z,r,vx,vy,omega,fixed\n0,1,2,0.5,0,0,0,0\n",
-        Some(1),
-        &["column 3", "`z`", "`y`"],
-    );
-    refusal(
-        "id,x,y,r,vx,vy,omega\n0,1,2,0.5,0,0,0\n",
-        Some(1),
-        &["column 8", "missing", "`fixed`"],
-    );
-    refusal(
-        "ID,x,y,r,vx,vy,omega,fixed\n",
-        Some(1),
-        &["column 1", "`ID`"],
-    );
-    refusal(
-        "x,y,id,r,vx,vy,omega,fixed\n",
-        Some(1),
-        &["column 1", "`x`", "`id`"],
-    );
+    refusal("id,x,z,r,vx,vy,omega,fixed\n0,1,2,0.5,0,0,0,0\n", Some(1), &["column 3", "`z`", "`y`"]);
+    refusal("id,x,y,r,vx,vy,omega\n0,1,2,0.5,0,0,0\n", Some(1), &["column 8", "missing", "`fixed`"]);
+    refusal("ID,x,y,r,vx,vy,omega,fixed\n", Some(1), &["column 1", "`ID`"]);
+    refusal("x,y,id,r,vx,vy,omega,fixed\n", Some(1), &["column 1", "`x`", "`id`"]);
     // The header line is counted after leading blank lines.
     refusal("\n\nid;x;y;r;vx;vy;omega;fixed\n", Some(3), &["column 1"]);
 }
 
 #[test]
 fn wrong_number_of_fields_is_refused() {
-    refusal(
-        &table(&[OK0, "1,2.0,2.0,0.5,0,0,0"]),
-        Some(3),
-        &["7 fields", "expected 8"],
-    );
-    refusal(
-        &table(&[OK0, "1,2.0,2.0,0.5,0,0,0,0,9"]),
-        Some(3),
-        &["9 fields", "expected 8"],
-    );
+    refusal(&table(&[OK0, "1,2.0,2.0,0.5,0,0,0"]), Some(3), &["7 fields", "expected 8"]);
+    refusal(&table(&[OK0, "1,2.0,2.0,0.5,0,0,0,0,9"]), Some(3), &["9 fields", "expected 8"]);
     let extra = "id,x,y,r,vx,vy,omega,fixed,note\n0,1,2,0.5,0,0,0,0,a\n1,1,2,0.5,0,0,0,0\n";
     refusal(extra, Some(3), &["8 fields", "expected 9"]);
 }
@@ -263,30 +209,14 @@ fn non_numbers_are_refused_naming_column_and_value() {
         let e = refusal(&table(&[row]), Some(2), &[column, value]);
         assert!(matches!(e, GrainTableError::Value { line: 2, .. }), "{e}");
     }
-    refusal(
-        &table(&[OK0, "1,2.0,2.0,0.5,0,0,0,yes"]),
-        Some(3),
-        &["`fixed`", "`yes`", "0 or 1"],
-    );
+    refusal(&table(&[OK0, "1,2.0,2.0,0.5,0,0,0,yes"]), Some(3), &["`fixed`", "`yes`", "0 or 1"]);
 }
 
 #[test]
 fn nan_and_infinite_values_are_refused() {
-    for v in [
-        "NaN",
-        "nan",
-        "inf",
-        "-inf",
-        "infinity",
-        "+Infinity",
-        "1e999",
-    ] {
+    for v in ["NaN", "nan", "inf", "-inf", "infinity", "+Infinity", "1e999"] {
         let row = format!("0,1.0,{v},0.5,0,0,0,0");
-        refusal(
-            &table(&[&row]),
-            Some(2),
-            &["`y`", &format!("`{v}`"), "not finite"],
-        );
+        refusal(&table(&[&row]), Some(2), &["`y`", &format!("`{v}`"), "not finite"]);
         let row = format!("0,1.0,2.0,0.5,0,0,{v},0");
         refusal(&table(&[&row]), Some(2), &["`omega`", "not finite"]);
     }
@@ -296,11 +226,7 @@ fn nan_and_infinite_values_are_refused() {
 fn non_positive_radius_is_refused() {
     for v in ["0", "0.0", "-0.0", "-0.5"] {
         let row = format!("1,2.0,2.0,{v},0,0,0,0");
-        refusal(
-            &table(&[OK0, &row]),
-            Some(3),
-            &["`r`", &format!("`{v}`"), "> 0"],
-        );
+        refusal(&table(&[OK0, &row]), Some(3), &["`r`", &format!("`{v}`"), "> 0"]);
     }
 }
 
@@ -308,40 +234,20 @@ fn non_positive_radius_is_refused() {
 fn fixed_other_than_0_or_1_is_refused() {
     for v in ["2", "-1", "true", "0.0", "1.0", ""] {
         let row = format!("1,2.0,2.0,0.5,0,0,0,{v}");
-        refusal(
-            &table(&[OK0, &row]),
-            Some(3),
-            &["`fixed`", &format!("`{v}`"), "0 or 1"],
-        );
+        refusal(&table(&[OK0, &row]), Some(3), &["`fixed`", &format!("`{v}`"), "0 or 1"]);
     }
 }
 
 #[test]
 fn ids_must_be_exactly_0_to_n_minus_1() {
     // Duplicate.
-    let e = refusal(
-        &table(&[OK0, OK1, "1,3.0,2.0,0.5,0,0,0,0"]),
-        Some(4),
-        &["`id`", "duplicate id 1", "line 3"],
-    );
+    let e = refusal(&table(&[OK0, OK1, "1,3.0,2.0,0.5,0,0,0,0"]), Some(4), &["`id`", "duplicate id 1", "line 3"]);
     assert!(matches!(e, GrainTableError::Ids { line: 4, .. }));
     // Gap: 0, 2 (1 missing).
-    refusal(
-        &table(&[OK0, "2,3.0,2.0,0.5,0,0,0,0"]),
-        Some(3),
-        &["`id`", "id 2", "0..1", "id 1 is missing"],
-    );
+    refusal(&table(&[OK0, "2,3.0,2.0,0.5,0,0,0,0"]), Some(3), &["`id`", "id 2", "0..1", "id 1 is missing"]);
     // Not starting at 0.
-    refusal(
-        &table(&["1,1.0,2.0,0.5,0,0,0,0", "2,3.0,2.0,0.5,0,0,0,0"]),
-        Some(3),
-        &["id 2", "id 0 is missing"],
-    );
-    refusal(
-        &table(&["7,1.0,2.0,0.5,0,0,0,0"]),
-        Some(2),
-        &["id 7", "id 0 is missing"],
-    );
+    refusal(&table(&["1,1.0,2.0,0.5,0,0,0,0", "2,3.0,2.0,0.5,0,0,0,0"]), Some(3), &["id 2", "id 0 is missing"]);
+    refusal(&table(&["7,1.0,2.0,0.5,0,0,0,0"]), Some(2), &["id 7", "id 0 is missing"]);
 }
 
 #[test]
@@ -375,20 +281,12 @@ fn read_errors_name_the_file() {
     let bin = dir.path().join("bin.csv");
     std::fs::write(&bin, b"id,x,y,r,vx,vy,omega,fixed\n0,1,2,\xff,0,0,0,0\n").unwrap();
     let msg = read_grain_table(&bin).unwrap_err().to_string();
-    assert!(
-        msg.contains("bin.csv") && msg.contains("line 2") && msg.contains("UTF-8"),
-        "{msg}"
-    );
+    assert!(msg.contains("bin.csv") && msg.contains("line 2") && msg.contains("UTF-8"), "{msg}");
 
     let bad = dir.path().join("bad.csv");
     std::fs::write(&bad, table(&[OK0, "1,2.0,2.0,-1,0,0,0,0"])).unwrap();
     let msg = read_grain_table(&bad).unwrap_err().to_string();
-    assert!(
-        msg.starts_with(&bad.display().to_string())
-            && msg.contains("line 3")
-            && msg.contains("`r`"),
-        "{msg}"
-    );
+    assert!(msg.starts_with(&bad.display().to_string()) && msg.contains("line 3") && msg.contains("`r`"), "{msg}");
 }
 
 #[test]

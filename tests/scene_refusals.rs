@@ -14,24 +14,16 @@ fn refusal(text: &str, key: &str) -> SceneError {
         Err(e) => e,
     };
     let msg = err.to_string();
-    assert!(
-        !msg.contains('\n') && !msg.contains('\r'),
-        "message is not one line: {msg:?}"
-    );
+    assert!(!msg.contains('\n') && !msg.contains('\r'), "message is not one line: {msg:?}");
     assert_eq!(err.key, key, "wrong key in {msg:?}");
-    assert!(
-        msg.starts_with(&format!("{key}: ")),
-        "message does not start with the key: {msg:?}"
-    );
+    assert!(msg.starts_with(&format!("{key}: ")), "message does not start with the key: {msg:?}");
     assert!(msg.len() > key.len() + 4, "no reason in {msg:?}");
     err
 }
 
 /// The refusal of an in-memory scene by `validate`, and of the same scene printed and read back.
 fn refused(scene: &Scene, key: &str) -> SceneError {
-    let err = scene
-        .validate()
-        .expect_err(&format!("validate accepted a scene bad in `{key}`"));
+    let err = scene.validate().expect_err(&format!("validate accepted a scene bad in `{key}`"));
     let msg = err.to_string();
     assert!(!msg.contains('\n'), "message is not one line: {msg:?}");
     assert_eq!(err.key, key, "wrong key in {msg:?}");
@@ -90,14 +82,8 @@ fn r_max_below_r_min_is_refused() {
         }),
         "grains.r_max",
     );
-    assert!(
-        err.reason.contains("0.4") && err.reason.contains("0.5"),
-        "{err}"
-    );
-    refusal(
-        "version = 1\n[grains]\nr_min = 0.5\nr_max = 0.25\n",
-        "grains.r_max",
-    );
+    assert!(err.reason.contains("0.4") && err.reason.contains("0.5"), "{err}");
+    refusal("version = 1\n[grains]\nr_min = 0.5\nr_max = 0.25\n", "grains.r_max");
     // Monodisperse is allowed.
     with(|s| {
         s.grains.r_min = 0.5;
@@ -131,13 +117,8 @@ fn width_below_two_largest_grains_plus_skin_is_refused() {
     // Explicit width.
     let err = refused(&with(|s| s.layer.width = 0.99 * min_width), "layer.width");
     assert!(err.reason.contains("skin"), "{err}");
-    refusal(
-        &format!("version = 1\n[layer]\nwidth = {:?}\n", 0.99 * min_width),
-        "layer.width",
-    );
-    with(|s| s.layer.width = 1.01 * min_width)
-        .validate()
-        .unwrap();
+    refusal(&format!("version = 1\n[layer]\nwidth = {:?}\n", 0.99 * min_width), "layer.width");
+    with(|s| s.layer.width = 1.01 * min_width).validate().unwrap();
     // Automatic width n_cols * 2 Rmax: one column is too narrow, two plus a skin... no (4 Rmax < 4 Rmax + skin).
     refused(&with(|s| s.layer.n_cols = 2), "layer.width");
     with(|s| s.layer.n_cols = 3).validate().unwrap();
@@ -176,10 +157,7 @@ fn dt_above_the_stability_limit_is_refused_and_just_below_passes() {
     let cases: Vec<(&str, Scene)> = vec![
         ("paper values (normal mode limits)", Scene::default()),
         ("frictionless", with(|s| s.contact.mu = 0.0)),
-        (
-            "stiff tangential spring (tangential mode limits)",
-            with(|s| s.contact.kt = 5000.0),
-        ),
+        ("stiff tangential spring (tangential mode limits)", with(|s| s.contact.kt = 5000.0)),
         (
             "tangential damping",
             with(|s| {
@@ -203,18 +181,12 @@ fn dt_above_the_stability_limit_is_refused_and_just_below_passes() {
         let limit = stability_limit(&base);
         assert!(limit.is_finite() && limit > 0.0, "{what}");
         let ts = granresp::integrate::TimeStep::choose(&base).unwrap();
-        assert!(
-            (ts.limit - limit).abs() <= 1e-12 * limit,
-            "{what}: engine limit {} vs {limit}",
-            ts.limit
-        );
+        assert!((ts.limit - limit).abs() <= 1e-12 * limit, "{what}: engine limit {} vs {limit}", ts.limit);
         let below = with(|s| {
             *s = base.clone();
             s.numerics.dt = limit * (1.0 - 1e-9);
         });
-        below
-            .validate()
-            .unwrap_or_else(|e| panic!("{what}: dt just below the limit refused: {e}"));
+        below.validate().unwrap_or_else(|e| panic!("{what}: dt just below the limit refused: {e}"));
         let back = Scene::from_toml(&below.to_commented_toml(what)).unwrap();
         assert_eq!(back.numerics.dt, below.numerics.dt);
         let above = with(|s| {
@@ -229,35 +201,20 @@ fn dt_above_the_stability_limit_is_refused_and_just_below_passes() {
 #[test]
 fn too_few_steps_per_contact_is_refused_naming_that_key() {
     // Automatic dt = t_c / steps_per_contact; t_c = pi / omega is above the limit 2 (sqrt(2)-1)/omega.
-    refused(
-        &with(|s| s.numerics.steps_per_contact = 1.0),
-        "numerics.steps_per_contact",
-    );
-    refused(
-        &with(|s| s.numerics.steps_per_contact = 0.0),
-        "numerics.steps_per_contact",
-    );
+    refused(&with(|s| s.numerics.steps_per_contact = 1.0), "numerics.steps_per_contact");
+    refused(&with(|s| s.numerics.steps_per_contact = 0.0), "numerics.steps_per_contact");
     refused(&with(|s| s.numerics.dt = -1e-3), "numerics.dt");
 }
 
 #[test]
 fn unknown_keys_are_refused_naming_section_key_and_line() {
-    let err = refusal(
-        "version = 1\n\n[contact]\nkn = 1000.0\nkk = 3\n",
-        "contact.kk",
-    );
+    let err = refusal("version = 1\n\n[contact]\nkn = 1000.0\nkk = 3\n", "contact.kk");
     assert!(err.reason.contains("line 5"), "{err}");
     assert!(err.reason.contains("unknown"), "{err}");
-    assert!(
-        err.reason.contains("kn") && err.reason.contains("kt"),
-        "known keys listed: {err}"
-    );
+    assert!(err.reason.contains("kn") && err.reason.contains("kt"), "known keys listed: {err}");
     // Dotted and inline spellings of the same key.
     refusal("version = 1\ncontact.kk = 3\n", "contact.kk");
-    refusal(
-        "version = 1\ncontact = { kn = 10.0, kk = 3 }\n",
-        "contact.kk",
-    );
+    refusal("version = 1\ncontact = { kn = 10.0, kk = 3 }\n", "contact.kk");
     // An unknown section, an unknown top-level key, and a key misplaced in another section.
     let err = refusal("version = 1\n[contacts]\nkn = 3.0\n", "contacts");
     assert!(err.reason.contains("line 2"), "{err}");
@@ -272,15 +229,9 @@ fn wrong_types_are_refused_naming_the_key() {
     assert!(err.reason.contains("line 3"), "{err}");
     refusal("version = 1\n[layer]\nn_rows = 2.5\n", "layer.n_rows");
     refusal("version = 1\n[layer]\nn_rows = -3\n", "layer.n_rows");
-    refusal(
-        "version = 1\n[contact]\nlimit_damping = 1\n",
-        "contact.limit_damping",
-    );
+    refusal("version = 1\n[contact]\nlimit_damping = 1\n", "contact.limit_damping");
     refusal("version = 1\ncontact = 3\n", "contact");
-    refusal(
-        "version = 1\n[equilibrium]\nmax_steps = [1, 2]\n",
-        "equilibrium.max_steps",
-    );
+    refusal("version = 1\n[equilibrium]\nmax_steps = [1, 2]\n", "equilibrium.max_steps");
     // Integers are accepted where a float is expected.
     let s = Scene::from_toml("version = 1\n[contact]\nkn = 2000\n").unwrap();
     assert_eq!(s.contact.kn, 2000.0);
@@ -289,10 +240,7 @@ fn wrong_types_are_refused_naming_the_key() {
 #[test]
 fn wrong_or_missing_version_is_refused() {
     let err = refusal("version = 2\n", "version");
-    assert!(
-        err.reason.contains('2') && err.reason.contains(&SCENE_VERSION.to_string()),
-        "{err}"
-    );
+    assert!(err.reason.contains('2') && err.reason.contains(&SCENE_VERSION.to_string()), "{err}");
     refusal("version = 0\n", "version");
     refusal("version = \"1\"\n", "version");
     let err = refusal("[contact]\nkn = 1000.0\n", "version");
@@ -307,16 +255,10 @@ fn syntax_errors_give_one_line_naming_the_line() {
     let err = refusal("version = 1\n[contact]\nkn = = 3\n", "line 3");
     assert!(!err.reason.is_empty());
     let err = refusal("version = 1\n[contact\n", "line 2");
-    assert!(
-        err.reason.contains("[contact"),
-        "the offending text is quoted: {err}"
-    );
+    assert!(err.reason.contains("[contact"), "the offending text is quoted: {err}");
     // A key given twice.
     let err = refusal("version = 1\n[contact]\nkn = 1.0\nkn = 2.0\n", "line 4");
-    assert!(
-        err.reason.contains("kn = 2.0"),
-        "the offending text is quoted: {err}"
-    );
+    assert!(err.reason.contains("kn = 2.0"), "the offending text is quoted: {err}");
 }
 
 #[test]
@@ -352,23 +294,11 @@ fn every_preset_is_n_rows_by_4_n_rows() {
         assert_eq!(format!("paper-{}", s.n_mobile()), name);
     }
     let names: Vec<&str> = PRESETS.iter().map(|p| p.0).collect();
-    assert_eq!(
-        names,
-        [
-            "paper-100",
-            "paper-400",
-            "paper-1600",
-            "paper-3600",
-            "paper-6400"
-        ]
-    );
+    assert_eq!(names, ["paper-100", "paper-400", "paper-1600", "paper-3600", "paper-6400"]);
     let err = Scene::preset("paper-1000").unwrap_err();
     assert_eq!(err.key, "preset");
     let msg = err.to_string();
-    assert!(
-        !msg.contains('\n') && msg.contains("paper-1000") && msg.contains("paper-6400"),
-        "{msg}"
-    );
+    assert!(!msg.contains('\n') && msg.contains("paper-1000") && msg.contains("paper-6400"), "{msg}");
 }
 
 #[test]
@@ -440,9 +370,7 @@ fn section_body<'a>(text: &'a str, name: &str) -> &'a str {
         0
     } else {
         let header = format!("\n[{name}]\n");
-        text.find(&header)
-            .unwrap_or_else(|| panic!("no section [{name}] in\n{text}"))
-            + header.len()
+        text.find(&header).unwrap_or_else(|| panic!("no section [{name}] in\n{text}")) + header.len()
     };
     let rest = &text[start..];
     let end = rest.find("\n[").map_or(rest.len(), |k| k + 1);

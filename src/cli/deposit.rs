@@ -81,16 +81,20 @@ pub fn deposit(a: DepositArgs) -> Result<()> {
     let mut progress = Progress::new(&label, a.quiet);
     let start = Instant::now();
     let scene = layer.scene.clone();
-    let result = pool.install(|| {
-        with_world!(&mut layer.world, w => run_to_equilibrium(w, &scene, 0.0, &mut |s| progress.update(s)))
-    });
+    let result = pool.install(
+        || with_world!(&mut layer.world, w => run_to_equilibrium(w, &scene, 0.0, &mut |s| progress.update(s))),
+    );
     progress.finish();
     let outcome = match result {
         Ok(o) => o,
         Err(e @ RunError::NotStatic { .. }) => {
             let path = a.out.join("unfinished.ckpt");
             checkpoint::save(&layer, &path).with_context(|| format!("{}: cannot write", path.display()))?;
-            bail!("{e}; state saved, continue with: granresp deposit --resume {} --out {}", path.display(), a.out.display());
+            bail!(
+                "{e}; state saved, continue with: granresp deposit --resume {} --out {}",
+                path.display(),
+                a.out.display()
+            );
         }
         Err(e) => return Err(e.into()),
     };

@@ -28,14 +28,21 @@ impl Progress {
         }
         let bar = self.bar.get_or_insert_with(|| {
             let b = ProgressBar::with_draw_target(None, ProgressDrawTarget::stderr());
-            b.set_style(ProgressStyle::with_template("{spinner} [{elapsed_precise}] {prefix} {msg}").expect("valid template"));
+            b.set_style(
+                ProgressStyle::with_template("{spinner} [{elapsed_precise}] {prefix} {msg}").expect("valid template"),
+            );
             b.set_prefix(self.label.clone());
             b
         });
         let c = &s.criteria;
         bar.set_message(format!(
             "step {} | changed {} | sliding {} | bottom err {:.1e} | min contacts {} | KE {:.1e}",
-            s.step, c.contacts_changed, c.sliding_contacts, c.bottom_force_rel_error, c.min_contacts, c.kinetic_energy_per_grain
+            s.step,
+            c.contacts_changed,
+            c.sliding_contacts,
+            c.bottom_force_rel_error,
+            c.min_contacts,
+            c.kinetic_energy_per_grain
         ));
         bar.tick();
     }

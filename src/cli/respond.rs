@@ -120,6 +120,19 @@ fn point_bar(n: u64, quiet: bool, label: &str) -> ProgressBar {
     bar
 }
 
+/// The force-chain network of the unloaded layer and the response network of one point.
+fn networks<F: granresp::contact::Friction>(
+    reference: &granresp::engine::World<F>,
+    loaded: &granresp::engine::World<F>,
+    tag: u32,
+    out: &Path,
+    title: &str,
+) -> Result<()> {
+    layer_network(reference, &out.join("force_network"), "force-chain network of the unloaded layer")?;
+    response_network_of(reference, loaded, tag, &out.join("response_network"), title)?;
+    Ok(())
+}
+
 /// Responds every layer (same scene), writes `points.csv`, `ensemble.csv`, `summary.json`
 /// and the figures into `out`, and returns the summary.
 pub fn respond_layers(
@@ -169,13 +182,16 @@ pub fn respond_layers(
     if !opts.no_figures {
         let label = format!("N = {}, {} points", first.scene.n_mobile(), study.points.len());
         ensemble_profiles(&study.ensemble, out, &label)?;
-        if let (Some(loaded), Some(AnyReference::Frictional(r, _))) = (&study.first_loaded, references.first()) {
-            if let AnyWorld::Frictional(lw) = loaded {
-                let tag = study.points[0].1.tag;
-                layer_network(&r.world, &out.join("force_network"), "force-chain network of the unloaded layer")?;
-                let title = format!("response to F0 = {f0_weights} <m>g on grain {tag}: black increased, grey decreased");
-                response_network_of(&r.world, lw, tag, &out.join("response_network"), &title)?;
+        let tag = study.points.first().map(|p| p.1.tag);
+        let title = |tag| format!("response to F0 = {f0_weights} <m>g on grain {tag}: black increased, grey decreased");
+        match (&study.first_loaded, references.first(), tag) {
+            (Some(AnyWorld::Frictional(lw)), Some(AnyReference::Frictional(r, _)), Some(t)) => {
+                networks(&r.world, lw, t, out, &title(t))?
             }
+            (Some(AnyWorld::Frictionless(lw)), Some(AnyReference::Frictionless(r, _)), Some(t)) => {
+                networks(&r.world, lw, t, out, &title(t))?
+            }
+            _ => {}
         }
     }
 

@@ -117,8 +117,8 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
         (Some(p), None) => bail!("--preset: unknown sweep preset '{p}' (known: paper)"),
         (None, Some(f)) => {
             let text = std::fs::read_to_string(f).with_context(|| format!("{}: cannot read", f.display()))?;
-            let s: SweepSpec =
-                toml::from_str(&text).map_err(|e| anyhow::anyhow!("{}: {}", f.display(), e.message().replace('\n', " ")))?;
+            let s: SweepSpec = toml::from_str(&text)
+                .map_err(|e| anyhow::anyhow!("{}: {}", f.display(), e.message().replace('\n', " ")))?;
             s.check(&f.display().to_string())?;
             s
         }
@@ -126,7 +126,11 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
     };
     if let Some(only) = &a.sizes {
         let keep: Vec<usize> = (0..spec.sizes.len()).filter(|&i| only.contains(&spec.sizes[i])).collect();
-        anyhow::ensure!(keep.len() == only.len(), "--sizes: {only:?} are not all in the sweep's sizes {:?}", spec.sizes);
+        anyhow::ensure!(
+            keep.len() == only.len(),
+            "--sizes: {only:?} are not all in the sweep's sizes {:?}",
+            spec.sizes
+        );
         spec.realizations = keep.iter().map(|&i| spec.realizations[i]).collect();
         spec.sizes = keep.iter().map(|&i| spec.sizes[i]).collect();
     }
@@ -178,9 +182,14 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
     if !a.opts.no_figures {
         collapse_figures(&a.out, &bottoms)?;
     }
-    let mut csv = String::from("n_grains,realizations,points,h_over_mean_d,peak,peak_stderr,fwhm_over_h,fwhm_stderr,max_sum_rule_residual,deposit_wall_s,respond_wall_s\n");
+    let mut csv = String::from(
+        "n_grains,realizations,points,h_over_mean_d,peak,peak_stderr,fwhm_over_h,fwhm_stderr,max_sum_rule_residual,deposit_wall_s,respond_wall_s\n",
+    );
     println!("sweep: {:.1} s wall on {} threads", start.elapsed().as_secs_f64(), a.threads);
-    println!("  {:>6} {:>5} {:>6} {:>8} {:>16} {:>16} {:>9} {:>9}", "N", "real.", "points", "h/<D>", "peak h ds/F0", "FWHM/h", "dep. s", "resp. s");
+    println!(
+        "  {:>6} {:>5} {:>6} {:>8} {:>16} {:>16} {:>9} {:>9}",
+        "N", "real.", "points", "h/<D>", "peak h ds/F0", "FWHM/h", "dep. s", "resp. s"
+    );
     for r in &reports {
         let p = r.bottom_peak.unwrap_or(PeakStats {
             peak: f64::NAN,
@@ -191,13 +200,30 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
         });
         csv.push_str(&format!(
             "{},{},{},{:?},{:?},{:?},{:?},{:?},{:?},{:?},{:?}\n",
-            r.n_grains, r.realizations, r.points, r.h_over_mean_d, p.peak, p.peak_stderr, p.fwhm_over_h, p.fwhm_stderr,
-            r.max_sum_rule_residual, r.deposit_wall_s, r.respond_wall_s
+            r.n_grains,
+            r.realizations,
+            r.points,
+            r.h_over_mean_d,
+            p.peak,
+            p.peak_stderr,
+            p.fwhm_over_h,
+            p.fwhm_stderr,
+            r.max_sum_rule_residual,
+            r.deposit_wall_s,
+            r.respond_wall_s
         ));
         println!(
             "  {:>6} {:>5} {:>6} {:>8.2} {:>7.3} +- {:<6.3} {:>7.3} +- {:<6.3} {:>9.1} {:>9.1}",
-            r.n_grains, r.realizations, r.points, r.h_over_mean_d, p.peak, p.peak_stderr, p.fwhm_over_h, p.fwhm_stderr,
-            r.deposit_wall_s, r.respond_wall_s
+            r.n_grains,
+            r.realizations,
+            r.points,
+            r.h_over_mean_d,
+            p.peak,
+            p.peak_stderr,
+            p.fwhm_over_h,
+            p.fwhm_stderr,
+            r.deposit_wall_s,
+            r.respond_wall_s
         );
     }
     let p = a.out.join("sweep.csv");

@@ -75,18 +75,23 @@ pub fn validate(a: ValidateArgs) -> Result<()> {
     let setup = ResponseSetup { f0: smallest, depths_over_h: vec![1.0], window_over_z: a.window_over_z };
     let pool = thread_pool(a.threads)?;
     let report = pool.install(|| -> Result<ValidateReport> {
-        let (reference, rs) = prepare_reference(w.clone(), &layer.scene, &setup).context("relaxing the unloaded layer")?;
+        let (reference, rs) =
+            prepare_reference(w.clone(), &layer.scene, &setup).context("relaxing the unloaded layer")?;
         let tags = match &a.points {
             Some(p) if p.len() == 2 => (p[0], p[1]),
             Some(_) => bail!("--points: give exactly two tags"),
             None => {
-                let pts = overload_points(&reference.world.grains, layer.scene.width(), 6.0 * layer.scene.mean_diameter());
+                let pts =
+                    overload_points(&reference.world.grains, layer.scene.width(), 6.0 * layer.scene.mean_diameter());
                 anyhow::ensure!(pts.len() >= 2, "{}: fewer than two overload points", a.layer.display());
                 (pts[0], pts[pts.len() / 2])
             }
         };
         let n = layer.scene.n_mobile() as u32;
-        anyhow::ensure!(tags.0 < n && tags.1 < n && tags.0 != tags.1, "--points: two different mobile grain tags below {n}");
+        anyhow::ensure!(
+            tags.0 < n && tags.1 < n && tags.0 != tags.1,
+            "--points: two different mobile grain tags below {n}"
+        );
         let f0s: Vec<f64> = a.f0_list.iter().map(|f| f * weight).collect();
         let ((lin, rev), add) = rayon::join(
             || {
@@ -130,11 +135,20 @@ pub fn validate(a: ValidateArgs) -> Result<()> {
     )?;
     let jp = a.out.join("validate.json");
     write_json(&jp, &report).with_context(|| format!("{}: cannot write", jp.display()))?;
-    println!("validate {} on grains {} and {} ({:.1} s):", report.layer, report.points.0, report.points.1, report.wall_s);
+    println!(
+        "validate {} on grains {} and {} ({:.1} s):",
+        report.layer, report.points.0, report.points.1, report.wall_s
+    );
     for r in &report.linearity {
         println!(
             "  linearity F0 = {:>5} <m>g: bottom rel. L2 {:.3e}, contact forces rel. L2 {:.3e}; slid {}, opened {}, closed {} ({} steps)",
-            r.f0_weights, r.bottom_rel_l2, r.forces_rel_l2, r.events.slid, r.events.opened, r.events.closed, r.events.steps
+            r.f0_weights,
+            r.bottom_rel_l2,
+            r.forces_rel_l2,
+            r.events.slid,
+            r.events.opened,
+            r.events.closed,
+            r.events.steps
         );
     }
     match report.linearity_breaks_at {
@@ -144,7 +158,12 @@ pub fn validate(a: ValidateArgs) -> Result<()> {
     let r = &report.reversibility;
     println!(
         "  reversibility F0 = {} <m>g: contact forces after unloading rel. L2 {:.3e} of the original, {:.3e} of the response; bottom {:.3e} of the response; slid {} while loading, {} in all",
-        r.f0_weights, r.forces_rel_to_original, r.forces_rel_to_response, r.bottom_rel_to_response, r.load.slid, r.load_and_unload.slid
+        r.f0_weights,
+        r.forces_rel_to_original,
+        r.forces_rel_to_response,
+        r.bottom_rel_to_response,
+        r.load.slid,
+        r.load_and_unload.slid
     );
     let d = &report.additivity;
     println!(

@@ -83,6 +83,9 @@ fn put_world<F: crate::contact::Friction>(p: &mut Vec<u8>, w: &World<F>) {
         put_f64(p, s);
     }
     put_bytes(p, &w.pairs.sliding);
+    for &f in &w.pairs.fn_ {
+        put_f64(p, f);
+    }
 }
 
 /// Writes a checkpoint atomically (temporary file, then rename).
@@ -122,7 +125,8 @@ pub fn from_bytes(bytes: &[u8], name: &str) -> Result<Layer, CheckpointError> {
     }
     let bad = |what: &str| CheckpointError::Inconsistent { path: path.clone(), what: what.to_string() };
     let mut r = Reader { b: payload, at: 0 };
-    let scene_text = String::from_utf8(r.bytes().ok_or_else(|| bad("scene"))?.to_vec()).map_err(|_| bad("scene is not UTF-8"))?;
+    let scene_text =
+        String::from_utf8(r.bytes().ok_or_else(|| bad("scene"))?.to_vec()).map_err(|_| bad("scene is not UTF-8"))?;
     let scene = Scene::from_toml(&scene_text).map_err(|e| bad(&format!("scene: {e}")))?;
     let seed = r.u64().ok_or_else(|| bad("seed"))?;
     let rng_seed: [u8; 32] = r.take(32).ok_or_else(|| bad("rng"))?.try_into().unwrap();
@@ -174,7 +178,8 @@ fn read_world<F: crate::contact::Friction>(r: &mut Reader, dyn_: Dynamics) -> Op
     }
     let offsets = r.u32s()?;
     let partner = r.u32s()?;
-    if offsets.len() != n + 1 || *offsets.last()? as usize != partner.len() || partner.iter().any(|&j| j as usize >= n) {
+    if offsets.len() != n + 1 || *offsets.last()? as usize != partner.len() || partner.iter().any(|&j| j as usize >= n)
+    {
         return None;
     }
     let ns = r.u64()? as usize;
@@ -183,6 +188,7 @@ fn read_world<F: crate::contact::Friction>(r: &mut Reader, dyn_: Dynamics) -> Op
     if F::ON && (s.len() != partner.len() || sliding.len() != partner.len()) {
         return None;
     }
+    let fn_ = (0..s.len()).map(|_| r.f64()).collect::<Option<Vec<f64>>>()?;
     let neighbors = NeighborList { offsets, partner, builds };
     let counters = Counters {
         rebuilds,
@@ -192,7 +198,7 @@ fn read_world<F: crate::contact::Friction>(r: &mut Reader, dyn_: Dynamics) -> Op
         t_neighbor: Duration::ZERO,
         t_integrate: Duration::ZERO,
     };
-    Some(World::from_parts(g, neighbors, PairStates { s, sliding }, dyn_, step, counters))
+    Some(World::from_parts(g, neighbors, PairStates { s, sliding, fn_ }, dyn_, step, counters))
 }
 
 fn put_u64(p: &mut Vec<u8>, v: u64) {

@@ -11,10 +11,7 @@ pub const CONTACT_HEADER: &str = "i,j,xc,yc,nx,ny,fn,ft,sliding";
 
 /// The contact table of `contacts` (rows of `g`), sorted by the pair of tags.
 pub fn contact_table_string(g: &Grains, contacts: &[Contact]) -> String {
-    let mut rows: Vec<(u32, u32, &Contact)> = contacts
-        .iter()
-        .map(|c| (g.tag[c.i], g.tag[c.j], c))
-        .collect();
+    let mut rows: Vec<(u32, u32, &Contact)> = contacts.iter().map(|c| (g.tag[c.i], g.tag[c.j], c)).collect();
     rows.sort_by_key(|&(a, b, _)| (a, b));
     let mut s = String::with_capacity(64 * (rows.len() + 1));
     s.push_str(CONTACT_HEADER);

@@ -42,53 +42,26 @@ pub enum GrainTableError {
     #[error(
         "{file}: line {line}: header column {column} is {found}, expected `{expected}` (the header must start with `id,x,y,r,vx,vy,omega,fixed`)"
     )]
-    Header {
-        file: String,
-        line: usize,
-        column: usize,
-        found: String,
-        expected: &'static str,
-    },
+    Header { file: String, line: usize, column: usize, found: String, expected: &'static str },
     /// A row with a different number of fields than the header.
     #[error("{file}: line {line}: {found} fields, expected {expected} as in the header")]
-    FieldCount {
-        file: String,
-        line: usize,
-        found: usize,
-        expected: usize,
-    },
+    FieldCount { file: String, line: usize, found: usize, expected: usize },
     /// An impossible value in one column.
     #[error("{file}: line {line}: column `{column}`: value {value} {reason}")]
-    Value {
-        file: String,
-        line: usize,
-        column: &'static str,
-        value: String,
-        reason: String,
-    },
+    Value { file: String, line: usize, column: &'static str, value: String, reason: String },
     /// Ids that are not exactly `0..n-1`.
     #[error("{file}: line {line}: column `id`: {reason}")]
-    Ids {
-        file: String,
-        line: usize,
-        reason: String,
-    },
+    Ids { file: String, line: usize, reason: String },
 }
 
 /// Reads and checks the grain table at `path` (see the module documentation).
 pub fn read_grain_table(path: &Path) -> Result<Vec<GrainRecord>, GrainTableError> {
     let file = path.display().to_string();
-    let bytes = std::fs::read(path).map_err(|e| GrainTableError::Read {
-        file: file.clone(),
-        reason: e.to_string(),
-    })?;
+    let bytes = std::fs::read(path).map_err(|e| GrainTableError::Read { file: file.clone(), reason: e.to_string() })?;
     let text = String::from_utf8(bytes).map_err(|e| {
         let at = e.utf8_error().valid_up_to();
         let line = e.as_bytes()[..at].iter().filter(|&&b| b == b'\n').count() + 1;
-        GrainTableError::Read {
-            file: file.clone(),
-            reason: format!("line {line}: not valid UTF-8 text"),
-        }
+        GrainTableError::Read { file: file.clone(), reason: format!("line {line}: not valid UTF-8 text") }
     })?;
     parse_grain_table(&text, &file)
 }
@@ -115,8 +88,7 @@ pub fn parse_grain_table(text: &str, source: &str) -> Result<Vec<GrainRecord>, G
                     file: file(),
                     line: header_line,
                     column: k + 1,
-                    found: found
-                        .map_or_else(|| "missing".to_string(), |c| format!("`{}`", excerpt(c))),
+                    found: found.map_or_else(|| "missing".to_string(), |c| format!("`{}`", excerpt(c))),
                     expected,
                 });
             }
@@ -129,12 +101,7 @@ pub fn parse_grain_table(text: &str, source: &str) -> Result<Vec<GrainRecord>, G
     for (line, content) in lines {
         let fields = split_fields(content);
         if fields.len() != n_fields {
-            return Err(GrainTableError::FieldCount {
-                file: file(),
-                line,
-                found: fields.len(),
-                expected: n_fields,
-            });
+            return Err(GrainTableError::FieldCount { file: file(), line, found: fields.len(), expected: n_fields });
         }
         let bad = |column: &'static str, value: &str, reason: &str| GrainTableError::Value {
             file: file(),
@@ -144,9 +111,7 @@ pub fn parse_grain_table(text: &str, source: &str) -> Result<Vec<GrainRecord>, G
             reason: reason.to_string(),
         };
         let id_text = fields[0].as_str();
-        let id: Tag = id_text
-            .parse()
-            .map_err(|_| bad("id", id_text, "is not a non-negative integer id"))?;
+        let id: Tag = id_text.parse().map_err(|_| bad("id", id_text, "is not a non-negative integer id"))?;
         let mut num = [0.0f64; 6];
         for (k, slot) in num.iter_mut().enumerate() {
             let column = GRAIN_TABLE_HEADER[k + 1];
@@ -166,25 +131,10 @@ pub fn parse_grain_table(text: &str, source: &str) -> Result<Vec<GrainRecord>, G
             "1" => true,
             other => return Err(bad("fixed", other, "must be 0 or 1")),
         };
-        rows.push((
-            GrainRecord {
-                tag: id,
-                x,
-                y,
-                r,
-                vx,
-                vy,
-                omega,
-                fixed,
-            },
-            line,
-        ));
+        rows.push((GrainRecord { tag: id, x, y, r, vx, vy, omega, fixed }, line));
     }
     if rows.is_empty() {
-        return Err(GrainTableError::NoGrains {
-            file: file(),
-            line: header_line,
-        });
+        return Err(GrainTableError::NoGrains { file: file(), line: header_line });
     }
 
     // Ids must be exactly 0..n-1: no duplicate, then nothing out of range (hence no gap).

@@ -5,4 +5,3 @@ pub mod checkpoint;
 pub mod contact_table;
 pub mod grain_table;
 pub mod summary;
-

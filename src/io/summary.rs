@@ -85,10 +85,7 @@ impl RunSummary {
             if self.threads == 1 { "" } else { "s" }
         )];
         v.push(format!("  physics: {}", self.physics));
-        v.push(format!(
-            "  dt = {:.4e} ({}; stability limit {:.4e})",
-            self.dt, self.dt_reason, self.dt_stability_limit
-        ));
+        v.push(format!("  dt = {:.4e} ({}; stability limit {:.4e})", self.dt, self.dt_reason, self.dt_stability_limit));
         v.push(format!(
             "  layer: {} mobile + {} fixed grains, h = {:.3} = {:.2} <D> = {:.2} Dmax, W = {:.3} = {:.2} h",
             self.n_grains, self.n_fixed, self.h, self.h_over_mean_d, self.h_over_max_d, self.width, self.width_over_h

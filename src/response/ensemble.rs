@@ -149,8 +149,7 @@ pub struct PeakStats {
 /// Peak and width of the mean bottom response, with jackknife standard errors over points.
 pub fn bottom_peak(samples: &[Sample]) -> Option<PeakStats> {
     let mean_profile = |skip: Option<usize>| -> (Vec<f64>, Vec<f64>) {
-        let kept: Vec<&Sample> =
-            samples.iter().enumerate().filter(|(i, _)| Some(*i) != skip).map(|(_, s)| s).collect();
+        let kept: Vec<&Sample> = samples.iter().enumerate().filter(|(i, _)| Some(*i) != skip).map(|(_, s)| s).collect();
         let rows: Vec<Sample> = kept.iter().map(|s| Sample { h: s.h, f0: s.f0, point: s.point }).collect();
         let e = ensemble(&rows);
         let bottom: Vec<&EnsembleRow> = e

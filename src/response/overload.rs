@@ -41,7 +41,8 @@ pub struct Reference<F: Friction> {
 impl<F: Friction> Reference<F> {
     /// Probes of a static reference layer.
     pub fn new(world: World<F>, scene: &Scene, setup: &ResponseSetup) -> Reference<F> {
-        let geometry = LayerGeometry::measure(&world.grains, world.dyn_.width, scene.mean_diameter(), 2.0 * scene.grains.r_max);
+        let geometry =
+            LayerGeometry::measure(&world.grains, world.dyn_.width, scene.mean_diameter(), 2.0 * scene.grains.r_max);
         let probes: Vec<HorizontalProbe> = setup
             .depths_over_h
             .iter()

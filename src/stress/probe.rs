@@ -104,8 +104,11 @@ pub fn windowed(crossings: &[Crossing], x0: f64, w: f64, l: f64, xs: &[f64]) -> 
 }
 
 /// `sigma_xx` from vertical line probes (SPEC section 6, the horizontal probe turned by 90
-/// degrees): for a vertical line at `x_L = x0 + x`, the left set is the grains lying wholly
-/// left of it in the **reference** layer (`wrap(x_ref - x_L) + r <= 0`, minimum image);
+/// degrees): for a vertical line at `x_L = x0 + x`, the left set is the grains whose centre
+/// lies left of it in the **reference** layer (`wrap(x_ref - x_L) < 0`, minimum image). The
+/// centre, not "wholly left", so that the probes at `x` and `-x` of a mirror-symmetric packing
+/// are mirror images of each other (with "wholly left", grains cut by the line would side
+/// with the right at `x` and with the left at `-x`);
 /// `sigma_xx(x) = (1/l) sum f_x` over the contacts between a left grain and a grain that is
 /// not, whose contact point is within `reach` of the line and at a height in
 /// `[y_L - l/2, y_L + l/2)`; `f` is the force the left grain exerts (compression positive).
@@ -135,8 +138,8 @@ pub fn sigma_xx_profile(
             if wrap_delta(c.xc - xl, width).abs() > reach {
                 continue;
             }
-            let left_i = wrap_delta(xi - xl, width) + g.r[c.i] <= 0.0;
-            let left_j = wrap_delta(xj - xl, width) + g.r[c.j] <= 0.0;
+            let left_i = wrap_delta(xi - xl, width) < 0.0;
+            let left_j = wrap_delta(xj - xl, width) < 0.0;
             if left_i != left_j {
                 // Exerted by the left grain: on j (-F_i) if i is left, else on i (F_i).
                 out[k] += if left_i { -fx_i } else { fx_i } / l;
