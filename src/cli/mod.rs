@@ -43,13 +43,15 @@ enum Command {
         #[arg(long)]
         preset: String,
     },
-    /// The main job on a built-in default: deposit a paper-400 layer (seed 1) into --out.
+    /// The main job on a built-in default: deposit a paper-400 layer (seed 1) into
+    /// --out/layer, then respond it (every overload point, four depths, figures) into
+    /// --out/response.
     Demo {
         /// Output directory.
         #[arg(long, default_value = "demo-out")]
         out: PathBuf,
         /// Worker threads (results do not depend on it).
-        #[arg(long, default_value_t = 1)]
+        #[arg(long, default_value_t = 2)]
         threads: usize,
     },
 }
@@ -57,6 +59,9 @@ enum Command {
 /// Parses the command line and runs the subcommand.
 pub fn run() -> Result<()> {
     let cli = Cli::parse();
+    // Parallelism is across work items (points, realizations) and force chunks; faer stays
+    // sequential inside so that the two cores are not oversubscribed.
+    faer::set_global_parallelism(faer::Par::Seq);
     match cli.command {
         Command::Deposit(a) => deposit::deposit(a),
         Command::Run(a) => run::run(a),
@@ -68,7 +73,10 @@ pub fn run() -> Result<()> {
             print!("{}", scene.to_commented_toml(&preset));
             Ok(())
         }
-        Command::Demo { out, threads } => deposit::deposit(deposit::DepositArgs::demo(out, threads)),
+        Command::Demo { out, threads } => {
+            deposit::deposit(deposit::DepositArgs::demo(out.join("layer"), threads))?;
+            respond::respond(respond::RespondArgs::demo(&out, threads))
+        }
     }
 }
 

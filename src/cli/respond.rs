@@ -59,6 +59,26 @@ pub struct RespondArgs {
     opts: ResponseOpts,
 }
 
+impl RespondArgs {
+    /// The response part of `granresp demo`: the layer deposited into `out/layer`.
+    pub fn demo(out: &Path, threads: usize) -> RespondArgs {
+        RespondArgs {
+            layer: out.join("layer").join("layer.ckpt"),
+            out: out.join("response"),
+            threads,
+            opts: ResponseOpts {
+                f0: None,
+                depths: vec![0.25, 0.5, 0.75, 1.0],
+                window_over_z: 0.77,
+                spacing: 6.0,
+                points: None,
+                no_figures: false,
+                quiet: false,
+            },
+        }
+    }
+}
+
 pub fn respond(a: RespondArgs) -> Result<()> {
     let layer = checkpoint::load(&a.layer)?;
     make_out_dir(&a.out)?;
