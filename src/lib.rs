@@ -5,6 +5,7 @@
 //! ([`protocol::run_to_equilibrium`]) -> checkpoint ([`io::checkpoint`]).
 
 pub mod contact;
+pub mod elastic;
 pub mod engine;
 pub mod figures;
 pub mod force;

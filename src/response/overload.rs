@@ -137,24 +137,24 @@ pub fn respond_point<F: Friction>(
     let (steps, criteria) = load_and_relax(&mut w, scene, &[(tag, setup.f0)], |_| {})?;
     let g_ref = &reference.world.grains;
     let x0 = g_ref.x[g_ref.row_of[tag as usize] as usize];
-    let depths = measure(reference, &w, &[tag], x0, setup.f0, setup.window_over_z);
+    let depths = measure(reference, &w.grains, &w.contacts(), &[tag], x0, setup.f0, setup.window_over_z);
     Ok((PointResponse { tag, x0, steps, wall_s: t0.elapsed().as_secs_f64(), criteria, depths }, w))
 }
 
-/// Profiles of a loaded state `w` against the reference at every probe depth, x measured
-/// from `x0`; `loaded` are the tags that carry the loads (members of every `U`), `f0` the
-/// total vertical load the sum rule expects.
+/// Profiles of a loaded state (grains `g` with their `contacts`) against the reference at
+/// every probe depth, x measured from `x0`; `loaded` are the tags that carry the loads
+/// (members of every `U`), `f0` the total vertical load the sum rule expects.
 pub fn measure<F: Friction>(
     reference: &Reference<F>,
-    w: &World<F>,
+    g: &crate::grains::Grains,
+    contacts: &[crate::contact::Contact],
     loaded: &[Tag],
     x0: f64,
     f0: f64,
     window_over_z: f64,
 ) -> Vec<DepthProfile> {
     let g_ref = &reference.world.grains;
-    let contacts = w.contacts();
-    let (h, width) = (reference.geometry.h, w.dyn_.width);
+    let (h, width) = (reference.geometry.h, reference.world.dyn_.width);
     let grid = grid_indices(width, h);
     let xs: Vec<f64> = grid.iter().map(|&k| k as f64 * DX_OVER_H * h).collect();
     reference
@@ -162,7 +162,7 @@ pub fn measure<F: Friction>(
         .iter()
         .map(|probe| {
             let ref_cross = &probe.crossings(g_ref, &reference.contacts, loaded);
-            let loaded_cross = probe.crossings(&w.grains, &contacts, loaded);
+            let loaded_cross = probe.crossings(g, contacts, loaded);
             let window = window_over_z * probe.depth;
             let (szz_u, sxz_u) = windowed(ref_cross, x0, width, window, &xs);
             let (szz_l, sxz_l) = windowed(&loaded_cross, x0, width, window, &xs);
@@ -171,7 +171,7 @@ pub fn measure<F: Friction>(
                 sigma_xx_profile(g_ref, g, c, x0, width, probe.y_line, window, reach, &xs)
             };
             let sxx_u = sxx(g_ref, &reference.contacts);
-            let sxx_l = sxx(&w.grains, &contacts);
+            let sxx_l = sxx(g, contacts);
             let dz = total_down(&loaded_cross) - total_down(ref_cross);
             let dx: f64 = loaded_cross.iter().map(|c| c.horizontal).sum::<f64>()
                 - ref_cross.iter().map(|c| c.horizontal).sum::<f64>();

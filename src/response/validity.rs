@@ -139,7 +139,7 @@ pub fn linearity<F: Friction>(
         .par_iter()
         .map(|&f0| {
             let l = load_stages(reference, scene, &[vec![(tag, f0)]])?;
-            let prof = measure(reference, &l.world, &[tag], x0, f0, window_over_z);
+            let prof = measure(reference, &l.world.grains, &l.world.contacts(), &[tag], x0, f0, window_over_z);
             let bottom: Vec<f64> = bottom_response(&prof).iter().map(|v| v * h / f0).collect();
             let grid: Vec<f64> =
                 prof[0].grid.iter().map(|&k| k as f64 * crate::response::overload::DX_OVER_H).collect();
@@ -189,8 +189,8 @@ pub fn reversibility<F: Friction>(
     let back = load_stages(reference, scene, &[vec![(tag, f0)], vec![(tag, 0.0)]])?;
     let g = &reference.world.grains;
     let x0 = g.x[g.row_of[tag as usize] as usize];
-    let prof_l = measure(reference, &loaded.world, &[tag], x0, f0, window_over_z);
-    let prof_b = measure(reference, &back.world, &[tag], x0, f0, window_over_z);
+    let prof_l = measure(reference, &loaded.world.grains, &loaded.world.contacts(), &[tag], x0, f0, window_over_z);
+    let prof_b = measure(reference, &back.world.grains, &back.world.contacts(), &[tag], x0, f0, window_over_z);
     let residual = difference(&back.forces, &before, 1.0);
     let response = difference(&loaded.forces, &before, 1.0);
     Ok(Reversibility {
@@ -238,7 +238,7 @@ pub fn additivity<F: Friction>(
     let two = load_stages(reference, scene, &[vec![(tags.1, f0)]])?;
     let both = load_stages(reference, scene, &[vec![(tags.0, f0), (tags.1, f0)]])?;
     let all = [tags.0, tags.1];
-    let bottom = |w: &World<F>, total: f64| bottom_response(&measure(reference, w, &all, 0.0, total, window_over_z));
+    let bottom = |w: &World<F>, total: f64| bottom_response(&measure(reference, &w.grains, &w.contacts(), &all, 0.0, total, window_over_z));
     let (b1, b2, b12) = (bottom(&one.world, f0), bottom(&two.world, f0), bottom(&both.world, 2.0 * f0));
     let sum: Vec<f64> = b1.iter().zip(&b2).map(|(a, b)| a + b).collect();
     let d1 = difference(&one.forces, &before, 1.0);

@@ -1,3 +1,5 @@
 //! Stress measurements on static layers: line probes (SPEC section 6).
 
+pub mod operator;
 pub mod probe;
+pub mod stiffness;

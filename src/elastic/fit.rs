@@ -1,0 +1,4 @@
+//! stub
+pub struct Fit;
+pub enum MediumKind { Isotropic }
+pub fn fit() {}

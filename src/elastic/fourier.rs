@@ -1,0 +1,236 @@
+//! The Fourier-space solution of one wavenumber: characteristic roots, the four-term general
+//! solution, and the 4x4 boundary-value system (solved with faer's partial-pivoting LU).
+//!
+//! Lengths are in units of `h` (the layer is `0 <= z <= 1`), the load is `F0 = 1`, and the
+//! elastic constants are divided by `c11` (the stresses of a prescribed-load problem do not
+//! depend on the overall modulus).
+//!
+//! With `u_x = i U(z) e^{ikx}`, `u_z = W(z) e^{ikx}` (k > 0) the Navier equations are the real
+//! ODEs `c55 U'' - c11 k^2 U + k (c13 + c55) W' = 0`, `c33 W'' - c55 k^2 W - k (c13 + c55) U' = 0`,
+//! and the stress transforms are `sigma_zz^ = S = -c13 k U + c33 W'`, `sigma_xz^ = i T` with
+//! `T = c55 (U' + k W)`, `sigma_xx^ = X = -c11 k U + c13 W'`. A mode `e^{-k p z}` has
+//! polarisation `(a, b) = ((c13 + c55) p, c55 p^2 - c11)` where `p^2` solves
+//! `c33 c55 p^4 - (c11 c33 - c13^2 - 2 c13 c55) p^2 + c11 c55 = 0`, i.e. `p = ±q1, ±q2` with
+//! `Re q > 0`. The basis is `e^{-k q z}` (decaying away from the top) and `e^{-k q (1 - z)}`
+//! (decaying away from the bottom), so no exponential ever exceeds 1; the two roots of each
+//! family enter through `phi(q1)` and the divided difference `(phi(q2) - phi(q1)) / (q2 - q1)`,
+//! which stays a valid, independent solution as `q2 -> q1` (it tends to the `z e^{-kqz}`
+//! solution of the isotropic double root), so isotropic, near-isotropic, real and complex roots
+//! all go through the same code.
+
+use super::{Bottom, ElasticError};
+use faer::linalg::solvers::Solve;
+use faer::{Mat, c64};
+
+/// Stress transforms at one `(k h, z / h)`, for `F0 = 1`, in units of `F0` (i.e. `sigma^ / F0`,
+/// the transform of `h sigma / F0` over `x / h`): `sigma_zz^ = szz`, `sigma_xz^ = i txz`,
+/// `sigma_xx^ = sxx`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FourierStress {
+    /// `sigma_zz^(k, z) / F0` (even in k; equals 1 at k -> 0 at every depth).
+    pub szz: f64,
+    /// `T` with `sigma_xz^ = i T` (odd in k; tends to 0 at k -> 0).
+    pub txz: f64,
+    /// `sigma_xx^(k, z) / F0`.
+    pub sxx: f64,
+    /// Largest imaginary part dropped from the three (complex roots give complex
+    /// intermediate values; the exact result is real): a rounding diagnostic.
+    pub imag: f64,
+}
+
+/// The normalised medium and its characteristic roots.
+#[derive(Clone, Debug)]
+pub(crate) struct Kernel {
+    c33: f64,
+    c13: f64,
+    c55: f64,
+    /// `c13 + c55` (the coupling; `c11 = 1`).
+    c: f64,
+    pub(crate) q1: c64,
+    pub(crate) q2: c64,
+    bottom: Bottom,
+}
+
+type V5 = [c64; 5];
+
+fn re(x: f64) -> c64 {
+    c64::new(x, 0.0)
+}
+
+/// `sinh(x) / x` for `|x| < 0.1` (series, error < 1e-17).
+fn sinhc_small(x: c64) -> c64 {
+    let x2 = x * x;
+    re(1.0) + x2 * (re(1.0 / 6.0) + x2 * (re(1.0 / 120.0) + x2 * (re(1.0 / 5040.0) + x2 * re(1.0 / 362880.0))))
+}
+
+impl Kernel {
+    /// `c = (1, c33, c13, c55)` normalised by `c11`; validated by the caller.
+    pub(crate) fn new(c33: f64, c13: f64, c55: f64, bottom: Bottom) -> Result<Kernel, ElasticError> {
+        let c = c13 + c55;
+        let half_b = (c33 - c13 * c13 - 2.0 * c13 * c55) / (2.0 * c33 * c55);
+        let cc = 1.0 / c33;
+        let mut disc = half_b * half_b - cc;
+        if disc.abs() <= 1e-13 * (half_b * half_b).max(cc) {
+            disc = 0.0; // the isotropic double root, exactly
+        }
+        let sq = if disc >= 0.0 { re(disc.sqrt()) } else { c64::new(0.0, (-disc).sqrt()) };
+        let q1 = (re(half_b) + sq).sqrt();
+        let q2 = (re(half_b) - sq).sqrt();
+        if !(q1.re > 1e-9 && q2.re > 1e-9 && q1.is_finite() && q2.is_finite()) {
+            return Err(ElasticError::Medium(format!(
+                "characteristic roots q1 = {q1}, q2 = {q2} have no positive real part (not elliptic)"
+            )));
+        }
+        Ok(Kernel { c33, c13, c55, c, q1, q2, bottom })
+    }
+
+    /// `(U k, W k, T, S, X)` per unit amplitude of the mode `e^{-k p z}` (the common factor
+    /// `k e^{-kpz}` taken out).
+    fn w(&self, p: c64) -> V5 {
+        let (c33, c13, c55, c) = (self.c33, self.c13, self.c55, self.c);
+        let p2 = p * p;
+        [
+            re(c) * p,
+            re(c55) * p2 - re(1.0),
+            -re(c55) * (re(1.0) + re(c13) * p2),
+            -(re(c13 * c - c33) * p + re(c33 * c55) * p2 * p),
+            -re(c55) * p * (re(1.0) + re(c13) * p2),
+        ]
+    }
+
+    /// Divided difference `(w(p2) - w(p1)) / (p2 - p1)`, exact polynomial form.
+    fn wdd(&self, p1: c64, p2: c64) -> V5 {
+        let (c33, c13, c55, c) = (self.c33, self.c13, self.c55, self.c);
+        let s1 = p1 + p2;
+        let s2 = p1 * p1 + p1 * p2 + p2 * p2;
+        [
+            re(c),
+            re(c55) * s1,
+            -re(c55 * c13) * s1,
+            -(re(c13 * c - c33) + re(c33 * c55) * s2),
+            -re(c55) * (re(1.0) + re(c13) * s2),
+        ]
+    }
+
+    /// `e^{-a q1}` and the divided difference `(e^{-a q2} - e^{-a q1}) / (q2 - q1)`, `a >= 0`.
+    fn exp_pair(&self, a: f64) -> (c64, c64) {
+        let (q1, q2) = (self.q1, self.q2);
+        let e1 = (-re(a) * q1).exp();
+        let d = q2 - q1;
+        let x = re(0.5 * a) * d;
+        let dd = if x.norm() < 0.05 {
+            let qm = re(0.5) * (q1 + q2);
+            -re(a) * (-re(a) * qm).exp() * sinhc_small(x)
+        } else {
+            ((-re(a) * q2).exp() - e1) / d
+        };
+        (e1, dd)
+    }
+
+    /// The four basis solutions evaluated at depth `z` (units of h), wavenumber `k` (units of 1/h).
+    fn columns(&self, k: f64, z: f64) -> [V5; 4] {
+        let (q1, q2) = (self.q1, self.q2);
+        let (e_top, dd_top) = self.exp_pair(k * z);
+        let (e_bot, dd_bot) = self.exp_pair(k * (1.0 - z));
+        let (w1, w2, w12) = (self.w(q1), self.w(q2), self.wdd(q1, q2));
+        let (m1, m2, m12) = (self.w(-q1), self.w(-q2), self.wdd(-q1, -q2));
+        let mut cols = [[re(0.0); 5]; 4];
+        for r in 0..5 {
+            cols[0][r] = w1[r] * e_top;
+            cols[1][r] = dd_top * w2[r] + e_top * w12[r];
+            cols[2][r] = m1[r] * e_bot;
+            cols[3][r] = dd_bot * m2[r] - e_bot * m12[r];
+        }
+        cols
+    }
+
+    /// Coefficients of the four basis solutions: the 4x4 system of the boundary conditions
+    /// (top: `T = 0`, `S = 1`; bottom: `U = W = 0` (no-slip) or `W = T = 0` (frictionless)).
+    fn coefficients(&self, k: f64) -> Result<[c64; 4], ElasticError> {
+        let top = self.columns(k, 0.0);
+        let bot = self.columns(k, 1.0);
+        // Component indices: 0 U, 1 W, 2 T, 3 S.
+        let rows: [(usize, &[V5; 4]); 4] = match self.bottom {
+            Bottom::NoSlip => [(2, &top), (3, &top), (0, &bot), (1, &bot)],
+            Bottom::Frictionless => [(2, &top), (3, &top), (1, &bot), (2, &bot)],
+        };
+        let m = Mat::<c64>::from_fn(4, 4, |i, j| rows[i].1[j][rows[i].0]);
+        let rhs = Mat::<c64>::from_fn(4, 1, |i, _| if i == 1 { re(1.0) } else { re(0.0) });
+        let sol = m.partial_piv_lu().solve(&rhs);
+        let a = [sol[(0, 0)], sol[(1, 0)], sol[(2, 0)], sol[(3, 0)]];
+        if a.iter().all(|v| v.is_finite()) { Ok(a) } else { Err(ElasticError::Singular { kh: k }) }
+    }
+
+    /// The stress transforms at wavenumber `k` (1/h) and depths `zs` (h), one solve for all.
+    pub(crate) fn stresses(&self, k: f64, zs: &[f64]) -> Result<Vec<FourierStress>, ElasticError> {
+        let a = self.coefficients(k)?;
+        Ok(zs
+            .iter()
+            .map(|&z| {
+                let cols = self.columns(k, z);
+                let comp = |r: usize| (0..4).fold(re(0.0), |s, j| s + a[j] * cols[j][r]);
+                let (t, s, x) = (comp(2), comp(3), comp(4));
+                FourierStress { szz: s.re, txz: t.re, sxx: x.re, imag: t.im.abs().max(s.im.abs()).max(x.im.abs()) }
+            })
+            .collect())
+    }
+
+    /// The full state `(U k, W k, T, S, X)` at `(k, z)` (tests: ODE and boundary residuals).
+    #[cfg(test)]
+    fn state(&self, k: f64, z: f64) -> V5 {
+        let a = self.coefficients(k).unwrap();
+        let cols = self.columns(k, z);
+        let mut out = [re(0.0); 5];
+        for (r, o) in out.iter_mut().enumerate() {
+            *o = (0..4).fold(re(0.0), |s, j| s + a[j] * cols[j][r]);
+        }
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Media: isotropic, near-isotropic, real distinct roots, complex roots.
+    fn media() -> Vec<(f64, f64, f64)> {
+        vec![(1.0, 1.0 / 3.0, 1.0 / 3.0), (1.0 + 1e-7, 0.3, 0.35), (0.4, 0.2, 0.15), (2.0, 0.3, 0.9), (1.0, 0.1, 0.8)]
+    }
+
+    /// The state solves `y' = A y` (first-order form written from the constitutive law and
+    /// equilibrium, independently of the polarisation vectors) and the boundary conditions.
+    #[test]
+    fn ode_and_boundary_residuals() {
+        for (c33, c13, c55) in media() {
+            for bottom in [Bottom::NoSlip, Bottom::Frictionless] {
+                let kern = Kernel::new(c33, c13, c55, bottom).unwrap();
+                for k in [0.05, 0.7, 3.0, 12.0] {
+                    for z in [0.2, 0.5, 0.8] {
+                        let e = 1e-5;
+                        let y = kern.state(k, z);
+                        let (yp, ym) = (kern.state(k, z + e), kern.state(k, z - e));
+                        let d: Vec<c64> = (0..4).map(|r| (yp[r] - ym[r]) / re(2.0 * e)).collect();
+                        // y = (kU, kW, T, S): U' = T/c55 - kW, W' = (S + c13 k U)/c33,
+                        // T' = k^2 (1 - c13^2/c33) U - c13 k S / c33, S' = k T.
+                        let (u, w, t, s) = (y[0] / re(k), y[1] / re(k), y[2], y[3]);
+                        let want = [
+                            re(k) * (t / re(c55) - re(k) * w),
+                            re(k) * (s + re(c13 * k) * u) / re(c33),
+                            re(k * k * (1.0 - c13 * c13 / c33)) * u - re(c13 * k / c33) * s,
+                            re(k) * t,
+                        ];
+                        let x_want = -re(k) * u + re(c13) * (s + re(c13 * k) * u) / re(c33);
+                        for r in 0..4 {
+                            assert!((d[r] - want[r]).norm() < 1e-6 * (1.0 + want[r].norm()), "{r} {k} {z}");
+                        }
+                        assert!((y[4] - x_want).norm() < 1e-10);
+                    }
+                    let (t0, b) = (kern.state(k, 0.0), kern.state(k, 1.0));
+                    assert!(t0[2].norm() < 1e-12 && (t0[3] - re(1.0)).norm() < 1e-12);
+                    let (i, j) = if bottom == Bottom::NoSlip { (0, 1) } else { (1, 2) };
+                    assert!(b[i].norm() < 1e-12 && b[j].norm() < 1e-12);
+                }
+            }
+        }
+    }
+}
