@@ -16,11 +16,8 @@ fn probe_operator_equals_direct_line_probes_on_paper_100() {
     let mut layer = Layer::prepare(&scene, 2).unwrap();
     let AnyWorld::Frictional(w) = &mut layer.world else { unreachable!() };
     run_to_equilibrium(w, &scene, 0.0, &mut |_| {}).unwrap();
-    let setup = ResponseSetup {
-        f0: 5.0 * scene.mean_weight(),
-        depths_over_h: vec![0.25, 0.5, 0.75, 1.0],
-        window_over_z: 0.77,
-    };
+    let setup =
+        ResponseSetup { f0: 5.0 * scene.mean_weight(), depths_over_h: vec![0.25, 0.5, 0.75, 1.0], window_over_z: 0.77 };
     let (r, rs) = prepare_reference(w.clone(), &scene, &setup).unwrap();
     let tag = overload_points(&r.world.grains, scene.width(), 6.0)[0];
     let (_, loaded) = respond_point(&r, &rs, &setup, tag).unwrap();

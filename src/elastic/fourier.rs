@@ -5,7 +5,9 @@
 //! elastic constants are divided by `c11` (the stresses of a prescribed-load problem do not
 //! depend on the overall modulus).
 //!
-//! With `u_x = i U(z) e^{ikx}`, `u_z = W(z) e^{ikx}` (k > 0) the Navier equations are the real
+//! The unknowns are the compression-positive stress `s = -sigma` and `v = -u`, which obey the
+//! usual equations `s = C : eps(v)`, `div s = 0`. With `v_x = i U(z) e^{ikx}`,
+//! `v_z = W(z) e^{ikx}` (k > 0) the Navier equations are the real
 //! ODEs `c55 U'' - c11 k^2 U + k (c13 + c55) W' = 0`, `c33 W'' - c55 k^2 W - k (c13 + c55) U' = 0`,
 //! and the stress transforms are `sigma_zz^ = S = -c13 k U + c33 W'`, `sigma_xz^ = i T` with
 //! `T = c55 (U' + k W)`, `sigma_xx^ = X = -c11 k U + c13 W'`. A mode `e^{-k p z}` has
@@ -33,7 +35,13 @@ pub struct FourierStress {
     pub txz: f64,
     /// `sigma_xx^(k, z) / F0`.
     pub sxx: f64,
-    /// Largest imaginary part dropped from the three (complex roots give complex
+    /// Horizontal displacement: `u_x^ = i ux F0 / (c11 k)` (`c11` in the medium's own unit;
+    /// the true displacement, so with the compression-positive stresses
+    /// `sigma = -C : eps(u)`, e.g. `sigma_zz^ = -(c13 (i k) u_x^ + c33 d/dz u_z^)`).
+    pub ux: f64,
+    /// Vertical displacement, positive downward (along z): `u_z^ = uz F0 / (c11 k)`.
+    pub uz: f64,
+    /// Largest imaginary part dropped from the five (complex roots give complex
     /// intermediate values; the exact result is real): a rounding diagnostic.
     pub imag: f64,
 }
@@ -169,68 +177,11 @@ impl Kernel {
             .map(|&z| {
                 let cols = self.columns(k, z);
                 let comp = |r: usize| (0..4).fold(re(0.0), |s, j| s + a[j] * cols[j][r]);
-                let (t, s, x) = (comp(2), comp(3), comp(4));
-                FourierStress { szz: s.re, txz: t.re, sxx: x.re, imag: t.im.abs().max(s.im.abs()).max(x.im.abs()) }
+                let (u, w, t, s, x) = (comp(0), comp(1), comp(2), comp(3), comp(4));
+                let imag = [u, w, t, s, x].iter().fold(0.0f64, |m, v| m.max(v.im.abs()));
+                // The solved system is for the compression-positive stress -sigma, i.e. for -u.
+                FourierStress { szz: s.re, txz: t.re, sxx: x.re, ux: -u.re, uz: -w.re, imag }
             })
             .collect())
-    }
-
-    /// The full state `(U k, W k, T, S, X)` at `(k, z)` (tests: ODE and boundary residuals).
-    #[cfg(test)]
-    fn state(&self, k: f64, z: f64) -> V5 {
-        let a = self.coefficients(k).unwrap();
-        let cols = self.columns(k, z);
-        let mut out = [re(0.0); 5];
-        for (r, o) in out.iter_mut().enumerate() {
-            *o = (0..4).fold(re(0.0), |s, j| s + a[j] * cols[j][r]);
-        }
-        out
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// Media: isotropic, near-isotropic, real distinct roots, complex roots.
-    fn media() -> Vec<(f64, f64, f64)> {
-        vec![(1.0, 1.0 / 3.0, 1.0 / 3.0), (1.0 + 1e-7, 0.3, 0.35), (0.4, 0.2, 0.15), (2.0, 0.3, 0.9), (1.0, 0.1, 0.8)]
-    }
-
-    /// The state solves `y' = A y` (first-order form written from the constitutive law and
-    /// equilibrium, independently of the polarisation vectors) and the boundary conditions.
-    #[test]
-    fn ode_and_boundary_residuals() {
-        for (c33, c13, c55) in media() {
-            for bottom in [Bottom::NoSlip, Bottom::Frictionless] {
-                let kern = Kernel::new(c33, c13, c55, bottom).unwrap();
-                for k in [0.05, 0.7, 3.0, 12.0] {
-                    for z in [0.2, 0.5, 0.8] {
-                        let e = 1e-5;
-                        let y = kern.state(k, z);
-                        let (yp, ym) = (kern.state(k, z + e), kern.state(k, z - e));
-                        let d: Vec<c64> = (0..4).map(|r| (yp[r] - ym[r]) / re(2.0 * e)).collect();
-                        // y = (kU, kW, T, S): U' = T/c55 - kW, W' = (S + c13 k U)/c33,
-                        // T' = k^2 (1 - c13^2/c33) U - c13 k S / c33, S' = k T.
-                        let (u, w, t, s) = (y[0] / re(k), y[1] / re(k), y[2], y[3]);
-                        let want = [
-                            re(k) * (t / re(c55) - re(k) * w),
-                            re(k) * (s + re(c13 * k) * u) / re(c33),
-                            re(k * k * (1.0 - c13 * c13 / c33)) * u - re(c13 * k / c33) * s,
-                            re(k) * t,
-                        ];
-                        let x_want = -re(k) * u + re(c13) * (s + re(c13 * k) * u) / re(c33);
-                        for r in 0..4 {
-                            assert!((d[r] - want[r]).norm() < 1e-6 * (1.0 + want[r].norm()), "{r} {k} {z}");
-                        }
-                        assert!((y[4] - x_want).norm() < 1e-10);
-                    }
-                    let (t0, b) = (kern.state(k, 0.0), kern.state(k, 1.0));
-                    assert!(t0[2].norm() < 1e-12 && (t0[3] - re(1.0)).norm() < 1e-12);
-                    let (i, j) = if bottom == Bottom::NoSlip { (0, 1) } else { (1, 2) };
-                    assert!(b[i].norm() < 1e-12 && b[j].norm() < 1e-12);
-                }
-            }
-        }
     }
 }

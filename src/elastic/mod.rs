@@ -253,13 +253,7 @@ pub(crate) struct Spectrum {
 
 impl Spectrum {
     /// `z`, `l` and `x_max` in units of h.
-    pub(crate) fn new(
-        medium: &Medium,
-        bottom: Bottom,
-        z: f64,
-        l: f64,
-        x_max: f64,
-    ) -> Result<Spectrum, ElasticError> {
+    pub(crate) fn new(medium: &Medium, bottom: Bottom, z: f64, l: f64, x_max: f64) -> Result<Spectrum, ElasticError> {
         if !(z.is_finite() && z > 0.0 && z <= 1.0 + 1e-12) {
             return Err(ElasticError::Geometry(format!("z/h = {z}: the depth must be in (0, h]")));
         }
@@ -273,16 +267,19 @@ impl Spectrum {
         let qmin = q1.re.min(q2.re);
         let qabs = q1.norm().max(q2.norm());
         let k_end = 46.0 / (qmin * z);
-        // Layer terms (scale 1/(2|q|)) matter while k qmin < 30; beyond, only the bulk e^{-kqz}.
+        // Panel widths: 16-point Gauss-Legendre is exact to ~1e-15 for e^{i w t} on [-1, 1]
+        // up to |w| ~ 4, so a panel may hold about a radian of cos(k x_max) per node pair: at
+        // most 8/x_max, 16/l (sinc(kl/2)), 4/(|q| z) (e^{-kqz}), and, while the layer terms
+        // e^{-kq(2-z)} matter (k qmin < 30), 1/|q|.
         let k_near = 30.0 / qmin;
-        let mut far = 1.0 / (qabs * z);
+        let mut far = 4.0 / (qabs * z);
         if x_max > 0.0 {
-            far = far.min(2.0 / x_max);
+            far = far.min(8.0 / x_max);
         }
         if l > 0.0 {
-            far = far.min(4.0 / l);
+            far = far.min(16.0 / l);
         }
-        let near = far.min(0.5 / qabs);
+        let near = far.min(1.0 / qabs);
         let n_near = (k_near.min(k_end) / near).ceil() as usize;
         let n_far = if k_end > k_near { ((k_end - k_near) / far).ceil() as usize } else { 0 };
         if n_near + n_far > MAX_PANELS {
@@ -358,14 +355,7 @@ fn check_h(h: f64) -> Result<(), ElasticError> {
 ///
 /// Cost: one 4x4 solve per quadrature node (about `16 (46/z + 30) max(x_max/2, 2 |q|) h`
 /// nodes; ~1500 at the bottom for `|x| <= 3h`), then `nodes x xs.len()` cosines.
-pub fn response(
-    medium: &Medium,
-    bottom: Bottom,
-    h: f64,
-    z: f64,
-    l: f64,
-    xs: &[f64],
-) -> Result<Profiles, ElasticError> {
+pub fn response(medium: &Medium, bottom: Bottom, h: f64, z: f64, l: f64, xs: &[f64]) -> Result<Profiles, ElasticError> {
     check_h(h)?;
     if let Some(x) = xs.iter().find(|x| !x.is_finite()) {
         return Err(ElasticError::Geometry(format!("x = {x}: abscissae must be finite")));

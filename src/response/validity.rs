@@ -238,7 +238,9 @@ pub fn additivity<F: Friction>(
     let two = load_stages(reference, scene, &[vec![(tags.1, f0)]])?;
     let both = load_stages(reference, scene, &[vec![(tags.0, f0), (tags.1, f0)]])?;
     let all = [tags.0, tags.1];
-    let bottom = |w: &World<F>, total: f64| bottom_response(&measure(reference, &w.grains, &w.contacts(), &all, 0.0, total, window_over_z));
+    let bottom = |w: &World<F>, total: f64| {
+        bottom_response(&measure(reference, &w.grains, &w.contacts(), &all, 0.0, total, window_over_z))
+    };
     let (b1, b2, b12) = (bottom(&one.world, f0), bottom(&two.world, f0), bottom(&both.world, 2.0 * f0));
     let sum: Vec<f64> = b1.iter().zip(&b2).map(|(a, b)| a + b).collect();
     let d1 = difference(&one.forces, &before, 1.0);

@@ -154,6 +154,30 @@ pub struct Increment {
     pub dfy: f64,
 }
 
+/// The first contact to leave the linear regime when a unit response is scaled up.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Failure {
+    /// The load (force units, the multiple of the unit load) at which it happens.
+    pub load: f64,
+    /// Index of the contact in [`LinearNetwork::contacts`] (of the gap in
+    /// [`LinearNetwork::gaps`] for [`FailureKind::Closes`]).
+    pub contact: usize,
+    /// What happens there.
+    pub kind: FailureKind,
+}
+
+/// How a contact leaves the linear regime.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FailureKind {
+    /// `f_n + F df_n` reaches 0: the contact opens.
+    Opens,
+    /// `|f_t + F df_t|` reaches `mu (f_n + F df_n)`: the contact starts sliding.
+    Slides,
+    /// A gap of the neighbour list (a pair within the Verlet skin, not touching) closes:
+    /// a new contact forms. [`Failure::contact`] then indexes [`LinearNetwork::gaps`].
+    Closes,
+}
+
 /// Why the linear network could not be built or solved.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum StiffnessError {
@@ -226,6 +250,19 @@ impl Spring {
     }
 }
 
+/// A pair of the neighbour list that does not touch in the reference, `gap = d - r_i - r_j > 0`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Gap {
+    /// Tags of the two grains.
+    pub tags: (Tag, Tag),
+    /// Surface separation (length).
+    pub gap: f64,
+    /// `u_x, u_y` of `i`, then of `j` (`NONE`: clamped or removed).
+    dofs: [u32; 4],
+    nx: f64,
+    ny: f64,
+}
+
 /// The Cholesky factor (symbolic structure + values) or the LU factor.
 enum Factor {
     Llt { symbolic: SymbolicCholesky<usize>, values: Vec<f64> },
@@ -258,6 +295,8 @@ pub struct LinearNetwork {
     excluded: Vec<Excluded>,
     free_rotations: Vec<Tag>,
     sliding: usize,
+    mu: f64,
+    gaps: Vec<Gap>,
     k: SparseColMat<usize, f64>,
     factor: Factor,
     options: Options,
@@ -395,8 +434,7 @@ impl LinearNetwork {
                             continue;
                         }
                         // Products of the b-vector entries first: exactly symmetric in (a, b).
-                        let v = s.kn * (s.bn[a] * s.bn[b]) + s.kt * (s.bt[a] * s.bt[b])
-                            - s.gn * (s.bg[a] * s.bg[b])
+                        let v = s.kn * (s.bn[a] * s.bn[b]) + s.kt * (s.bt[a] * s.bt[b]) - s.gn * (s.bg[a] * s.bg[b])
                             + s.gt * s.bn[a] * s.bg[b];
                         if v != 0.0 {
                             triplets.push(Triplet::new(s.dofs[a] as usize, s.dofs[b] as usize, v));
@@ -418,6 +456,23 @@ impl LinearNetwork {
         };
         let factor_s = t1.elapsed().as_secs_f64();
 
+        // Pairs of the neighbour list that do not touch (they may close under load).
+        let mut gaps = Vec::new();
+        for (_, i, j) in w.neighbors.slot_rows() {
+            let (dx, dy) = (crate::neighbors::wrap_delta(g.x[i] - g.x[j], w.dyn_.width), g.y[i] - g.y[j]);
+            let dist = dx.hypot(dy);
+            let gap = dist - g.r[i] - g.r[j];
+            if gap > 0.0 && (kept[i] || kept[j]) && in_net(i) && in_net(j) {
+                let (di, dj) = (dof_of[g.tag[i] as usize], dof_of[g.tag[j] as usize]);
+                gaps.push(Gap {
+                    tags: (g.tag[i], g.tag[j]),
+                    gap,
+                    dofs: [di[0], di[1], dj[0], dj[1]],
+                    nx: dx / dist,
+                    ny: dy / dist,
+                });
+            }
+        }
         let contact_tags = contacts.iter().map(|c| (g.tag[c.i], g.tag[c.j])).collect();
         let fixed = (0..n as Tag).map(|t| g.is_fixed(g.row_of[t as usize] as usize)).collect();
         Ok(LinearNetwork {
@@ -431,6 +486,8 @@ impl LinearNetwork {
             excluded,
             free_rotations,
             sliding,
+            mu: if friction { law.mu } else { 0.0 },
+            gaps,
             k,
             factor,
             options,
@@ -580,7 +637,7 @@ impl LinearNetwork {
         for c in 0..f.ncols() {
             let fnorm = f.col(c).norm_l2();
             let res = r.col(c).norm_l2() / if fnorm > 0.0 { fnorm } else { 1.0 };
-            if !(res <= 1e-8) {
+            if res.is_nan() || res > 1e-8 {
                 let mut big = 0;
                 for d in 0..f.nrows() {
                     if f[(d, c)].abs() > f[(big, c)].abs() {
@@ -614,6 +671,55 @@ impl LinearNetwork {
             .into_iter()
             .map(|col| col.into_iter().map(|d| (d.dfx, d.dfy)).collect())
             .collect())
+    }
+
+    /// The pairs of the reference's neighbour list (within the Verlet skin) that do not touch.
+    pub fn gaps(&self) -> &[Gap] {
+        &self.gaps
+    }
+
+    /// The smallest load `F > 0` at which the linear response `F u` (one displacement column
+    /// of [`LinearNetwork::solve`] per unit load) makes an active contact open
+    /// (`f_n + F df_n = 0`), reach the Coulomb limit with friction
+    /// (`|f_t + F df_t| = mu (f_n + F df_n)`, from the reference `f_n`, `f_t`), or closes a gap
+    /// of the neighbour list (`gap - F n . du = 0`, a new contact). Up to that load the linear
+    /// response is the exact small-displacement response of the reference network; beyond it the
+    /// MD response contains an opening, a slip or a new contact. `None` when nothing ever fails.
+    /// Sliding contacts of the reference are skipped; gaps wider than the skin are not seen.
+    pub fn first_failure(&self, u: faer::ColRef<'_, f64>) -> Option<Failure> {
+        let mut best: Option<Failure> = None;
+        let mut consider = |load: f64, contact: usize, kind: FailureKind| {
+            if load > 0.0 && best.is_none_or(|b| load < b.load) {
+                best = Some(Failure { load, contact, kind });
+            }
+        };
+        for (k, (c, s)) in self.contacts.iter().zip(&self.springs).enumerate() {
+            if !s.active || c.force.sliding {
+                continue;
+            }
+            let d = s.increment(u);
+            let (fn0, ft0) = (c.force.fn_, c.force.ft);
+            if d.dfn < 0.0 {
+                consider(-fn0 / d.dfn, k, FailureKind::Opens);
+            }
+            if self.mu > 0.0 {
+                // f_t + F df_t = +-mu (f_n + F df_n)  =>  F = (+-mu f_n - f_t) / (df_t -+ mu df_n).
+                for sign in [1.0, -1.0] {
+                    let den = d.dft - sign * self.mu * d.dfn;
+                    if den != 0.0 {
+                        consider((sign * self.mu * fn0 - ft0) / den, k, FailureKind::Slides);
+                    }
+                }
+            }
+        }
+        for (k, gp) in self.gaps.iter().enumerate() {
+            let x = |a: usize| if gp.dofs[a] == NONE { 0.0 } else { u[gp.dofs[a] as usize] };
+            let opening = gp.nx * (x(0) - x(2)) + gp.ny * (x(1) - x(3));
+            if opening < 0.0 {
+                consider(gp.gap / -opening, k, FailureKind::Closes);
+            }
+        }
+        best
     }
 
     /// The reference contacts with the force vectors of the linear response to a load
@@ -664,13 +770,13 @@ fn cholesky(
         .map_err(|e| StiffnessError::Faer(format!("Cholesky scratch: {e:?}")))?;
     let result = symbolic
         .factorize_numeric_llt(
-        &mut values,
-        k.as_ref(),
-        Side::Lower,
-        Default::default(),
-        par,
-        MemStack::new(&mut mem),
-        Default::default(),
+            &mut values,
+            k.as_ref(),
+            Side::Lower,
+            Default::default(),
+            par,
+            MemStack::new(&mut mem),
+            Default::default(),
         )
         .map(|_| ());
     match result {

@@ -1,0 +1,137 @@
+//! Coarse-grained stress fields (Goldhirsch 2010, as in MercuryDPM's coarse-graining): the
+//! contact (Love-Weber) part with the branch-vector line integral of a Gaussian kernel, as a
+//! sparse matrix (faer) acting on the contact forces, plus the kinetic part.
+//!
+//! Compression positive, simulation axes (`x`, `y` up):
+//! `sigma_ab(r) = sum_contacts F_a b_b int_0^1 phi(r - x_i + s b) ds + sum_grains m v_a v_b phi(r - x_i)`,
+//! `F` the force on grain `i` of the contact, `b = x_i - x_j` (minimum image), and
+//! `phi(r) = exp(-|r|^2 / (2 w^2)) / (2 pi w^2)` cut at `4 w`. The line integral along the branch is
+//! exact (erf). In the paper's axes (depth `z` down): `sigma_zz = sigma_yy`,
+//! `sigma_xz = -sigma_xy`, `sigma_xx = sigma_xx`.
+//! For a kernel narrow against the grain size, the x-integral of `sigma_yy` at a height
+//! between grain rows is the total vertical force across that height: the sum rule of the
+//! line probe, up to the smoothing error.
+
+use crate::contact::Contact;
+use crate::grains::Grains;
+use crate::neighbors::wrap_delta;
+use faer::sparse::{SparseColMat, Triplet};
+
+/// The kernel is cut at `CUT * w` (the Gaussian's weight beyond is `exp(-8) = 3e-4`).
+pub const CUT: f64 = 4.0;
+
+/// `int_0^1 phi(a + s b) ds` for the normalised 2D Gaussian of width `w`, exactly:
+/// with `s0 = -a.b/|b|^2` the closest point and `d_perp^2 = |a|^2 - (a.b)^2/|b|^2`,
+/// `exp(-d_perp^2/(2 w^2)) / (2 pi w^2) * sqrt(pi/2) (w/|b|) [erf((1 - s0)|b|/(sqrt2 w)) + erf(s0 |b|/(sqrt2 w))]`.
+pub fn line_integral(ax: f64, ay: f64, bx: f64, by: f64, w: f64) -> f64 {
+    let b2 = bx * bx + by * by;
+    let b = b2.sqrt();
+    let ab = ax * bx + ay * by;
+    let s0 = -ab / b2;
+    let perp2 = (ax * ax + ay * ay - ab * ab / b2).max(0.0);
+    let k = b / (std::f64::consts::SQRT_2 * w);
+    let along = (std::f64::consts::PI / 2.0).sqrt() * (w / b) * (libm::erf((1.0 - s0) * k) + libm::erf(s0 * k));
+    (-perp2 / (2.0 * w * w)).exp() / (2.0 * std::f64::consts::PI * w * w) * along
+}
+
+/// A rectangular grid of field points: `x` periodic, `y` heights.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FieldGrid {
+    pub xs: Vec<f64>,
+    pub ys: Vec<f64>,
+}
+
+impl FieldGrid {
+    /// Row of point `(ix, iy)` in a component block.
+    pub fn index(&self, ix: usize, iy: usize) -> usize {
+        iy * self.xs.len() + ix
+    }
+
+    fn len(&self) -> usize {
+        self.xs.len() * self.ys.len()
+    }
+}
+
+/// The contact part of the coarse-grained stress as a sparse matrix: rows are three blocks
+/// (`sigma_xx`, `sigma_yy`, `sigma_xy`) of `grid` points, columns the force columns of
+/// [`crate::stress::operator::force_columns`] (`F_x, F_y` per contact).
+pub struct CoarseGrainOperator {
+    pub matrix: SparseColMat<usize, f64>,
+    pub grid: FieldGrid,
+    /// Kernel width `w`.
+    pub width: f64,
+}
+
+impl CoarseGrainOperator {
+    /// Builds the operator for the contacts of `g` in a periodic width `w_box`, kernel width `w`.
+    pub fn build(g: &Grains, contacts: &[Contact], w_box: f64, grid: FieldGrid, w: f64) -> CoarseGrainOperator {
+        let cut = CUT * w;
+        let npts = grid.len();
+        let mut trip: Vec<Triplet<usize, usize, f64>> = Vec::new();
+        let mut touched: Vec<(usize, f64)> = Vec::new();
+        for (c_idx, c) in contacts.iter().enumerate() {
+            // Branch from x_i to x_j: points x_i - s b, b = x_i - x_j (minimum image).
+            let bx = wrap_delta(g.x[c.i] - g.x[c.j], w_box);
+            let by = g.y[c.i] - g.y[c.j];
+            let (xi, yi) = (g.x[c.i], g.y[c.i]);
+            let (ylo, yhi) = (yi.min(yi - by) - cut, yi.max(yi - by) + cut);
+            let (xlo, xhi) = (xi.min(xi - bx) - cut, xi.max(xi - bx) + cut);
+            for (iy, &y) in grid.ys.iter().enumerate() {
+                if y < ylo || y > yhi {
+                    continue;
+                }
+                for (ix, &x) in grid.xs.iter().enumerate() {
+                    // x relative to x_i, shifted into the box around the branch.
+                    let ax = wrap_delta(x - xi, w_box);
+                    if xi + ax < xlo || xi + ax > xhi {
+                        continue;
+                    }
+                    // phi(r - (x_i - s b)) = phi(a + s b) with a = r - x_i.
+                    let v = line_integral(ax, y - yi, bx, by, w);
+                    if v > 0.0 {
+                        touched.push((grid.index(ix, iy), v));
+                    }
+                }
+            }
+            let (cx, cy) = (2 * c_idx, 2 * c_idx + 1);
+            for &(k, v) in &touched {
+                trip.push(Triplet::new(k, cx, v * bx)); // sigma_xx = F_x b_x
+                trip.push(Triplet::new(npts + k, cy, v * by)); // sigma_yy = F_y b_y
+                trip.push(Triplet::new(2 * npts + k, cx, 0.5 * v * by)); // sigma_xy, symmetrised
+                trip.push(Triplet::new(2 * npts + k, cy, 0.5 * v * bx));
+            }
+            touched.clear();
+        }
+        let matrix = SparseColMat::try_new_from_triplets(3 * npts, 2 * contacts.len(), &trip)
+            .expect("triplet indices are within the operator's shape");
+        CoarseGrainOperator { matrix, grid, width: w }
+    }
+}
+
+/// The kinetic part `sum m v_a v_b phi` on the grid: `(sigma_xx, sigma_yy, sigma_xy)` blocks.
+pub fn kinetic_stress(g: &Grains, w_box: f64, grid: &FieldGrid, w: f64) -> Vec<f64> {
+    let npts = grid.xs.len() * grid.ys.len();
+    let mut out = vec![0.0; 3 * npts];
+    let norm = 1.0 / (2.0 * std::f64::consts::PI * w * w);
+    for k in (0..g.len()).filter(|&k| !g.is_fixed(k)) {
+        let m = 1.0 / g.inv_mass[k];
+        for (iy, &y) in grid.ys.iter().enumerate() {
+            let dy = y - g.y[k];
+            if dy.abs() > CUT * w {
+                continue;
+            }
+            for (ix, &x) in grid.xs.iter().enumerate() {
+                let dx = wrap_delta(x - g.x[k], w_box);
+                if dx.abs() > CUT * w {
+                    continue;
+                }
+                let phi = m * norm * (-(dx * dx + dy * dy) / (2.0 * w * w)).exp();
+                let p = grid.index(ix, iy);
+                out[p] += phi * g.vx[k] * g.vx[k];
+                out[npts + p] += phi * g.vy[k] * g.vy[k];
+                out[2 * npts + p] += phi * g.vx[k] * g.vy[k];
+            }
+        }
+    }
+    out
+}
