@@ -75,6 +75,8 @@ pub struct World<F: Friction> {
     /// threads (rebuilds reach it through `get_mut`, never locking).
     arena: Mutex<Bump>,
     scratch: Vec<f64>,
+    tag_scratch: Vec<u32>,
+    perm: Permutation,
     _friction: PhantomData<F>,
 }
 
@@ -93,6 +95,8 @@ impl<F: Friction> Clone for World<F> {
             buffers: ForceBuffers::default(),
             arena: Mutex::new(Bump::new()),
             scratch: Vec::new(),
+            tag_scratch: Vec::new(),
+            perm: Permutation::default(),
             _friction: PhantomData,
         }
     }
@@ -113,6 +117,8 @@ impl<F: Friction> World<F> {
             buffers: ForceBuffers::default(),
             arena: Mutex::new(Bump::new()),
             scratch: Vec::new(),
+            tag_scratch: Vec::new(),
+            perm: Permutation::default(),
             _friction: PhantomData,
         };
         w.rebuild(true);
@@ -142,6 +148,8 @@ impl<F: Friction> World<F> {
             buffers: ForceBuffers::default(),
             arena: Mutex::new(Bump::new()),
             scratch: Vec::new(),
+            tag_scratch: Vec::new(),
+            perm: Permutation::default(),
             _friction: PhantomData,
         }
     }
@@ -197,9 +205,12 @@ impl<F: Friction> World<F> {
         if sort {
             let r_max = self.grains.r.iter().cloned().fold(0.0, f64::max);
             let grid = CellGrid::covering(&self.grains, self.dyn_.width, 2.0 * r_max + self.dyn_.skin);
-            let keys = grid.morton_keys(&self.grains);
-            let perm = Permutation::morton(&keys, &self.grains.tag);
-            self.grains.permute(&perm, &mut self.scratch);
+            let arena = self.arena.get_mut().unwrap_or_else(|e| e.into_inner());
+            arena.reset();
+            let keys = arena.alloc_slice_fill_copy(self.grains.len(), 0u64);
+            grid.morton_keys(&self.grains, keys);
+            self.perm.sort_by_morton(keys, &self.grains.tag);
+            self.grains.permute(&self.perm, &mut self.scratch, &mut self.tag_scratch);
             self.counters.sorts += 1;
             self.counters.rebuilds_since_sort = 0;
         } else {

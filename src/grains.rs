@@ -153,14 +153,15 @@ impl Grains {
         ]
     }
 
-    /// Re-orders every per-grain store through `perm` and updates `row_of`.
-    pub fn permute(&mut self, perm: &Permutation, scratch: &mut Vec<f64>) {
+    /// Re-orders every per-grain store through `perm` and updates `row_of`; the scratch
+    /// vectors are reused, so a re-sort allocates nothing once they have grown.
+    pub fn permute(&mut self, perm: &Permutation, scratch: &mut Vec<f64>, tag_scratch: &mut Vec<Tag>) {
         for col in self.f64_columns_mut() {
             perm.apply(col, scratch);
         }
-        let mut tags = Vec::with_capacity(self.tag.len());
-        tags.extend(perm.new_to_old.iter().map(|&old| self.tag[old as usize]));
-        self.tag = tags;
+        tag_scratch.clear();
+        tag_scratch.extend(perm.new_to_old.iter().map(|&old| self.tag[old as usize]));
+        std::mem::swap(&mut self.tag, tag_scratch);
         for (row, &t) in self.tag.iter().enumerate() {
             self.row_of[t as usize] = row as u32;
         }
@@ -186,12 +187,12 @@ impl Permutation {
         self.new_to_old.iter().enumerate().all(|(k, &o)| k as u32 == o)
     }
 
-    /// The permutation that sorts rows by Morton (Z-order) key of their cell, ties broken by
-    /// tag so that the order depends on the state only, not on the previous order.
-    pub fn morton(keys: &[u64], tags: &[Tag]) -> Permutation {
-        let mut idx: Vec<u32> = (0..keys.len() as u32).collect();
-        idx.sort_unstable_by_key(|&k| (keys[k as usize], tags[k as usize]));
-        Permutation { new_to_old: idx }
+    /// Becomes the permutation that sorts rows by Morton (Z-order) key of their cell, ties
+    /// broken by tag so that the order depends on the state only, not on the previous order.
+    pub fn sort_by_morton(&mut self, keys: &[u64], tags: &[Tag]) {
+        self.new_to_old.clear();
+        self.new_to_old.extend(0..keys.len() as u32);
+        self.new_to_old.sort_unstable_by_key(|&k| (keys[k as usize], tags[k as usize]));
     }
 }
 
@@ -238,8 +239,7 @@ mod tests {
             .collect();
         let mut g = Grains::from_records(&recs, 1.0);
         let perm = Permutation { new_to_old: vec![4, 2, 0, 1, 3] };
-        let mut scratch = Vec::new();
-        g.permute(&perm, &mut scratch);
+        g.permute(&perm, &mut Vec::new(), &mut Vec::new());
         for t in 0..5u32 {
             let row = g.row_of[t as usize] as usize;
             assert_eq!(g.tag[row], t);

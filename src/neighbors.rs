@@ -58,15 +58,12 @@ impl CellGrid {
         (cx, cy)
     }
 
-    /// Morton keys of every grain's cell.
-    pub fn morton_keys(&self, g: &Grains) -> Vec<u64> {
-        g.x.iter()
-            .zip(&g.y)
-            .map(|(&x, &y)| {
-                let (cx, cy) = self.cell_of(x, y);
-                morton_key(cx, cy)
-            })
-            .collect()
+    /// Morton keys of every grain's cell, written into `keys` (one per row).
+    pub fn morton_keys(&self, g: &Grains, keys: &mut [u64]) {
+        for ((k, &x), &y) in keys.iter_mut().zip(&g.x).zip(&g.y) {
+            let (cx, cy) = self.cell_of(x, y);
+            *k = morton_key(cx, cy);
+        }
     }
 }
 
