@@ -190,14 +190,14 @@ fn orthotropic_with_isotropic_constants_is_isotropic() {
         let o = response(&ortho, bottom, 2.0, 2.0, 1.54, &xs).unwrap();
         let near = Medium::Orthotropic { c11: 3.0, c33: 3.0 * (1.0 + 1e-6), c13: 1.0, c55: 1.0 };
         let n = response(&near, bottom, 2.0, 2.0, 1.54, &xs).unwrap();
-        for i in 0..xs.len() {
+        for (i, x) in xs.iter().enumerate() {
             for (a, b, c) in [
                 (iso.sigma_zz[i], o.sigma_zz[i], n.sigma_zz[i]),
                 (iso.sigma_xz[i], o.sigma_xz[i], n.sigma_xz[i]),
                 (iso.sigma_xx[i], o.sigma_xx[i], n.sigma_xx[i]),
             ] {
-                assert!((a - b).abs() < 1e-12, "{bottom:?} x {}: {a} vs {b}", xs[i]);
-                assert!((a - c).abs() < 1e-5, "{bottom:?} x {}: near-isotropic {c} vs {a}", xs[i]);
+                assert!((a - b).abs() < 1e-12, "{bottom:?} x {x}: {a} vs {b}");
+                assert!((a - c).abs() < 1e-5, "{bottom:?} x {x}: near-isotropic {c} vs {a}");
             }
         }
     }
@@ -216,10 +216,10 @@ fn stretched_isotropic_medium() {
         for (z, l) in [(1.0, 0.5), (0.4, 0.0)] {
             let o = response(&m, bottom, 1.0, z, l, &xs).unwrap();
             let i = response(&Medium::isotropic(nu), bottom, 1.0, z, a * l, &axs).unwrap();
-            for n in 0..xs.len() {
-                assert!((o.sigma_zz[n] - a * i.sigma_zz[n]).abs() < 1e-10, "{bottom:?} z {z} x {}", xs[n]);
-                assert!((o.sigma_xz[n] - i.sigma_xz[n]).abs() < 1e-10, "{bottom:?} z {z} x {}", xs[n]);
-                assert!((o.sigma_xx[n] - i.sigma_xx[n] / a).abs() < 1e-10, "{bottom:?} z {z} x {}", xs[n]);
+            for (n, x) in xs.iter().enumerate() {
+                assert!((o.sigma_zz[n] - a * i.sigma_zz[n]).abs() < 1e-10, "{bottom:?} z {z} x {x}");
+                assert!((o.sigma_xz[n] - i.sigma_xz[n]).abs() < 1e-10, "{bottom:?} z {z} x {x}");
+                assert!((o.sigma_xx[n] - i.sigma_xx[n] / a).abs() < 1e-10, "{bottom:?} z {z} x {x}");
             }
         }
     }
@@ -248,8 +248,8 @@ fn frictionless_stress_depends_only_on_the_roots() {
             response(&m2, Bottom::NoSlip, 1.0, 0.7, 0.3, &xs).unwrap(),
         );
         let mut no_slip_diff = 0.0f64;
-        for n in 0..xs.len() {
-            assert!((a.sigma_zz[n] - b.sigma_zz[n]).abs() < 1e-10, "roots {r1:?}, x {}", xs[n]);
+        for (n, x) in xs.iter().enumerate() {
+            assert!((a.sigma_zz[n] - b.sigma_zz[n]).abs() < 1e-10, "roots {r1:?}, x {x}");
             assert!((a.sigma_xz[n] - b.sigma_xz[n]).abs() < 1e-10);
             assert!((a.sigma_xx[n] - b.sigma_xx[n]).abs() < 1e-10);
             no_slip_diff = no_slip_diff.max((c.sigma_zz[n] - d.sigma_zz[n]).abs());

@@ -34,23 +34,26 @@ fn sum_rule_holds_at_every_depth_of_a_paper_100_layer() {
 use granresp::grains::GrainRecord;
 use granresp::protocol::realization_rng;
 
-/// A triangular crystal of equal disks on a fixed row, symmetric about the column of the
-/// overloaded grain: the response must be mirror symmetric, `d sigma_zz(x) = d sigma_zz(-x)`,
-/// `d sigma_xx(x) = d sigma_xx(-x)`, `d sigma_xz(x) = -d sigma_xz(-x)`.
-#[test]
-fn a_mirror_symmetric_crystal_gives_a_mirror_symmetric_response() {
+/// A triangular crystal of equal disks on a fixed row, relaxed as a response reference, and
+/// the tag of the middle top grain (the mirror axis). Neighbours in a row are `a = 1 + 1/64`
+/// apart (exact in binary, so the mirror images are exact): with `a = 2r` the rows would
+/// touch horizontally at zero overlap, contacts whose existence rounding decides on each side
+/// (measured: a 1.3e-4 asymmetric bottom response of the linear network); only the
+/// diagonal neighbours touch, at distance 1, rows `sqrt(1 - a^2/4)` apart.
+fn crystal() -> (granresp::response::overload::Reference<granresp::contact::Frictional>, Scene, ResponseSetup, u32) {
     let (r, cols, rows) = (0.5, 24usize, 8usize);
-    let width = cols as f64 * 2.0 * r;
-    let dy = 3f64.sqrt() * r;
+    let a = 1.0 + 1.0 / 64.0;
+    let width = cols as f64 * a;
+    let dy = (1.0 - 0.25 * a * a).sqrt();
     let mut recs = Vec::new();
     for row in 0..rows {
         for c in 0..cols {
-            let shift = if row % 2 == 0 { r } else { 0.0 };
-            recs.push((c as f64 * 2.0 * r + shift, (row + 1) as f64 * dy, false));
+            let shift = if row % 2 == 0 { 0.5 * a } else { 0.0 };
+            recs.push((c as f64 * a + shift, (row + 1) as f64 * dy, false));
         }
     }
     for c in 0..cols {
-        recs.push((c as f64 * 2.0 * r, 0.0, true));
+        recs.push((c as f64 * a, 0.0, true));
     }
     let records: Vec<GrainRecord> = recs
         .iter()
@@ -69,8 +72,29 @@ fn a_mirror_symmetric_crystal_gives_a_mirror_symmetric_response() {
     let setup =
         ResponseSetup { f0: 5.0 * std::f64::consts::PI * r * r, depths_over_h: vec![0.5, 1.0], window_over_z: 0.77 };
     let (reference, rs) = prepare_reference(w.clone(), &scene, &setup).unwrap();
-    // The top row (odd index 7) has grains at x = 2 r c: overload the one at the middle.
+    // The top row (odd index 7) has grains at x = a c: overload the one at the middle.
     let top = ((rows - 1) * cols + cols / 2) as u32;
+    (reference, rs, setup, top)
+}
+
+/// Largest `|a(k) - sign a(-k)|` over the grid, relative to the largest `|a|`.
+fn mirror_asymmetry(grid: &[i32], a: &[f64], sign: f64) -> f64 {
+    let peak = a.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let mut worst = 0.0f64;
+    for (n, &k) in grid.iter().enumerate() {
+        if let Some(m) = grid.iter().position(|&g| g == -k) {
+            worst = worst.max((a[n] - sign * a[m]).abs() / peak);
+        }
+    }
+    worst
+}
+
+/// The crystal is symmetric about the column of the overloaded grain: the MD response must
+/// be mirror symmetric, `d sigma_zz(x) = d sigma_zz(-x)`, `d sigma_xx(x) = d sigma_xx(-x)`,
+/// `d sigma_xz(x) = -d sigma_xz(-x)`.
+#[test]
+fn a_mirror_symmetric_crystal_gives_a_mirror_symmetric_response() {
+    let (reference, rs, setup, top) = crystal();
     let (p, _) = respond_point(&reference, &rs, &setup, top).unwrap();
     let mut worst = 0.0f64;
     let mut ref_worst = 0.0f64;
@@ -84,13 +108,11 @@ fn a_mirror_symmetric_crystal_gives_a_mirror_symmetric_response() {
             let zz = (resp(&d.szz_loaded, &d.szz_unloaded, a), resp(&d.szz_loaded, &d.szz_unloaded, b));
             let xz = (resp(&d.sxz_loaded, &d.sxz_unloaded, a), resp(&d.sxz_loaded, &d.sxz_unloaded, b));
             let xx = (resp(&d.sxx_loaded, &d.sxx_unloaded, a), resp(&d.sxx_loaded, &d.sxx_unloaded, b));
-            // The unloaded crystal is symmetric to rounding (measured 3e-13 of the peak). The
-            // loaded one only to 5.5e-4 (measured): contacts that reach the Coulomb limit in
-            // mirror pairs slip in an order that rounding decides, and a stricter equilibrium
-            // does not shrink it (sum_rule_tol 1e-3: 3.9e-4). A broken construction (a store
-            // out of order, a wrong sign, a one-sided probe) gives O(1) asymmetries.
+            // Measured: the unloaded crystal is symmetric to 6e-16 of the peak, the response to
+            // 1.2e-8 (rounding, amplified by the dynamics of the load). Bound 1e-6. A broken
+            // construction (a store out of order, a wrong sign, a one-sided probe) gives O(1).
             assert!((d.szz_unloaded[a] - d.szz_unloaded[b]).abs() < 1e-9 * peak, "unloaded sigma_zz at k = {k}");
-            let tol = 1e-3 * peak;
+            let tol = 1e-6 * peak;
             ref_worst = ref_worst.max((d.szz_unloaded[a] - d.szz_unloaded[b]).abs() / peak);
             worst = worst.max((zz.0 - zz.1).abs().max((xz.0 + xz.1).abs()).max((xx.0 - xx.1).abs()) / peak);
             assert!((zz.0 - zz.1).abs() < tol, "sigma_zz at k = {k}, depth {}: {zz:?}", d.depth_over_h);
@@ -99,4 +121,42 @@ fn a_mirror_symmetric_crystal_gives_a_mirror_symmetric_response() {
         }
     }
     eprintln!("largest mirror asymmetry: {worst:.2e} of the peak; of the unloaded layer {ref_worst:.2e}");
+}
+
+/// The linear response (stiffness matrix) of the crystal is mirror symmetric in all three
+/// components to rounding: one linear solve of a symmetric network (measured 6e-15 of the
+/// peak; bound 1e-12).
+#[test]
+fn the_linear_response_of_the_crystal_is_mirror_symmetric() {
+    let (reference, _, setup, top) = crystal();
+    let (points, _) = granresp::response::linear::linear_responses(&reference, &setup, &[top]).unwrap();
+    for d in &points[0].depths {
+        let delta = |l: &[f64], u: &[f64]| l.iter().zip(u).map(|(a, b)| a - b).collect::<Vec<f64>>();
+        let zz = mirror_asymmetry(&d.grid, &delta(&d.szz_loaded, &d.szz_unloaded), 1.0);
+        let xz = mirror_asymmetry(&d.grid, &delta(&d.sxz_loaded, &d.sxz_unloaded), -1.0);
+        let xx = mirror_asymmetry(&d.grid, &delta(&d.sxx_loaded, &d.sxx_unloaded), 1.0);
+        eprintln!("depth {}: asymmetry zz {zz:.1e} xz {xz:.1e} xx {xx:.1e}", d.depth_over_h);
+        assert!(zz < 1e-12 && xz < 1e-12 && xx < 1e-12, "depth {}: {zz:e} {xz:e} {xx:e}", d.depth_over_h);
+    }
+}
+
+/// The linear responses of every surface grain of a paper-100 layer satisfy the sum rule at
+/// every depth to 1e-9 (they are exact equilibria of the solved network).
+#[test]
+fn linear_responses_satisfy_the_sum_rule_to_1e_9() {
+    let scene = Scene::preset("paper-100").unwrap();
+    let mut layer = Layer::prepare(&scene, 1).unwrap();
+    let AnyWorld::Frictional(w) = &mut layer.world else { unreachable!() };
+    run_to_equilibrium(w, &scene, 0.0, &mut |_| {}).unwrap();
+    let setup =
+        ResponseSetup { f0: 5.0 * scene.mean_weight(), depths_over_h: vec![0.25, 0.5, 0.75, 1.0], window_over_z: 0.77 };
+    let (reference, _) = prepare_reference(w.clone(), &scene, &setup).unwrap();
+    let tags = granresp::response::surface::surface_grains(&reference.world.grains, scene.width());
+    let (points, _) = granresp::response::linear::linear_responses(&reference, &setup, &tags).unwrap();
+    assert_eq!(points.len(), tags.len());
+    for p in &points {
+        for d in &p.depths {
+            assert!(d.sum_rule_residual < 1e-9 && d.horizontal_residual < 1e-9, "{} {}", p.tag, d.depth_over_h);
+        }
+    }
 }

@@ -129,12 +129,23 @@ fn unit_responses_are_exact_equilibria() {
         ("default (normal pre-stress, Cholesky)", Options::default()),
         ("normal + tangential pre-stress (LU)", Options { tangential_prestress: true, ..Options::default() }),
     ];
+    let mut responses: Vec<Vec<Vec<Increment>>> = Vec::new();
     for (name, opts) in variants {
         let net = LinearNetwork::assemble_with(&w, opts).unwrap();
         let f = net.unit_loads(&tags).unwrap();
         let u = net.solve(&f).unwrap();
         let res = (net.matrix() * &u - &f).norm_max();
         let inc = net.increments(&u);
+        if let Some(first) = responses.last() {
+            // Relative L2 of the force-vector increments against the previous variant's.
+            let (mut d, mut n) = (0.0, 0.0);
+            for (a, b) in inc.iter().flatten().zip(first.iter().flatten()) {
+                d += (a.dfx - b.dfx).powi(2) + (a.dfy - b.dfy).powi(2);
+                n += a.dfx * a.dfx + a.dfy * a.dfy;
+            }
+            eprintln!("{name}: rel. L2 difference to the previous variant: {:.2e}", (d / n).sqrt());
+        }
+        responses.push(inc.clone());
         let worst = equilibrium_errors(&net, &w.grains, &tags, &inc)
             .into_iter()
             .fold([0.0f64; 4], |a, e| [a[0].max(e[0]), a[1].max(e[1]), a[2].max(e[2]), a[3].max(e[3])]);
@@ -568,4 +579,28 @@ fn timings_on_a_deposited_checkpoint() {
             1e3 * t_inc,
         );
     }
+}
+
+#[test]
+fn a_frictionless_layer_has_no_rotation_dofs_and_balances_exactly() {
+    let mut scene = Scene::preset("paper-100").unwrap();
+    scene.contact.mu = 0.0;
+    let layer = Layer::prepare(&scene, 1).unwrap();
+    let AnyWorld::Frictionless(mut w) = layer.world else { unreachable!() };
+    run_to_equilibrium(&mut w, &scene, 0.0, &mut |_| {}).unwrap();
+    let net = LinearNetwork::assemble(&w).unwrap();
+    assert_eq!(net.free_rotations().len(), 100, "every rotation is free without friction");
+    assert_eq!(net.dofs(), 200);
+    let tags = surface_grains(&w.grains, w.dyn_.width);
+    let inc = net.unit_increments(&tags).unwrap();
+    assert!(inc.iter().flatten().all(|d| d.dft == 0.0));
+    for e in equilibrium_errors(&net, &w.grains, &tags, &inc) {
+        assert!(e.iter().all(|&x| x < 1e-9), "{e:?}");
+    }
+}
+
+#[test]
+fn the_network_can_be_shared_across_threads() {
+    fn send_sync<T: Send + Sync>() {}
+    send_sync::<LinearNetwork>();
 }

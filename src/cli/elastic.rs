@@ -43,37 +43,37 @@ pub struct ElasticArgs {
     medium: MediumArg,
     /// 2D Poisson ratio of the isotropic medium, in (-1, 1) [default: 1/3]. A plane-strain
     /// (3D) ratio nu3 corresponds to nu = nu3 / (1 - nu3).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     nu: Option<f64>,
     /// Orthotropic stiffness c11 (sigma_xx = c11 e_xx + c13 e_zz; any unit, only ratios matter).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     c11: Option<f64>,
     /// Orthotropic stiffness c33 (sigma_zz = c13 e_xx + c33 e_zz).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     c33: Option<f64>,
     /// Orthotropic cross stiffness c13.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     c13: Option<f64>,
     /// Orthotropic shear stiffness c55 (sigma_xz = 2 c55 e_xz).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     c55: Option<f64>,
     /// Condition at the rigid bottom z = h.
     #[arg(long, value_enum, default_value_t = BottomArg::NoSlip)]
     bottom: BottomArg,
     /// Depth of the profile over h, in (0, 1] (1 = the bottom).
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
     z_over_h: f64,
     /// Probe length rule l = window_over_z * z (the paper: 0.77).
-    #[arg(long, default_value_t = 0.77)]
+    #[arg(long, default_value_t = 0.77, allow_negative_numbers = true)]
     window_over_z: f64,
     /// Probe length over h instead of --window-over-z (0: unsmoothed point values).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     window_over_h: Option<f64>,
     /// The profile covers x/h in [-x_max, x_max].
-    #[arg(long, default_value_t = 3.0)]
+    #[arg(long, default_value_t = 3.0, allow_negative_numbers = true)]
     x_max_over_h: f64,
     /// Grid step of the profile over h (default: the ensemble grid).
-    #[arg(long, default_value_t = DX_OVER_H)]
+    #[arg(long, default_value_t = DX_OVER_H, allow_negative_numbers = true)]
     dx_over_h: f64,
     /// An ensemble.csv of `granresp respond` or `sweep`: fit --medium with --bottom to its
     /// sigma_zz profile at depth --z-over-h, with the same probe length rule.
@@ -152,7 +152,8 @@ pub fn elastic(a: ElasticArgs) -> Result<()> {
     let p = elastic::response(&medium, bottom, 1.0, z, l, &xs)?;
     let pk = elastic::peak(&medium, bottom, z, l)?;
     let csv_path = a.out.join("elastic.csv");
-    write_atomic(&csv_path, profiles_csv(&p).as_bytes()).with_context(|| format!("{}: cannot write", csv_path.display()))?;
+    write_atomic(&csv_path, profiles_csv(&p).as_bytes())
+        .with_context(|| format!("{}: cannot write", csv_path.display()))?;
     let title = format!("{}, {} bottom, z = {z} h, l = {l:.3} h", describe(&medium), bottom.name());
     let curves = [("sigma_zz", &p.sigma_zz), ("sigma_xz", &p.sigma_xz), ("sigma_xx", &p.sigma_xx)]
         .map(|(name, y)| Curve { label: name.to_string(), x: p.x.clone(), y: y.clone(), err: None });
@@ -170,7 +171,7 @@ pub fn elastic(a: ElasticArgs) -> Result<()> {
             .iter()
             .map(|q| match q.stderr {
                 Some(e) => format!("{} = {:.4} +- {:.4}", q.name, q.value, e),
-                None => format!("{} = {:.4} (undetermined: chi2 is flat)", q.name, q.value),
+                None => format!("{} = {:.4} (no error bar: chi2 flat, or at a search bound)", q.name, q.value),
             })
             .collect();
         println!("fit of {} (sigma_zz at z = {z} h, {} points, {dropped} dropped):", path.display(), f.n_points);
@@ -199,8 +200,25 @@ pub fn elastic(a: ElasticArgs) -> Result<()> {
         let (dx, dy): (Vec<f64>, Vec<f64>) = data.iter().map(|d| (d.0, d.1)).unzip();
         let err = f.weighted.then(|| data.iter().map(|d| d.2).collect());
         let data_curve = Curve { label: "measured".into(), x: dx, y: dy, err };
-        let model_curve = Curve { label: format!("fit: {}", params.join(", ")), x: p.x.clone(), y: p.sigma_zz.clone(), err: None };
-        let fit_title = format!("{} bottom, z = {z} h, l = {l:.3} h: reduced chi2 {:.3}", bottom.name(), f.reduced_chi2);
+        // The model over the whole measured range (at least the profile's).
+        let xm = data.iter().fold(a.x_max_over_h, |m, d| m.max(d.0.abs()));
+        let nm = (xm / a.dx_over_h).ceil() as i64;
+        let mx: Vec<f64> = (-nm..=nm).map(|i| i as f64 * a.dx_over_h).collect();
+        let model = elastic::response(&f.medium, bottom, 1.0, z, l, &mx)?;
+        let short: Vec<String> = f
+            .params
+            .iter()
+            .map(|q| {
+                let name = q.name.replace("_over_", "/");
+                match q.stderr {
+                    Some(e) => format!("{name} = {:.3} ± {:.3}", q.value, e),
+                    None => format!("{name} = {:.3}", q.value),
+                }
+            })
+            .collect();
+        let model_curve = Curve { label: format!("fit: {}", short.join(", ")), x: mx, y: model.sigma_zz, err: None };
+        let fit_title =
+            format!("{} bottom, z = {z} h, l = {l:.3} h: reduced chi2 {:.3}", bottom.name(), f.reduced_chi2);
         profiles(&a.out.join("fit"), &fit_title, "x / h", "h sigma_zz / F0", &[data_curve, model_curve])?;
         println!("  wrote {} and fit.svg/.png", json.display());
     }
@@ -240,12 +258,9 @@ fn given_medium(a: &ElasticArgs) -> Result<Option<Medium>> {
 fn describe(m: &Medium) -> String {
     match *m {
         Medium::Isotropic { nu } => format!("isotropic nu = {nu:.4}"),
-        Medium::Orthotropic { c11, c33, c13, c55 } => format!(
-            "orthotropic c33/c11 = {:.4}, c13/c11 = {:.4}, c55/c11 = {:.4}",
-            c33 / c11,
-            c13 / c11,
-            c55 / c11
-        ),
+        Medium::Orthotropic { c11, c33, c13, c55 } => {
+            format!("orthotropic c33/c11 = {:.4}, c13/c11 = {:.4}, c55/c11 = {:.4}", c33 / c11, c13 / c11, c55 / c11)
+        }
     }
 }
 
@@ -258,9 +273,12 @@ fn profiles_csv(p: &Profiles) -> String {
     s
 }
 
+/// Measured points `(x/h, h sigma/F0, stderr)`.
+type Points = Vec<(f64, f64, f64)>;
+
 /// The `sigma_zz` rows at `depth_over_h` of an ensemble.csv as `(x/h, mean, stderr)`, sorted
 /// by x, and the number of rows dropped for a non-finite or non-positive standard error.
-fn read_profile(path: &Path, depth: f64) -> Result<(Vec<(f64, f64, f64)>, usize)> {
+fn read_profile(path: &Path, depth: f64) -> Result<(Points, usize)> {
     let text = std::fs::read_to_string(path).with_context(|| format!("{}: cannot read", path.display()))?;
     let mut lines = text.lines().enumerate();
     let header = lines.next().map(|(_, h)| h.trim()).unwrap_or("");

@@ -1,5 +1,6 @@
 //! Subcommands of `granresp` (SPEC section 9).
 
+mod compare;
 mod deposit;
 mod progress;
 mod respond;
@@ -34,6 +35,9 @@ enum Command {
     /// The paper's study as one command: deposit every realization of every size (reusing
     /// checkpoints), respond, average per size, and plot the collapse (Fig. 4).
     Sweep(sweep::SweepArgs),
+    /// MD and linear responses of the same points of a layer, and how their difference
+    /// grows with F0: compare.json, compare.svg/.png.
+    Compare(compare::CompareArgs),
     /// The paper's validity tests of the overload on a layer: linearity in F0,
     /// reversibility (load, unload), additivity (two overloads).
     Validate(validate::ValidateArgs),
@@ -68,6 +72,7 @@ pub fn run() -> Result<()> {
         Command::Respond(a) => respond::respond(a),
         Command::Validate(a) => validate::validate(a),
         Command::Sweep(a) => sweep::sweep(a),
+        Command::Compare(a) => compare::compare(a),
         Command::Scene { preset } => {
             let scene = Scene::preset(&preset)?;
             print!("{}", scene.to_commented_toml(&preset));

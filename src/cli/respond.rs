@@ -11,7 +11,7 @@ use granresp::response::ensemble::ensemble_csv;
 use granresp::response::overload::ResponseSetup;
 use granresp::response::plots::{ensemble_profiles, layer_network, response_network_of};
 use granresp::response::report::{POINTS_HEADER, PointSummary, ResponseSummary, append_point_rows};
-use granresp::response::study::{AnyReference, PointChoice, reference_of, run_study};
+use granresp::response::study::{AnyReference, Method, PointChoice, reference_of, run_study};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
 use std::io::IsTerminal;
@@ -36,12 +36,23 @@ pub struct ResponseOpts {
     /// Overload exactly these grain tags instead (comma separated).
     #[arg(long, value_delimiter = ',')]
     pub points: Option<Vec<u32>>,
+    /// md: ramp F0 and relax (the paper's method); linear: the exact linear response of the
+    /// contact network for every surface grain at once (stiffness matrix, sparse Cholesky).
+    #[arg(long, value_enum, default_value_t = MethodArg::Md)]
+    pub method: MethodArg,
     /// Skip the figures.
     #[arg(long)]
     pub no_figures: bool,
     /// No progress display.
     #[arg(long)]
     pub quiet: bool,
+}
+
+/// `--method`.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MethodArg {
+    Md,
+    Linear,
 }
 
 #[derive(clap::Args)]
@@ -72,6 +83,7 @@ impl RespondArgs {
                 window_over_z: 0.77,
                 spacing: 6.0,
                 points: None,
+                method: MethodArg::Md,
                 no_figures: false,
                 quiet: false,
             },
@@ -126,6 +138,7 @@ fn setup_of(opts: &ResponseOpts, layer: &Layer) -> Result<(ResponseSetup, f64)> 
 
 /// A point counter on a terminal.
 fn point_bar(n: u64, quiet: bool, label: &str) -> ProgressBar {
+    // Counts MD points, or layers for the linear method.
     let target = if quiet || !std::io::stderr().is_terminal() {
         ProgressDrawTarget::hidden()
     } else {
@@ -180,11 +193,19 @@ pub fn respond_layers(
             }
             PointChoice::Tags(t.clone())
         }
+        None if opts.method == MethodArg::Linear => PointChoice::AllSurface,
         None => PointChoice::Spacing(opts.spacing * first.scene.mean_diameter()),
     };
-    let n_points: usize = references.iter().map(|r| r.points(&choice).len()).sum();
-    let bar = point_bar(n_points as u64, opts.quiet, command);
-    let study = run_study(&references, &setup, &choice, &|| bar.inc(1))?;
+    let method = match opts.method {
+        MethodArg::Md => Method::Md,
+        MethodArg::Linear => Method::Linear,
+    };
+    let n_items = match method {
+        Method::Md => references.iter().map(|r| r.points(&choice).len()).sum::<usize>(),
+        Method::Linear => references.len(),
+    };
+    let bar = point_bar(n_items as u64, opts.quiet, command);
+    let (study, linear_costs) = run_study(&references, &setup, &choice, method, &|| bar.inc(1))?;
     bar.finish_and_clear();
 
     let mut points_csv = String::from(POINTS_HEADER);
@@ -218,7 +239,8 @@ pub fn respond_layers(
     let mut summary = ResponseSummary {
         command: command.to_string(),
         version: env!("CARGO_PKG_VERSION").to_string(),
-        method: "md".into(),
+        method: format!("{:?}", opts.method).to_lowercase(),
+        linear: linear_costs,
         layers: layers.iter().map(|l| l.0.clone()).collect(),
         seeds: layers.iter().map(|l| l.1.seed).collect(),
         n_grains: first.scene.n_mobile(),

@@ -32,8 +32,10 @@ pub struct Param {
     /// Best value (dimensionless).
     pub value: f64,
     /// One-sigma error from the curvature of `chi2` (`cov = 2 H^-1`, `H` the Hessian of
-    /// `chi2`; for an unweighted fit scaled by `chi2 / (n - p)`), or None where `chi2` is flat
-    /// or the Hessian is not positive definite.
+    /// `chi2`, by central differences with steps of 1% (0.01 for `nu`); for an unweighted fit
+    /// scaled by `chi2 / (n - p)`), or None where `chi2` is flat in some direction (changes by
+    /// less than `1e-8 (1 + chi2)` over the steps), the best point lies on a search bound, or the
+    /// Hessian is not positive definite.
     pub stderr: Option<f64>,
 }
 
@@ -69,6 +71,8 @@ pub struct Fit {
     pub weighted: bool,
     /// Model evaluations used by the minimiser.
     pub evaluations: usize,
+    /// The measured abscissae `x / h`, as given.
+    pub x_over_h: Vec<f64>,
     /// The best model `h sigma_zz / F0` at the measured abscissae.
     pub model: Vec<f64>,
 }
@@ -79,7 +83,8 @@ pub struct Fit {
 ///
 /// Isotropic: a scan of `nu` over 25 values in `[-0.96, 0.96]`, then golden section around the
 /// best (to 1e-7). Orthotropic: Nelder-Mead on `(ln c33/c11, atanh(c13/sqrt(c11 c33)),
-/// ln c55/c11)` (always positive definite), started from the best isotropic medium.
+/// ln c55/c11)` (always positive definite), started from the best isotropic medium, within the
+/// bounds (`c33/c11`, `c55/c11` in `[0.01, 100]`, roots `0.1 <= Re q`, `|q| <= 10`).
 pub fn fit(
     bottom: Bottom,
     kind: MediumKind,
@@ -112,7 +117,12 @@ pub fn fit(
     let chi2_of = |model: &[f64]| -> f64 {
         measured.iter().zip(model).zip(&weights).map(|((p, m), w)| w * (m - p.1) * (m - p.1)).sum()
     };
-    let objective = |m: &Medium| -> f64 { model_of(m).map_or(f64::INFINITY, |v| chi2_of(&v)) };
+    let objective = |m: &Medium| -> f64 {
+        if !admissible(m) {
+            return f64::INFINITY;
+        }
+        model_of(m).map_or(f64::INFINITY, |v| chi2_of(&v))
+    };
 
     // Isotropic first (it is also the orthotropic starting point).
     let nu_grid: Vec<f64> = (0..25).map(|i| -0.96 + 0.08 * i as f64).collect();
@@ -148,7 +158,11 @@ pub fn fit(
         MediumKind::Isotropic => Medium::isotropic(p[0]),
         MediumKind::Orthotropic => Medium::Orthotropic { c11: 1.0, c33: p[0], c13: p[1], c55: p[2] },
     };
-    let steps: Vec<f64> = values.iter().map(|v| 1e-3 * v.abs().max(0.05)).collect();
+    // Steps large enough that the chi2 differences stand well above its rounding (~1e-12 relative).
+    let steps: Vec<f64> = match kind {
+        MediumKind::Isotropic => vec![0.01f64.min(0.5 * (1.0 - values[0].abs()))],
+        MediumKind::Orthotropic => values.iter().map(|v| 0.01 * v.abs().max(0.05)).collect(),
+    };
     let f_at = |d: &[f64]| {
         let p: Vec<f64> = values.iter().zip(d).map(|(v, d)| v + d).collect();
         objective(&from_params(&p))
@@ -176,7 +190,13 @@ pub fn fit(
         }
     }
     let scale = if weighted { 1.0 } else { chi2 / dof };
-    let flat = (0..n_par).any(|i| !(hess[(i, i)] > 1e-8 * (1.0 + chi2)));
+    // Flat if some direction changes chi2 by less than 1e-8 (1 + chi2) over the steps: the
+    // smallest eigenvalue of H_ij step_i step_j (a frictionless isotropic layer has H = 0).
+    let scaled = Mat::<f64>::from_fn(n_par, n_par, |i, j| hess[(i, j)] * steps[i] * steps[j]);
+    let flat = match scaled.self_adjoint_eigenvalues(faer::Side::Lower) {
+        Ok(ev) => !ev.iter().all(|&e| e.is_finite() && e > 1e-8 * (1.0 + chi2)),
+        Err(_) => true,
+    };
     let inv = hess.partial_piv_lu().inverse();
     let stderr: Vec<Option<f64>> = (0..n_par)
         .map(|i| {
@@ -204,8 +224,19 @@ pub fn fit(
         n_points: n,
         weighted,
         evaluations: evaluations.get(),
+        x_over_h: measured.iter().map(|p| p.0).collect(),
         model,
     })
+}
+
+/// The media a fit may visit: `c33/c11` and `c55/c11` in `[0.01, 100]` and characteristic roots
+/// with `Re q >= 0.1`, `|q| <= 10` (beyond, the response spreads over more than ten
+/// thicknesses or concentrates within a tenth of one, and its k-integral gets very long).
+fn admissible(m: &Medium) -> bool {
+    let Ok((c33, _, c55)) = m.ratios() else { return false };
+    let Ok((q1, q2)) = m.roots() else { return false };
+    let box_ok = (0.01..=100.0).contains(&c33) && (0.01..=100.0).contains(&c55);
+    box_ok && q1.re.min(q2.re) >= 0.1 && q1.norm().max(q2.norm()) <= 10.0
 }
 
 /// Minimum of a unimodal `f` on `[a, b]` by golden section: `(x, f(x))`.

@@ -33,7 +33,7 @@
 //!
 //! # Method
 //! Per wavenumber `k`, the general solution is a combination of four exponential solutions
-//! (see [`fourier`]); the four boundary conditions are a 4x4 complex linear system solved with
+//! (see [`mod@fourier`]); the four boundary conditions are a 4x4 complex linear system solved with
 //! faer. The transforms are inverted by Gauss-Legendre quadrature on `k in [0, K]`:
 //! `h sigma_zz / F0 = (1/pi) int_0^K S(k) sinc(k l / 2) cos(k x) dk` (k in 1/h),
 //! `h sigma_xx / F0` likewise with `X(k)`, `h sigma_xz / F0 = -(1/pi) int_0^K T(k) sinc(k l/2) sin(k x) dk`.
@@ -47,11 +47,15 @@
 //! Global equilibrium is exact: the `k = 0` mode is `S = 1`, `T = 0` at every depth, i.e.
 //! `int sigma_zz dx = F0` and `int sigma_xz dx = 0`.
 //!
-//! # Reference values
-//! With the unsmoothed stress (`l = 0`) at the bottom, the isotropic layer with `nu = 1/3` on
-//! the no-slip bottom has peak `h sigma_zz(0, h) / F0 = 0.8113` and full width at half maximum
-//! `1.12 h`; on the frictionless bottom `0.9200`, width `1.07 h`, for every `nu` (the issue's
-//! values; see `tests/elastic.rs`, and the crate report for the smoothed variants).
+//! # Reference values (the issue's convention)
+//! The issue's numbers are the **unsmoothed** (`l = 0`) bottom stress with the **2D**
+//! (plane-stress) Poisson ratio: for `nu = 1/3` on the no-slip bottom,
+//! `h sigma_zz(0, h) / F0 = 0.81052` (issue: 0.811) with full width at half maximum
+//! `1.11909 h` (issue: 1.12); on the frictionless bottom `0.91949` (issue: 0.920), width
+//! `1.06870 h` (issue: 1.07), for every `nu`. The other readings do not match: with the
+//! paper's window `l = 0.77 h` the peaks are `0.7252` (width `1.2704 h`) and `0.8162`
+//! (`1.2149 h`); plane strain with `nu3 = 1/3` (2D `nu = 1/2`) gives `0.8069` (`1.1032 h`).
+//! See `tests/elastic.rs`, which also checks these against independent computations.
 
 pub mod fit;
 pub mod fourier;
@@ -176,7 +180,7 @@ pub enum ElasticError {
         /// Dimensionless wavenumber `k h`.
         kh: f64,
     },
-    /// Invalid data given to [`fit`].
+    /// Invalid data given to [`fit()`].
     #[error("elastic fit: {0}")]
     Data(String),
 }
@@ -238,7 +242,7 @@ fn gauss_legendre(n: usize) -> Vec<(f64, f64)> {
 /// Nodes per quadrature panel.
 const GL_NODES: usize = 16;
 /// Most panels one profile may use (guards against `z / h` so small that the integral is huge).
-const MAX_PANELS: usize = 200_000;
+const MAX_PANELS: usize = 50_000;
 
 /// The sampled spectrum of one (medium, bottom, z, l): quadrature nodes in `k h` with
 /// weights `w / pi` and the windowed transforms, evaluable at any `x / h` up to the

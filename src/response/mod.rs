@@ -2,6 +2,7 @@
 //! relax protocol, line-probe profiles of unloaded, loaded and response, and ensembles.
 
 pub mod ensemble;
+pub mod linear;
 pub mod overload;
 pub mod plots;
 pub mod report;

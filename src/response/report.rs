@@ -79,6 +79,8 @@ pub struct ResponseSummary {
     pub command: String,
     pub version: String,
     pub method: String,
+    /// Sizes and timings of the linear solves (one per layer; empty for MD).
+    pub linear: Vec<crate::response::linear::LinearCost>,
     pub layers: Vec<String>,
     pub seeds: Vec<u64>,
     pub n_grains: usize,
@@ -129,7 +131,7 @@ impl ResponseSummary {
             self.threads
         )];
         let steps: Vec<u64> = self.points.iter().map(|p| p.steps).collect();
-        if !steps.is_empty() {
+        if steps.iter().any(|&s| s > 0) {
             v.push(format!(
                 "  steps per point: min {} / mean {:.0} / max {}",
                 steps.iter().min().unwrap(),
@@ -144,6 +146,19 @@ impl ResponseSummary {
             self.sum_rule_tol,
             if self.sum_rule_ok { "ok" } else { "VIOLATED" }
         ));
+        for (l, c) in self.linear.iter().enumerate() {
+            v.push(format!(
+                "  linear, layer {l}: {} dofs, nnz {}, factor {:.2} MB, {} grains excluded; assembly {:.1} ms, factorization {:.1} ms, all solves {:.1} ms, probes {:.1} ms",
+                c.dofs,
+                c.nnz,
+                c.factor_bytes as f64 / 1e6,
+                c.excluded_grains,
+                1e3 * c.assembly_s,
+                1e3 * c.factor_s,
+                1e3 * c.solve_s,
+                1e3 * c.probe_s
+            ));
+        }
         if let Some(p) = &self.bottom_peak {
             v.push(format!(
                 "  bottom response h dsigma_zz/F0: peak {:.3} +- {:.3}, FWHM {:.3} +- {:.3} h ({} points)",

@@ -8,6 +8,7 @@ use crate::grains::Tag;
 use crate::layer::Layer;
 use crate::protocol::RunError;
 use crate::response::ensemble::{EnsembleRow, PeakStats, Sample, bottom_peak, ensemble};
+use crate::response::linear::{LinearCost, linear_responses};
 use crate::response::overload::{PointResponse, Reference, ResponseSetup, prepare_reference, respond_point};
 use crate::response::surface::overload_points;
 use crate::scene::Scene;
@@ -20,6 +21,17 @@ pub enum PointChoice {
     Spacing(f64),
     /// These tags (the same on every layer).
     Tags(Vec<Tag>),
+    /// Every surface grain (the linear method's default).
+    AllSurface,
+}
+
+/// How a response is computed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Method {
+    /// Molecular dynamics: ramp `F0`, relax to the criteria (SPEC section 5).
+    Md,
+    /// The exact linear response of the contact network (stiffness matrix, faer Cholesky).
+    Linear,
 }
 
 /// A reference of either friction kind.
@@ -54,6 +66,7 @@ impl AnyReference {
         match choice {
             PointChoice::Spacing(s) => overload_points(g, w, *s),
             PointChoice::Tags(t) => t.clone(),
+            PointChoice::AllSurface => crate::response::surface::surface_grains(g, w),
         }
     }
 }
@@ -82,9 +95,65 @@ pub struct StudyResult {
     pub first_loaded: Option<AnyWorld>,
 }
 
-/// Responds every chosen point of every reference, in parallel on the current rayon pool.
-/// `tick` is called once per finished point (for progress displays).
+/// Why a study failed.
+#[derive(Debug, thiserror::Error)]
+pub enum StudyError {
+    #[error(transparent)]
+    Run(#[from] RunError),
+    #[error("linear response: {0}")]
+    Linear(#[from] crate::stress::stiffness::StiffnessError),
+}
+
+/// Responds every chosen point of every reference by `method`, in parallel on the current
+/// rayon pool (MD: one work item per point; linear: one per layer). `tick` is called once
+/// per finished point (MD) or layer (linear), for progress displays.
 pub fn run_study(
+    references: &[AnyReference],
+    setup: &ResponseSetup,
+    choice: &PointChoice,
+    method: Method,
+    tick: &(dyn Fn() + Sync),
+) -> Result<(StudyResult, Vec<LinearCost>), StudyError> {
+    if method == Method::Linear {
+        let per_layer = references
+            .par_iter()
+            .map(|r| {
+                let tags = r.points(choice);
+                let out = match r {
+                    AnyReference::Frictional(r, _) => linear_responses(r, setup, &tags),
+                    AnyReference::Frictionless(r, _) => linear_responses(r, setup, &tags),
+                };
+                tick();
+                out
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        let mut points = Vec::new();
+        let mut costs = Vec::new();
+        for (l, (pts, cost)) in per_layer.into_iter().enumerate() {
+            points.extend(pts.into_iter().map(|p| (l, p)));
+            costs.push(cost);
+        }
+        return Ok((summarize_points(references, setup, points, None), costs));
+    }
+    Ok((run_md(references, setup, choice, tick)?, Vec::new()))
+}
+
+/// Ensemble and peak statistics of measured points.
+fn summarize_points(
+    references: &[AnyReference],
+    setup: &ResponseSetup,
+    points: Vec<(usize, PointResponse)>,
+    first_loaded: Option<AnyWorld>,
+) -> StudyResult {
+    let samples: Vec<Sample> =
+        points.iter().map(|(l, p)| Sample { h: references[*l].h(), f0: setup.f0, point: p }).collect();
+    let ensemble = ensemble(&samples);
+    let bottom_peak = bottom_peak(&samples);
+    StudyResult { points, ensemble, bottom_peak, first_loaded }
+}
+
+/// The MD study: one work item per point.
+fn run_md(
     references: &[AnyReference],
     setup: &ResponseSetup,
     choice: &PointChoice,
@@ -115,9 +184,5 @@ pub fn run_study(
         first_loaded = first_loaded.or(w);
         points.push((l, p));
     }
-    let samples: Vec<Sample> =
-        points.iter().map(|(l, p)| Sample { h: references[*l].h(), f0: setup.f0, point: p }).collect();
-    let ensemble = ensemble(&samples);
-    let bottom_peak = bottom_peak(&samples);
-    Ok(StudyResult { points, ensemble, bottom_peak, first_loaded })
+    Ok(summarize_points(references, setup, points, first_loaded))
 }

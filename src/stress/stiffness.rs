@@ -35,17 +35,30 @@
 //! it is symmetric and included by default ([`Options::normal_prestress`]). The fourth,
 //! the rotation of the existing tangential force, is **not symmetric** (the tangential spring
 //! with its history is not conservative); it is of the same order as the third
-//! (`|f_t| <= mu f_n`), both are `O(f_n / (kn d))` relative to the springs (`~1e-3` for
-//! paper-100, `~1e-2` at the bottom of paper-1600). It is left out by default so that `K` is
-//! symmetric positive definite and factors with Cholesky; [`Options::tangential_prestress`]
-//! adds it and switches to sparse LU (tests/stiffness.rs compares both with the MD response).
+//! (`|f_t| <= mu f_n`); both are `O(f_n / (kn d))` relative to the springs (`~1e-3..1e-2` in the
+//! paper's layers) but act on the soft modes of the network, so their effect on the response
+//! is larger than that. Measured on a paper-100 layer (tests/stiffness.rs): the normal term
+//! changes the contact-force response by 3e-2 (relative L2) and is needed to agree with MD;
+//! the tangential term changes it by 4e-4, below the MD's equilibrium tolerance (it brings a
+//! tightly relaxed MD response from ~3e-4..8e-4 to ~2e-4..8e-4). It is therefore left out by
+//! default so that `K` is symmetric positive definite and factors with Cholesky;
+//! [`Options::tangential_prestress`] adds it and switches to sparse LU.
 //! The force increments returned always use exactly the terms that are in `K`, so the
 //! linear response is an exact equilibrium of the operator that was solved.
+//!
+//! # Range of validity
+//! The linear response is the exact small-load response of the reference network. It stops
+//! being so at the first load where a contact opens, a contact reaches the Coulomb limit, or a
+//! gap of the neighbour list closes; [`LinearNetwork::first_failure`] computes that load for
+//! each unit response. On paper-100 it is 0.4 to 1.8 mean weights, and the MD overload agrees
+//! with the linear response to the MD's equilibrium tolerance (1e-3..4e-3, relative L2 of the
+//! contact force vectors) below it and differs by O(1) (0.2..0.7 at `F0 = 5`) beyond it.
 //!
 //! # Sliding contacts
 //! A contact at the Coulomb limit in the reference contributes its normal spring and the
 //! geometric term only (`kt` taken as 0, `df_t = 0`): its tangential force stays `f_t` (= `mu
-//! f_n` in magnitude), turning with the contact. The alternative, `df_t = sign(f_t) mu df_n`
+//! f_n` in magnitude; it turns with the contact when [`Options::tangential_prestress`] is on).
+//! The alternative, `df_t = sign(f_t) mu df_n`
 //! (continued sliding), is non-symmetric and valid only if the slip keeps its direction, which
 //! is unknown before solving (a reversing slip sticks and is elastic). Deposited reference
 //! layers have no sliding contact (equilibrium criterion 2), so the choice only matters for
@@ -126,6 +139,7 @@ impl Default for Options {
 /// A mobile grain removed from the linear system.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Excluded {
+    /// The grain's permanent tag.
     pub tag: Tag,
     /// Its number of contacts in the layer (all contacts of `w.contacts()`).
     pub contacts: usize,
@@ -140,7 +154,8 @@ pub const ONE_CONTACT: &str = "one contact: a single contact leaves a zero (roll
 /// Why [`Excluded::reason`]: fewer than two contacts once excluded neighbours are removed.
 pub const PRUNED: &str = "fewer than two contacts once the excluded grains are removed";
 
-/// The increment of one contact's force per unit load (force units per unit load).
+/// The increment of one contact's force per unit load: forces per unit force, i.e.
+/// dimensionless (multiply by the load `F0` for force units).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Increment {
     /// `df_n = -kn a_n`, compression positive, along the reference normal.
@@ -181,19 +196,26 @@ pub enum FailureKind {
 /// Why the linear network could not be built or solved.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum StiffnessError {
+    /// Cholesky met a non-positive pivot: `K` has a zero or negative stiffness mode; `pivot`
+    /// is the index of the dof (in the dof numbering) owned by grain `tag`.
     #[error(
         "the stiffness matrix is not positive definite: Cholesky pivot {pivot} ({dof} of grain {tag}) is not positive \
          (a zero or unstable mode: e.g. a grain held only by parallel contacts, or a geometric softening larger than the springs)"
     )]
     NotPositiveDefinite { tag: Tag, dof: &'static str, pivot: usize },
+    /// A load on a grain that has no `u_y` in the system (fixed, excluded, or unknown tag).
     #[error("grain {tag} has no degree of freedom in the linear network: {reason}")]
     NotInSystem { tag: Tag, reason: String },
+    /// The solution of one right-hand side is not finite or does not satisfy `K u = f`
+    /// to 1e-8 relative (`tag`: the grain carrying that column's largest load).
     #[error(
         "the linear solve failed for the load on grain {tag}: relative residual |K u - f|/|f| = {residual:e} (singular matrix?)"
     )]
     BadSolve { tag: Tag, residual: f64 },
+    /// Every mobile grain was excluded.
     #[error("no mobile grain keeps a degree of freedom (every grain excluded)")]
     Empty,
+    /// An error of faer itself (allocation, index overflow), with its message.
     #[error("sparse linear algebra (faer): {0}")]
     Faer(String),
 }

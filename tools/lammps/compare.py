@@ -382,7 +382,8 @@ def parse_lammps_log(path):
             f = line.split()
             if len(f) == 3 and f[0].isdigit():
                 series[int(f[0])] = float(f[1]) + float(f[2])
-    return dict(loop_s=loop, procs=procs, steps=steps, atoms=atoms,
+    c = re.search(r"([0-9.]+)% CPU use with", text)
+    return dict(loop_s=loop, procs=procs, steps=steps, atoms=atoms, cpu_pct=float(c.group(1)) if c else float("nan"),
                 psps=atoms * steps / loop if loop > 0 else float("nan"), ke=series)
 
 
@@ -427,7 +428,8 @@ def run_granresp(ctx, threads, steps, tag, energy_every=None, grains=None):
            "--energy-every", str(energy_every or ctx["thermo_every"]), "--threads", str(threads)]
     run_cmd(cmd)
     s = json.loads((d / "summary.json").read_text())
-    return dict(psps=s["particle_steps_per_s"], wall_s=s["wall_s"], dt=s["dt"], steps=s["steps"],
+    cpu_pct = 100.0 * s.get("cpu_s", float("nan")) / (s["wall_s"] * threads) if s["wall_s"] > 0 else float("nan")
+    return dict(psps=s["particle_steps_per_s"], wall_s=s["wall_s"], dt=s["dt"], steps=s["steps"], cpu_pct=cpu_pct,
                 n=s.get("n_grains"), ke=read_energy(d / "energy.csv"), dir=d, summary=s)
 
 
@@ -613,15 +615,17 @@ def main():
     say("")
     say(f"== particle-steps per second, paper-{args.size} {phase}, {args.steps} steps, "
         f"{n_mob + n_fix} grains (mobile + fixed), median of {args.repeat}")
-    say(f"   load average before {load_before:.2f}, after {load_after:.2f} ({os.cpu_count()} CPUs)")
+    say(f"   load average before {load_before:.2f}, after {load_after:.2f} ({os.cpu_count()} CPUs); a CPU "
+        f"use well below 100% means other processes took the cores (the figures are then low)")
     names = {"granresp": "granresp run", "hooke": "LAMMPS gran/hooke/history", "granular": "LAMMPS granular (tsuji)"}
     rows = []
     for (code, p), rs in results.items():
         ps = [r["psps"] for r in rs]
         unit = "thread" if code == "granresp" else "MPI rank"
         rows.append((code, p, median(ps), min(ps), max(ps)))
+        cpu = median([r["cpu_pct"] for r in rs])
         say(f"   {names[code] + f', {p} {unit}' + ('s' if p > 1 else ''):44s} {median(ps):12.4e}"
-            f"   (min {min(ps):.3e}, max {max(ps):.3e})")
+            f"   (min {min(ps):.3e}, max {max(ps):.3e}; CPU use {cpu:5.1f}% per {unit})")
     med = {(c, p): m for (c, p, m, _, _) in rows}
     say("   ratios granresp / LAMMPS:")
     for s in styles:

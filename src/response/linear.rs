@@ -1,0 +1,96 @@
+//! The exact linear response of a static layer (issue 4): the contact network's stiffness
+//! matrix is factored once, the unit vertical load on every chosen surface grain is solved in
+//! one call, and the loaded force vectors `F_ref + F0 dF` are fed to the probe operator.
+//! The outputs are those of the MD method (`PointResponse`), with no steps.
+
+use crate::contact::Friction;
+use crate::grains::Tag;
+use crate::response::overload::{DepthProfile, PointResponse, Reference, ResponseSetup};
+use crate::stress::operator::{ProbeOperator, force_columns};
+use crate::stress::probe::total_down;
+use crate::stress::stiffness::{LinearNetwork, StiffnessError};
+use faer::Mat;
+use std::time::Instant;
+
+/// Timings and sizes of one linear solve, for reports.
+#[derive(Clone, Copy, Debug, Default, serde::Serialize)]
+pub struct LinearCost {
+    pub dofs: usize,
+    pub nnz: usize,
+    pub factor_bytes: usize,
+    pub assembly_s: f64,
+    pub factor_s: f64,
+    /// Solve of every right-hand side and the force increments.
+    pub solve_s: f64,
+    /// Probing every point (operators built and applied).
+    pub probe_s: f64,
+    pub excluded_grains: usize,
+}
+
+/// Linear responses of the reference to `setup.f0` on each of `tags`.
+pub fn linear_responses<F: Friction>(
+    reference: &Reference<F>,
+    setup: &ResponseSetup,
+    tags: &[Tag],
+) -> Result<(Vec<PointResponse>, LinearCost), StiffnessError> {
+    let net = LinearNetwork::assemble(&reference.world)?;
+    let t0 = Instant::now();
+    let unit = net.unit_responses(tags)?;
+    let solve_s = t0.elapsed().as_secs_f64();
+    let t1 = Instant::now();
+    let g = &reference.world.grains;
+    let h = reference.geometry.h;
+    let base = force_columns(&reference.contacts);
+    let points = tags
+        .iter()
+        .zip(&unit)
+        .map(|(&tag, resp)| {
+            let x0 = g.x[g.row_of[tag as usize] as usize];
+            let loaded = net.loaded_contacts(resp, setup.f0);
+            let op = ProbeOperator::build(reference, g, &reference.contacts, &[tag], x0, setup.window_over_z);
+            let lf = force_columns(&loaded);
+            let cols = Mat::from_fn(base.len(), 2, |r, c| if c == 0 { base[r] } else { lf[r] });
+            let prof = op.apply(cols.as_ref());
+            let depths = reference
+                .probes
+                .iter()
+                .enumerate()
+                .map(|(d, probe)| {
+                    let [zz_u, xz_u, xx_u] = op.block(&prof, d, 0);
+                    let [zz_l, xz_l, xx_l] = op.block(&prof, d, 1);
+                    let ref_cross = probe.crossings(g, &reference.contacts, &[tag]);
+                    let cross = probe.crossings(g, &loaded, &[tag]);
+                    let dz = total_down(&cross) - total_down(&ref_cross);
+                    let dx: f64 = cross.iter().map(|c| c.horizontal).sum::<f64>()
+                        - ref_cross.iter().map(|c| c.horizontal).sum::<f64>();
+                    DepthProfile {
+                        depth_over_h: probe.depth / h,
+                        depth: probe.depth,
+                        window: setup.window_over_z * probe.depth,
+                        grid: op.grid.clone(),
+                        szz_unloaded: zz_u,
+                        szz_loaded: zz_l,
+                        sxz_unloaded: xz_u,
+                        sxz_loaded: xz_l,
+                        sxx_unloaded: xx_u,
+                        sxx_loaded: xx_l,
+                        sum_rule_residual: (dz - setup.f0).abs() / setup.f0,
+                        horizontal_residual: dx.abs() / setup.f0,
+                    }
+                })
+                .collect();
+            PointResponse { tag, x0, steps: 0, wall_s: 0.0, criteria: Default::default(), depths }
+        })
+        .collect();
+    let cost = LinearCost {
+        dofs: net.dofs(),
+        nnz: net.nnz(),
+        factor_bytes: net.factor_bytes(),
+        assembly_s: net.assembly_seconds(),
+        factor_s: net.factor_seconds(),
+        solve_s,
+        probe_s: t1.elapsed().as_secs_f64(),
+        excluded_grains: net.excluded().len(),
+    };
+    Ok((points, cost))
+}
