@@ -2,6 +2,7 @@
 
 mod compare;
 mod deposit;
+mod elastic;
 mod progress;
 mod respond;
 mod run;
@@ -35,6 +36,9 @@ enum Command {
     /// The paper's study as one command: deposit every realization of every size (reusing
     /// checkpoints), respond, average per size, and plot the collapse (Fig. 4).
     Sweep(sweep::SweepArgs),
+    /// Response of a 2D elastic layer on a rigid bottom to a point load (Fourier solution),
+    /// and its fit to a measured ensemble: elastic.csv, figures and fit.json into --out.
+    Elastic(elastic::ElasticArgs),
     /// MD and linear responses of the same points of a layer, and how their difference
     /// grows with F0: compare.json, compare.svg/.png.
     Compare(compare::CompareArgs),
@@ -73,6 +77,7 @@ pub fn run() -> Result<()> {
         Command::Validate(a) => validate::validate(a),
         Command::Sweep(a) => sweep::sweep(a),
         Command::Compare(a) => compare::compare(a),
+        Command::Elastic(a) => elastic::elastic(a),
         Command::Scene { preset } => {
             let scene = Scene::preset(&preset)?;
             print!("{}", scene.to_commented_toml(&preset));

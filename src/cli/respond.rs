@@ -116,6 +116,20 @@ pub fn finish(summary: &ResponseSummary) -> Result<()> {
     Ok(())
 }
 
+/// True when `s` (a `summary.json` read back) is what `respond_layers` would produce for these
+/// layers and options: the same scene, seeds, method, F0, depths, window and points.
+pub fn summary_matches(s: &ResponseSummary, layers: &[(String, Layer)], opts: &ResponseOpts) -> bool {
+    let Some(first) = layers.first() else { return false };
+    s.scene == first.1.scene
+        && s.seeds == layers.iter().map(|l| l.1.seed).collect::<Vec<_>>()
+        && s.method == format!("{:?}", opts.method).to_lowercase()
+        && s.f0_weights == opts.f0.unwrap_or(first.1.scene.overload.f0)
+        && s.depths_over_h == opts.depths
+        && s.window_over_z == opts.window_over_z
+        && s.spacing_over_mean_d == opts.spacing
+        && s.requested_points == opts.points
+}
+
 fn setup_of(opts: &ResponseOpts, layer: &Layer) -> Result<(ResponseSetup, f64)> {
     let f0_weights = opts.f0.unwrap_or(layer.scene.overload.f0);
     anyhow::ensure!(f0_weights.is_finite() && f0_weights > 0.0, "--f0: must be a number > 0, got {f0_weights}");
@@ -251,6 +265,8 @@ pub fn respond_layers(
         f0: setup.f0,
         depths_over_h: setup.depths_over_h.clone(),
         window_over_z: setup.window_over_z,
+        spacing_over_mean_d: opts.spacing,
+        requested_points: opts.points.clone(),
         reference_steps: references.iter().map(|r| r.steps()).collect(),
         points: study.points.iter().map(|(l, p)| PointSummary::of(*l, p)).collect(),
         max_sum_rule_residual: 0.0,

@@ -2,7 +2,7 @@
 //! size (reusing checkpoints already present), responds them, averages per size, and writes
 //! the collapse of the bottom and bulk profiles (paper Fig. 4).
 
-use super::respond::{ResponseOpts, finish, respond_layers};
+use super::respond::{ResponseOpts, finish, respond_layers, summary_matches};
 use super::{make_out_dir, thread_pool};
 use anyhow::{Context, Result, bail};
 use granresp::figures::{Curve, profiles};
@@ -12,6 +12,7 @@ use granresp::io::summary::write_json;
 use granresp::layer::Layer;
 use granresp::protocol::run_to_equilibrium;
 use granresp::response::ensemble::{Component, EnsembleRow, PeakStats};
+use granresp::response::report::ResponseSummary;
 use granresp::scene::Scene;
 use granresp::with_world;
 use rayon::prelude::*;
@@ -162,8 +163,23 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
         let deposit_wall_s = t0.elapsed().as_secs_f64();
         let t1 = Instant::now();
         let cmd = format!("sweep N = {n}");
-        let summary = pool.install(|| respond_layers(&layers, &a.opts, &dir, &cmd, a.threads))?;
-        let respond_wall_s = t1.elapsed().as_secs_f64();
+        // A size whose responses are already in its directory (same layers, same options)
+        // is not responded again: a long sweep resumes where it stopped.
+        let previous: Option<ResponseSummary> = std::fs::read_to_string(dir.join("summary.json"))
+            .ok()
+            .and_then(|t| serde_json::from_str(&t).ok())
+            .filter(|s| summary_matches(s, &layers, &a.opts) && dir.join("ensemble.csv").exists());
+        let (summary, respond_wall_s) = match previous {
+            Some(s) => {
+                println!("  N = {n}: responses reused from {}/summary.json", dir.display());
+                let wall = s.wall_s;
+                (s, wall)
+            }
+            None => {
+                let s = pool.install(|| respond_layers(&layers, &a.opts, &dir, &cmd, a.threads))?;
+                (s, t1.elapsed().as_secs_f64())
+            }
+        };
         finish(&summary)?;
         let ensemble = read_bottom_and_bulk(&dir.join("ensemble.csv"))?;
         bottoms.push((n, ensemble));

@@ -357,8 +357,10 @@ fn check_h(h: f64) -> Result<(), ElasticError> {
 /// the abscissae `xs` measured from the load. `h`, `z`, `l`, `xs` share one length unit; the
 /// result is `h sigma / F0`, dimensionless, compression positive.
 ///
-/// Cost: one 4x4 solve per quadrature node (about `16 (46/z + 30) max(x_max/2, 2 |q|) h`
-/// nodes; ~1500 at the bottom for `|x| <= 3h`), then `nodes x xs.len()` cosines.
+/// Cost: one 4x4 solve (a few microseconds) per quadrature node, 16 nodes per panel of width
+/// `min(4/(|q| z), 8/x_max, 16/l)` (and `<= 1/|q|` for `k h < 30`) up to `k h = 46 h/z`
+/// (`|q| = 1` isotropic): ~600 nodes at the bottom for `|x| <= 3h`, ~6000 at `z = 0.05 h`;
+/// then `nodes x xs.len()` cosines. More than 50 000 panels is refused (`z` too small).
 pub fn response(medium: &Medium, bottom: Bottom, h: f64, z: f64, l: f64, xs: &[f64]) -> Result<Profiles, ElasticError> {
     check_h(h)?;
     if let Some(x) = xs.iter().find(|x| !x.is_finite()) {

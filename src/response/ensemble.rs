@@ -3,7 +3,7 @@
 //! peak height and full width at half maximum of the bottom response with jackknife errors.
 
 use crate::response::overload::{DX_OVER_H, PointResponse};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
 /// The stress components of the line probes.
@@ -135,7 +135,7 @@ pub fn peak_and_fwhm(xs: &[f64], ys: &[f64]) -> (f64, f64) {
 }
 
 /// Bottom-response statistics of a set of points.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PeakStats {
     /// Peak of the mean `h delta sigma_zz / F0` at the bottom.
     pub peak: f64,

@@ -13,7 +13,7 @@ use faer::Mat;
 use std::time::Instant;
 
 /// Timings and sizes of one linear solve, for reports.
-#[derive(Clone, Copy, Debug, Default, serde::Serialize)]
+#[derive(Clone, Copy, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct LinearCost {
     pub dofs: usize,
     pub nnz: usize,

@@ -4,7 +4,7 @@ use crate::protocol::Criteria;
 use crate::response::ensemble::PeakStats;
 use crate::response::overload::{DX_OVER_H, PointResponse};
 use crate::scene::Scene;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 
 /// Header of `points.csv`. Paper conventions: `depth` is `z`, measured down from the top
@@ -43,7 +43,7 @@ pub fn append_point_rows(out: &mut String, layer: usize, index: usize, h: f64, p
 }
 
 /// Per-point facts in the response summary.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct PointSummary {
     pub layer: usize,
     pub tag: u32,
@@ -73,13 +73,14 @@ impl PointSummary {
     }
 }
 
-/// `summary.json` of a response run.
-#[derive(Clone, Debug, Serialize)]
+/// `summary.json` of a response run (read back by `sweep` to reuse a finished size).
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct ResponseSummary {
     pub command: String,
     pub version: String,
     pub method: String,
     /// Sizes and timings of the linear solves (one per layer; empty for MD).
+    #[serde(default)]
     pub linear: Vec<crate::response::linear::LinearCost>,
     pub layers: Vec<String>,
     pub seeds: Vec<u64>,
@@ -92,6 +93,11 @@ pub struct ResponseSummary {
     pub f0: f64,
     pub depths_over_h: Vec<f64>,
     pub window_over_z: f64,
+    /// Overload points: surface grains this many mean diameters apart, unless `requested_points`.
+    #[serde(default = "default_spacing")]
+    pub spacing_over_mean_d: f64,
+    #[serde(default)]
+    pub requested_points: Option<Vec<u32>>,
     /// Steps that relaxed each unloaded layer to the response criteria.
     pub reference_steps: Vec<u64>,
     pub points: Vec<PointSummary>,
@@ -105,6 +111,11 @@ pub struct ResponseSummary {
     pub cpu_s: Option<f64>,
     pub threads: usize,
     pub scene: Scene,
+}
+
+/// The spacing of overload points when a summary does not say (the CLI default).
+fn default_spacing() -> f64 {
+    6.0
 }
 
 impl ResponseSummary {
