@@ -103,3 +103,33 @@ fn run_of_a_two_grain_table_writes_final_energy_and_summary() {
     assert!(rows[0][4] < -0.99 && rows[1][4] > 0.99, "the grains must have bounced: {fin}");
     assert!(Path::new(&out.join("summary.json")).exists());
 }
+
+#[test]
+fn respond_linear_writes_every_component_line_probe_and_coarse_grained() {
+    let dir = tempfile::tempdir().unwrap();
+    let l = dir.path().join("L");
+    let r = dir.path().join("R");
+    let o = granresp(&["deposit", "--preset", "paper-100", "--seed", "3", "--out", l.to_str().unwrap(), "--quiet"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let ckpt = l.join("layer.ckpt");
+    let o = granresp(&[
+        "respond",
+        "--layer",
+        ckpt.to_str().unwrap(),
+        "--out",
+        r.to_str().unwrap(),
+        "--method",
+        "linear",
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let ens = std::fs::read_to_string(r.join("ensemble.csv")).unwrap();
+    for c in ["sigma_zz", "sigma_xz", "sigma_xx", "cg_sigma_zz", "cg_sigma_xz", "cg_sigma_xx"] {
+        assert!(ens.lines().any(|l| l.starts_with(&format!("{c},"))), "{c} missing");
+        assert!(r.join(format!("response_{c}.png")).exists() && r.join(format!("response_{c}.svg")).exists());
+    }
+    let s: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(r.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["method"], "linear");
+    assert_eq!(s["sum_rule_ok"], true);
+    assert!(s["max_sum_rule_residual"].as_f64().unwrap() < 1e-9);
+}

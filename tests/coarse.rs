@@ -42,12 +42,12 @@ fn x_integral_of_sigma_yy_is_the_weight_above_and_the_response_is_f0() {
     let ys: Vec<f64> = ys.iter().step_by((ys.len() / 4).max(1)).cloned().collect();
     let nx = (width / (0.5 * kw)).ceil() as usize;
     let dx = width / nx as f64;
-    let grid = FieldGrid { xs: (0..nx).map(|k| (k as f64 + 0.5) * dx).collect(), ys: ys.clone() };
+    let grid = FieldGrid { x0: 0.5 * dx, dx, nx, ys: ys.clone() };
     let integral = |gr: &granresp::grains::Grains, contacts: &[granresp::contact::Contact]| -> Vec<f64> {
         let op = CoarseGrainOperator::build(gr, contacts, width, grid.clone(), kw);
         let f = force_columns(contacts);
         let s = &op.matrix * MatRef::from_column_major_slice(&f, f.len(), 1);
-        let npts = grid.xs.len() * grid.ys.len();
+        let npts = grid.len();
         (0..ys.len()).map(|iy| (0..nx).map(|ix| s[(npts + grid.index(ix, iy), 0)]).sum::<f64>() * dx).collect()
     };
     let unloaded = integral(g, &r.contacts);

@@ -12,6 +12,10 @@ pub enum Component {
     SigmaZz,
     SigmaXz,
     SigmaXx,
+    /// The coarse-grained fields at the probe heights.
+    CgSigmaZz,
+    CgSigmaXz,
+    CgSigmaXx,
 }
 
 impl Component {
@@ -21,6 +25,9 @@ impl Component {
             Component::SigmaZz => "sigma_zz",
             Component::SigmaXz => "sigma_xz",
             Component::SigmaXx => "sigma_xx",
+            Component::CgSigmaZz => "cg_sigma_zz",
+            Component::CgSigmaXz => "cg_sigma_xz",
+            Component::CgSigmaXx => "cg_sigma_xx",
         }
     }
 }
@@ -55,6 +62,11 @@ fn collect(samples: &[Sample]) -> BTreeMap<(Component, i64, i32), Vec<f64>> {
                 m.entry((Component::SigmaZz, key, k)).or_default().push(scale * (d.szz_loaded[n] - d.szz_unloaded[n]));
                 m.entry((Component::SigmaXz, key, k)).or_default().push(scale * (d.sxz_loaded[n] - d.sxz_unloaded[n]));
                 m.entry((Component::SigmaXx, key, k)).or_default().push(scale * (d.sxx_loaded[n] - d.sxx_unloaded[n]));
+                for (c, comp) in
+                    [Component::CgSigmaZz, Component::CgSigmaXz, Component::CgSigmaXx].into_iter().enumerate()
+                {
+                    m.entry((comp, key, k)).or_default().push(scale * (d.cg_loaded[c][n] - d.cg_unloaded[c][n]));
+                }
             }
         }
     }

@@ -5,7 +5,7 @@
 
 use crate::contact::Friction;
 use crate::grains::Tag;
-use crate::response::overload::{DepthProfile, PointResponse, Reference, ResponseSetup};
+use crate::response::overload::{DepthProfile, PointResponse, Reference, ResponseSetup, coarse_pair};
 use crate::stress::operator::{ProbeOperator, force_columns};
 use crate::stress::probe::total_down;
 use crate::stress::stiffness::{LinearNetwork, StiffnessError};
@@ -63,10 +63,13 @@ pub fn linear_responses<F: Friction>(
                     let dz = total_down(&cross) - total_down(&ref_cross);
                     let dx: f64 = cross.iter().map(|c| c.horizontal).sum::<f64>()
                         - ref_cross.iter().map(|c| c.horizontal).sum::<f64>();
+                    let window = setup.window_over_z * probe.depth;
+                    let (cg_unloaded, cg_loaded) =
+                        coarse_pair(reference, g, &loaded, x0, &op.grid, probe.y_line, window);
                     DepthProfile {
                         depth_over_h: probe.depth / h,
                         depth: probe.depth,
-                        window: setup.window_over_z * probe.depth,
+                        window,
                         grid: op.grid.clone(),
                         szz_unloaded: zz_u,
                         szz_loaded: zz_l,
@@ -74,6 +77,8 @@ pub fn linear_responses<F: Friction>(
                         sxz_loaded: xz_l,
                         sxx_unloaded: xx_u,
                         sxx_loaded: xx_l,
+                        cg_unloaded,
+                        cg_loaded,
                         sum_rule_residual: (dz - setup.f0).abs() / setup.f0,
                         horizontal_residual: dx.abs() / setup.f0,
                     }

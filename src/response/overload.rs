@@ -73,6 +73,10 @@ pub struct DepthProfile {
     /// `sigma_xx` from vertical probes of height `l` centred at the line's height.
     pub sxx_unloaded: Vec<f64>,
     pub sxx_loaded: Vec<f64>,
+    /// Coarse-grained fields at the line's height (Gaussian of width `l/sqrt(12)`, the
+    /// window's variance): `[sigma_zz, sigma_xz, sigma_xx]`, unloaded and loaded.
+    pub cg_unloaded: [Vec<f64>; 3],
+    pub cg_loaded: [Vec<f64>; 3],
     /// `|integral of delta sigma_zz dx - F0| / F0`, from the crossing forces (exact integral).
     pub sum_rule_residual: f64,
     /// `|integral of delta sigma_xz dx| / F0` (the horizontal load is zero).
@@ -141,6 +145,27 @@ pub fn respond_point<F: Friction>(
     Ok((PointResponse { tag, x0, steps, wall_s: t0.elapsed().as_secs_f64(), criteria, depths }, w))
 }
 
+/// Coarse-grained `[sigma_zz, sigma_xz, sigma_xx]` of the reference and of a loaded state at
+/// height `y`, on the grid `x0 + k DX_OVER_H h` (kernel width `window/sqrt(12)`).
+pub fn coarse_pair<F: Friction>(
+    reference: &Reference<F>,
+    g: &crate::grains::Grains,
+    contacts: &[crate::contact::Contact],
+    x0: f64,
+    grid: &[i32],
+    y: f64,
+    window: f64,
+) -> ([Vec<f64>; 3], [Vec<f64>; 3]) {
+    let (h, width) = (reference.geometry.h, reference.world.dyn_.width);
+    let dx = DX_OVER_H * h;
+    let start = x0 + grid.first().copied().unwrap_or(0) as f64 * dx;
+    let w = window / 12f64.sqrt();
+    let at = |g: &crate::grains::Grains, c: &[crate::contact::Contact]| {
+        crate::stress::coarse::paper_profile(g, c, width, start, dx, grid.len(), y, w)
+    };
+    (at(&reference.world.grains, &reference.contacts), at(g, contacts))
+}
+
 /// Profiles of a loaded state (grains `g` with their `contacts`) against the reference at
 /// every probe depth, x measured from `x0`; `loaded` are the tags that carry the loads
 /// (members of every `U`), `f0` the total vertical load the sum rule expects.
@@ -175,6 +200,7 @@ pub fn measure<F: Friction>(
             let dz = total_down(&loaded_cross) - total_down(ref_cross);
             let dx: f64 = loaded_cross.iter().map(|c| c.horizontal).sum::<f64>()
                 - ref_cross.iter().map(|c| c.horizontal).sum::<f64>();
+            let (cg_unloaded, cg_loaded) = coarse_pair(reference, g, contacts, x0, &grid, probe.y_line, window);
             DepthProfile {
                 depth_over_h: probe.depth / h,
                 depth: probe.depth,
@@ -186,6 +212,8 @@ pub fn measure<F: Friction>(
                 sxz_loaded: sxz_l,
                 sxx_unloaded: sxx_u,
                 sxx_loaded: sxx_l,
+                cg_unloaded,
+                cg_loaded,
                 sum_rule_residual: (dz - f0).abs() / f0,
                 horizontal_residual: dx.abs() / f0,
             }

@@ -60,7 +60,14 @@ pub fn response_network_of<F: Friction>(
 /// standard-error band; `label` names the ensemble (e.g. the size).
 pub fn ensemble_profiles(rows: &[EnsembleRow], dir: &Path, label: &str) -> Result<Vec<PathBuf>, FigureError> {
     let mut files = Vec::new();
-    for comp in [Component::SigmaZz, Component::SigmaXz, Component::SigmaXx] {
+    for comp in [
+        Component::SigmaZz,
+        Component::SigmaXz,
+        Component::SigmaXx,
+        Component::CgSigmaZz,
+        Component::CgSigmaXz,
+        Component::CgSigmaXx,
+    ] {
         let mut depths: Vec<f64> = rows.iter().filter(|r| r.component == comp).map(|r| r.depth_over_h).collect();
         depths.sort_by(f64::total_cmp);
         depths.dedup();

@@ -11,7 +11,7 @@ use std::fmt::Write as _;
 /// surface; `x` is measured from the overload point, wrapped into `[-W/2, W/2)`.
 pub const POINTS_HEADER: &str = "layer,point,tag,x0,depth_over_h,depth,window,x_over_h,x,\
 sigma_zz_unloaded,sigma_zz_loaded,delta_sigma_zz,sigma_xz_unloaded,sigma_xz_loaded,delta_sigma_xz,\
-sigma_xx_unloaded,sigma_xx_loaded,delta_sigma_xx";
+sigma_xx_unloaded,sigma_xx_loaded,delta_sigma_xx,cg_delta_sigma_zz,cg_delta_sigma_xz,cg_delta_sigma_xx";
 
 /// Appends the rows of one point of layer `layer` (thickness `h`) to a `points.csv` text.
 pub fn append_point_rows(out: &mut String, layer: usize, index: usize, h: f64, p: &PointResponse) {
@@ -20,7 +20,7 @@ pub fn append_point_rows(out: &mut String, layer: usize, index: usize, h: f64, p
             let xoh = k as f64 * DX_OVER_H;
             let _ = writeln!(
                 out,
-                "{layer},{index},{},{:?},{:?},{:?},{:?},{:?},{:?},{:?},{:?},{:?},{:?},{:?},{:?},{:?},{:?},{:?}",
+                "{layer},{index},{},{:?},{:?},{:?},{:?},{:?},{:?},{:?},{:?},{:?},{:?},{:?},{:?},{:?},{:?},{:?},{:?},{:?},{:?}",
                 p.tag,
                 p.x0,
                 d.depth_over_h,
@@ -37,6 +37,9 @@ pub fn append_point_rows(out: &mut String, layer: usize, index: usize, h: f64, p
                 d.sxx_unloaded[n],
                 d.sxx_loaded[n],
                 d.sxx_loaded[n] - d.sxx_unloaded[n],
+                d.cg_loaded[0][n] - d.cg_unloaded[0][n],
+                d.cg_loaded[1][n] - d.cg_unloaded[1][n],
+                d.cg_loaded[2][n] - d.cg_unloaded[2][n],
             );
         }
     }

@@ -34,21 +34,41 @@ pub fn line_integral(ax: f64, ay: f64, bx: f64, by: f64, w: f64) -> f64 {
     (-perp2 / (2.0 * w * w)).exp() / (2.0 * std::f64::consts::PI * w * w) * along
 }
 
-/// A rectangular grid of field points: `x` periodic, `y` heights.
+/// A grid of field points: `nx` points `x0 + k dx` along the periodic x (any `x0`, wrapped
+/// when used), at each of the heights `ys`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct FieldGrid {
-    pub xs: Vec<f64>,
+    pub x0: f64,
+    pub dx: f64,
+    pub nx: usize,
     pub ys: Vec<f64>,
 }
 
 impl FieldGrid {
     /// Row of point `(ix, iy)` in a component block.
     pub fn index(&self, ix: usize, iy: usize) -> usize {
-        iy * self.xs.len() + ix
+        iy * self.nx + ix
     }
 
-    fn len(&self) -> usize {
-        self.xs.len() * self.ys.len()
+    /// Number of points.
+    pub fn len(&self) -> usize {
+        self.nx * self.ys.len()
+    }
+
+    /// True when the grid has no point.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The grid columns whose x lies in `[lo, hi]` modulo the periodic width `w` (the
+    /// interval is shorter than `w`), without scanning the whole row.
+    fn columns_in(&self, lo: f64, hi: f64, w: f64) -> impl Iterator<Item = usize> + '_ {
+        let n = self.nx as i64;
+        [-w, 0.0, w].into_iter().flat_map(move |shift| {
+            let a = ((lo + shift - self.x0) / self.dx).ceil().max(0.0) as i64;
+            let b = (((hi + shift - self.x0) / self.dx).floor() as i64).min(n - 1);
+            (a..=b).map(|k| k as usize)
+        })
     }
 }
 
@@ -80,12 +100,8 @@ impl CoarseGrainOperator {
                 if y < ylo || y > yhi {
                     continue;
                 }
-                for (ix, &x) in grid.xs.iter().enumerate() {
-                    // x relative to x_i, shifted into the box around the branch.
-                    let ax = wrap_delta(x - xi, w_box);
-                    if xi + ax < xlo || xi + ax > xhi {
-                        continue;
-                    }
+                for ix in grid.columns_in(xlo, xhi, w_box) {
+                    let ax = wrap_delta(grid.x0 + ix as f64 * grid.dx - xi, w_box);
                     // phi(r - (x_i - s b)) = phi(a + s b) with a = r - x_i.
                     let v = line_integral(ax, y - yi, bx, by, w);
                     if v > 0.0 {
@@ -110,7 +126,7 @@ impl CoarseGrainOperator {
 
 /// The kinetic part `sum m v_a v_b phi` on the grid: `(sigma_xx, sigma_yy, sigma_xy)` blocks.
 pub fn kinetic_stress(g: &Grains, w_box: f64, grid: &FieldGrid, w: f64) -> Vec<f64> {
-    let npts = grid.xs.len() * grid.ys.len();
+    let npts = grid.len();
     let mut out = vec![0.0; 3 * npts];
     let norm = 1.0 / (2.0 * std::f64::consts::PI * w * w);
     for k in (0..g.len()).filter(|&k| !g.is_fixed(k)) {
@@ -120,11 +136,8 @@ pub fn kinetic_stress(g: &Grains, w_box: f64, grid: &FieldGrid, w: f64) -> Vec<f
             if dy.abs() > CUT * w {
                 continue;
             }
-            for (ix, &x) in grid.xs.iter().enumerate() {
-                let dx = wrap_delta(x - g.x[k], w_box);
-                if dx.abs() > CUT * w {
-                    continue;
-                }
+            for ix in grid.columns_in(g.x[k] - CUT * w, g.x[k] + CUT * w, w_box) {
+                let dx = wrap_delta(grid.x0 + ix as f64 * grid.dx - g.x[k], w_box);
                 let phi = m * norm * (-(dx * dx + dy * dy) / (2.0 * w * w)).exp();
                 let p = grid.index(ix, iy);
                 out[p] += phi * g.vx[k] * g.vx[k];
@@ -134,4 +147,28 @@ pub fn kinetic_stress(g: &Grains, w_box: f64, grid: &FieldGrid, w: f64) -> Vec<f
         }
     }
     out
+}
+
+/// `(sigma_zz, sigma_xz, sigma_xx)` in the paper's axes (depth `z` down: `sigma_zz = sigma_yy`,
+/// `sigma_xz = -sigma_xy`) along one height `y`, at `x0 + k dx` for `k` in `0..nx`: contact
+/// part plus kinetic part, kernel width `w`.
+#[allow(clippy::too_many_arguments)]
+pub fn paper_profile(
+    g: &Grains,
+    contacts: &[Contact],
+    w_box: f64,
+    x0: f64,
+    dx: f64,
+    nx: usize,
+    y: f64,
+    w: f64,
+) -> [Vec<f64>; 3] {
+    let grid = FieldGrid { x0, dx, nx, ys: vec![y] };
+    let kin = kinetic_stress(g, w_box, &grid, w);
+    let op = CoarseGrainOperator::build(g, contacts, w_box, grid, w);
+    let f = crate::stress::operator::force_columns(contacts);
+    let s = &op.matrix * faer::MatRef::from_column_major_slice(&f, f.len(), 1);
+    let comp = |b: usize| (0..nx).map(|k| s[(b * nx + k, 0)] + kin[b * nx + k]).collect::<Vec<f64>>();
+    let (xx, yy, xy) = (comp(0), comp(1), comp(2));
+    [yy, xy.into_iter().map(|v| -v).collect(), xx]
 }

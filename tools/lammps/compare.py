@@ -49,14 +49,12 @@ def say(*a):
     print(*a, flush=True)
 
 
-def run_cmd(cmd, cwd=None, env=None, quiet=True, log=None):
+def run_cmd(cmd, cwd=None, env=None, quiet=True):
     """Runs `cmd` (printed first, shell-quoted); returns its stdout. Fails loudly."""
     where = f"(cd {shlex.quote(str(cwd))} && " if cwd else ""
     say(f"  $ {where}{' '.join(shlex.quote(str(c)) for c in cmd)}{')' if cwd else ''}")
     t0 = time.time()
     p = subprocess.run([str(c) for c in cmd], cwd=cwd, env=env, capture_output=True, text=True)
-    if log is not None:
-        Path(log).write_text(p.stdout + ("\n--- stderr ---\n" + p.stderr if p.stderr else ""))
     if p.returncode != 0:
         sys.stderr.write(p.stdout[-4000:] + "\n" + p.stderr[-4000:] + "\n")
         lg = Path(cwd or ".") / "log.lammps"
@@ -77,10 +75,6 @@ def load_avg():
 
 def median(xs):
     return statistics.median(xs) if xs else float("nan")
-
-
-def fmt_e(x):
-    return f"{x:.3e}" if x == x else "n/a"
 
 
 # --------------------------------------------------------------------------------------------
@@ -106,7 +100,7 @@ def find_granresp(args):
 
 
 def find_lammps(args):
-    lmp = shutil.which(args.lmp) if not os.path.sep in args.lmp else args.lmp
+    lmp = shutil.which(args.lmp) if os.path.sep not in args.lmp else args.lmp
     if not lmp:
         for alt in ("lmp", "lmp_serial", "lmp_mpi", "lmp_openmpi"):
             lmp = shutil.which(alt)
@@ -118,8 +112,6 @@ def find_lammps(args):
     out = subprocess.run([lmp, "-h"], capture_output=True, text=True).stdout
     m = re.search(r"Large-scale Atomic/Molecular Massively Parallel Simulator - (.*)", out)
     version = m.group(1).strip() if m else "unknown version"
-    styles = set(re.findall(r"[\w/]+", out.split("Pair styles:")[1].split("Pair styles:")[0]
-                            if "Pair styles:" in out else ""))
     mpirun = shutil.which(args.mpirun) if args.mpirun else None
     mpi_extra = []
     if mpirun:
