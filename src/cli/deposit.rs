@@ -1,13 +1,12 @@
 //! `granresp deposit` (and `demo`): rain a layer until static and write it.
 
 use super::progress::Progress;
-use super::{make_out_dir, read_scene, thread_pool};
+use super::{make_out_dir, read_scene, thread_pool, write_run_outputs};
 use anyhow::{Context, Result, bail};
-use granresp::io::atomic::write_atomic;
 use granresp::io::checkpoint;
 use granresp::io::contact_table::contact_table_string;
 use granresp::io::grain_table::grain_table_string;
-use granresp::io::summary::{RunFacts, cpu_seconds, summarize, write_json};
+use granresp::io::summary::{RunFacts, cpu_seconds, summarize};
 use granresp::layer::Layer;
 use granresp::protocol::{RunError, run_to_equilibrium};
 use granresp::scene::Scene;
@@ -115,15 +114,6 @@ pub fn deposit(a: DepositArgs) -> Result<()> {
         grain_table_string(&w.grains.records_by_tag()),
         contact_table_string(&w.grains, &w.contacts()),
     ));
-    for (name, text) in [("grains.csv", grains), ("contacts.csv", contacts)] {
-        let p = a.out.join(name);
-        write_atomic(&p, text.as_bytes()).with_context(|| format!("{}: cannot write", p.display()))?;
-    }
-    let sp = a.out.join("summary.json");
-    write_json(&sp, &summary).with_context(|| format!("{}: cannot write", sp.display()))?;
-    for line in summary.terminal_lines() {
-        println!("{line}");
-    }
-    println!("  wrote {}/{{layer.ckpt, summary.json, grains.csv, contacts.csv}}", a.out.display());
-    Ok(())
+    println!("  wrote {}", ckpt.display());
+    write_run_outputs(&a.out, &[("grains.csv", grains), ("contacts.csv", contacts)], &summary)
 }

@@ -108,3 +108,20 @@ fn thread_pool(threads: usize) -> Result<rayon::ThreadPool> {
     anyhow::ensure!(threads >= 1, "--threads: must be at least 1, got {threads}");
     rayon::ThreadPoolBuilder::new().num_threads(threads).build().context("cannot start the thread pool")
 }
+
+/// Writes the text files of a run atomically into `out`, then its summary, and prints it.
+fn write_run_outputs(out: &Path, files: &[(&str, String)], summary: &granresp::io::summary::RunSummary) -> Result<()> {
+    for (name, text) in files {
+        let p = out.join(name);
+        granresp::io::atomic::write_atomic(&p, text.as_bytes())
+            .with_context(|| format!("{}: cannot write", p.display()))?;
+    }
+    let sp = out.join("summary.json");
+    granresp::io::summary::write_json(&sp, summary).with_context(|| format!("{}: cannot write", sp.display()))?;
+    for line in summary.terminal_lines() {
+        println!("{line}");
+    }
+    let names: Vec<&str> = files.iter().map(|f| f.0).chain(["summary.json"]).collect();
+    println!("  wrote {}/{{{}}}", out.display(), names.join(", "));
+    Ok(())
+}

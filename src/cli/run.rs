@@ -1,10 +1,9 @@
 //! `granresp run`: plain dynamics of explicit grains (a grain table), for a fixed number of steps.
 
-use super::{make_out_dir, read_scene, thread_pool};
+use super::{make_out_dir, read_scene, thread_pool, write_run_outputs};
 use anyhow::{Context, Result};
-use granresp::io::atomic::write_atomic;
 use granresp::io::grain_table::{grain_table_string, read_grain_table};
-use granresp::io::summary::{RunFacts, cpu_seconds, summarize, write_json};
+use granresp::io::summary::{RunFacts, cpu_seconds, summarize};
 use granresp::layer::Layer;
 use granresp::protocol::realization_rng;
 use granresp::with_world;
@@ -77,15 +76,5 @@ pub fn run(a: RunArgs) -> Result<()> {
         },
     );
     let final_table = with_world!(&layer.world, w => grain_table_string(&w.grains.records_by_tag()));
-    for (name, text) in [("final.csv", final_table), ("energy.csv", energy)] {
-        let p = a.out.join(name);
-        write_atomic(&p, text.as_bytes()).with_context(|| format!("{}: cannot write", p.display()))?;
-    }
-    let sp = a.out.join("summary.json");
-    write_json(&sp, &summary).with_context(|| format!("{}: cannot write", sp.display()))?;
-    for line in summary.terminal_lines() {
-        println!("{line}");
-    }
-    println!("  wrote {}/{{final.csv, energy.csv, summary.json}}", a.out.display());
-    Ok(())
+    write_run_outputs(&a.out, &[("final.csv", final_table), ("energy.csv", energy)], &summary)
 }

@@ -431,26 +431,8 @@ pub fn peak(medium: &Medium, bottom: Bottom, z_over_h: f64, l_over_h: f64) -> Re
     Ok(Peak { height: yp, x_over_h: xp, fwhm_over_h: a + b })
 }
 
-/// Maximum of a unimodal `f` on `[a, b]` by golden section.
-fn golden_max(f: impl Fn(f64) -> f64, mut a: f64, mut b: f64, tol: f64) -> (f64, f64) {
-    let g = 0.5 * (5f64.sqrt() - 1.0);
-    let (mut c, mut d) = (b - g * (b - a), a + g * (b - a));
-    let (mut fc, mut fd) = (f(c), f(d));
-    while b - a > tol {
-        if fc > fd {
-            b = d;
-            d = c;
-            fd = fc;
-            c = b - g * (b - a);
-            fc = f(c);
-        } else {
-            a = c;
-            c = d;
-            fc = fd;
-            d = a + g * (b - a);
-            fd = f(d);
-        }
-    }
-    let x = 0.5 * (a + b);
-    (x, f(x))
+/// Maximum of a unimodal `f` on `[a, b]`: the golden-section minimum of `-f`.
+fn golden_max(f: impl Fn(f64) -> f64, a: f64, b: f64, tol: f64) -> (f64, f64) {
+    let (x, m) = fit::golden_min(|x| -f(x), a, b, tol);
+    (x, -m)
 }
