@@ -515,6 +515,8 @@ def main():
     ap.add_argument("--mpirun", default="mpirun")
     ap.add_argument("--json", default=None, help="also write the results as JSON here")
     args = ap.parse_args()
+    if args.steps < args.ke_every or args.ke_until < args.ke_every:
+        ap.error("--steps and --ke-until must be at least --ke-every (the first energy sample)")
 
     phase = "dense" if args.dense else "early"
     root = (Path(args.work) if args.work else REPO / "target" / "lammps-compare").resolve()
@@ -553,7 +555,7 @@ def main():
             dep = dep.parent if dep.is_file() else dep
         if not (dep / "grains.csv").is_file():
             run_cmd([gr, "deposit", "--preset", f"paper-{args.size}", "--seed", str(args.seed),
-                     "--out", dep, "--quiet", "--threads", str(args.np)])
+                     "--out", dep, "--quiet"])
         else:
             say(f"  reusing the deposited layer {dep}/grains.csv")
         recs = read_grain_table(dep / "grains.csv")
@@ -633,6 +635,8 @@ def main():
     g2 = results[("granresp", args.np)][0]["ke"]
     same_threads = all(g1[k] == g2.get(k) for k in g1)
     window = [k for k in sorted(g1) if 0 < k <= args.ke_until]
+    if not window:
+        raise SystemExit(f"compare.py: no energy sample in steps 1..{args.ke_until}: use --steps >= --ke-every")
     margin = args.margin
     # control: granresp again, every mobile velocity component perturbed by up to 1e-3 v0:
     # the same physics in another microstate, i.e. the chaotic spread of the aggregate KE.
