@@ -99,7 +99,7 @@ pub struct PairKinematics {
     /// integrator: the midpoint of the step, so `s` is second order).
     pub dvx: f64,
     pub dvy: f64,
-    /// `r_i w_i + r_j w_j` with the same velocities.
+    /// `u_i + u_j = r_i w_i + r_j w_j` with the same velocities.
     pub spin: f64,
     /// Relative velocity seen by the dashpots: the full-step velocity predicted as
     /// `v(n+1/2) + dt/2 a(n)`, which keeps the damped part second order in `dt`.
@@ -108,32 +108,64 @@ pub struct PairKinematics {
     pub spin_damp: f64,
     pub ri: f64,
     pub rj: f64,
-    /// `1/m_i + 1/m_j`.
-    pub inv_mass_sum: f64,
+    /// `r_i + r_j`.
+    pub rs: f64,
+    /// Normal dashpot coefficient of the pair, [`normal_damping`].
+    pub gn: f64,
+}
+
+/// What the force kernels read of one grain, packed into one cache line and written by the
+/// integrator every step: position, half-step velocity, rim speed `u = r w`, and the
+/// velocities the dashpots see, predicted as `v(n+1/2) + dt/2 a(n)` (`u_damp` likewise).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[repr(C, align(64))]
+pub struct PackedGrain {
+    /// `[x, y, vx, vy, u, vx_damp, vy_damp, u_damp]`.
+    pub v: [f64; 8],
+}
+
+impl PackedGrain {
+    /// The record of a grain; `(ax, ay, alpha)` is the velocity change `dt/2 a(n)` the
+    /// dashpots anticipate (0 for a state at the end of a step).
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(x: f64, y: f64, vx: f64, vy: f64, omega: f64, r: f64, ax: f64, ay: f64, alpha: f64) -> PackedGrain {
+        PackedGrain { v: [x, y, vx, vy, r * omega, vx + ax, vy + ay, r * (omega + alpha)] }
+    }
+
+    /// Row `k` of `g` at the end of a step (the dashpots see the current velocities).
+    #[inline(always)]
+    pub fn current(g: &Grains, k: usize) -> PackedGrain {
+        PackedGrain::new(g.x[k], g.y[k], g.vx[k], g.vy[k], g.omega[k], g.r[k], 0.0, 0.0, 0.0)
+    }
+}
+
+/// Normal dashpot coefficient `g_n = 2 zeta sqrt(kn m_eff) = 2 zeta sqrt(kn) / sqrt(1/m_i + 1/m_j)`
+/// (mass/time), from `inv_mass_sum = 1/m_i + 1/m_j`.
+#[inline(always)]
+pub fn normal_damping(law: &ContactLaw, inv_mass_sum: f64) -> f64 {
+    law.two_zeta_sqrt_kn / inv_mass_sum.sqrt()
 }
 
 impl PairKinematics {
-    /// Kinematics of rows `i, j` (minimum image in x). `half_dt` predicts the dashpot
-    /// velocities from the forces still in `g.fx, g.fy, g.torque` (the kernel passes `dt/2`;
-    /// a report on a state at the end of a step passes 0).
+    /// Kinematics of the pair of records `a = i, b = j` (minimum image in x), radii
+    /// `ri, rj`, dashpot coefficient `gn`.
     #[inline(always)]
-    pub fn of(g: &Grains, i: usize, j: usize, width: f64, half_dt: f64) -> PairKinematics {
-        let (dvx, dvy) = (g.vx[i] - g.vx[j], g.vy[i] - g.vy[j]);
-        let spin = g.r[i] * g.omega[i] + g.r[j] * g.omega[j];
-        let (hi, hj) = (half_dt * g.inv_mass[i], half_dt * g.inv_mass[j]);
-        let (ti, tj) = (half_dt * g.inv_inertia[i], half_dt * g.inv_inertia[j]);
+    pub fn of(a: &PackedGrain, b: &PackedGrain, ri: f64, rj: f64, width: f64, gn: f64) -> PairKinematics {
+        let (a, b) = (&a.v, &b.v);
         PairKinematics {
-            dx: wrap_delta(g.x[i] - g.x[j], width),
-            dy: g.y[i] - g.y[j],
-            dvx,
-            dvy,
-            spin,
-            dvx_damp: dvx + hi * g.fx[i] - hj * g.fx[j],
-            dvy_damp: dvy + hi * g.fy[i] - hj * g.fy[j],
-            spin_damp: spin + g.r[i] * ti * g.torque[i] + g.r[j] * tj * g.torque[j],
-            ri: g.r[i],
-            rj: g.r[j],
-            inv_mass_sum: g.inv_mass[i] + g.inv_mass[j],
+            dx: wrap_delta(a[0] - b[0], width),
+            dy: a[1] - b[1],
+            dvx: a[2] - b[2],
+            dvy: a[3] - b[3],
+            spin: a[4] + b[4],
+            dvx_damp: a[5] - b[5],
+            dvy_damp: a[6] - b[6],
+            spin_damp: a[7] + b[7],
+            ri,
+            rj,
+            rs: ri + rj,
+            gn,
         }
     }
 }
@@ -141,21 +173,22 @@ impl PairKinematics {
 impl ContactLaw {
     /// The scalar reference law. `s` is the pair's tangential displacement: advanced by
     /// `v_t dt` and cut at the Coulomb limit when `F::ON`, zeroed when the pair is apart.
-    /// Returns `None` for a pair that does not touch.
+    /// Returns `None` for a pair that does not touch. The SIMD kernel ([`crate::kernel`])
+    /// performs exactly these operations in the same order, lane by lane.
     #[inline(always)]
     pub fn apply<F: Friction>(&self, k: &PairKinematics, s: &mut f64) -> Option<PairForce> {
         let d2 = k.dx * k.dx + k.dy * k.dy;
-        let rs = k.ri + k.rj;
+        let rs = k.rs;
         if d2 >= rs * rs {
             *s = 0.0;
             return None;
         }
         let d = d2.sqrt();
-        let (nx, ny) = (k.dx / d, k.dy / d);
+        let inv_d = 1.0 / d;
+        let (nx, ny) = (k.dx * inv_d, k.dy * inv_d);
         let delta = rs - d;
         let vn = k.dvx_damp * nx + k.dvy_damp * ny;
-        let gn = self.two_zeta_sqrt_kn * (1.0 / k.inv_mass_sum).sqrt();
-        let mut fn_ = self.kn * delta - gn * vn;
+        let mut fn_ = self.kn * delta - k.gn * vn;
         if self.limit_damping && fn_ < 0.0 {
             fn_ = 0.0;
         }
@@ -165,9 +198,9 @@ impl ContactLaw {
             let vt_damp = -k.dvx_damp * ny + k.dvy_damp * nx - k.spin_damp;
             *s += vt * self.dt;
             ft = -self.kt * *s - self.gt * vt_damp;
-            let limit = self.mu * fn_.max(0.0);
+            let limit = self.mu * if fn_ < 0.0 { 0.0 } else { fn_ };
             if ft.abs() > limit {
-                ft = limit.copysign(ft);
+                ft = if ft < 0.0 { -limit } else { limit };
                 *s = -(ft + self.gt * vt_damp) / self.kt;
                 sliding = true;
             }
@@ -260,7 +293,8 @@ pub fn contacts<F: Friction>(
 ) -> Vec<Contact> {
     let mut out = Vec::new();
     for (slot, i, j) in nl.slot_rows() {
-        let k = PairKinematics::of(g, i, j, width, 0.0);
+        let gn = normal_damping(law, g.inv_mass[i] + g.inv_mass[j]);
+        let k = PairKinematics::of(&PackedGrain::current(g, i), &PackedGrain::current(g, j), g.r[i], g.r[j], width, gn);
         let mut dummy = 0.0;
         let frozen = ContactLaw { mu: 0.0, kt: 0.0, gt: 0.0, ..*law };
         if let Some(mut f) = frozen.apply::<Frictionless>(&k, &mut dummy) {

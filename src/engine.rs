@@ -1,15 +1,20 @@
-//! `World::step`: a short, linear list of stages (half kick and drift -> maybe rebuild ->
-//! forces -> half kick), each timed. Generic over [`Friction`], so a frictionless scene
-//! compiles without history, pair table or rotation.
+//! `World::run`: a short, linear list of phases per step (close the previous step and open
+//! this one: sum forces, half kick, half kick, drift -> maybe rebuild -> forces), each timed,
+//! run in fixed parts by one or two threads ([`crate::team`]). Generic over [`Friction`], so
+//! a frictionless scene compiles without history, pair table or rotation.
 
 use crate::contact::{Contact, ContactLaw, Friction, PairStates, PairTable, contacts};
-use crate::force::{ForceBuffers, KernelReport};
+use crate::force::{CHUNKS, ForceBuffers, chunk_forces, chunk_slots};
 use crate::grains::{Grains, Permutation};
-use crate::integrate::{drift, kick};
+use crate::integrate::{Derived, Rows, integrate_rows};
+use crate::kernel::{KernelCounts, KernelInput, SlotConstants};
 use crate::neighbors::{CellGrid, NeighborList};
+use crate::team::with_crew;
 use bumpalo::Bump;
+use std::cell::UnsafeCell;
 use std::marker::PhantomData;
 use std::sync::Mutex;
+use std::sync::atomic::{AtomicU32, AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
 /// Constants of the dynamics of one run.
@@ -69,8 +74,8 @@ pub struct World<F: Friction> {
     pub step: u64,
     pub counters: Counters,
     /// What the last force evaluation saw.
-    pub last: KernelReport,
-    buffers: ForceBuffers,
+    pub last: KernelCounts,
+    scratch_state: StepScratch,
     /// Per-rebuild scratch; in a Mutex only so that a World can be shared read-only across
     /// threads (rebuilds reach it through `get_mut`, never locking).
     arena: Mutex<Bump>,
@@ -80,49 +85,198 @@ pub struct World<F: Friction> {
     _friction: PhantomData<F>,
 }
 
+/// Columns derived from the state for the force evaluation: kept between steps, re-derived
+/// from the state whenever the list, the law or the gravity changes.
+#[derive(Debug, Default)]
+struct StepScratch {
+    buffers: ForceBuffers,
+    derived: Derived,
+    /// Constants of every slot.
+    slot: SlotConstants,
+    /// Slot starts of the force chunks.
+    chunks: [usize; CHUNKS + 1],
+    /// The list build, law and gravity the columns were derived for.
+    derived_for: Option<(u64, usize, ContactLaw, f64)>,
+}
+
 impl<F: Friction> Clone for World<F> {
-    /// A copy of the state; scratch (arena, buffers) starts empty, which changes no result.
+    /// A copy of the state; scratch starts empty and is re-derived, which changes no result.
     fn clone(&self) -> Self {
-        World {
-            grains: self.grains.clone(),
-            neighbors: self.neighbors.clone(),
-            pairs: self.pairs.clone(),
-            table: self.table.clone(),
-            dyn_: self.dyn_,
-            step: self.step,
-            counters: self.counters,
-            last: self.last,
-            buffers: ForceBuffers::default(),
-            arena: Mutex::new(Bump::new()),
-            scratch: Vec::new(),
-            tag_scratch: Vec::new(),
-            perm: Permutation::default(),
-            _friction: PhantomData,
+        World::from_parts(
+            self.grains.clone(),
+            self.neighbors.clone(),
+            self.pairs.clone(),
+            self.dyn_,
+            self.step,
+            self.counters,
+        )
+        .with_table(self.table.clone(), self.last)
+    }
+}
+
+/// Phases of a step, in order.
+const OPEN: u8 = 0;
+const CLOSE_OPEN: u8 = 1;
+const FORCES: u8 = 2;
+const CLOSE: u8 = 3;
+/// Sums the forces into the grains without moving anything (a new world's first evaluation).
+const REDUCE: u8 = 4;
+
+/// Parts of the integration phases: halves of the rows.
+const ROW_PARTS: usize = 2;
+
+/// Raw pointers to what the phases read and write, made by the leader between phases
+/// (after every rebuild, which may move the columns). Parts of one phase touch disjoint
+/// rows (integration) or own their buffers and slots (forces); a phase starts only when the
+/// previous one is finished ([`crate::team::Crew`]), which makes the sharing sound.
+struct PhaseView<F: Friction> {
+    world: *mut World<F>,
+    n: usize,
+    h: f64,
+    dt: f64,
+    width: f64,
+    max_sq: [AtomicU64; ROW_PARTS],
+    touching: [AtomicU32; CHUNKS],
+    sliding: [AtomicU32; CHUNKS],
+}
+
+// SAFETY: see the type's documentation; the pointee outlives every use (the view lives in
+// `World::run`'s frame, which joins the helper before returning).
+unsafe impl<F: Friction> Sync for PhaseView<F> {}
+unsafe impl<F: Friction> Send for PhaseView<F> {}
+
+/// Mutable slice of rows `r` of a column reached through a raw world pointer.
+///
+/// # Safety
+/// No other live reference may overlap these rows while the slice is used.
+unsafe fn rows_of<'a, T>(col: *mut Vec<T>, r: &std::ops::Range<usize>) -> &'a mut [T] {
+    unsafe { std::slice::from_raw_parts_mut((*col).as_mut_ptr().add(r.start), r.len()) }
+}
+
+/// The view's cell, shared with the helper.
+#[derive(Clone, Copy)]
+struct SharedView<F: Friction>(*mut PhaseView<F>);
+// SAFETY: used only under the crew protocol (see [`PhaseView`]).
+unsafe impl<F: Friction> Sync for SharedView<F> {}
+unsafe impl<F: Friction> Send for SharedView<F> {}
+impl<F: Friction> SharedView<F> {
+    fn get(self) -> *mut PhaseView<F> {
+        self.0
+    }
+}
+
+/// The world, handed to the leader closure.
+struct SelfPtr<F: Friction>(*mut World<F>);
+// SAFETY: the leader is the only user outside the phases.
+unsafe impl<F: Friction> Send for SelfPtr<F> {}
+impl<F: Friction> SelfPtr<F> {
+    fn get(self) -> *mut World<F> {
+        self.0
+    }
+}
+
+impl<F: Friction> PhaseView<F> {
+    fn rows(&self, part: usize) -> std::ops::Range<usize> {
+        (self.n * part / ROW_PARTS)..(self.n * (part + 1) / ROW_PARTS)
+    }
+
+    /// Runs part `part` of phase `phase`.
+    ///
+    /// # Safety
+    /// Called only through the crew protocol: one call per part, phases in sequence.
+    unsafe fn execute(&self, phase: u8, part: usize) {
+        let w = self.world;
+        if phase == FORCES {
+            return unsafe { self.forces(part) };
         }
+        let r = self.rows(part);
+        // SAFETY: each part owns rows `r` of every column it writes.
+        let rows = unsafe {
+            let g = &raw mut (*w).grains;
+            let d = &raw mut (*w).scratch_state.derived;
+            let b = &raw mut (*w).scratch_state.buffers;
+            Rows {
+                x: rows_of(&raw mut (*g).x, &r),
+                y: rows_of(&raw mut (*g).y, &r),
+                vx: rows_of(&raw mut (*g).vx, &r),
+                vy: rows_of(&raw mut (*g).vy, &r),
+                omega: rows_of(&raw mut (*g).omega, &r),
+                fx: rows_of(&raw mut (*g).fx, &r),
+                fy: rows_of(&raw mut (*g).fy, &r),
+                torque: rows_of(&raw mut (*g).torque, &r),
+                pack: rows_of(&raw mut (*d).pack, &r),
+                buf_fx: [rows_of(&raw mut (*b).fx[0], &r), rows_of(&raw mut (*b).fx[1], &r)],
+                buf_fy: [rows_of(&raw mut (*b).fy[0], &r), rows_of(&raw mut (*b).fy[1], &r)],
+                buf_tq: [rows_of(&raw mut (*b).tq[0], &r), rows_of(&raw mut (*b).tq[1], &r)],
+                r: rows_of(&raw mut (*g).r, &r),
+                inv_mass: rows_of(&raw mut (*g).inv_mass, &r),
+                inv_inertia: rows_of(&raw mut (*g).inv_inertia, &r),
+                ext_fx: rows_of(&raw mut (*g).ext_fx, &r),
+                ext_fy: rows_of(&raw mut (*g).ext_fy, &r),
+                weight: rows_of(&raw mut (*d).weight, &r),
+                x_build: rows_of(&raw mut (*g).x_build, &r),
+                y_build: rows_of(&raw mut (*g).y_build, &r),
+            }
+        };
+        let (h, dt, width) = (self.h, self.dt, self.width);
+        let max_sq = match phase {
+            OPEN => integrate_rows::<F, false, true>(rows, h, dt, width),
+            CLOSE_OPEN => integrate_rows::<F, true, true>(rows, h, dt, width),
+            CLOSE => integrate_rows::<F, true, false>(rows, h, dt, width),
+            _ => integrate_rows::<F, true, false>(rows, 0.0, dt, width),
+        };
+        self.max_sq[part].store(max_sq.to_bits(), Ordering::Relaxed);
+    }
+
+    /// Forces of chunk `c` into its own buffers and slots.
+    unsafe fn forces(&self, c: usize) {
+        let w = self.world;
+        // SAFETY: during the force phase nothing writes the grains, the derived columns, the
+        // list or the slot coefficients; chunk `c` alone writes its buffers and its slots.
+        let (counts, slots) = unsafe {
+            let st = &raw mut (*w).scratch_state;
+            let chunks = (*st).chunks;
+            let slots = chunks[c]..chunks[c + 1];
+            let inp = KernelInput {
+                pack: &(*st).derived.pack,
+                r: &(*w).grains.r,
+                nl: &(*w).neighbors,
+                slot: &(*st).slot,
+                law: &(*w).dyn_.law,
+                width: self.width,
+            };
+            let all = 0..self.n;
+            let b = &raw mut (*st).buffers;
+            let bufs = (
+                rows_of(&raw mut (*b).fx[c], &all),
+                rows_of(&raw mut (*b).fy[c], &all),
+                rows_of(&raw mut (*b).tq[c], &all),
+            );
+            let p = &raw mut (*w).pairs;
+            let hist = if F::ON {
+                (
+                    rows_of(&raw mut (*p).s, &slots),
+                    std::slice::from_raw_parts_mut((*p).sliding.as_mut_ptr().add(slots.start), slots.len()),
+                    rows_of(&raw mut (*p).fn_, &slots),
+                )
+            } else {
+                (&mut [][..], &mut [][..], &mut [][..])
+            };
+            (chunk_forces::<F>(&inp, slots.clone(), bufs, hist), slots)
+        };
+        debug_assert!(slots.end <= unsafe { (*w).neighbors.len() });
+        self.touching[c].store(counts.touching, Ordering::Relaxed);
+        self.sliding[c].store(counts.sliding, Ordering::Relaxed);
     }
 }
 
 impl<F: Friction> World<F> {
     /// A world at step 0: sorted, listed, with the forces of the initial state evaluated.
     pub fn new(grains: Grains, dyn_: Dynamics) -> World<F> {
-        let mut w = World {
-            grains,
-            neighbors: NeighborList::default(),
-            pairs: PairStates::default(),
-            table: PairTable::default(),
-            dyn_,
-            step: 0,
-            counters: Counters::default(),
-            last: KernelReport::default(),
-            buffers: ForceBuffers::default(),
-            arena: Mutex::new(Bump::new()),
-            scratch: Vec::new(),
-            tag_scratch: Vec::new(),
-            perm: Permutation::default(),
-            _friction: PhantomData,
-        };
+        let mut w =
+            World::from_parts(grains, NeighborList::default(), PairStates::default(), dyn_, 0, Counters::default());
         w.rebuild(true);
-        w.compute_forces();
+        w.in_phases(0, true);
         w
     }
 
@@ -144,14 +298,20 @@ impl<F: Friction> World<F> {
             dyn_,
             step,
             counters,
-            last: KernelReport::default(),
-            buffers: ForceBuffers::default(),
+            last: KernelCounts::default(),
+            scratch_state: StepScratch::default(),
             arena: Mutex::new(Bump::new()),
             scratch: Vec::new(),
             tag_scratch: Vec::new(),
             perm: Permutation::default(),
             _friction: PhantomData,
         }
+    }
+
+    fn with_table(mut self, table: PairTable, last: KernelCounts) -> World<F> {
+        self.table = table;
+        self.last = last;
+        self
     }
 
     /// Time step.
@@ -161,38 +321,102 @@ impl<F: Friction> World<F> {
 
     /// One velocity-Verlet step.
     pub fn step(&mut self) {
-        let dt = self.dt();
-        let t0 = Instant::now();
-        kick::<F>(&mut self.grains, 0.5 * dt);
-        let max_sq = drift(&mut self.grains, dt, self.dyn_.width);
-        let t1 = Instant::now();
-        self.counters.t_integrate += t1 - t0;
-        let half_skin = 0.5 * self.dyn_.skin;
-        if max_sq > half_skin * half_skin {
-            let every = self.dyn_.sort_every_rebuilds;
-            let sort = every > 0 && self.counters.rebuilds_since_sort + 1 >= every;
-            self.rebuild(sort);
-        }
-        self.compute_forces();
-        let t2 = Instant::now();
-        kick::<F>(&mut self.grains, 0.5 * dt);
-        self.counters.t_integrate += t2.elapsed();
-        self.step += 1;
+        self.run(1);
     }
 
-    /// Runs `n` steps.
+    /// Runs `n` velocity-Verlet steps on the threads of the current rayon pool (one or two;
+    /// the result does not depend on it).
     pub fn run(&mut self, n: u64) {
-        for _ in 0..n {
-            self.step();
+        if n > 0 {
+            self.in_phases(n, false);
         }
     }
 
-    fn compute_forces(&mut self) {
-        let t = Instant::now();
+    /// Re-derives the per-slot and per-grain columns if the list, law or gravity changed.
+    fn refresh_derived(&mut self) {
+        let key = (self.neighbors.builds, self.neighbors.len(), self.dyn_.law, self.dyn_.gravity);
+        let st = &mut self.scratch_state;
+        if st.derived_for == Some(key) && st.derived.weight.len() == self.grains.len() {
+            return;
+        }
+        let n = self.grains.len();
+        if st.derived.weight.len() != n {
+            st.derived = Derived::of(&self.grains, self.dyn_.gravity);
+            st.buffers = ForceBuffers::zeroed(n);
+        } else {
+            st.derived.set_weights(&self.grains, self.dyn_.gravity);
+        }
+        st.slot.derive(&self.dyn_.law, &self.grains, &self.neighbors);
+        st.chunks = chunk_slots(self.neighbors.len());
+        st.derived_for = Some(key);
+    }
+
+    /// Runs `n` steps as phases on the crew; with `n = 0` and `initial`, only evaluates the
+    /// forces of the current state.
+    fn in_phases(&mut self, n: u64, initial: bool) {
+        self.refresh_derived();
+        let view = UnsafeCell::new(self.view());
+        let view_ptr = SharedView(view.get());
+        // SAFETY: the crew runs each part once, phases in sequence; the leader changes the
+        // view only between phases.
+        let work = move |phase: u8, part: usize| unsafe { (*view_ptr.get()).execute(phase, part) };
+        let me = SelfPtr(self as *mut World<F>);
+        with_crew(&work, move |crew| {
+            // SAFETY: the leader is the only user of the world outside the phases.
+            let w = unsafe { &mut *me.get() };
+            let t_int = |w: &mut World<F>, t: Instant| w.counters.t_integrate += t.elapsed();
+            if initial {
+                w.scratch_state.derived.repack::<F>(&w.grains, 0.0);
+                let t = Instant::now();
+                crew.run_phase(FORCES, CHUNKS as u8, &work);
+                crew.run_phase(REDUCE, ROW_PARTS as u8, &work);
+                w.counters.t_force += t.elapsed();
+            }
+            let half_skin = 0.5 * w.dyn_.skin;
+            for s in 0..n {
+                let t = Instant::now();
+                crew.run_phase(if s == 0 { OPEN } else { CLOSE_OPEN }, ROW_PARTS as u8, &work);
+                t_int(w, t);
+                // SAFETY: between phases.
+                let v = unsafe { &*view_ptr.get() };
+                let max_sq = v.max_sq.iter().map(|m| f64::from_bits(m.load(Ordering::Relaxed))).fold(0.0, f64::max);
+                if max_sq > half_skin * half_skin {
+                    let every = w.dyn_.sort_every_rebuilds;
+                    let sort = every > 0 && w.counters.rebuilds_since_sort + 1 >= every;
+                    w.rebuild(sort);
+                    w.refresh_derived();
+                    w.scratch_state.derived.repack::<F>(&w.grains, 0.5 * w.dyn_.law.dt);
+                    // SAFETY: between phases, the helper holds no part.
+                    unsafe { *view_ptr.get() = w.view() };
+                }
+                let t = Instant::now();
+                crew.run_phase(FORCES, CHUNKS as u8, &work);
+                w.counters.t_force += t.elapsed();
+                w.step += 1;
+            }
+            if n > 0 {
+                let t = Instant::now();
+                crew.run_phase(CLOSE, ROW_PARTS as u8, &work);
+                t_int(w, t);
+            }
+            let v = unsafe { &*view_ptr.get() };
+            let load = |a: &[AtomicU32; CHUNKS]| a.iter().map(|x| x.load(Ordering::Relaxed)).sum();
+            w.last = KernelCounts { touching: load(&v.touching), sliding: load(&v.sliding) };
+        });
+    }
+
+    fn view(&mut self) -> PhaseView<F> {
         let d = self.dyn_;
-        self.last =
-            self.buffers.compute::<F>(&mut self.grains, &self.neighbors, &mut self.pairs, &d.law, d.width, d.gravity);
-        self.counters.t_force += t.elapsed();
+        PhaseView {
+            world: self as *mut World<F>,
+            n: self.grains.len(),
+            h: 0.5 * d.law.dt,
+            dt: d.law.dt,
+            width: d.width,
+            max_sq: Default::default(),
+            touching: Default::default(),
+            sliding: Default::default(),
+        }
     }
 
     /// Rebuilds the neighbour list, re-sorting the storage into Morton order first when
@@ -227,6 +451,12 @@ impl<F: Friction> World<F> {
         }
         self.counters.rebuilds += 1;
         self.counters.t_neighbor += t.elapsed();
+    }
+
+    /// Largest overlap of the current state as a fraction of the smaller radius.
+    pub fn max_overlap_fraction(&self) -> f64 {
+        let r = &self.grains.r;
+        self.contacts().iter().map(|c| c.force.delta / r[c.i].min(r[c.j])).fold(0.0, f64::max)
     }
 
     /// The touching pairs of the current state.

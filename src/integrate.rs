@@ -7,7 +7,8 @@
 //! dashpot lags by `dt/2` and the damped part is first order in `dt`; with the prediction
 //! it is second order (measured in `tests/collision.rs`).
 
-use crate::contact::Friction;
+use crate::contact::{Friction, PackedGrain};
+use crate::force::CHUNKS;
 use crate::grains::Grains;
 use crate::scene::{Scene, SceneError};
 use std::f64::consts::PI;
@@ -68,36 +69,144 @@ impl TimeStep {
     }
 }
 
-/// Half kick `v += h f/m`, and `w += h tau/I` when rotations are active.
-pub fn kick<F: Friction>(g: &mut Grains, h: f64) {
-    for k in 0..g.len() {
-        let im = g.inv_mass[k];
-        g.vx[k] += h * g.fx[k] * im;
-        g.vy[k] += h * g.fy[k] * im;
+/// Per-grain columns derived for the force evaluation of a step, re-ordered with the grains.
+#[derive(Clone, Debug, Default)]
+pub struct Derived {
+    /// What the force kernels read of each grain (written by the integrator every step).
+    pub pack: Vec<PackedGrain>,
+    /// Weight `m g` of a mobile grain, 0 for a fixed one (force units).
+    pub weight: Vec<f64>,
+}
+
+impl Derived {
+    /// Columns for the grains of `g` under gravity `gravity`.
+    pub fn of(g: &Grains, gravity: f64) -> Derived {
+        let mut d = Derived { pack: vec![PackedGrain::default(); g.len()], weight: Vec::new() };
+        d.set_weights(g, gravity);
+        d
     }
-    if F::ON {
-        for k in 0..g.len() {
-            g.omega[k] += h * g.torque[k] * g.inv_inertia[k];
+
+    /// `weight = g / inv_mass` (0 for a fixed grain).
+    pub fn set_weights(&mut self, g: &Grains, gravity: f64) {
+        self.weight.clear();
+        self.weight.extend(g.inv_mass.iter().map(|&im| if im > 0.0 { gravity / im } else { 0.0 }));
+    }
+
+    /// Re-packs every record from the grains in the middle of a step (after a re-sort),
+    /// exactly as the integrator packed them: `v(n+1/2)` plus `h a(n)`.
+    pub fn repack<F: Friction>(&mut self, g: &Grains, h: f64) {
+        for (k, p) in self.pack.iter_mut().enumerate() {
+            let im = g.inv_mass[k];
+            let alpha = if F::ON { h * g.torque[k] * g.inv_inertia[k] } else { 0.0 };
+            let omega = if F::ON { g.omega[k] } else { 0.0 };
+            *p = PackedGrain::new(
+                g.x[k],
+                g.y[k],
+                g.vx[k],
+                g.vy[k],
+                omega,
+                g.r[k],
+                h * g.fx[k] * im,
+                h * g.fy[k] * im,
+                alpha,
+            );
         }
     }
 }
 
-/// Drift `x += dt v` with x wrapped into `[0, W)`; returns the largest squared displacement
-/// since the last neighbour build (minimum image in x).
-pub fn drift(g: &mut Grains, dt: f64, width: f64) -> f64 {
+/// The per-grain columns one integration part reads and writes, cut to its rows.
+pub struct Rows<'a> {
+    pub x: &'a mut [f64],
+    pub y: &'a mut [f64],
+    pub vx: &'a mut [f64],
+    pub vy: &'a mut [f64],
+    pub omega: &'a mut [f64],
+    pub fx: &'a mut [f64],
+    pub fy: &'a mut [f64],
+    pub torque: &'a mut [f64],
+    pub pack: &'a mut [PackedGrain],
+    /// The chunks' force buffers (summed in chunk order, then cleared).
+    pub buf_fx: [&'a mut [f64]; CHUNKS],
+    pub buf_fy: [&'a mut [f64]; CHUNKS],
+    pub buf_tq: [&'a mut [f64]; CHUNKS],
+    pub r: &'a [f64],
+    pub inv_mass: &'a [f64],
+    pub inv_inertia: &'a [f64],
+    pub ext_fx: &'a [f64],
+    pub ext_fy: &'a [f64],
+    pub weight: &'a [f64],
+    pub x_build: &'a [f64],
+    pub y_build: &'a [f64],
+}
+
+/// What a step's integration does to each grain of `rows`, in this order:
+/// - `CLOSE` (end of the previous step): total force `f = sum_c buf_c + f_ext - (0, m g)`
+///   (chunk buffers cleared), then the half kick `v += h f/m`, `w += h tau/I`;
+/// - `OPEN` (start of the next step): half kick `v += h f/m`, drift `x += dt v` (x wrapped
+///   into `[0, W)`), and the kernels' record of the grain ([`PackedGrain`]: the dashpots
+///   see `v + h f/m`, `w + h tau/I`).
+///
+/// Returns the largest squared displacement since the last neighbour build (minimum image
+/// in x), 0 without `OPEN`. `h = dt/2`.
+pub fn integrate_rows<F: Friction, const CLOSE: bool, const OPEN: bool>(r: Rows, h: f64, dt: f64, width: f64) -> f64 {
+    let n = r.x.len();
+    // Equal lengths let the compiler drop the bounds checks in the loop.
+    let cols = [&*r.y, &*r.vx, &*r.vy, &*r.omega, &*r.fx, &*r.fy, &*r.torque];
+    let inputs = [r.r, r.inv_mass, r.inv_inertia, r.ext_fx, r.ext_fy, r.weight, r.x_build, r.y_build];
+    let bufs = r.buf_fx.iter().chain(&r.buf_fy).chain(&r.buf_tq).map(|b| b.len());
+    assert!(
+        cols.iter().chain(&inputs).map(|c| c.len()).chain(bufs).chain([r.pack.len()]).all(|l| l == n),
+        "integration columns differ in length"
+    );
     let mut max_sq = 0.0f64;
-    for k in 0..g.len() {
-        let mut x = g.x[k] + dt * g.vx[k];
-        if x >= width {
-            x -= width;
-        } else if x < 0.0 {
-            x += width;
+    for k in 0..n {
+        let im = r.inv_mass[k];
+        if CLOSE {
+            let (mut fx, mut fy, mut tq) = (0.0, 0.0, 0.0);
+            for c in 0..CHUNKS {
+                fx += r.buf_fx[c][k];
+                fy += r.buf_fy[c][k];
+                r.buf_fx[c][k] = 0.0;
+                r.buf_fy[c][k] = 0.0;
+                if F::ON {
+                    tq += r.buf_tq[c][k];
+                    r.buf_tq[c][k] = 0.0;
+                }
+            }
+            fx += r.ext_fx[k];
+            fy += r.ext_fy[k] - r.weight[k];
+            r.fx[k] = fx;
+            r.fy[k] = fy;
+            r.vx[k] += h * fx * im;
+            r.vy[k] += h * fy * im;
+            if F::ON {
+                r.torque[k] = tq;
+                r.omega[k] += h * tq * r.inv_inertia[k];
+            }
         }
-        g.x[k] = x;
-        g.y[k] += dt * g.vy[k];
-        let dx = crate::neighbors::wrap_delta(x - g.x_build[k], width);
-        let dy = g.y[k] - g.y_build[k];
-        max_sq = max_sq.max(dx * dx + dy * dy);
+        if OPEN {
+            let (ax, ay) = (h * r.fx[k] * im, h * r.fy[k] * im);
+            r.vx[k] += ax;
+            r.vy[k] += ay;
+            let (mut omega, mut alpha) = (0.0, 0.0);
+            if F::ON {
+                alpha = h * r.torque[k] * r.inv_inertia[k];
+                r.omega[k] += alpha;
+                omega = r.omega[k];
+            }
+            let mut x = r.x[k] + dt * r.vx[k];
+            if x >= width {
+                x -= width;
+            } else if x < 0.0 {
+                x += width;
+            }
+            r.x[k] = x;
+            r.y[k] += dt * r.vy[k];
+            r.pack[k] = PackedGrain::new(x, r.y[k], r.vx[k], r.vy[k], omega, r.r[k], ax, ay, alpha);
+            let dx = crate::neighbors::wrap_delta(x - r.x_build[k], width);
+            let dy = r.y[k] - r.y_build[k];
+            max_sq = max_sq.max(dx * dx + dy * dy);
+        }
     }
     max_sq
 }

@@ -18,6 +18,9 @@ pub struct NeighborList {
     pub offsets: Vec<u32>,
     /// Partner row of each slot.
     pub partner: Vec<u32>,
+    /// Row `i` of each slot (the CSR offsets expanded), so that SIMD lanes can take any
+    /// run of consecutive slots across rows.
+    pub rows: Vec<u32>,
     /// Number of builds so far.
     pub builds: u64,
 }
@@ -80,6 +83,21 @@ pub fn wrap_delta(d: f64, w: f64) -> f64 {
 }
 
 impl NeighborList {
+    /// A list from its CSR parts (a checkpoint), with the slot rows expanded.
+    pub fn from_csr(offsets: Vec<u32>, partner: Vec<u32>, builds: u64) -> NeighborList {
+        let mut nl = NeighborList { offsets, partner, rows: Vec::new(), builds };
+        nl.expand_rows();
+        nl
+    }
+
+    /// Fills `rows` from `offsets`.
+    fn expand_rows(&mut self) {
+        self.rows.clear();
+        for (i, w) in self.offsets.windows(2).enumerate() {
+            self.rows.extend(std::iter::repeat_n(i as u32, (w[1] - w[0]) as usize));
+        }
+    }
+
     /// Number of listed pairs.
     pub fn len(&self) -> usize {
         self.partner.len()
@@ -154,6 +172,7 @@ impl NeighborList {
             self.offsets.push(self.partner.len() as u32);
         }
         drop(row_partners);
+        self.expand_rows();
         g.x_build.copy_from_slice(&g.x);
         g.y_build.copy_from_slice(&g.y);
         self.builds += 1;

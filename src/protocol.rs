@@ -200,7 +200,7 @@ pub fn run_to_equilibrium<F: Friction>(
     load: f64,
     progress: &mut dyn FnMut(&Status),
 ) -> Result<Outcome, RunError> {
-    run_to_equilibrium_observed(w, scene, load, progress, |_| {})
+    equilibrate(w, scene, load, progress, |w, n| w.run(n))
 }
 
 /// [`run_to_equilibrium`] calling `each_step` after every step (e.g. to record which
@@ -211,6 +211,22 @@ pub fn run_to_equilibrium_observed<F: Friction, O: FnMut(&World<F>)>(
     load: f64,
     progress: &mut dyn FnMut(&Status),
     mut each_step: O,
+) -> Result<Outcome, RunError> {
+    equilibrate(w, scene, load, progress, |w, n| {
+        for _ in 0..n {
+            w.step();
+            each_step(w);
+        }
+    })
+}
+
+/// The equilibration loop, advancing `n` steps at a time with `advance(w, n)`.
+fn equilibrate<F: Friction, A: FnMut(&mut World<F>, u64)>(
+    w: &mut World<F>,
+    scene: &Scene,
+    load: f64,
+    progress: &mut dyn FnMut(&Status),
+    mut advance: A,
 ) -> Result<Outcome, RunError> {
     let p = &scene.equilibrium;
     let unit = energy_unit(scene);
@@ -223,19 +239,17 @@ pub fn run_to_equilibrium_observed<F: Friction, O: FnMut(&World<F>)>(
     let ext: f64 = g.ext_fx.iter().chain(&g.ext_fy).map(|f| f.abs()).sum();
     let energy_bound = 2.0 * (w.kinetic_energy() + w.potential_energy().max(0.0) + ext * height) + 1e-6 * unit;
     loop {
-        for _ in 0..p.check_interval {
-            w.step();
-            each_step(w);
-        }
+        advance(w, p.check_interval);
         let steps = w.step - step0;
         let g = &w.grains;
         if g.x.iter().chain(&g.y).chain(&g.vx).chain(&g.vy).any(|v| !v.is_finite()) {
             return Err(blow_up(w.step, "a grain position or velocity is NaN or infinite".into(), scene));
         }
-        if w.last.max_overlap_fraction > scene.numerics.max_overlap_fraction {
+        let overlap = w.max_overlap_fraction();
+        if overlap > scene.numerics.max_overlap_fraction {
             let what = format!(
-                "an overlap reached {:.3} of a radius (numerics.max_overlap_fraction = {})",
-                w.last.max_overlap_fraction, scene.numerics.max_overlap_fraction
+                "an overlap reached {overlap:.3} of a radius (numerics.max_overlap_fraction = {})",
+                scene.numerics.max_overlap_fraction
             );
             return Err(blow_up(w.step, what, scene));
         }

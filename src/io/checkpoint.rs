@@ -189,7 +189,7 @@ fn read_world<F: crate::contact::Friction>(r: &mut Reader, dyn_: Dynamics) -> Op
         return None;
     }
     let fn_ = (0..s.len()).map(|_| r.f64()).collect::<Option<Vec<f64>>>()?;
-    let neighbors = NeighborList { offsets, partner, builds };
+    let neighbors = NeighborList::from_csr(offsets, partner, builds);
     let counters = Counters {
         rebuilds,
         sorts,

@@ -1,0 +1,226 @@
+//! The pair-force kernels over a run of neighbour-list slots: the SIMD kernel (`wide`,
+//! [`LANES`] pairs per vector) and the scalar reference ([`ContactLaw::apply`] slot by slot).
+//!
+//! SIMD lanes take [`LANES`] consecutive slots, across row boundaries (the slot's row comes
+//! from [`NeighborList::rows`]). Per block: the [`PackedGrain`] records of the lanes' two
+//! grains (one aligned cache line each) are loaded as vectors and transposed into one vector
+//! per field (`wide` has no gather), the law runs in lanes with the contact test as a mask, the
+//! histories `s`, `f_n` and the sliding flags are written back by slot, and the forces are
+//! scattered onto the grains lane by lane in slot order, touching lanes only. The slots left
+//! over (fewer than [`LANES`]) go through the scalar reference.
+//!
+//! The lanes perform exactly the operations of [`ContactLaw::apply`] in the same order, with
+//! no fused multiply-add, and the scatter adds in slot order: the two kernels give
+//! bit-identical forces and histories (tested in `tests/simd_kernel.rs`, tolerance 0).
+
+use crate::contact::{ContactLaw, Friction, PackedGrain, PairKinematics, normal_damping};
+use crate::grains::Grains;
+use crate::neighbors::NeighborList;
+use std::ops::Range;
+use wide::f64x8;
+
+/// Pairs per SIMD vector (`f64x8`: one AVX-512 register, or two AVX2 ones).
+pub const LANES: usize = 8;
+type V = f64x8;
+
+/// What a kernel writes for its slots: force and torque accumulators over all grains (one
+/// buffer set per chunk), and the per-slot history, indexed from the chunk's first slot.
+/// The history slices are empty in a frictionless scene.
+pub struct KernelOut<'a> {
+    pub fx: &'a mut [f64],
+    pub fy: &'a mut [f64],
+    pub tq: &'a mut [f64],
+    pub s: &'a mut [f64],
+    pub sliding: &'a mut [u8],
+    pub fn_: &'a mut [f64],
+}
+
+/// Counts of one kernel call.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct KernelCounts {
+    /// Touching pairs.
+    pub touching: u32,
+    /// Pairs at the Coulomb limit.
+    pub sliding: u32,
+}
+
+impl KernelCounts {
+    /// Sum of two counts.
+    pub fn merge(self, o: KernelCounts) -> KernelCounts {
+        KernelCounts { touching: self.touching + o.touching, sliding: self.sliding + o.sliding }
+    }
+}
+
+/// Constants of every slot, derived once per neighbour build.
+#[derive(Clone, Debug, Default)]
+pub struct SlotConstants {
+    /// Normal dashpot coefficient `g_n` ([`normal_damping`]).
+    pub gn: Vec<f64>,
+    /// Contact distance `r_i + r_j`.
+    pub rs: Vec<f64>,
+}
+
+impl SlotConstants {
+    /// The constants of every slot of `nl`.
+    pub fn derive(&mut self, law: &ContactLaw, g: &Grains, nl: &NeighborList) {
+        let pairs = || nl.rows.iter().zip(&nl.partner).map(|(&i, &j)| (i as usize, j as usize));
+        self.gn.clear();
+        self.gn.extend(pairs().map(|(i, j)| normal_damping(law, g.inv_mass[i] + g.inv_mass[j])));
+        self.rs.clear();
+        self.rs.extend(pairs().map(|(i, j)| g.r[i] + g.r[j]));
+    }
+}
+
+/// Everything the kernels read: the packed grain records and the radii, the list and its
+/// slot constants, the law and the periodic width.
+#[derive(Clone, Copy)]
+pub struct KernelInput<'a> {
+    pub pack: &'a [PackedGrain],
+    pub r: &'a [f64],
+    pub nl: &'a NeighborList,
+    pub slot: &'a SlotConstants,
+    pub law: &'a ContactLaw,
+    pub width: f64,
+}
+
+/// Adds the force `(px, py)` of one touching pair onto `i` (opposite onto `j`) and the
+/// torques `-r_i f_t`, `-r_j f_t`, in the reference's order.
+#[inline(always)]
+fn deposit<F: Friction>(out: &mut KernelOut, r: &[f64], i: usize, j: usize, px: f64, py: f64, ft: f64) {
+    out.fx[i] += px;
+    out.fy[i] += py;
+    out.fx[j] -= px;
+    out.fy[j] -= py;
+    if F::ON {
+        out.tq[i] -= r[i] * ft;
+        out.tq[j] -= r[j] * ft;
+    }
+}
+
+/// The scalar reference kernel over `slots` (`out`'s history starts at `slot0`).
+pub fn scalar_pairs<F: Friction>(
+    inp: &KernelInput,
+    slots: Range<usize>,
+    slot0: usize,
+    out: &mut KernelOut,
+) -> KernelCounts {
+    let nl = inp.nl;
+    let mut counts = KernelCounts::default();
+    let mut no_history = 0.0;
+    for slot in slots {
+        let (i, j) = (nl.rows[slot] as usize, nl.partner[slot] as usize);
+        let k = PairKinematics::of(&inp.pack[i], &inp.pack[j], inp.r[i], inp.r[j], inp.width, inp.slot.gn[slot]);
+        let local = slot - slot0;
+        let hist = if F::ON { &mut out.s[local] } else { &mut no_history };
+        let Some(f) = inp.law.apply::<F>(&k, hist) else {
+            if F::ON {
+                out.sliding[local] = 0;
+                out.fn_[local] = 0.0;
+            }
+            continue;
+        };
+        let px = f.fn_ * f.nx + f.ft * -f.ny;
+        let py = f.fn_ * f.ny + f.ft * f.nx;
+        deposit::<F>(out, inp.r, i, j, px, py, f.ft);
+        if F::ON {
+            out.sliding[local] = f.sliding as u8;
+            out.fn_[local] = f.fn_;
+            counts.sliding += f.sliding as u32;
+        }
+        counts.touching += 1;
+    }
+    counts
+}
+
+/// The records of the lanes' grains, transposed into one vector per field
+/// (`[x, y, vx, vy, u, vx_damp, vy_damp, u_damp]`).
+#[inline(always)]
+fn fields(pack: &[PackedGrain], rows: [usize; LANES]) -> [V; 8] {
+    V::transpose(std::array::from_fn(|l| V::from(&pack[rows[l]].v[..])))
+}
+
+/// Minimum image in lanes, the same operations as [`crate::neighbors::wrap_delta`].
+#[inline(always)]
+fn wrap_lanes(d: V, w: f64) -> V {
+    let half = V::splat(0.5 * w);
+    let w = V::splat(w);
+    d.simd_gt(half).select(d - w, d.simd_lt(-half).select(d + w, d))
+}
+
+/// The SIMD kernel over `slots` (`out`'s history starts at `slot0`); the last
+/// `len % LANES` slots go through [`scalar_pairs`].
+pub fn simd_pairs<F: Friction>(
+    inp: &KernelInput,
+    slots: Range<usize>,
+    slot0: usize,
+    out: &mut KernelOut,
+) -> KernelCounts {
+    let (law, nl) = (inp.law, inp.nl);
+    let zero = V::ZERO;
+    let (kn, kt, mu, gt, dt) =
+        (V::splat(law.kn), V::splat(law.kt), V::splat(law.mu), V::splat(law.gt), V::splat(law.dt));
+    let mut counts = KernelCounts::default();
+    let full = slots.start + (slots.len() / LANES) * LANES;
+    for base in (slots.start..full).step_by(LANES) {
+        let ri: [usize; LANES] = std::array::from_fn(|l| nl.rows[base + l] as usize);
+        let rj: [usize; LANES] = std::array::from_fn(|l| nl.partner[base + l] as usize);
+        let [xi, yi, vxi, vyi, ui, vxdi, vydi, udi] = fields(inp.pack, ri);
+        let [xj, yj, vxj, vyj, uj, vxdj, vydj, udj] = fields(inp.pack, rj);
+        let local = base - slot0;
+        let dx = wrap_lanes(xi - xj, inp.width);
+        let dy = yi - yj;
+        let d2 = dx * dx + dy * dy;
+        let rs = V::from(&inp.slot.rs[base..base + LANES]);
+        let touch = d2.simd_lt(rs * rs);
+        let touch_bits = touch.to_bitmask();
+        if touch_bits == 0 {
+            if F::ON {
+                out.s[local..local + LANES].fill(0.0);
+                out.sliding[local..local + LANES].fill(0);
+                out.fn_[local..local + LANES].fill(0.0);
+            }
+            continue;
+        }
+        let d = d2.sqrt();
+        let inv_d = V::ONE / d;
+        let (nx, ny) = (dx * inv_d, dy * inv_d);
+        let delta = rs - d;
+        let (dvx_damp, dvy_damp) = (vxdi - vxdj, vydi - vydj);
+        let vn = dvx_damp * nx + dvy_damp * ny;
+        let gn = V::from(&inp.slot.gn[base..base + LANES]);
+        let mut fn_ = kn * delta - gn * vn;
+        if law.limit_damping {
+            fn_ = fn_.simd_lt(zero).select(zero, fn_);
+        }
+        let mut ft = zero;
+        let mut slide_bits = 0u32;
+        if F::ON {
+            let vt = -(vxi - vxj) * ny + (vyi - vyj) * nx - (ui + uj);
+            let vt_damp = -dvx_damp * ny + dvy_damp * nx - (udi + udj);
+            let mut s = V::from(&out.s[local..local + LANES]) + vt * dt;
+            ft = -kt * s - gt * vt_damp;
+            let limit = mu * fn_.simd_lt(zero).select(zero, fn_);
+            let slide = ft.abs().simd_gt(limit) & touch;
+            ft = slide.select(ft.simd_lt(zero).select(-limit, limit), ft);
+            s = slide.select(-(ft + gt * vt_damp) / kt, s);
+            out.s[local..local + LANES].copy_from_slice(touch.select(s, zero).as_array());
+            out.fn_[local..local + LANES].copy_from_slice(touch.select(fn_, zero).as_array());
+            slide_bits = slide.to_bitmask();
+            for (l, flag) in out.sliding[local..local + LANES].iter_mut().enumerate() {
+                *flag = ((slide_bits >> l) & 1) as u8;
+            }
+        }
+        let px = (fn_ * nx + ft * -ny).to_array();
+        let py = (fn_ * ny + ft * nx).to_array();
+        let fts = ft.to_array();
+        let mut bits = touch_bits;
+        while bits != 0 {
+            let l = bits.trailing_zeros() as usize;
+            deposit::<F>(out, inp.r, ri[l], rj[l], px[l], py[l], fts[l]);
+            bits &= bits - 1;
+        }
+        counts.touching += touch_bits.count_ones();
+        counts.sliding += slide_bits.count_ones();
+    }
+    counts.merge(scalar_pairs::<F>(inp, full..slots.end, slot0, out))
+}

@@ -1,0 +1,129 @@
+//! The SIMD pair kernel against the scalar reference kernel on random dense clouds: both
+//! perform the same IEEE operations in the same order, so forces, torques, histories,
+//! normal forces and sliding flags must agree **bit for bit** (documented tolerance: 0).
+//! Clouds mix touching and separated pairs, sticking and sliding contacts (large random
+//! histories), fixed grains, and the periodic seam; both friction kinds and both dashpot
+//! clips are covered.
+
+use granresp::contact::{ContactLaw, Friction, Frictional, Frictionless, PackedGrain};
+use granresp::grains::{GrainRecord, Grains};
+use granresp::kernel::{KernelCounts, KernelInput, KernelOut, SlotConstants, scalar_pairs, simd_pairs};
+use granresp::neighbors::NeighborList;
+use proptest::prelude::*;
+
+struct Outputs {
+    fx: Vec<f64>,
+    fy: Vec<f64>,
+    tq: Vec<f64>,
+    s: Vec<f64>,
+    sliding: Vec<u8>,
+    fn_: Vec<f64>,
+    counts: KernelCounts,
+}
+
+fn run<F: Friction>(inp: &KernelInput, s0: &[f64], simd: bool) -> Outputs {
+    let n = inp.r.len();
+    let m = inp.nl.len();
+    let hist = if F::ON { m } else { 0 };
+    let mut o = Outputs {
+        fx: vec![0.0; n],
+        fy: vec![0.0; n],
+        tq: vec![0.0; n],
+        s: if F::ON { s0.to_vec() } else { Vec::new() },
+        sliding: vec![0; hist],
+        fn_: vec![0.0; hist],
+        counts: KernelCounts::default(),
+    };
+    let mut out = KernelOut {
+        fx: &mut o.fx,
+        fy: &mut o.fy,
+        tq: &mut o.tq,
+        s: &mut o.s,
+        sliding: &mut o.sliding,
+        fn_: &mut o.fn_,
+    };
+    o.counts = if simd { simd_pairs::<F>(inp, 0..m, 0, &mut out) } else { scalar_pairs::<F>(inp, 0..m, 0, &mut out) };
+    o
+}
+
+fn bits(v: &[f64]) -> Vec<u64> {
+    v.iter().map(|x| x.to_bits()).collect()
+}
+
+/// A cloud of `n` grains in a `width x height` box from a seed (LCG, independent of the code
+/// under test), every fifth one fixed, with random velocities, spins and predicted kicks.
+fn cloud(seed: u64, n: usize, width: f64, height: f64) -> (Grains, Vec<PackedGrain>) {
+    let mut st = seed.wrapping_mul(2862933555777941757).wrapping_add(3037000493);
+    let mut next = move || {
+        st = st.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (st >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let recs: Vec<GrainRecord> = (0..n as u32)
+        .map(|tag| GrainRecord {
+            tag,
+            x: next() * width,
+            y: next() * height,
+            r: 0.35 + 0.15 * next(),
+            vx: next() - 0.5,
+            vy: next() - 0.5,
+            omega: 2.0 * next() - 1.0,
+            fixed: tag % 5 == 0,
+        })
+        .collect();
+    let g = Grains::from_records(&recs, 1.0);
+    let pack = (0..n)
+        .map(|k| {
+            let kick = 0.01 * (next() - 0.5);
+            PackedGrain::new(g.x[k], g.y[k], g.vx[k], g.vy[k], g.omega[k], g.r[k], kick, -kick, 3.0 * kick)
+        })
+        .collect();
+    (g, pack)
+}
+
+fn compare<F: Friction>(seed: u64, n: usize, width: f64, limit_damping: bool) {
+    let (mut g, pack) = cloud(seed, n, width, 6.0);
+    let mut nl = NeighborList::default();
+    nl.build(&mut g, width, 0.1, &mut bumpalo::Bump::new());
+    let law = ContactLaw {
+        kn: 1e5,
+        kt: 5e4,
+        mu: 0.5,
+        two_zeta_sqrt_kn: 2.0 * 0.5 * 1e5f64.sqrt(),
+        gt: 3.0,
+        limit_damping,
+        dt: 1e-3,
+    };
+    let mut slot = SlotConstants::default();
+    slot.derive(&law, &g, &nl);
+    // Histories from -0.2 to 0.2 diameters: many beyond the Coulomb limit (mu fn / kt).
+    let s0: Vec<f64> = (0..nl.len()).map(|k| 0.4 * ((k as f64 * 0.618_033_988_7).fract() - 0.5)).collect();
+    let inp = KernelInput { pack: &pack, r: &g.r, nl: &nl, slot: &slot, law: &law, width };
+    let a = run::<F>(&inp, &s0, false);
+    let b = run::<F>(&inp, &s0, true);
+    assert!(a.counts.touching > 8, "the cloud must have contacts ({} touching)", a.counts.touching);
+    if F::ON {
+        assert!(a.counts.sliding > 0 && a.counts.sliding < a.counts.touching, "mix of sliding and sticking");
+    }
+    assert_eq!(a.counts, b.counts);
+    assert_eq!(bits(&a.fx), bits(&b.fx), "fx");
+    assert_eq!(bits(&a.fy), bits(&b.fy), "fy");
+    assert_eq!(bits(&a.tq), bits(&b.tq), "torque");
+    assert_eq!(bits(&a.s), bits(&b.s), "tangential history");
+    assert_eq!(bits(&a.fn_), bits(&b.fn_), "normal force");
+    assert_eq!(a.sliding, b.sliding, "sliding flags");
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(48))]
+
+    #[test]
+    fn simd_equals_scalar_frictional(seed in any::<u64>(), n in 100usize..300, clip in any::<bool>()) {
+        // width 7: pairs across the periodic seam in every cloud.
+        compare::<Frictional>(seed, n, 7.0, clip);
+    }
+
+    #[test]
+    fn simd_equals_scalar_frictionless(seed in any::<u64>(), n in 100usize..300, clip in any::<bool>()) {
+        compare::<Frictionless>(seed, n, 7.0, clip);
+    }
+}
