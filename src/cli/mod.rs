@@ -1,6 +1,7 @@
 //! Subcommands of `granresp` (SPEC section 9).
 
 mod compare;
+mod convergence;
 mod deposit;
 mod elastic;
 mod progress;
@@ -45,6 +46,9 @@ enum Command {
     /// The paper's validity tests of the overload on a layer: linearity in F0,
     /// reversibility (load, unload), additivity (two overloads).
     Validate(validate::ValidateArgs),
+    /// Error of the bottom response against wall time over time steps and equilibrium
+    /// tolerances: convergence.csv, convergence.json, convergence.svg/.png into --out.
+    Convergence(convergence::ConvergenceArgs),
     /// Print the complete, commented scene TOML of a preset.
     Scene {
         /// paper-100, paper-400, paper-1600, paper-3600 or paper-6400.
@@ -78,6 +82,7 @@ pub fn run() -> Result<()> {
         Command::Sweep(a) => sweep::sweep(a),
         Command::Compare(a) => compare::compare(a),
         Command::Elastic(a) => elastic::elastic(a),
+        Command::Convergence(a) => convergence::convergence_cmd(a),
         Command::Scene { preset } => {
             let scene = Scene::preset(&preset)?;
             print!("{}", scene.to_commented_toml(&preset));

@@ -151,7 +151,7 @@ fn setup_of(opts: &ResponseOpts, layer: &Layer) -> Result<(ResponseSetup, f64)> 
 }
 
 /// A point counter on a terminal.
-fn point_bar(n: u64, quiet: bool, label: &str) -> ProgressBar {
+pub(super) fn point_bar(n: u64, quiet: bool, label: &str) -> ProgressBar {
     // Counts MD points, or layers for the linear method.
     let target = if quiet || !std::io::stderr().is_terminal() {
         ProgressDrawTarget::hidden()

@@ -1,6 +1,7 @@
 //! Responses to a localized overload (SPEC sections 5 and 7): overload points, the load and
 //! relax protocol, line-probe profiles of unloaded, loaded and response, and ensembles.
 
+pub mod convergence;
 pub mod ensemble;
 pub mod linear;
 pub mod overload;
