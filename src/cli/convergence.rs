@@ -152,11 +152,20 @@ pub fn convergence_cmd(a: ConvergenceArgs) -> Result<()> {
         report.reference_steps_per_contact,
         report.reference_tol_factor
     );
-    println!("  {:>8} {:>11} {:>6} {:>10} {:>8} {:>10}", "t_c/dt", "dt", "tol x", "error", "wall s", "steps");
+    println!(
+        "  {:>8} {:>11} {:>6} {:>10} {:>8} {:>8} {:>10}",
+        "t_c/dt", "dt", "tol x", "error", "wall s", "cpu s", "steps"
+    );
     for c in &report.cases {
         println!(
-            "  {:>8} {:>11.4e} {:>6} {:>10.3e} {:>8.2} {:>10}",
-            c.steps_per_contact, c.dt, c.tol_factor, c.error, c.wall_s, c.steps
+            "  {:>8} {:>11.4e} {:>6} {:>10.3e} {:>8.2} {:>8} {:>10}",
+            c.steps_per_contact,
+            c.dt,
+            c.tol_factor,
+            c.error,
+            c.wall_s,
+            c.cpu_s.map_or("-".into(), |t| format!("{t:.2}")),
+            c.steps
         );
     }
     let show = |p: Option<f64>| p.map_or("-".to_string(), |p| format!("{p:.2}"));

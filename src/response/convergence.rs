@@ -22,6 +22,7 @@
 use crate::engine::Dynamics;
 use crate::grains::Tag;
 use crate::integrate::TimeStep;
+use crate::io::summary::cpu_seconds;
 use crate::layer::Layer;
 use crate::response::overload::ResponseSetup;
 use crate::response::study::{Method, PointChoice, StudyError, reference_of, run_study};
@@ -59,6 +60,9 @@ pub struct CaseResult {
     pub error: f64,
     /// Wall time of the case: relaxing the reference and every overload (seconds).
     pub wall_s: f64,
+    /// CPU time of the process during the case, all threads (seconds; None where unknown).
+    /// Less sensitive than the wall time to other jobs on a shared machine.
+    pub cpu_s: Option<f64>,
     /// Steps of the case: reference relaxation plus every overload run.
     pub steps: u64,
     /// Steps of the reference relaxation alone.
@@ -146,6 +150,7 @@ fn run_case(
     let l = rescaled_layer(layer, steps_per_contact, tol_factor)?;
     let run_error = |cause| ConvergenceError::Run { steps_per_contact, tol_factor, cause };
     let start = Instant::now();
+    let cpu0 = cpu_seconds();
     let reference = reference_of(&l, setup).map_err(|e| run_error(e.into()))?;
     let reference_steps = reference.steps() - with_world!(&l.world, w => w.step);
     let (study, _) =
@@ -159,6 +164,7 @@ fn run_case(
         tol_factor,
         error: f64::NAN,
         wall_s,
+        cpu_s: cpu_seconds().zip(cpu0).map(|(b, a)| b - a),
         steps: reference_steps + study.points.iter().map(|(_, p)| p.steps).sum::<u64>(),
         reference_steps,
         max_sum_rule_residual: profiles.iter().map(|d| d.sum_rule_residual).fold(0.0, f64::max),
@@ -268,16 +274,18 @@ pub fn convergence(
 
 /// `convergence.csv`: one row per case.
 pub fn convergence_csv(report: &ConvergenceReport) -> String {
-    let mut s =
-        String::from("steps_per_contact,dt,tol_factor,error,wall_s,steps,reference_steps,max_sum_rule_residual\n");
+    let mut s = String::from(
+        "steps_per_contact,dt,tol_factor,error,wall_s,cpu_s,steps,reference_steps,max_sum_rule_residual\n",
+    );
     for c in &report.cases {
         s.push_str(&format!(
-            "{},{:.6e},{},{:.6e},{:.4},{},{},{:.3e}\n",
+            "{},{:.6e},{},{:.6e},{:.4},{},{},{},{:.3e}\n",
             c.steps_per_contact,
             c.dt,
             c.tol_factor,
             c.error,
             c.wall_s,
+            c.cpu_s.map_or("nan".into(), |t| format!("{t:.4}")),
             c.steps,
             c.reference_steps,
             c.max_sum_rule_residual
