@@ -40,7 +40,7 @@ pub struct ConvergenceArgs {
     /// energy); the smallest is the reference.
     #[arg(long, value_delimiter = ',', default_value = "10,1,0.1")]
     tolerances: Vec<f64>,
-    /// Number of overloaded surface grains, about W / points apart.
+    /// Number of overloaded surface grains, at least W / (points + 1) apart.
     #[arg(long, default_value_t = 3)]
     points: usize,
     /// Overload F0 in mean grain weights (default: the scene's overload.f0).
