@@ -205,9 +205,7 @@ impl<F: Friction> PhaseView<F> {
                 fy: rows_of(&raw mut (*g).fy, &r),
                 torque: rows_of(&raw mut (*g).torque, &r),
                 pack: rows_of(&raw mut (*d).pack, &r),
-                buf_fx: [rows_of(&raw mut (*b).fx[0], &r), rows_of(&raw mut (*b).fx[1], &r)],
-                buf_fy: [rows_of(&raw mut (*b).fy[0], &r), rows_of(&raw mut (*b).fy[1], &r)],
-                buf_tq: [rows_of(&raw mut (*b).tq[0], &r), rows_of(&raw mut (*b).tq[1], &r)],
+                acc: [rows_of(&raw mut (*b).acc[0], &r), rows_of(&raw mut (*b).acc[1], &r)],
                 r: rows_of(&raw mut (*g).r, &r),
                 inv_mass: rows_of(&raw mut (*g).inv_mass, &r),
                 inv_inertia: rows_of(&raw mut (*g).inv_inertia, &r),
@@ -247,11 +245,7 @@ impl<F: Friction> PhaseView<F> {
             };
             let all = 0..self.n;
             let b = &raw mut (*st).buffers;
-            let bufs = (
-                rows_of(&raw mut (*b).fx[c], &all),
-                rows_of(&raw mut (*b).fy[c], &all),
-                rows_of(&raw mut (*b).tq[c], &all),
-            );
+            let acc = rows_of(&raw mut (*b).acc[c], &all);
             let p = &raw mut (*w).pairs;
             let hist = if F::ON {
                 (
@@ -262,7 +256,7 @@ impl<F: Friction> PhaseView<F> {
             } else {
                 (&mut [][..], &mut [][..], &mut [][..])
             };
-            (chunk_forces::<F>(&inp, slots.clone(), bufs, hist), slots)
+            (chunk_forces::<F>(&inp, slots.clone(), acc, hist), slots)
         };
         debug_assert!(slots.end <= unsafe { (*w).neighbors.len() });
         self.touching[c].store(counts.touching, Ordering::Relaxed);

@@ -9,20 +9,23 @@ use crate::kernel::{KernelCounts, KernelInput, KernelOut, LANES, simd_pairs};
 /// Fixed number of slot chunks (and force buffers), independent of the thread count.
 pub const CHUNKS: usize = 2;
 
-/// Per-chunk accumulators of force and torque over all grains. Zero between two force
-/// evaluations: the integrator clears each entry as it sums it.
+/// Force and torque a chunk has put on one grain, `[fx, fy, torque, unused]`: the three a
+/// contact updates share one half cache line.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[repr(C, align(32))]
+pub struct Accum(pub [f64; 4]);
+
+/// Per-chunk accumulators over all grains. Zero between two force evaluations: the
+/// integrator clears each entry as it sums it.
 #[derive(Clone, Debug, Default)]
 pub struct ForceBuffers {
-    pub fx: [Vec<f64>; CHUNKS],
-    pub fy: [Vec<f64>; CHUNKS],
-    pub tq: [Vec<f64>; CHUNKS],
+    pub acc: [Vec<Accum>; CHUNKS],
 }
 
 impl ForceBuffers {
     /// Zeroed buffers for `n` grains.
     pub fn zeroed(n: usize) -> ForceBuffers {
-        let z = || [vec![0.0; n], vec![0.0; n]];
-        ForceBuffers { fx: z(), fy: z(), tq: z() }
+        ForceBuffers { acc: std::array::from_fn(|_| vec![Accum::default(); n]) }
     }
 }
 
@@ -36,15 +39,15 @@ pub fn chunk_slots(total: usize) -> [usize; CHUNKS + 1] {
     starts
 }
 
-/// Forces of chunk `c` (slots `starts[c]..starts[c+1]`) into its buffers `(fx, fy, tq)`,
-/// with the chunk's slice of the pair states.
+/// Forces of chunk `c` (slots `starts[c]..starts[c+1]`) into its accumulators, with the
+/// chunk's slice of the pair states.
 pub fn chunk_forces<F: Friction>(
     inp: &KernelInput,
     slots: std::ops::Range<usize>,
-    bufs: (&mut [f64], &mut [f64], &mut [f64]),
+    acc: &mut [Accum],
     hist: (&mut [f64], &mut [u8], &mut [f64]),
 ) -> KernelCounts {
     let slot0 = slots.start;
-    let mut out = KernelOut { fx: bufs.0, fy: bufs.1, tq: bufs.2, s: hist.0, sliding: hist.1, fn_: hist.2 };
+    let mut out = KernelOut { acc, s: hist.0, sliding: hist.1, fn_: hist.2 };
     simd_pairs::<F>(inp, slots, slot0, &mut out)
 }

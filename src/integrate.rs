@@ -8,7 +8,7 @@
 //! it is second order (measured in `tests/collision.rs`).
 
 use crate::contact::{Friction, PackedGrain};
-use crate::force::CHUNKS;
+use crate::force::{Accum, CHUNKS};
 use crate::grains::Grains;
 use crate::scene::{Scene, SceneError};
 use std::f64::consts::PI;
@@ -126,9 +126,7 @@ pub struct Rows<'a> {
     pub torque: &'a mut [f64],
     pub pack: &'a mut [PackedGrain],
     /// The chunks' force buffers (summed in chunk order, then cleared).
-    pub buf_fx: [&'a mut [f64]; CHUNKS],
-    pub buf_fy: [&'a mut [f64]; CHUNKS],
-    pub buf_tq: [&'a mut [f64]; CHUNKS],
+    pub acc: [&'a mut [Accum]; CHUNKS],
     pub r: &'a [f64],
     pub inv_mass: &'a [f64],
     pub inv_inertia: &'a [f64],
@@ -153,7 +151,7 @@ pub fn integrate_rows<F: Friction, const CLOSE: bool, const OPEN: bool>(r: Rows,
     // Equal lengths let the compiler drop the bounds checks in the loop.
     let cols = [&*r.y, &*r.vx, &*r.vy, &*r.omega, &*r.fx, &*r.fy, &*r.torque];
     let inputs = [r.r, r.inv_mass, r.inv_inertia, r.ext_fx, r.ext_fy, r.weight, r.x_build, r.y_build];
-    let bufs = r.buf_fx.iter().chain(&r.buf_fy).chain(&r.buf_tq).map(|b| b.len());
+    let bufs = r.acc.iter().map(|b| b.len());
     assert!(
         cols.iter().chain(&inputs).map(|c| c.len()).chain(bufs).chain([r.pack.len()]).all(|l| l == n),
         "integration columns differ in length"
@@ -164,13 +162,11 @@ pub fn integrate_rows<F: Friction, const CLOSE: bool, const OPEN: bool>(r: Rows,
         if CLOSE {
             let (mut fx, mut fy, mut tq) = (0.0, 0.0, 0.0);
             for c in 0..CHUNKS {
-                fx += r.buf_fx[c][k];
-                fy += r.buf_fy[c][k];
-                r.buf_fx[c][k] = 0.0;
-                r.buf_fy[c][k] = 0.0;
+                let a = std::mem::take(&mut r.acc[c][k]).0;
+                fx += a[0];
+                fy += a[1];
                 if F::ON {
-                    tq += r.buf_tq[c][k];
-                    r.buf_tq[c][k] = 0.0;
+                    tq += a[2];
                 }
             }
             fx += r.ext_fx[k];

@@ -14,6 +14,7 @@
 //! bit-identical forces and histories (tested in `tests/simd_kernel.rs`, tolerance 0).
 
 use crate::contact::{ContactLaw, Friction, PackedGrain, PairKinematics, normal_damping};
+use crate::force::Accum;
 use crate::grains::Grains;
 use crate::neighbors::NeighborList;
 use std::ops::Range;
@@ -27,9 +28,8 @@ type V = f64x8;
 /// buffer set per chunk), and the per-slot history, indexed from the chunk's first slot.
 /// The history slices are empty in a frictionless scene.
 pub struct KernelOut<'a> {
-    pub fx: &'a mut [f64],
-    pub fy: &'a mut [f64],
-    pub tq: &'a mut [f64],
+    /// `[fx, fy, torque]` per grain.
+    pub acc: &'a mut [Accum],
     pub s: &'a mut [f64],
     pub sliding: &'a mut [u8],
     pub fn_: &'a mut [f64],
@@ -87,13 +87,17 @@ pub struct KernelInput<'a> {
 /// torques `-r_i f_t`, `-r_j f_t`, in the reference's order.
 #[inline(always)]
 fn deposit<F: Friction>(out: &mut KernelOut, r: &[f64], i: usize, j: usize, px: f64, py: f64, ft: f64) {
-    out.fx[i] += px;
-    out.fy[i] += py;
-    out.fx[j] -= px;
-    out.fy[j] -= py;
+    let a = &mut out.acc[i].0;
+    a[0] += px;
+    a[1] += py;
     if F::ON {
-        out.tq[i] -= r[i] * ft;
-        out.tq[j] -= r[j] * ft;
+        a[2] -= r[i] * ft;
+    }
+    let b = &mut out.acc[j].0;
+    b[0] -= px;
+    b[1] -= py;
+    if F::ON {
+        b[2] -= r[j] * ft;
     }
 }
 

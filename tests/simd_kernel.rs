@@ -6,15 +6,14 @@
 //! clips are covered.
 
 use granresp::contact::{ContactLaw, Friction, Frictional, Frictionless, PackedGrain};
+use granresp::force::Accum;
 use granresp::grains::{GrainRecord, Grains};
 use granresp::kernel::{KernelCounts, KernelInput, KernelOut, SlotConstants, scalar_pairs, simd_pairs};
 use granresp::neighbors::NeighborList;
 use proptest::prelude::*;
 
 struct Outputs {
-    fx: Vec<f64>,
-    fy: Vec<f64>,
-    tq: Vec<f64>,
+    acc: Vec<Accum>,
     s: Vec<f64>,
     sliding: Vec<u8>,
     fn_: Vec<f64>,
@@ -26,22 +25,13 @@ fn run<F: Friction>(inp: &KernelInput, s0: &[f64], simd: bool) -> Outputs {
     let m = inp.nl.len();
     let hist = if F::ON { m } else { 0 };
     let mut o = Outputs {
-        fx: vec![0.0; n],
-        fy: vec![0.0; n],
-        tq: vec![0.0; n],
+        acc: vec![Accum::default(); n],
         s: if F::ON { s0.to_vec() } else { Vec::new() },
         sliding: vec![0; hist],
         fn_: vec![0.0; hist],
         counts: KernelCounts::default(),
     };
-    let mut out = KernelOut {
-        fx: &mut o.fx,
-        fy: &mut o.fy,
-        tq: &mut o.tq,
-        s: &mut o.s,
-        sliding: &mut o.sliding,
-        fn_: &mut o.fn_,
-    };
+    let mut out = KernelOut { acc: &mut o.acc, s: &mut o.s, sliding: &mut o.sliding, fn_: &mut o.fn_ };
     o.counts = if simd { simd_pairs::<F>(inp, 0..m, 0, &mut out) } else { scalar_pairs::<F>(inp, 0..m, 0, &mut out) };
     o
 }
@@ -105,9 +95,10 @@ fn compare<F: Friction>(seed: u64, n: usize, width: f64, limit_damping: bool) {
         assert!(a.counts.sliding > 0 && a.counts.sliding < a.counts.touching, "mix of sliding and sticking");
     }
     assert_eq!(a.counts, b.counts);
-    assert_eq!(bits(&a.fx), bits(&b.fx), "fx");
-    assert_eq!(bits(&a.fy), bits(&b.fy), "fy");
-    assert_eq!(bits(&a.tq), bits(&b.tq), "torque");
+    for c in 0..3 {
+        let col = |o: &Outputs| bits(&o.acc.iter().map(|a| a.0[c]).collect::<Vec<f64>>());
+        assert_eq!(col(&a), col(&b), "{}", ["fx", "fy", "torque"][c]);
+    }
     assert_eq!(bits(&a.s), bits(&b.s), "tangential history");
     assert_eq!(bits(&a.fn_), bits(&b.fn_), "normal force");
     assert_eq!(a.sliding, b.sliding, "sliding flags");
