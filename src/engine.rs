@@ -125,6 +125,10 @@ const REDUCE: u8 = 4;
 /// Parts of the integration phases: halves of the rows.
 const ROW_PARTS: usize = 2;
 
+/// Smallest run (grains x steps) worth a second thread: below it the hand-over (a
+/// `rayon::join` per call) costs more than the second core gains.
+const PARALLEL_MIN_PARTICLE_STEPS: u64 = 200_000;
+
 /// Raw pointers to what the phases read and write, made by the leader between phases
 /// (after every rebuild, which may move the columns). Parts of one phase touch disjoint
 /// rows (integration) or own their buffers and slots (forces); a phase starts only when the
@@ -355,7 +359,8 @@ impl<F: Friction> World<F> {
         // view only between phases.
         let work = move |phase: u8, part: usize| unsafe { (*view_ptr.get()).execute(phase, part) };
         let me = SelfPtr(self as *mut World<F>);
-        with_crew(&work, move |crew| {
+        let parallel = n.max(1) * self.grains.len() as u64 >= PARALLEL_MIN_PARTICLE_STEPS;
+        with_crew(parallel, &work, move |crew| {
             // SAFETY: the leader is the only user of the world outside the phases.
             let w = unsafe { &mut *me.get() };
             let t_int = |w: &mut World<F>, t: Instant| w.counters.t_integrate += t.elapsed();

@@ -107,10 +107,14 @@ impl Crew {
 }
 
 /// Runs `lead(&crew)` as the leader with a helper on the other thread of the current rayon
-/// pool when there is one (and it is free), or alone.
-pub fn with_crew<R: Send>(work: &(dyn Fn(u8, usize) + Sync), lead: impl FnOnce(&Crew) -> R + Send) -> R {
+/// pool when `parallel`, there is one, and it is free; alone otherwise.
+pub fn with_crew<R: Send>(
+    parallel: bool,
+    work: &(dyn Fn(u8, usize) + Sync),
+    lead: impl FnOnce(&Crew) -> R + Send,
+) -> R {
     let crew = Crew::default();
-    if rayon::current_num_threads() < 2 {
+    if !parallel || rayon::current_num_threads() < 2 {
         let r = lead(&crew);
         crew.finish();
         return r;
@@ -147,7 +151,7 @@ mod tests {
                 counts[phase as usize * 4 + part].fetch_add(1, Ordering::SeqCst);
             };
             pool.install(|| {
-                with_crew(&work, |crew| {
+                with_crew(true, &work, |crew| {
                     for phase in 0..16u8 {
                         crew.run_phase(phase, 4, &work);
                     }
