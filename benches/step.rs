@@ -1,58 +1,93 @@
-//! Criterion benches of the engine on a dense static layer: one full step (particle-steps
-//! per second, single thread) and one neighbour rebuild on its own.
+//! Criterion benches of the kernels that `granresp bench` tracks, on the same dense static
+//! layers (`granresp::bench_layers`, cached under `target/bench-layers/`, deposited on first
+//! use: about 3 minutes for paper-6400):
+//! - one full step, 1 and 2 threads (particle-steps per second), paper-1600 and paper-6400;
+//! - one force evaluation alone, 1 and 2 threads;
+//! - one neighbour rebuild, and one Morton sort + rebuild;
+//! - the linear response on paper-1600: stiffness assembly, Cholesky factorization, and the
+//!   solve of a unit load on every surface grain.
 //!
-//! The static layers are deposited once and cached under `target/bench-layers/`.
+//! A World runs on as many threads as the rayon pool it is called in.
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
+use granresp::bench_layers;
 use granresp::contact::Frictional;
-use granresp::engine::{AnyWorld, World};
-use granresp::io::checkpoint;
-use granresp::layer::Layer;
-use granresp::protocol::run_to_equilibrium;
-use granresp::scene::Scene;
+use granresp::engine::World;
+use granresp::force::ForceBuffers;
+use granresp::stress::stiffness::LinearNetwork;
 use std::hint::black_box;
 use std::path::PathBuf;
+use std::time::Duration;
 
-/// A static frictional layer of a preset (seed 1), deposited once and cached.
+/// Presets of the engine benches.
+const PRESETS: [&str; 2] = ["paper-1600", "paper-6400"];
+/// Preset of the linear-response benches.
+const LINEAR_PRESET: &str = "paper-1600";
+/// Thread counts of the step and force benches.
+const THREADS: [usize; 2] = [1, 2];
+
+/// The static frictional bench layer of a preset (seed 1), deposited once and cached.
 fn static_layer(preset: &str) -> World<Frictional> {
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/bench-layers");
-    let path = dir.join(format!("{preset}.ckpt"));
-    let layer = match checkpoint::load(&path) {
-        Ok(l) => l,
-        Err(_) => {
-            let scene = Scene::preset(preset).unwrap();
-            let mut layer = Layer::prepare(&scene, 1).unwrap();
-            if let AnyWorld::Frictional(w) = &mut layer.world {
-                run_to_equilibrium(w, &scene, 0.0, &mut |_| {}).expect("bench layer deposits");
-            }
-            std::fs::create_dir_all(&dir).unwrap();
-            checkpoint::save(&layer, &path).unwrap();
-            layer
-        }
-    };
-    match layer.world {
-        AnyWorld::Frictional(w) => w,
-        AnyWorld::Frictionless(_) => unreachable!("paper presets are frictional"),
-    }
+    bench_layers::load_or_deposit(&dir, preset, &mut |_| {}).unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn pool(threads: usize) -> rayon::ThreadPool {
+    rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap()
 }
 
 fn bench_step(c: &mut Criterion) {
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
     let mut group = c.benchmark_group("step_dense_static");
-    for preset in ["paper-1600", "paper-6400"] {
-        let mut w = static_layer(preset);
-        group.throughput(Throughput::Elements(w.grains.len() as u64));
-        group.bench_function(BenchmarkId::new("1 thread", preset), |b| {
-            pool.install(|| b.iter(|| black_box(&mut w).step()))
-        });
+    for preset in PRESETS {
+        let layer = static_layer(preset);
+        group.throughput(Throughput::Elements(layer.grains.len() as u64));
+        for t in THREADS {
+            let pool = pool(t);
+            let mut w = layer.clone();
+            group.bench_function(BenchmarkId::new(format!("{t} thread"), preset), |b| {
+                pool.install(|| b.iter(|| black_box(&mut w).step()))
+            });
+        }
+    }
+    group.finish();
+}
+
+/// The force evaluation alone, through the public [`ForceBuffers::compute`] that
+/// `World::step` calls.
+fn bench_force(c: &mut Criterion) {
+    let mut group = c.benchmark_group("force_dense_static");
+    for preset in PRESETS {
+        let layer = static_layer(preset);
+        group.throughput(Throughput::Elements(layer.grains.len() as u64));
+        for t in THREADS {
+            let pool = pool(t);
+            let mut w = layer.clone();
+            let mut buffers = ForceBuffers::default();
+            group.bench_function(BenchmarkId::new(format!("{t} thread"), preset), |b| {
+                pool.install(|| {
+                    b.iter(|| {
+                        let w = black_box(&mut w);
+                        let d = w.dyn_;
+                        buffers.compute::<Frictional>(
+                            &mut w.grains,
+                            &w.neighbors,
+                            &mut w.pairs,
+                            &d.law,
+                            d.width,
+                            d.gravity,
+                        )
+                    })
+                })
+            });
+        }
     }
     group.finish();
 }
 
 fn bench_rebuild(c: &mut Criterion) {
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+    let pool = pool(1);
     let mut group = c.benchmark_group("neighbor_rebuild");
-    for preset in ["paper-1600", "paper-6400"] {
+    for preset in PRESETS {
         let mut w = static_layer(preset);
         group.throughput(Throughput::Elements(w.grains.len() as u64));
         group.bench_function(BenchmarkId::new("rebuild", preset), |b| {
@@ -65,5 +100,36 @@ fn bench_rebuild(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench_step, bench_rebuild);
+/// Assembly and factorization are timed by `LinearNetwork` itself (one call does both), so
+/// their benches report those inner timings through `iter_custom`.
+fn bench_linear(c: &mut Criterion) {
+    faer::set_global_parallelism(faer::Par::Seq);
+    let pool = pool(1);
+    let w = static_layer(LINEAR_PRESET);
+    let mut group = c.benchmark_group("linear_response");
+    group.sample_size(20);
+    let inner = |iters: u64, part: fn(&LinearNetwork) -> f64| {
+        let mut total = Duration::ZERO;
+        for _ in 0..iters {
+            let net = LinearNetwork::assemble(black_box(&w)).unwrap();
+            total += Duration::from_secs_f64(part(&net));
+        }
+        total
+    };
+    group.bench_function(BenchmarkId::new("assembly", LINEAR_PRESET), |b| {
+        pool.install(|| b.iter_custom(|iters| inner(iters, LinearNetwork::assembly_seconds)))
+    });
+    group.bench_function(BenchmarkId::new("cholesky", LINEAR_PRESET), |b| {
+        pool.install(|| b.iter_custom(|iters| inner(iters, LinearNetwork::factor_seconds)))
+    });
+    let net = LinearNetwork::assemble(&w).unwrap();
+    let (tags, _) = bench_layers::loadable_surface_grains(&w, &net);
+    let f = net.unit_loads(&tags).unwrap();
+    group.bench_function(BenchmarkId::new("solve all surface grains", LINEAR_PRESET), |b| {
+        pool.install(|| b.iter(|| net.solve(black_box(&f)).unwrap()))
+    });
+    group.finish();
+}
+
+criterion_group!(benches, bench_step, bench_force, bench_rebuild, bench_linear);
 criterion_main!(benches);

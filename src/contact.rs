@@ -186,6 +186,13 @@ pub struct PairStates {
     pub fn_: Vec<f64>,
 }
 
+impl PairStates {
+    /// Heap bytes held by the per-slot states (from their capacities).
+    pub fn memory_bytes(&self) -> usize {
+        (self.s.capacity() + self.fn_.capacity()) * size_of::<f64>() + self.sliding.capacity()
+    }
+}
+
 /// Key of an unordered pair of tags.
 #[inline]
 pub fn pair_key(a: Tag, b: Tag) -> u64 {

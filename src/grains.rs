@@ -101,6 +101,30 @@ impl Grains {
         self.x.is_empty()
     }
 
+    /// Heap bytes held by the columns (from their capacities, so it counts what is
+    /// allocated, not only what is in use).
+    pub fn memory_bytes(&self) -> usize {
+        let f64s = [
+            &self.x,
+            &self.y,
+            &self.vx,
+            &self.vy,
+            &self.omega,
+            &self.fx,
+            &self.fy,
+            &self.torque,
+            &self.r,
+            &self.inv_mass,
+            &self.inv_inertia,
+            &self.ext_fx,
+            &self.ext_fy,
+            &self.x_build,
+            &self.y_build,
+        ];
+        let f = f64s.iter().map(|c| c.capacity()).sum::<usize>() * size_of::<f64>();
+        f + (self.tag.capacity() + self.row_of.capacity()) * size_of::<u32>()
+    }
+
     /// True for a fixed (bottom) grain.
     #[inline]
     pub fn is_fixed(&self, row: usize) -> bool {

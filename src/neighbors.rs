@@ -90,6 +90,11 @@ impl NeighborList {
         self.partner.is_empty()
     }
 
+    /// Heap bytes held by the list (row starts and partners, from their capacities).
+    pub fn memory_bytes(&self) -> usize {
+        (self.offsets.capacity() + self.partner.capacity()) * size_of::<u32>()
+    }
+
     /// Rebuilds the list from the current positions and records them as `x_build, y_build`.
     pub fn build(&mut self, g: &mut Grains, width: f64, skin: f64, arena: &mut Bump) {
         arena.reset();

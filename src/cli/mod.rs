@@ -1,5 +1,6 @@
 //! Subcommands of `granresp` (SPEC section 9).
 
+mod bench;
 mod compare;
 mod deposit;
 mod elastic;
@@ -45,6 +46,9 @@ enum Command {
     /// The paper's validity tests of the overload on a layer: linearity in F0,
     /// reversibility (load, unload), additivity (two overloads).
     Validate(validate::ValidateArgs),
+    /// Performance tracking table (markdown, for PERF.md): particle-steps/s, neighbour
+    /// rebuilds, linear-response assembly/factorization/solve, memory per grain.
+    Bench(bench::BenchArgs),
     /// Print the complete, commented scene TOML of a preset.
     Scene {
         /// paper-100, paper-400, paper-1600, paper-3600 or paper-6400.
@@ -78,6 +82,7 @@ pub fn run() -> Result<()> {
         Command::Sweep(a) => sweep::sweep(a),
         Command::Compare(a) => compare::compare(a),
         Command::Elastic(a) => elastic::elastic(a),
+        Command::Bench(a) => bench::bench(a),
         Command::Scene { preset } => {
             let scene = Scene::preset(&preset)?;
             print!("{}", scene.to_commented_toml(&preset));
