@@ -125,9 +125,10 @@ const REDUCE: u8 = 4;
 /// Parts of the integration phases: halves of the rows.
 const ROW_PARTS: usize = 2;
 
-/// Smallest run (grains x steps) worth a second thread: below it the hand-over (a
-/// `rayon::join` per call) costs more than the second core gains.
-const PARALLEL_MIN_PARTICLE_STEPS: u64 = 200_000;
+/// Smallest run (grains x steps, a force evaluation counting as one step) worth a second
+/// thread: below it the hand-over (a `rayon::join` per call) costs more than the second
+/// core gains (a paper-100 step takes about 3 µs).
+const PARALLEL_MIN_PARTICLE_STEPS: u64 = 5_000;
 
 /// Raw pointers to what the phases read and write, made by the leader between phases
 /// (after every rebuild, which may move the columns). Parts of one phase touch disjoint
@@ -328,6 +329,12 @@ impl<F: Friction> World<F> {
         if n > 0 {
             self.in_phases(n, false);
         }
+    }
+
+    /// Evaluates the forces of the current state into `grains.fx, fy, torque` without
+    /// moving anything (the dashpots see the current velocities), as a new world does.
+    pub fn evaluate_forces(&mut self) {
+        self.in_phases(0, true);
     }
 
     /// Re-derives the per-slot and per-grain columns if the list, law or gravity changed.

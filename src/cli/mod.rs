@@ -1,5 +1,6 @@
 //! Subcommands of `granresp` (SPEC section 9).
 
+mod bench;
 mod compare;
 mod convergence;
 mod deposit;
@@ -49,6 +50,9 @@ enum Command {
     /// Error of the bottom response against wall time over time steps and equilibrium
     /// tolerances: convergence.csv, convergence.json, convergence.svg/.png into --out.
     Convergence(convergence::ConvergenceArgs),
+    /// Performance tracking table (markdown, for PERF.md): particle-steps/s, neighbour
+    /// rebuilds, linear-response assembly/factorization/solve, memory per grain.
+    Bench(bench::BenchArgs),
     /// Print the complete, commented scene TOML of a preset.
     Scene {
         /// paper-100, paper-400, paper-1600, paper-3600 or paper-6400.
@@ -83,6 +87,7 @@ pub fn run() -> Result<()> {
         Command::Compare(a) => compare::compare(a),
         Command::Elastic(a) => elastic::elastic(a),
         Command::Convergence(a) => convergence::convergence_cmd(a),
+        Command::Bench(a) => bench::bench(a),
         Command::Scene { preset } => {
             let scene = Scene::preset(&preset)?;
             print!("{}", scene.to_commented_toml(&preset));
