@@ -8,7 +8,7 @@ use crate::force::{CHUNKS, ForceBuffers, chunk_forces, chunk_slots};
 use crate::grains::{Grains, Permutation};
 use crate::integrate::{Derived, Rows, integrate_rows};
 use crate::kernel::{KernelCounts, KernelInput, SlotConstants};
-use crate::neighbors::{CellGrid, NeighborList};
+use crate::neighbors::{CellGrid, NeighborList, SEARCH_PARTS};
 use crate::team::with_crew;
 use bumpalo::Bump;
 use std::cell::UnsafeCell;
@@ -86,7 +86,8 @@ pub struct World<F: Friction> {
 }
 
 /// Columns derived from the state for the force evaluation: kept between steps, re-derived
-/// from the state whenever the list, the law or the gravity changes.
+/// whenever the list or the law changes (slot constants) or the rows are re-ordered or the
+/// gravity changes (weights).
 #[derive(Debug, Default)]
 struct StepScratch {
     buffers: ForceBuffers,
@@ -95,8 +96,10 @@ struct StepScratch {
     slot: SlotConstants,
     /// Slot starts of the force chunks.
     chunks: [usize; CHUNKS + 1],
-    /// The list build, law and gravity the columns were derived for.
-    derived_for: Option<(u64, usize, ContactLaw, f64)>,
+    /// The list build and law the slot constants were derived for.
+    slots_for: Option<(u64, usize, ContactLaw)>,
+    /// The re-sort count, grain count and gravity the weights were derived for.
+    grains_for: Option<(u64, usize, f64)>,
 }
 
 impl<F: Friction> Clone for World<F> {
@@ -121,6 +124,8 @@ const FORCES: u8 = 2;
 const CLOSE: u8 = 3;
 /// Sums the forces into the grains without moving anything (a new world's first evaluation).
 const REDUCE: u8 = 4;
+/// The pair search of a neighbour build.
+const NEIGHBORS: u8 = 5;
 
 /// Parts of the integration phases: halves of the rows.
 const ROW_PARTS: usize = 2;
@@ -193,6 +198,14 @@ impl<F: Friction> PhaseView<F> {
         let w = self.world;
         if phase == FORCES {
             return unsafe { self.forces(part) };
+        }
+        if phase == NEIGHBORS {
+            // SAFETY: nothing writes the grains or the binning during the search; part `p`
+            // alone writes its output.
+            return unsafe {
+                let nl = &raw mut (*w).neighbors;
+                (*nl).bins.search(&(*w).grains, part, &mut (*nl).parts[part]);
+            };
         }
         let r = self.rows(part);
         // SAFETY: each part owns rows `r` of every column it writes.
@@ -339,21 +352,24 @@ impl<F: Friction> World<F> {
 
     /// Re-derives the per-slot and per-grain columns if the list, law or gravity changed.
     fn refresh_derived(&mut self) {
-        let key = (self.neighbors.builds, self.neighbors.len(), self.dyn_.law, self.dyn_.gravity);
-        let st = &mut self.scratch_state;
-        if st.derived_for == Some(key) && st.derived.weight.len() == self.grains.len() {
-            return;
-        }
         let n = self.grains.len();
-        if st.derived.weight.len() != n {
-            st.derived = Derived::of(&self.grains, self.dyn_.gravity);
-            st.buffers = ForceBuffers::zeroed(n);
-        } else {
-            st.derived.set_weights(&self.grains, self.dyn_.gravity);
+        let slot_key = (self.neighbors.builds, self.neighbors.len(), self.dyn_.law);
+        let grain_key = (self.counters.sorts, n, self.dyn_.gravity);
+        let st = &mut self.scratch_state;
+        if st.grains_for != Some(grain_key) {
+            if st.derived.weight.len() != n {
+                st.derived = Derived::of(&self.grains, self.dyn_.gravity);
+                st.buffers = ForceBuffers::zeroed(n);
+            } else {
+                st.derived.set_weights(&self.grains, self.dyn_.gravity);
+            }
+            st.grains_for = Some(grain_key);
         }
-        st.slot.derive(&self.dyn_.law, &self.grains, &self.neighbors);
-        st.chunks = chunk_slots(self.neighbors.len());
-        st.derived_for = Some(key);
+        if st.slots_for != Some(slot_key) {
+            st.slot.derive(&self.dyn_.law, &self.grains, &self.neighbors);
+            st.chunks = chunk_slots(self.neighbors.len());
+            st.slots_for = Some(slot_key);
+        }
     }
 
     /// Runs `n` steps as phases on the crew; with `n = 0` and `initial`, only evaluates the
@@ -389,9 +405,15 @@ impl<F: Friction> World<F> {
                 if max_sq > half_skin * half_skin {
                     let every = w.dyn_.sort_every_rebuilds;
                     let sort = every > 0 && w.counters.rebuilds_since_sort + 1 >= every;
-                    w.rebuild(sort);
+                    let t = Instant::now();
+                    w.rebuild_begin(sort);
+                    crew.run_phase(NEIGHBORS, SEARCH_PARTS as u8, &work);
+                    w.rebuild_end();
+                    w.counters.t_neighbor += t.elapsed();
                     w.refresh_derived();
-                    w.scratch_state.derived.repack::<F>(&w.grains, 0.5 * w.dyn_.law.dt);
+                    if sort {
+                        w.scratch_state.derived.repack::<F>(&w.grains, 0.5 * w.dyn_.law.dt);
+                    }
                     // SAFETY: between phases, the helper holds no part.
                     unsafe { *view_ptr.get() = w.view() };
                 }
@@ -429,6 +451,19 @@ impl<F: Friction> World<F> {
     /// `sort`; contact histories go through the pair table keyed by tags.
     pub fn rebuild(&mut self, sort: bool) {
         let t = Instant::now();
+        self.rebuild_begin(sort);
+        let mut parts = std::mem::take(&mut self.neighbors.parts);
+        for (p, part) in parts.iter_mut().enumerate() {
+            self.neighbors.bins.search(&self.grains, p, part);
+        }
+        self.neighbors.parts = parts;
+        self.rebuild_end();
+        self.counters.t_neighbor += t.elapsed();
+    }
+
+    /// A rebuild up to the pair search: histories stashed, storage re-sorted when `sort`,
+    /// rows binned.
+    fn rebuild_begin(&mut self, sort: bool) {
         if F::ON && !self.neighbors.offsets.is_empty() {
             self.table.stash(&self.neighbors, &self.grains.tag, &self.pairs);
         }
@@ -446,17 +481,17 @@ impl<F: Friction> World<F> {
         } else {
             self.counters.rebuilds_since_sort += 1;
         }
-        self.neighbors.build(
-            &mut self.grains,
-            self.dyn_.width,
-            self.dyn_.skin,
-            self.arena.get_mut().unwrap_or_else(|e| e.into_inner()),
-        );
+        let arena = self.arena.get_mut().unwrap_or_else(|e| e.into_inner());
+        self.neighbors.bin(&self.grains, self.dyn_.width, self.dyn_.skin, arena);
+    }
+
+    /// A rebuild after the pair search: the list joined, histories restored.
+    fn rebuild_end(&mut self) {
+        self.neighbors.assemble(&mut self.grains);
         if F::ON {
             self.table.restore(&self.neighbors, &self.grains.tag, &mut self.pairs);
         }
         self.counters.rebuilds += 1;
-        self.counters.t_neighbor += t.elapsed();
     }
 
     /// Largest overlap of the current state as a fraction of the smaller radius.

@@ -201,7 +201,12 @@ pub fn integrate_rows<F: Friction, const CLOSE: bool, const OPEN: bool>(r: Rows,
             r.pack[k] = PackedGrain::new(x, r.y[k], r.vx[k], r.vy[k], omega, r.r[k], ax, ay, alpha);
             let dx = crate::neighbors::wrap_delta(x - r.x_build[k], width);
             let dy = r.y[k] - r.y_build[k];
-            max_sq = max_sq.max(dx * dx + dy * dy);
+            // A plain comparison, not `f64::max`: no NaN handling in the loop-carried chain (a
+            // NaN position is caught by the run's blow-up test).
+            let d2 = dx * dx + dy * dy;
+            if d2 > max_sq {
+                max_sq = d2;
+            }
         }
     }
     max_sq

@@ -4,15 +4,17 @@
 //! (minimum image in x). The list stays valid until some grain has moved more than
 //! `skin / 2` since the build, so the rebuild test is `max |x - x_build| > skin / 2`.
 //! Pairs of two fixed grains are never listed: they exert no force that matters.
-//! Per-build scratch (cell counts, cell contents) lives in a `bumpalo` arena reset each build.
+//! A build bins the rows into cells, searches the pairs of each half of the rows (on one
+//! thread or two: [`SEARCH_PARTS`]), and joins the halves. The fill cursors live in a
+//! `bumpalo` arena reset each build; the cell contents and the parts' output are kept and
+//! reused, so a build allocates nothing once grown.
 
 use crate::grains::{Grains, morton_key};
 use bumpalo::Bump;
-use bumpalo::collections::Vec as BumpVec;
 
 /// Half neighbour list: the partners of row `i` are `partner[offsets[i]..offsets[i+1]]`,
 /// all greater than `i`, ascending. A pair's index in `partner` is its **slot**.
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default)]
 pub struct NeighborList {
     /// Row starts, `len = n + 1`.
     pub offsets: Vec<u32>,
@@ -23,11 +25,95 @@ pub struct NeighborList {
     pub rows: Vec<u32>,
     /// Number of builds so far.
     pub builds: u64,
+    /// Scratch of a build, kept so that a rebuild allocates nothing once grown: the binning
+    /// (read by every search part) and each part's own output.
+    pub(crate) bins: Binning,
+    pub(crate) parts: [SearchPart; SEARCH_PARTS],
+}
+
+impl PartialEq for NeighborList {
+    /// Two lists are equal when they list the same pairs (scratch aside).
+    fn eq(&self, o: &NeighborList) -> bool {
+        self.offsets == o.offsets && self.partner == o.partner && self.builds == o.builds
+    }
+}
+
+/// Parts of the pair search of a build: halves of the rows.
+pub const SEARCH_PARTS: usize = 2;
+
+/// The cells of one build: rows sorted by cell (`items[start[c]..start[c+1]]` in cell `c`).
+#[derive(Clone, Debug, Default)]
+pub struct Binning {
+    grid: CellGrid,
+    width: f64,
+    skin: f64,
+    cell_of_row: Vec<u32>,
+    start: Vec<u32>,
+    items: Vec<u32>,
+}
+
+/// What one search part found: the partners of its rows, and where each row's run ends.
+#[derive(Clone, Debug, Default)]
+pub struct SearchPart {
+    partners: Vec<u32>,
+    ends: Vec<u32>,
+    /// Scratch of one row.
+    row: Vec<u32>,
+}
+
+impl Binning {
+    /// Rows of part `p`.
+    pub fn part_rows(&self, p: usize) -> std::ops::Range<usize> {
+        let n = self.cell_of_row.len();
+        (n * p / SEARCH_PARTS)..(n * (p + 1) / SEARCH_PARTS)
+    }
+
+    /// Searches the partners of the rows of part `p` in the 3 x 3 cells around each:
+    /// `j > i`, not both fixed, `|x_i - x_j| < r_i + r_j + skin`, ascending.
+    pub fn search(&self, g: &Grains, p: usize, out: &mut SearchPart) {
+        let grid = self.grid;
+        out.partners.clear();
+        out.ends.clear();
+        let ncols = match grid.nx {
+            1 => 1,
+            2 => 2,
+            _ => 3,
+        };
+        for i in self.part_rows(p) {
+            let c = self.cell_of_row[i];
+            let (cx, cy) = (c % grid.nx, c / grid.nx);
+            // Distinct periodic x-neighbours of a column (fewer than 3 when nx < 3).
+            let mut cols = [cx, (cx + 1) % grid.nx, (cx + grid.nx - 1) % grid.nx];
+            cols[..ncols].sort_unstable();
+            out.row.clear();
+            let fixed_i = g.is_fixed(i);
+            for ry in cy.saturating_sub(1)..=(cy + 1).min(grid.ny - 1) {
+                for &rx in &cols[..ncols] {
+                    let cell = (ry * grid.nx + rx) as usize;
+                    for &j in &self.items[self.start[cell] as usize..self.start[cell + 1] as usize] {
+                        let ju = j as usize;
+                        if ju <= i || (fixed_i && g.is_fixed(ju)) {
+                            continue;
+                        }
+                        let dx = wrap_delta(g.x[i] - g.x[ju], self.width);
+                        let dy = g.y[i] - g.y[ju];
+                        let cut = g.r[i] + g.r[ju] + self.skin;
+                        if dx * dx + dy * dy < cut * cut {
+                            out.row.push(j);
+                        }
+                    }
+                }
+            }
+            out.row.sort_unstable();
+            out.partners.extend_from_slice(&out.row);
+            out.ends.push(out.partners.len() as u32);
+        }
+    }
 }
 
 /// The cell grid of one build: `nx` periodic columns of width `W / nx`, `ny` rows of height
 /// `cell` starting at `y0`.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, Default)]
 pub struct CellGrid {
     pub nx: u32,
     pub ny: u32,
@@ -85,7 +171,7 @@ pub fn wrap_delta(d: f64, w: f64) -> f64 {
 impl NeighborList {
     /// A list from its CSR parts (a checkpoint), with the slot rows expanded.
     pub fn from_csr(offsets: Vec<u32>, partner: Vec<u32>, builds: u64) -> NeighborList {
-        let mut nl = NeighborList { offsets, partner, rows: Vec::new(), builds };
+        let mut nl = NeighborList { offsets, partner, builds, ..NeighborList::default() };
         nl.expand_rows();
         nl
     }
@@ -113,70 +199,62 @@ impl NeighborList {
         (self.offsets.capacity() + self.partner.capacity()) * size_of::<u32>()
     }
 
-    /// Rebuilds the list from the current positions and records them as `x_build, y_build`.
+    /// Rebuilds the list from the current positions and records them as `x_build, y_build`
+    /// (on one thread: [`NeighborList::bin`], both [`SEARCH_PARTS`], [`NeighborList::assemble`]).
     pub fn build(&mut self, g: &mut Grains, width: f64, skin: f64, arena: &mut Bump) {
+        self.bin(g, width, skin, arena);
+        let mut parts = std::mem::take(&mut self.parts);
+        for (p, part) in parts.iter_mut().enumerate() {
+            self.bins.search(g, p, part);
+        }
+        self.parts = parts;
+        self.assemble(g);
+    }
+
+    /// First stage of a build: bins the rows into cells (counting sort; the fill cursors in
+    /// the arena).
+    pub fn bin(&mut self, g: &Grains, width: f64, skin: f64, arena: &mut Bump) {
         arena.reset();
         let n = g.len();
         let r_max = g.r.iter().cloned().fold(0.0, f64::max);
         let grid = CellGrid::covering(g, width, 2.0 * r_max + skin);
         let ncell = (grid.nx * grid.ny) as usize;
-
-        // Counting sort of rows by cell (scratch in the arena).
-        let cell_of_row = arena.alloc_slice_fill_copy(n, 0u32);
-        let start = arena.alloc_slice_fill_copy(ncell + 1, 0u32);
-        for ((cell, &x), &y) in cell_of_row.iter_mut().zip(&g.x).zip(&g.y) {
+        let b = &mut self.bins;
+        b.grid = grid;
+        b.width = width;
+        b.skin = skin;
+        b.cell_of_row.clear();
+        b.cell_of_row.resize(n, 0);
+        b.start.clear();
+        b.start.resize(ncell + 1, 0);
+        for ((cell, &x), &y) in b.cell_of_row.iter_mut().zip(&g.x).zip(&g.y) {
             let (cx, cy) = grid.cell_of(x, y);
             *cell = cy * grid.nx + cx;
-            start[*cell as usize + 1] += 1;
+            b.start[*cell as usize + 1] += 1;
         }
         for c in 0..ncell {
-            start[c + 1] += start[c];
+            b.start[c + 1] += b.start[c];
         }
-        let fill = arena.alloc_slice_copy(&start[..ncell]);
-        let items = arena.alloc_slice_fill_copy(n, 0u32);
-        for (k, &c) in cell_of_row.iter().enumerate() {
-            items[fill[c as usize] as usize] = k as u32;
+        let fill = arena.alloc_slice_copy(&b.start[..ncell]);
+        b.items.clear();
+        b.items.resize(n, 0);
+        for (k, &c) in b.cell_of_row.iter().enumerate() {
+            b.items[fill[c as usize] as usize] = k as u32;
             fill[c as usize] += 1;
         }
+    }
 
-        // Distinct periodic x-neighbours of a column (fewer than 3 when nx < 3).
-        let mut row_partners: BumpVec<u32> = BumpVec::with_capacity_in(64, arena);
+    /// Last stage of a build: joins the parts' rows into the CSR list, expands the slot
+    /// rows, and records the positions as `x_build, y_build`.
+    pub fn assemble(&mut self, g: &mut Grains) {
         self.offsets.clear();
         self.partner.clear();
         self.offsets.push(0);
-        for (i, &c) in cell_of_row.iter().enumerate() {
-            let (cx, cy) = (c % grid.nx, c / grid.nx);
-            let mut cols = [cx, (cx + 1) % grid.nx, (cx + grid.nx - 1) % grid.nx];
-            let ncols = match grid.nx {
-                1 => 1,
-                2 => 2,
-                _ => 3,
-            };
-            cols[..ncols].sort_unstable();
-            row_partners.clear();
-            let fixed_i = g.is_fixed(i);
-            for ry in cy.saturating_sub(1)..=(cy + 1).min(grid.ny - 1) {
-                for &rx in &cols[..ncols] {
-                    let cell = (ry * grid.nx + rx) as usize;
-                    for &j in &items[start[cell] as usize..start[cell + 1] as usize] {
-                        let ju = j as usize;
-                        if ju <= i || (fixed_i && g.is_fixed(ju)) {
-                            continue;
-                        }
-                        let dx = wrap_delta(g.x[i] - g.x[ju], width);
-                        let dy = g.y[i] - g.y[ju];
-                        let cut = g.r[i] + g.r[ju] + skin;
-                        if dx * dx + dy * dy < cut * cut {
-                            row_partners.push(j);
-                        }
-                    }
-                }
-            }
-            row_partners.sort_unstable();
-            self.partner.extend_from_slice(&row_partners);
-            self.offsets.push(self.partner.len() as u32);
+        for part in &self.parts {
+            let base = self.partner.len() as u32;
+            self.offsets.extend(part.ends.iter().map(|&e| base + e));
+            self.partner.extend_from_slice(&part.partners);
         }
-        drop(row_partners);
         self.expand_rows();
         g.x_build.copy_from_slice(&g.x);
         g.y_build.copy_from_slice(&g.y);

@@ -288,7 +288,7 @@ fn md_response_approaches_the_linear_one_at_small_f0() {
             .map(|(p, &tag)| {
                 let mut loaded = reference.world.clone();
                 let mut slid = std::collections::BTreeSet::new();
-                load_and_relax(&mut loaded, rs, &[(tag, f0)], |w| record_slips(w, &mut slid)).unwrap();
+                load_and_relax(&mut loaded, rs, &[(tag, f0)], Some(&mut |w| record_slips(w, &mut slid))).unwrap();
                 let md = by_pair(&loaded.grains, &loaded.contacts());
                 let opened = ref_map.keys().filter(|k| !md.contains_key(k)).count();
                 let closed = md.keys().filter(|k| !ref_map.contains_key(k)).count();

@@ -103,12 +103,13 @@ pub fn grid_indices(width: f64, h: f64) -> Vec<i32> {
 
 /// Ramps the vertical loads `(tag, F)` (downward positive) linearly from their current
 /// values to the given ones over `ramp_steps`, holds them until static, and returns the
-/// steps taken. `each_step` sees the world after every step.
+/// steps taken. `each_step`, when given, sees the world after every step; without it the
+/// relaxation runs many steps per call (`World::run`), which is faster.
 pub fn load_and_relax<F: Friction>(
     world: &mut World<F>,
     scene: &Scene,
     loads: &[(Tag, f64)],
-    mut each_step: impl FnMut(&World<F>),
+    mut each_step: Option<&mut dyn FnMut(&World<F>)>,
 ) -> Result<(u64, Criteria), RunError> {
     let ramp = scene.overload.ramp_steps.max(1);
     let start = world.step;
@@ -121,11 +122,16 @@ pub fn load_and_relax<F: Friction>(
             world.grains.ext_fy[row] = -(f_start + (f - f_start) * frac);
         }
         world.step();
-        each_step(world);
+        if let Some(observe) = each_step.as_mut() {
+            observe(world);
+        }
     }
     let g = &world.grains;
     let total: f64 = -g.ext_fy.iter().sum::<f64>();
-    let out = run_to_equilibrium_observed(world, scene, total, &mut |_| {}, each_step)?;
+    let out = match each_step {
+        Some(observe) => run_to_equilibrium_observed(world, scene, total, &mut |_| {}, observe)?,
+        None => run_to_equilibrium(world, scene, total, &mut |_| {})?,
+    };
     Ok((world.step - start, out.criteria))
 }
 
@@ -138,7 +144,7 @@ pub fn respond_point<F: Friction>(
 ) -> Result<(PointResponse, World<F>), RunError> {
     let t0 = Instant::now();
     let mut w = reference.world.clone();
-    let (steps, criteria) = load_and_relax(&mut w, scene, &[(tag, setup.f0)], |_| {})?;
+    let (steps, criteria) = load_and_relax(&mut w, scene, &[(tag, setup.f0)], None)?;
     let g_ref = &reference.world.grains;
     let x0 = g_ref.x[g_ref.row_of[tag as usize] as usize];
     let depths = measure(reference, &w.grains, &w.contacts(), &[tag], x0, setup.f0, setup.window_over_z);

@@ -83,14 +83,14 @@ pub fn load_stages<F: Friction>(
     let mut slid: FxHashSet<u64> = FxHashSet::default();
     let mut steps = 0;
     for loads in stages {
-        let record = |w: &World<F>| {
+        let mut record = |w: &World<F>| {
             for (slot, i, j) in w.neighbors.slot_rows() {
                 if F::ON && w.pairs.sliding[slot] != 0 {
                     slid.insert(pair_key(w.grains.tag[i], w.grains.tag[j]));
                 }
             }
         };
-        steps += load_and_relax(&mut w, scene, loads, record)?.0;
+        steps += load_and_relax(&mut w, scene, loads, Some(&mut record))?.0;
     }
     let forces = contact_forces(&w);
     let before = contact_forces(&reference.world);
