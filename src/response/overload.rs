@@ -101,6 +101,9 @@ pub fn grid_indices(width: f64, h: f64) -> Vec<i32> {
     (-kmax..=kmax).filter(|&k| (k as f64 * DX_OVER_H * h) < 0.5 * width).collect()
 }
 
+/// Something that looks at the world after every step.
+pub type StepObserver<'a, F> = dyn FnMut(&World<F>) + 'a;
+
 /// Ramps the vertical loads `(tag, F)` (downward positive) linearly from their current
 /// values to the given ones over `ramp_steps`, holds them until static, and returns the
 /// steps taken. `each_step`, when given, sees the world after every step; without it the
@@ -109,7 +112,7 @@ pub fn load_and_relax<F: Friction>(
     world: &mut World<F>,
     scene: &Scene,
     loads: &[(Tag, f64)],
-    mut each_step: Option<&mut dyn FnMut(&World<F>)>,
+    mut each_step: Option<&mut StepObserver<F>>,
 ) -> Result<(u64, Criteria), RunError> {
     let ramp = scene.overload.ramp_steps.max(1);
     let start = world.step;
