@@ -206,7 +206,10 @@ pub fn simd_pairs<F: Friction>(
             let limit = mu * fn_.simd_lt(zero).select(zero, fn_);
             let slide = ft.abs().simd_gt(limit) & touch;
             ft = slide.select(ft.simd_lt(zero).select(-limit, limit), ft);
-            s = slide.select(-(ft + gt * vt_damp) / kt, s);
+            if slide.any() {
+                // Rare in a static layer: the division only when some lane slides.
+                s = slide.select(-(ft + gt * vt_damp) / kt, s);
+            }
             out.s[local..local + LANES].copy_from_slice(touch.select(s, zero).as_array());
             out.fn_[local..local + LANES].copy_from_slice(touch.select(fn_, zero).as_array());
             slide_bits = slide.to_bitmask();

@@ -21,11 +21,25 @@ const QUIT: u64 = 0xff;
 /// Spins before a waiting thread starts yielding its core.
 const SPINS_BEFORE_YIELD: u32 = 1 << 14;
 
-/// The shared state of one run: `state = generation << 24 | phase << 16 | parts << 8 | next_part`.
+/// The shared state of one run: `state = generation << 24 | phase << 16 | parts << 8 | next_part`,
+/// and the count of finished parts, on separate cache lines (the helper polls the one while
+/// the leader counts on the other).
 #[derive(Default)]
 pub struct Crew {
-    state: AtomicU64,
-    finished: AtomicU32,
+    state: CacheLine<AtomicU64>,
+    finished: CacheLine<AtomicU32>,
+}
+
+/// A value alone on its (pair of) cache line(s).
+#[derive(Default)]
+#[repr(align(128))]
+struct CacheLine<T>(T);
+
+impl<T> std::ops::Deref for CacheLine<T> {
+    type Target = T;
+    fn deref(&self) -> &T {
+        &self.0
+    }
 }
 
 fn unpack(s: u64) -> (u64, u64, u64, u64) {
