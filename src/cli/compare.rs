@@ -107,7 +107,7 @@ pub fn compare(a: CompareArgs) -> Result<()> {
     let setup = ResponseSetup { f0: smallest, depths_over_h: a.depths.clone(), window_over_z: 0.77 };
     let pool = thread_pool(a.threads)?;
     let rows = pool.install(|| -> Result<Vec<Row>> {
-        let reference = reference_of(&layer, &setup).context("relaxing the unloaded layer")?;
+        let reference = reference_of(&layer, &setup, &mut |_| {}).context("relaxing the unloaded layer")?;
         let choice = match &a.points {
             Some(t) => PointChoice::Tags(t.clone()),
             None => PointChoice::Spacing(6.0 * layer.scene.mean_diameter()),

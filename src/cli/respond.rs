@@ -1,5 +1,6 @@
 //! `granresp respond`: overload responses of deposited layers, measured with line probes.
 
+use super::progress::Progress;
 use super::{make_out_dir, thread_pool};
 use anyhow::{Context, Result, bail};
 use granresp::engine::AnyWorld;
@@ -194,7 +195,15 @@ pub fn respond_layers(
     let (setup, f0_weights) = setup_of(opts, first)?;
     let references: Vec<AnyReference> = layers
         .par_iter()
-        .map(|(name, l)| reference_of(l, &setup).with_context(|| format!("{name}: relaxing the unloaded layer")))
+        .enumerate()
+        .map(|(k, (name, l))| {
+            // One line on the terminal: the first layer's relaxation stands for all of them.
+            let label = format!("relaxing the unloaded layer{}", if layers.len() > 1 { "s" } else { "" });
+            let mut display = Progress::new(&label, opts.quiet || k > 0);
+            let r = reference_of(l, &setup, &mut |s| display.update(s));
+            display.finish();
+            r.with_context(|| format!("{name}: relaxing the unloaded layer"))
+        })
         .collect::<Result<_>>()?;
     let choice = match &opts.points {
         Some(t) => {

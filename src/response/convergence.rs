@@ -151,7 +151,7 @@ fn run_case(
     let run_error = |cause| ConvergenceError::Run { steps_per_contact, tol_factor, cause };
     let start = Instant::now();
     let cpu0 = cpu_seconds();
-    let reference = reference_of(&l, setup).map_err(|e| run_error(e.into()))?;
+    let reference = reference_of(&l, setup, &mut |_| {}).map_err(|e| run_error(e.into()))?;
     let reference_steps = reference.steps() - with_world!(&l.world, w => w.step);
     let (study, _) =
         run_study(&[reference], setup, &PointChoice::Tags(tags.to_vec()), Method::Md, tick).map_err(run_error)?;

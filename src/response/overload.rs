@@ -6,7 +6,7 @@
 use crate::contact::Friction;
 use crate::engine::World;
 use crate::grains::Tag;
-use crate::protocol::{Criteria, LayerGeometry, RunError, run_to_equilibrium, run_to_equilibrium_observed};
+use crate::protocol::{Criteria, LayerGeometry, RunError, Status, run_to_equilibrium, run_to_equilibrium_observed};
 use crate::scene::Scene;
 use crate::stress::probe::{HorizontalProbe, sigma_xx_profile, total_down, windowed};
 use serde::Serialize;
@@ -243,13 +243,23 @@ pub fn response_scene(scene: &Scene, f0: f64, weight: f64) -> Scene {
 
 /// Relaxes a deposited layer to the response scene's criteria (no load) and measures its probes.
 pub fn prepare_reference<F: Friction>(
+    world: World<F>,
+    scene: &Scene,
+    setup: &ResponseSetup,
+) -> Result<(Reference<F>, Scene), RunError> {
+    prepare_reference_observed(world, scene, setup, &mut |_| {})
+}
+
+/// [`prepare_reference`], reporting the relaxation's progress to `progress`.
+pub fn prepare_reference_observed<F: Friction>(
     mut world: World<F>,
     scene: &Scene,
     setup: &ResponseSetup,
+    progress: &mut dyn FnMut(&Status),
 ) -> Result<(Reference<F>, Scene), RunError> {
     let g = &world.grains;
     let weight: f64 = (0..g.len()).filter(|&k| !g.is_fixed(k)).map(|k| world.dyn_.gravity / g.inv_mass[k]).sum();
     let rs = response_scene(scene, setup.f0, weight);
-    run_to_equilibrium(&mut world, &rs, 0.0, &mut |_| {})?;
+    run_to_equilibrium(&mut world, &rs, 0.0, progress)?;
     Ok((Reference::new(world, scene, setup), rs))
 }

@@ -6,10 +6,10 @@ use crate::contact::{Frictional, Frictionless};
 use crate::engine::AnyWorld;
 use crate::grains::Tag;
 use crate::layer::Layer;
-use crate::protocol::RunError;
+use crate::protocol::{RunError, Status};
 use crate::response::ensemble::{EnsembleRow, PeakStats, Sample, bottom_peak, ensemble};
 use crate::response::linear::{LinearCost, linear_responses};
-use crate::response::overload::{PointResponse, Reference, ResponseSetup, prepare_reference, respond_point};
+use crate::response::overload::{PointResponse, Reference, ResponseSetup, prepare_reference_observed, respond_point};
 use crate::response::surface::overload_points;
 use crate::scene::Scene;
 use rayon::prelude::*;
@@ -72,14 +72,18 @@ impl AnyReference {
 }
 
 /// Relaxes a deposited layer into a reference.
-pub fn reference_of(layer: &Layer, setup: &ResponseSetup) -> Result<AnyReference, RunError> {
+pub fn reference_of(
+    layer: &Layer,
+    setup: &ResponseSetup,
+    progress: &mut dyn FnMut(&Status),
+) -> Result<AnyReference, RunError> {
     Ok(match &layer.world {
         AnyWorld::Frictional(w) => {
-            let (r, s) = prepare_reference(w.clone(), &layer.scene, setup)?;
+            let (r, s) = prepare_reference_observed(w.clone(), &layer.scene, setup, progress)?;
             AnyReference::Frictional(r, s)
         }
         AnyWorld::Frictionless(w) => {
-            let (r, s) = prepare_reference(w.clone(), &layer.scene, setup)?;
+            let (r, s) = prepare_reference_observed(w.clone(), &layer.scene, setup, progress)?;
             AnyReference::Frictionless(r, s)
         }
     })
