@@ -344,6 +344,17 @@ impl<F: Friction> World<F> {
         }
     }
 
+    /// Bytes held by the per-step scratch: the kernels' grain records, the chunk
+    /// accumulators, the weights and the slot constants.
+    pub fn scratch_bytes(&self) -> usize {
+        let st = &self.scratch_state;
+        let d = &st.derived;
+        d.pack.capacity() * size_of::<crate::contact::PackedGrain>()
+            + d.weight.capacity() * 8
+            + st.buffers.acc.iter().map(|a| a.capacity() * size_of::<crate::force::Accum>()).sum::<usize>()
+            + (st.slot.gn.capacity() + st.slot.rs.capacity()) * 8
+    }
+
     /// Evaluates the forces of the current state into `grains.fx, fy, torque` without
     /// moving anything (the dashpots see the current velocities), as a new world does.
     pub fn evaluate_forces(&mut self) {

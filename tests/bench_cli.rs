@@ -40,7 +40,7 @@ fn quick_bench_on_a_tiny_layer_prints_a_table_of_positive_numbers() {
         "stiffness assembly",
         "Cholesky factorization",
         "solve, all surface grains",
-        "world state (grains + neighbour list + pair states)",
+        "world state (grains + neighbour list + pair states + step scratch)",
     ] {
         assert!(rows.iter().any(|r| r[2] == want), "no row {want:?} in\n{out}");
     }

@@ -11,8 +11,8 @@
 //! - the linear response: stiffness assembly, Cholesky factorization, and the solve of a
 //!   unit load on every surface grain in one call (faer sequential, residual check included,
 //!   as [`LinearNetwork::solve`] does it);
-//! - bytes per grain of the world state (grain columns + neighbour list + pair states, from
-//!   the vector capacities).
+//! - bytes per grain of the world state (grain columns + neighbour list + pair states + the
+//!   per-step scratch of the kernels, from the vector capacities).
 //!
 //! A World runs on as many threads as the rayon pool it is called in, so each thread count
 //! is a `pool.install(|| world.run(n))` in a pool of that size.
@@ -225,11 +225,13 @@ pub fn bench(a: BenchArgs) -> Result<()> {
         c.rebuild(true);
         c.step();
         let (gb, nb, pb) = (c.grains.memory_bytes(), c.neighbors.memory_bytes(), c.pairs.memory_bytes());
-        let per = (gb + nb + pb) as f64 / grains as f64;
-        let mut m = Row::new(&preset, grains, "world state (grains + neighbour list + pair states)", None, "B/grain");
+        let sb = c.scratch_bytes();
+        let per = (gb + nb + pb + sb) as f64 / grains as f64;
+        let label = "world state (grains + neighbour list + pair states + step scratch)";
+        let mut m = Row::new(&preset, grains, label, None, "B/grain");
         (m.median, m.min, m.max) = (per, per, per);
         m.samples = vec![per];
-        rows.push(m.with_notes(format!("grains {gb} B, list {nb} B, pair states {pb} B")));
+        rows.push(m.with_notes(format!("grains {gb} B, list {nb} B, pair states {pb} B, step scratch {sb} B")));
     }
 
     let report = Report {
