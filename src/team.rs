@@ -174,4 +174,25 @@ mod tests {
             assert!(counts.iter().all(|c| c.load(Ordering::SeqCst) == 1), "{threads} threads");
         }
     }
+
+    /// Two crews at once on a 2-thread pool (a sweep's case): both threads are leaders, no
+    /// helper can start until a leader is done, and both runs still finish, each part once.
+    #[test]
+    fn busy_pool_does_not_deadlock() {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+        let run = || {
+            let counts: Vec<AtomicUsize> = (0..400).map(|_| AtomicUsize::new(0)).collect();
+            let work = |phase: u8, part: usize| {
+                counts[phase as usize * 2 + part].fetch_add(1, Ordering::SeqCst);
+            };
+            with_crew(true, &work, |crew| {
+                for phase in 0..200u8 {
+                    crew.run_phase(phase, 2, &work);
+                }
+            });
+            counts.iter().all(|c| c.load(Ordering::SeqCst) == 1)
+        };
+        let (a, b) = pool.install(|| rayon::join(run, run));
+        assert!(a && b);
+    }
 }
