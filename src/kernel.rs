@@ -22,6 +22,21 @@ use wide::f64x8;
 
 /// Pairs per SIMD vector (`f64x8`: one AVX-512 register, or two AVX2 ones).
 pub const LANES: usize = 8;
+
+/// Byte `l` of entry `m` is bit `l` of the lane mask `m`: the sliding flags of a block.
+static LANE_FLAGS: [[u8; LANES]; 1 << LANES] = {
+    let mut t = [[0u8; LANES]; 1 << LANES];
+    let mut m = 0;
+    while m < 1 << LANES {
+        let mut l = 0;
+        while l < LANES {
+            t[m][l] = ((m >> l) & 1) as u8;
+            l += 1;
+        }
+        m += 1;
+    }
+    t
+};
 type V = f64x8;
 
 /// What a kernel writes for its slots: force and torque accumulators over all grains (one
@@ -213,9 +228,7 @@ pub fn simd_pairs<F: Friction>(
             out.s[local..local + LANES].copy_from_slice(touch.select(s, zero).as_array());
             out.fn_[local..local + LANES].copy_from_slice(touch.select(fn_, zero).as_array());
             slide_bits = slide.to_bitmask();
-            for (l, flag) in out.sliding[local..local + LANES].iter_mut().enumerate() {
-                *flag = ((slide_bits >> l) & 1) as u8;
-            }
+            out.sliding[local..local + LANES].copy_from_slice(&LANE_FLAGS[slide_bits as usize]);
         }
         let px = (fn_ * nx + ft * -ny).to_array();
         let py = (fn_ * ny + ft * nx).to_array();
