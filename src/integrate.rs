@@ -10,8 +10,10 @@
 use crate::contact::{Friction, PackedGrain};
 use crate::force::{Accum, CHUNKS};
 use crate::grains::Grains;
+use crate::lanes::Lane;
 use crate::scene::{Scene, SceneError};
 use std::f64::consts::PI;
+use wide::f64x8;
 
 /// The time step a run uses, with the mode that set it.
 #[derive(Clone, Debug, PartialEq)]
@@ -146,9 +148,13 @@ pub struct Rows<'a> {
 ///
 /// Returns the largest squared displacement since the last neighbour build (minimum image
 /// in x), 0 without `OPEN`. `h = dt/2`.
-pub fn integrate_rows<F: Friction, const CLOSE: bool, const OPEN: bool>(r: Rows, h: f64, dt: f64, width: f64) -> f64 {
+pub fn integrate_rows<F: Friction, const CLOSE: bool, const OPEN: bool>(
+    mut r: Rows,
+    h: f64,
+    dt: f64,
+    width: f64,
+) -> f64 {
     let n = r.x.len();
-    // Equal lengths let the compiler drop the bounds checks in the loop.
     let cols = [&*r.y, &*r.vx, &*r.vy, &*r.omega, &*r.fx, &*r.fy, &*r.torque];
     let inputs = [r.r, r.inv_mass, r.inv_inertia, r.ext_fx, r.ext_fy, r.weight, r.x_build, r.y_build];
     let bufs = r.acc.iter().map(|b| b.len());
@@ -156,58 +162,89 @@ pub fn integrate_rows<F: Friction, const CLOSE: bool, const OPEN: bool>(r: Rows,
         cols.iter().chain(&inputs).map(|c| c.len()).chain(bufs).chain([r.pack.len()]).all(|l| l == n),
         "integration columns differ in length"
     );
+    let full = n / 8 * 8;
     let mut max_sq = 0.0f64;
-    for k in 0..n {
-        let im = r.inv_mass[k];
-        if CLOSE {
-            let (mut fx, mut fy, mut tq) = (0.0, 0.0, 0.0);
-            for c in 0..CHUNKS {
-                let a = std::mem::take(&mut r.acc[c][k]).0;
-                fx += a[0];
-                fy += a[1];
-                if F::ON {
-                    tq += a[2];
-                }
-            }
-            fx += r.ext_fx[k];
-            fy += r.ext_fy[k] - r.weight[k];
-            r.fx[k] = fx;
-            r.fy[k] = fy;
-            r.vx[k] += h * fx * im;
-            r.vy[k] += h * fy * im;
-            if F::ON {
-                r.torque[k] = tq;
-                r.omega[k] += h * tq * r.inv_inertia[k];
-            }
-        }
-        if OPEN {
-            let (ax, ay) = (h * r.fx[k] * im, h * r.fy[k] * im);
-            r.vx[k] += ax;
-            r.vy[k] += ay;
-            let (mut omega, mut alpha) = (0.0, 0.0);
-            if F::ON {
-                alpha = h * r.torque[k] * r.inv_inertia[k];
-                r.omega[k] += alpha;
-                omega = r.omega[k];
-            }
-            let mut x = r.x[k] + dt * r.vx[k];
-            if x >= width {
-                x -= width;
-            } else if x < 0.0 {
-                x += width;
-            }
-            r.x[k] = x;
-            r.y[k] += dt * r.vy[k];
-            r.pack[k] = PackedGrain::new(x, r.y[k], r.vx[k], r.vy[k], omega, r.r[k], ax, ay, alpha);
-            let dx = crate::neighbors::wrap_delta(x - r.x_build[k], width);
-            let dy = r.y[k] - r.y_build[k];
-            // A plain comparison, not `f64::max`: no NaN handling in the loop-carried chain (a
-            // NaN position is caught by the run's blow-up test).
-            let d2 = dx * dx + dy * dy;
-            if d2 > max_sq {
-                max_sq = d2;
-            }
-        }
+    for k in (0..full).step_by(8) {
+        max_sq = integrate_lanes::<F, f64x8, CLOSE, OPEN>(&mut r, k, h, dt, width).max_into(max_sq);
+    }
+    for k in full..n {
+        max_sq = integrate_lanes::<F, f64, CLOSE, OPEN>(&mut r, k, h, dt, width).max_into(max_sq);
     }
     max_sq
+}
+
+/// [`integrate_rows`] for grains `k .. k + L::WIDTH`; returns their squared displacements
+/// since the last neighbour build (0 without `OPEN`).
+#[inline(always)]
+fn integrate_lanes<F: Friction, L: Lane, const CLOSE: bool, const OPEN: bool>(
+    r: &mut Rows,
+    k: usize,
+    h: f64,
+    dt: f64,
+    width: f64,
+) -> L {
+    let (hv, dtv) = (L::splat(h), L::splat(dt));
+    let im = L::load(r.inv_mass, k);
+    let ii = L::load(r.inv_inertia, k);
+    let (mut fx, mut fy, mut tq) = (L::load(r.fx, k), L::load(r.fy, k), L::load(r.torque, k));
+    let (mut vx, mut vy, mut omega) = (L::load(r.vx, k), L::load(r.vy, k), L::load(r.omega, k));
+    if CLOSE {
+        let sum = |acc: &[&mut [Accum]; CHUNKS], f: usize| {
+            let mut s = L::splat(0.0);
+            for a in acc {
+                s = s + L::gather(|l| a[k + l].0[f]);
+            }
+            s
+        };
+        fx = sum(&r.acc, 0) + L::load(r.ext_fx, k);
+        fy = sum(&r.acc, 1) + (L::load(r.ext_fy, k) - L::load(r.weight, k));
+        if F::ON {
+            tq = sum(&r.acc, 2);
+        }
+        for a in r.acc.iter_mut() {
+            a[k..k + L::WIDTH].fill(Accum::default());
+        }
+        fx.store(r.fx, k);
+        fy.store(r.fy, k);
+        vx = vx + hv * fx * im;
+        vy = vy + hv * fy * im;
+        if F::ON {
+            tq.store(r.torque, k);
+            omega = omega + hv * tq * ii;
+        }
+    }
+    let mut d2 = L::splat(0.0);
+    if OPEN {
+        let (ax, ay) = (hv * fx * im, hv * fy * im);
+        vx = vx + ax;
+        vy = vy + ay;
+        let mut alpha = L::splat(0.0);
+        if F::ON {
+            alpha = hv * tq * ii;
+            omega = omega + alpha;
+        } else {
+            omega = L::splat(0.0);
+        }
+        let x = (L::load(r.x, k) + dtv * vx).wrap_into(width);
+        let y = L::load(r.y, k) + dtv * vy;
+        x.store(r.x, k);
+        y.store(r.y, k);
+        let rad = L::load(r.r, k);
+        let (u, ud) = (rad * omega, rad * (omega + alpha));
+        let (vxd, vyd) = (vx + ax, vy + ay);
+        for l in 0..L::WIDTH {
+            r.pack[k + l] = PackedGrain {
+                v: [x.lane(l), y.lane(l), vx.lane(l), vy.lane(l), u.lane(l), vxd.lane(l), vyd.lane(l), ud.lane(l)],
+            };
+        }
+        let dx = (x - L::load(r.x_build, k)).wrap_delta(width);
+        let dy = y - L::load(r.y_build, k);
+        d2 = dx * dx + dy * dy;
+    }
+    vx.store(r.vx, k);
+    vy.store(r.vy, k);
+    if F::ON {
+        omega.store(r.omega, k);
+    }
+    d2
 }

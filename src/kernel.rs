@@ -16,6 +16,7 @@
 use crate::contact::{ContactLaw, Friction, PackedGrain, PairKinematics, normal_damping};
 use crate::force::Accum;
 use crate::grains::Grains;
+use crate::lanes::Lane;
 use crate::neighbors::NeighborList;
 use std::ops::Range;
 use wide::f64x8;
@@ -158,14 +159,6 @@ fn fields(pack: &[PackedGrain], rows: [usize; LANES]) -> [V; 8] {
     V::transpose(std::array::from_fn(|l| V::from(&pack[rows[l]].v[..])))
 }
 
-/// Minimum image in lanes, the same operations as [`crate::neighbors::wrap_delta`].
-#[inline(always)]
-fn wrap_lanes(d: V, w: f64) -> V {
-    let half = V::splat(0.5 * w);
-    let w = V::splat(w);
-    d.simd_gt(half).select(d - w, d.simd_lt(-half).select(d + w, d))
-}
-
 /// The SIMD kernel over `slots` (`out`'s history starts at `slot0`); the last
 /// `len % LANES` slots go through [`scalar_pairs`].
 pub fn simd_pairs<F: Friction>(
@@ -186,7 +179,7 @@ pub fn simd_pairs<F: Friction>(
         let [xi, yi, vxi, vyi, ui, vxdi, vydi, udi] = fields(inp.pack, ri);
         let [xj, yj, vxj, vyj, uj, vxdj, vydj, udj] = fields(inp.pack, rj);
         let local = base - slot0;
-        let dx = wrap_lanes(xi - xj, inp.width);
+        let dx = (xi - xj).wrap_delta(inp.width);
         let dy = yi - yj;
         let d2 = dx * dx + dy * dy;
         let rs = V::from(&inp.slot.rs[base..base + LANES]);

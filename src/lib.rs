@@ -14,6 +14,7 @@ pub mod grains;
 pub mod integrate;
 pub mod io;
 pub mod kernel;
+pub mod lanes;
 pub mod layer;
 pub mod neighbors;
 pub mod protocol;
