@@ -463,11 +463,7 @@ impl<F: Friction> World<F> {
     pub fn rebuild(&mut self, sort: bool) {
         let t = Instant::now();
         self.rebuild_begin(sort);
-        let mut parts = std::mem::take(&mut self.neighbors.parts);
-        for (p, part) in parts.iter_mut().enumerate() {
-            self.neighbors.bins.search(&self.grains, p, part);
-        }
-        self.neighbors.parts = parts;
+        self.neighbors.search_all(&self.grains);
         self.rebuild_end();
         self.counters.t_neighbor += t.elapsed();
     }

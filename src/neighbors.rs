@@ -203,12 +203,16 @@ impl NeighborList {
     /// (on one thread: [`NeighborList::bin`], both [`SEARCH_PARTS`], [`NeighborList::assemble`]).
     pub fn build(&mut self, g: &mut Grains, width: f64, skin: f64, arena: &mut Bump) {
         self.bin(g, width, skin, arena);
-        let mut parts = std::mem::take(&mut self.parts);
-        for (p, part) in parts.iter_mut().enumerate() {
+        self.search_all(g);
+        self.assemble(g);
+    }
+
+    /// Middle stage of a build on one thread: every search part in turn (parts running on
+    /// two threads call [`Binning::search`] themselves).
+    pub fn search_all(&mut self, g: &Grains) {
+        for (p, part) in self.parts.iter_mut().enumerate() {
             self.bins.search(g, p, part);
         }
-        self.parts = parts;
-        self.assemble(g);
     }
 
     /// First stage of a build: bins the rows into cells (counting sort; the fill cursors in
