@@ -20,5 +20,6 @@ pub mod neighbors;
 pub mod protocol;
 pub mod response;
 pub mod scene;
+pub mod statics;
 pub mod stress;
 pub mod team;

@@ -5,6 +5,7 @@ use crate::contact::{Friction, pair_key};
 use crate::engine::World;
 use crate::grains::{GrainRecord, Grains};
 use crate::scene::{EquilibriumParams, Scene};
+use crate::statics::{StaticSolve, solve_static};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -184,6 +185,53 @@ pub struct Outcome {
     /// Steps of this run.
     pub steps: u64,
     pub wall_s: f64,
+    /// The static solve that finished the relaxation, if one was accepted.
+    pub static_solve: Option<StaticSolve>,
+}
+
+/// When a relaxation tries a static solve ([`crate::statics`]): after
+/// `static_solve_quiet_tests` consecutive tests with criteria 1, 2 and 4 holding and the
+/// kinetic energy below `static_solve_kinetic_energy`. A refused solve doubles the quiet
+/// tests asked for the next try; after [`STATIC_SOLVE_TRIES`] refusals the run stays MD.
+struct StaticSolvePolicy {
+    quiet_needed: u32,
+    quiet: u32,
+    tries: u32,
+    /// Largest net force on a grain the solve must reach (force units).
+    force_tol: f64,
+}
+
+/// Static solves tried at most per run.
+pub const STATIC_SOLVE_TRIES: u32 = 3;
+
+/// Newton iterations allowed per static solve.
+pub const STATIC_SOLVE_ITERATIONS: u32 = 8;
+
+impl StaticSolvePolicy {
+    /// The residual force asked of a solve: a thousandth of criterion 3's tolerance on the
+    /// whole bottom force, shared among the mobile grains (the bottom force misses the
+    /// weight by at most the sum of the grains' residuals).
+    fn new(p: &EquilibriumParams, carried: f64, mobile: usize) -> StaticSolvePolicy {
+        let force_tol = 1e-3 * p.bottom_force_tol * carried / mobile.max(1) as f64;
+        StaticSolvePolicy { quiet_needed: p.static_solve_quiet_tests, quiet: 0, tries: 0, force_tol }
+    }
+
+    /// Counts a test; true when a solve is due.
+    fn due(&mut self, c: &Criteria, p: &EquilibriumParams) -> bool {
+        if self.quiet_needed == 0 || self.tries >= STATIC_SOLVE_TRIES {
+            return false;
+        }
+        let quiet = c.contacts_changed == 0 && c.sliding_contacts == 0 && c.min_contacts >= p.min_contacts;
+        self.quiet = if quiet { self.quiet + 1 } else { 0 };
+        self.quiet >= self.quiet_needed && c.kinetic_energy_per_grain <= p.static_solve_kinetic_energy
+    }
+
+    /// Records a refused solve.
+    fn refused(&mut self) {
+        self.tries += 1;
+        self.quiet = 0;
+        self.quiet_needed *= 2;
+    }
 }
 
 /// Energy scale `<m> g <D>` of criterion 5.
@@ -238,6 +286,10 @@ fn equilibrate<F: Friction, A: FnMut(&mut World<F>, u64)>(
     let height = g.y.iter().cloned().fold(0.0, f64::max) + 1.0;
     let ext: f64 = g.ext_fx.iter().chain(&g.ext_fy).map(|f| f.abs()).sum();
     let energy_bound = 2.0 * (w.kinetic_energy() + w.potential_energy().max(0.0) + ext * height) + 1e-6 * unit;
+    let mobile = (0..g.len()).filter(|&k| !g.is_fixed(k)).count();
+    let weight: f64 = (0..g.len()).filter(|&k| !g.is_fixed(k)).map(|k| w.dyn_.gravity / g.inv_mass[k]).sum();
+    let mut policy = StaticSolvePolicy::new(p, weight + load, mobile);
+    let mut accepted = None;
     loop {
         advance(w, p.check_interval);
         let steps = w.step - step0;
@@ -261,7 +313,14 @@ fn equilibrate<F: Friction, A: FnMut(&mut World<F>, u64)>(
         let criteria = monitor.test(w, p, unit, load);
         progress(&Status { step: w.step, criteria, elapsed_s: start.elapsed().as_secs_f64() });
         if criteria.all_hold {
-            return Ok(Outcome { criteria, steps, wall_s: start.elapsed().as_secs_f64() });
+            let wall_s = start.elapsed().as_secs_f64();
+            return Ok(Outcome { criteria, steps, wall_s, static_solve: accepted });
+        }
+        if accepted.is_none() && policy.due(&criteria, p) {
+            match solve_static(w, policy.force_tol, STATIC_SOLVE_ITERATIONS) {
+                Ok(solve) => accepted = Some(solve),
+                Err(_) => policy.refused(),
+            }
         }
         if steps >= p.max_steps {
             return Err(RunError::NotStatic { steps, criteria: format!("{criteria:?}") });

@@ -119,6 +119,12 @@ pub struct EquilibriumParams {
     pub min_contacts: u32,
     /// Give up (an error of the run) after this many steps without equilibrium.
     pub max_steps: u64,
+    /// Finish the relaxation with a static solve ([`crate::statics`]) once criteria 1, 2 and 4
+    /// have held at this many consecutive tests and criterion 5 at
+    /// `static_solve_kinetic_energy`; 0: never (the relaxation is MD to the end).
+    pub static_solve_quiet_tests: u32,
+    /// Kinetic energy per grain (`<m> g <D>`) below which a static solve may be tried.
+    pub static_solve_kinetic_energy: f64,
 }
 
 /// The overload of SPEC section 5.
@@ -137,6 +143,10 @@ pub struct OverloadParams {
     /// layer must be at rest well beyond the deposition's threshold for the sum rule and the
     /// horizontal balance to hold to ~1e-4 of `F0` (measured on paper-100).
     pub kinetic_energy_tol: f64,
+    /// The response runs (the unloaded reference and every overload) finish with a static
+    /// solve once criteria 1, 2 and 4 have held at this many consecutive tests and the kinetic
+    /// energy is below the deposition's criterion 5; 0: MD to the end (the paper's method).
+    pub static_solve_quiet_tests: u32,
 }
 
 impl Default for GrainParams {
@@ -172,12 +182,20 @@ impl Default for EquilibriumParams {
             kinetic_energy_tol: 1e-8,
             min_contacts: 2,
             max_steps: 20_000_000,
+            static_solve_quiet_tests: 0,
+            static_solve_kinetic_energy: 1e-8,
         }
     }
 }
 impl Default for OverloadParams {
     fn default() -> Self {
-        Self { f0: 5.0, ramp_steps: 10_000, sum_rule_tol: 0.01, kinetic_energy_tol: 1e-12 }
+        Self {
+            f0: 5.0,
+            ramp_steps: 10_000,
+            sum_rule_tol: 0.01,
+            kinetic_energy_tol: 1e-12,
+            static_solve_quiet_tests: 10,
+        }
     }
 }
 
@@ -444,6 +462,7 @@ impl Scene {
         }
         positive("equilibrium.bottom_force_tol", e.bottom_force_tol)?;
         positive("equilibrium.kinetic_energy_tol", e.kinetic_energy_tol)?;
+        positive("equilibrium.static_solve_kinetic_energy", e.static_solve_kinetic_energy)?;
         if e.max_steps == 0 {
             return Err(refuse("equilibrium.max_steps", "must be at least 1"));
         }
@@ -532,6 +551,18 @@ impl Scene {
         );
         kv(&mut out, "min_contacts", e.min_contacts.to_string(), "criterion 4: least contacts of every mobile grain");
         kv(&mut out, "max_steps", e.max_steps.to_string(), "give up after this many steps");
+        kv(
+            &mut out,
+            "static_solve_quiet_tests",
+            e.static_solve_quiet_tests.to_string(),
+            "static solve after this many quiet tests (0 = MD to the end)",
+        );
+        kv(
+            &mut out,
+            "static_solve_kinetic_energy",
+            f(e.static_solve_kinetic_energy),
+            "... and kinetic energy per grain below this (<m> g <D>)",
+        );
         let ov = &self.overload;
         section(&mut out, "overload");
         kv(&mut out, "f0", f(ov.f0), "overload F0 in mean grain weights <m> g");
@@ -542,6 +573,12 @@ impl Scene {
             "kinetic_energy_tol",
             f(ov.kinetic_energy_tol),
             "criterion 5 of the response runs (KE per grain / <m> g <D>)",
+        );
+        kv(
+            &mut out,
+            "static_solve_quiet_tests",
+            ov.static_solve_quiet_tests.to_string(),
+            "response runs: static solve after this many quiet tests (0 = MD)",
         );
         out
     }

@@ -245,7 +245,10 @@ fn record_slips(w: &World<Frictional>, slid: &mut std::collections::BTreeSet<(u3
 
 #[test]
 fn md_response_approaches_the_linear_one_at_small_f0() {
-    let (scene, w) = deposited("paper-100");
+    let (mut scene, w) = deposited("paper-100");
+    // MD to rest throughout: the static solve iterates with K, and this test checks K
+    // against the dynamics alone.
+    scene.overload.static_solve_quiet_tests = 0;
     let weight_unit = scene.mean_weight();
     let f0s = [0.01, 0.05, 0.2, 1.0, 5.0];
     // The reference relaxed to the tightest tolerance (that of the smallest F0).

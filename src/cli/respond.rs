@@ -41,12 +41,27 @@ pub struct ResponseOpts {
     /// contact network for every surface grain at once (stiffness matrix, sparse Cholesky).
     #[arg(long, value_enum, default_value_t = MethodArg::Md)]
     pub method: MethodArg,
+    /// Relax every response run by MD to the end (the paper's method), without the static
+    /// solve that otherwise finishes each relaxation once contacts stop changing and slipping.
+    #[arg(long)]
+    pub md_to_rest: bool,
     /// Skip the figures.
     #[arg(long)]
     pub no_figures: bool,
     /// No progress display.
     #[arg(long)]
     pub quiet: bool,
+}
+
+impl ResponseOpts {
+    /// The layer's scene with the relaxation these options ask for.
+    fn scene_for(&self, scene: &granresp::scene::Scene) -> granresp::scene::Scene {
+        let mut s = scene.clone();
+        if self.md_to_rest {
+            s.overload.static_solve_quiet_tests = 0;
+        }
+        s
+    }
 }
 
 /// `--method`.
@@ -85,6 +100,7 @@ impl RespondArgs {
                 spacing: 6.0,
                 points: None,
                 method: MethodArg::Md,
+                md_to_rest: false,
                 no_figures: false,
                 quiet: false,
             },
@@ -121,7 +137,7 @@ pub fn finish(summary: &ResponseSummary) -> Result<()> {
 /// layers and options: the same scene, seeds, method, F0, depths, window and points.
 pub fn summary_matches(s: &ResponseSummary, layers: &[(String, Layer)], opts: &ResponseOpts) -> bool {
     let Some(first) = layers.first() else { return false };
-    s.scene == first.1.scene
+    s.scene == opts.scene_for(&first.1.scene)
         && s.seeds == layers.iter().map(|l| l.1.seed).collect::<Vec<_>>()
         && s.method == format!("{:?}", opts.method).to_lowercase()
         && s.f0_weights == opts.f0.unwrap_or(first.1.scene.overload.f0)
@@ -191,6 +207,15 @@ pub fn respond_layers(
     threads: usize,
 ) -> Result<ResponseSummary> {
     let start = Instant::now();
+    let layers: Vec<(String, Layer)> = layers
+        .iter()
+        .map(|(name, l)| {
+            let mut l = l.clone();
+            l.scene = opts.scene_for(&l.scene);
+            (name.clone(), l)
+        })
+        .collect();
+    let layers = &layers[..];
     let first = &layers.first().context("no layer to respond")?.1;
     let (setup, f0_weights) = setup_of(opts, first)?;
     let references: Vec<AnyReference> = layers

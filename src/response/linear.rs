@@ -84,7 +84,7 @@ pub fn linear_responses<F: Friction>(
                     }
                 })
                 .collect();
-            PointResponse { tag, x0, steps: 0, wall_s: 0.0, criteria: Default::default(), depths }
+            PointResponse { tag, x0, steps: 0, wall_s: 0.0, criteria: Default::default(), static_solve: None, depths }
         })
         .collect();
     let cost = LinearCost {

@@ -6,8 +6,11 @@
 use crate::contact::Friction;
 use crate::engine::World;
 use crate::grains::Tag;
-use crate::protocol::{Criteria, LayerGeometry, RunError, Status, run_to_equilibrium, run_to_equilibrium_observed};
+use crate::protocol::{
+    Criteria, LayerGeometry, Outcome, RunError, Status, run_to_equilibrium, run_to_equilibrium_observed,
+};
 use crate::scene::Scene;
+use crate::statics::StaticSolve;
 use crate::stress::probe::{HorizontalProbe, sigma_xx_profile, total_down, windowed};
 use serde::Serialize;
 use std::time::Instant;
@@ -92,6 +95,8 @@ pub struct PointResponse {
     pub steps: u64,
     pub wall_s: f64,
     pub criteria: Criteria,
+    /// The static solve that finished the relaxation (None: MD to the end).
+    pub static_solve: Option<StaticSolve>,
     pub depths: Vec<DepthProfile>,
 }
 
@@ -105,15 +110,15 @@ pub fn grid_indices(width: f64, h: f64) -> Vec<i32> {
 pub type StepObserver<'a, F> = dyn FnMut(&World<F>) + 'a;
 
 /// Ramps the vertical loads `(tag, F)` (downward positive) linearly from their current
-/// values to the given ones over `ramp_steps`, holds them until static, and returns the
-/// steps taken. `each_step`, when given, sees the world after every step; without it the
+/// values to the given ones over `ramp_steps`, holds them until static, and returns what the
+/// relaxation did, its `steps` counting the ramp too. `each_step`, when given, sees the world after every step; without it the
 /// relaxation runs many steps per call (`World::run`), which is faster.
 pub fn load_and_relax<F: Friction>(
     world: &mut World<F>,
     scene: &Scene,
     loads: &[(Tag, f64)],
     mut each_step: Option<&mut StepObserver<F>>,
-) -> Result<(u64, Criteria), RunError> {
+) -> Result<Outcome, RunError> {
     let ramp = scene.overload.ramp_steps.max(1);
     let start = world.step;
     let initial: Vec<f64> =
@@ -135,7 +140,7 @@ pub fn load_and_relax<F: Friction>(
         Some(observe) => run_to_equilibrium_observed(world, scene, total, &mut |_| {}, observe)?,
         None => run_to_equilibrium(world, scene, total, &mut |_| {})?,
     };
-    Ok((world.step - start, out.criteria))
+    Ok(Outcome { steps: world.step - start, ..out })
 }
 
 /// The response of the reference layer to `F0` on grain `tag`, with the loaded world.
@@ -147,11 +152,13 @@ pub fn respond_point<F: Friction>(
 ) -> Result<(PointResponse, World<F>), RunError> {
     let t0 = Instant::now();
     let mut w = reference.world.clone();
-    let (steps, criteria) = load_and_relax(&mut w, scene, &[(tag, setup.f0)], None)?;
+    let out = load_and_relax(&mut w, scene, &[(tag, setup.f0)], None)?;
     let g_ref = &reference.world.grains;
     let x0 = g_ref.x[g_ref.row_of[tag as usize] as usize];
     let depths = measure(reference, &w.grains, &w.contacts(), &[tag], x0, setup.f0, setup.window_over_z);
-    Ok((PointResponse { tag, x0, steps, wall_s: t0.elapsed().as_secs_f64(), criteria, depths }, w))
+    let wall_s = t0.elapsed().as_secs_f64();
+    let (steps, criteria, static_solve) = (out.steps, out.criteria, out.static_solve);
+    Ok((PointResponse { tag, x0, steps, wall_s, criteria, static_solve, depths }, w))
 }
 
 /// Coarse-grained `[sigma_zz, sigma_xz, sigma_xx]` of the reference and of a loaded state at
@@ -238,6 +245,8 @@ pub fn response_scene(scene: &Scene, f0: f64, weight: f64) -> Scene {
     let tol = 0.1 * scene.overload.sum_rule_tol * f0 / (weight + f0);
     s.equilibrium.bottom_force_tol = scene.equilibrium.bottom_force_tol.min(tol);
     s.equilibrium.kinetic_energy_tol = scene.overload.kinetic_energy_tol;
+    s.equilibrium.static_solve_quiet_tests = scene.overload.static_solve_quiet_tests;
+    s.equilibrium.static_solve_kinetic_energy = scene.equilibrium.kinetic_energy_tol;
     s
 }
 

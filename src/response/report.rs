@@ -54,6 +54,9 @@ pub struct PointSummary {
     pub steps: u64,
     pub wall_s: f64,
     pub criteria: Criteria,
+    /// The static solve that finished the relaxation (absent: MD to the end, or linear).
+    #[serde(default)]
+    pub static_solve: Option<crate::statics::StaticSolve>,
     /// `|integral delta sigma_zz dx - F0| / F0` per depth (same order as `depths_over_h`).
     pub sum_rule_residuals: Vec<f64>,
     /// `|integral delta sigma_xz dx| / F0` per depth.
@@ -70,6 +73,7 @@ impl PointSummary {
             steps: p.steps,
             wall_s: p.wall_s,
             criteria: p.criteria,
+            static_solve: p.static_solve,
             sum_rule_residuals: p.depths.iter().map(|d| d.sum_rule_residual).collect(),
             horizontal_residuals: p.depths.iter().map(|d| d.horizontal_residual).collect(),
         }
@@ -152,6 +156,14 @@ impl ResponseSummary {
                 steps.iter().sum::<u64>() as f64 / steps.len() as f64,
                 steps.iter().max().unwrap()
             ));
+            let solved = self.points.iter().filter(|p| p.static_solve.is_some()).count();
+            v.push(match self.scene.overload.static_solve_quiet_tests {
+                0 => "  relaxation: MD to rest (--md-to-rest)".to_string(),
+                q => format!(
+                    "  relaxation: MD, then a static solve after {q} quiet tests: {solved} of {} points (the rest MD to rest)",
+                    self.points.len()
+                ),
+            });
         }
         v.push(format!(
             "  sum rule |int d sigma_zz dx - F0|/F0: max {:.2e}; |int d sigma_xz dx|/F0: max {:.2e} (tol {:.0e}) [{}]",

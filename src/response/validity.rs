@@ -90,7 +90,7 @@ pub fn load_stages<F: Friction>(
                 }
             }
         };
-        steps += load_and_relax(&mut w, scene, loads, Some(&mut record))?.0;
+        steps += load_and_relax(&mut w, scene, loads, Some(&mut record))?.steps;
     }
     let forces = contact_forces(&w);
     let before = contact_forces(&reference.world);

@@ -1,0 +1,195 @@
+//! The static end of a relaxation: once a layer has stopped changing contacts and slipping,
+//! its remaining motion is the damped oscillation of a linear elastic network, whose rest
+//! state is the solution of `K u = R`. Newton iterations on that network land on it directly
+//! instead of waiting for the slowest modes to decay (an e-fold takes ~40,000 steps on
+//! paper-1600 with contact damping only).
+//!
+//! # One iteration
+//! With every velocity zeroed, the engine's force evaluation gives the static residual
+//! `R_i = sum_c F_c + F_ext - (0, m g)` and torque `sum_c -r f_t` of every mobile grain
+//! (the dashpots see no velocity). `K` is the stiffness matrix of [`LinearNetwork`]
+//! (`K = -dF/du`, normal pre-stress included), so `u = K^-1 R` cancels `R` to first order:
+//! every mobile grain moves by `(u_x, u_y)`, and the tangential history of every touching pair
+//! grows by the contact point's slip `a_t = t . (u_i - u_j) - (r_i theta_i + r_j theta_j)`,
+//! exactly what the engine's `s += v_t dt` accumulates along a path with that end point. The
+//! residual is then re-evaluated with the engine's own contact law; `K` is kept while each
+//! iteration divides the largest residual by at least 10, and re-assembled otherwise.
+//!
+//! # When the result is refused
+//! The static state is the one the damped dynamics would reach only if it stays in the same
+//! elastic regime. The solve is refused (and the world left as it was) when the network has
+//! grains it cannot hold (rattlers, one contact), when a contact slides or the number of
+//! touching pairs changes at an iterate, or when the residual does not fall below the
+//! tolerance within the iterations allowed. After a refusal the relaxation simply continues
+//! by MD.
+
+use crate::contact::Friction;
+use crate::engine::World;
+use crate::neighbors::wrap_delta;
+use crate::stress::stiffness::{Dof, LinearNetwork, StiffnessError};
+use faer::Mat;
+
+/// What a static solve did.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct StaticSolve {
+    /// Newton iterations (solves of `K u = R`).
+    pub iterations: u32,
+    /// Assemblies and factorizations of `K`.
+    pub factorizations: u32,
+    /// Largest residual force on a mobile grain before the first iteration (force units).
+    pub residual_before: f64,
+    /// The same after the last iteration.
+    pub residual_after: f64,
+    /// Largest displacement of a grain over all iterations (length units).
+    pub max_displacement: f64,
+}
+
+/// Why a static solve was refused.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum Refusal {
+    #[error("{0} mobile grains cannot be held by the network (rattlers or one contact)")]
+    Unheld(usize),
+    #[error("{0} contacts slide at the static state")]
+    Slides(u32),
+    #[error("the contacts changed at the static state ({before} touching pairs, then {after})")]
+    ContactsChanged { before: u32, after: u32 },
+    #[error("the residual {residual:e} did not fall below {tolerance:e} in {iterations} iterations")]
+    NotConverged { residual: f64, tolerance: f64, iterations: u32 },
+    #[error("stiffness matrix: {0}")]
+    Stiffness(#[from] StiffnessError),
+}
+
+/// Largest net force `|(f_x, f_y)|` on a mobile grain of the last force evaluation.
+fn max_residual<F: Friction>(w: &World<F>) -> f64 {
+    let g = &w.grains;
+    (0..g.len()).filter(|&k| !g.is_fixed(k)).map(|k| g.fx[k].hypot(g.fy[k])).fold(0.0, f64::max)
+}
+
+/// Zeroes every velocity and evaluates the static forces.
+fn at_rest<F: Friction>(w: &mut World<F>) {
+    let g = &mut w.grains;
+    g.vx.fill(0.0);
+    g.vy.fill(0.0);
+    g.omega.fill(0.0);
+    w.evaluate_forces();
+}
+
+/// The residual `(f_x, f_y, torque)` of every dof of `net`, from the last force evaluation.
+fn residual<F: Friction>(w: &World<F>, net: &LinearNetwork) -> Mat<f64> {
+    let g = &w.grains;
+    let mut r = Mat::<f64>::zeros(net.dofs(), 1);
+    for d in 0..net.dofs() {
+        let (tag, dof) = net.dof_owner(d);
+        let row = g.row_of[tag as usize] as usize;
+        r[(d, 0)] = match dof {
+            Dof::Ux => g.fx[row],
+            Dof::Uy => g.fy[row],
+            Dof::Theta => g.torque[row],
+        };
+    }
+    r
+}
+
+/// Moves the grains by the displacements `u` (dof numbering of `net`) and adds each touching
+/// pair's slip to its tangential history. Returns the largest grain displacement.
+fn displace<F: Friction>(w: &mut World<F>, net: &LinearNetwork, u: &Mat<f64>) -> f64 {
+    let n = w.grains.len();
+    let width = w.dyn_.width;
+    let mut du = vec![[0.0f64; 3]; n];
+    for d in 0..net.dofs() {
+        let (tag, dof) = net.dof_owner(d);
+        du[w.grains.row_of[tag as usize] as usize][dof as usize] = u[(d, 0)];
+    }
+    if F::ON {
+        let g = &w.grains;
+        for (slot, i, j) in w.neighbors.slot_rows() {
+            let (dx, dy) = (wrap_delta(g.x[i] - g.x[j], width), g.y[i] - g.y[j]);
+            let d = dx.hypot(dy);
+            if d < g.r[i] + g.r[j] {
+                let (tx, ty) = (-dy / d, dx / d);
+                let (a, b) = (du[i], du[j]);
+                w.pairs.s[slot] += tx * (a[0] - b[0]) + ty * (a[1] - b[1]) - (g.r[i] * a[2] + g.r[j] * b[2]);
+            }
+        }
+    }
+    let g = &mut w.grains;
+    let mut largest = 0.0f64;
+    for (k, d) in du.iter().enumerate() {
+        g.x[k] = (g.x[k] + d[0]).rem_euclid(width);
+        g.y[k] += d[1];
+        largest = largest.max(d[0].hypot(d[1]));
+    }
+    largest
+}
+
+/// Brings `w` to the static equilibrium of its current contact network by Newton iterations,
+/// until the largest net force on a mobile grain is at most `force_tol` (force units), within
+/// `max_iterations` solves. On success every velocity is zero and the forces are evaluated;
+/// on a [`Refusal`] `w` is unchanged.
+pub fn solve_static<F: Friction>(
+    w: &mut World<F>,
+    force_tol: f64,
+    max_iterations: u32,
+) -> Result<StaticSolve, Refusal> {
+    let mut trial = w.clone();
+    let out = iterate(&mut trial, force_tol, max_iterations)?;
+    *w = trial;
+    Ok(out)
+}
+
+fn iterate<F: Friction>(w: &mut World<F>, force_tol: f64, max_iterations: u32) -> Result<StaticSolve, Refusal> {
+    at_rest(w);
+    let touching = w.last.touching;
+    let check = |w: &World<F>| -> Result<(), Refusal> {
+        if w.last.sliding > 0 {
+            return Err(Refusal::Slides(w.last.sliding));
+        }
+        if w.last.touching != touching {
+            return Err(Refusal::ContactsChanged { before: touching, after: w.last.touching });
+        }
+        Ok(())
+    };
+    check(w)?;
+    let mut out = StaticSolve { residual_before: max_residual(w), ..StaticSolve::default() };
+    let mut residual_now = out.residual_before;
+    let mut net: Option<LinearNetwork> = None;
+    while residual_now > force_tol {
+        if out.iterations == max_iterations {
+            return Err(Refusal::NotConverged {
+                residual: residual_now,
+                tolerance: force_tol,
+                iterations: max_iterations,
+            });
+        }
+        let network = match net.take() {
+            Some(n) => n,
+            None => {
+                let n = match LinearNetwork::assemble(w) {
+                    Err(StiffnessError::Empty) => {
+                        let g = &w.grains;
+                        return Err(Refusal::Unheld((0..g.len()).filter(|&k| !g.is_fixed(k)).count()));
+                    }
+                    other => other?,
+                };
+                if !n.excluded().is_empty() {
+                    return Err(Refusal::Unheld(n.excluded().len()));
+                }
+                out.factorizations += 1;
+                n
+            }
+        };
+        let u = network.solve(&residual(w, &network))?;
+        out.max_displacement = out.max_displacement.max(displace(w, &network, &u));
+        out.iterations += 1;
+        at_rest(w);
+        check(w)?;
+        let previous = residual_now;
+        residual_now = max_residual(w);
+        // Keep the factor while it converges fast; a slow step asks for a fresh Jacobian.
+        if residual_now <= 0.1 * previous {
+            net = Some(network);
+        }
+    }
+    out.residual_after = residual_now;
+    Ok(out)
+}

@@ -1,0 +1,213 @@
+//! The static solve that finishes a relaxation (`granresp::statics`): it must land where the
+//! damped dynamics comes to rest, checked against a hand-solved equilibrium and against MD run
+//! to rest from the same state.
+
+use granresp::contact::{Frictional, pair_key};
+use granresp::engine::{AnyWorld, World};
+use granresp::grains::GrainRecord;
+use granresp::layer::Layer;
+use granresp::protocol::{realization_rng, run_to_equilibrium};
+use granresp::response::overload::{ResponseSetup, prepare_reference, respond_point};
+use granresp::response::surface::overload_points;
+use granresp::scene::Scene;
+use granresp::statics::{Refusal, solve_static};
+use std::collections::BTreeMap;
+
+/// A frictionless grain of radius `r` in the V of two fixed grains at `x0 -+ a`, `y = 0`:
+/// at rest `2 kn (2r - d) (y/d) = m g` with `d = sqrt(a^2 + y^2)` (x stays at `x0` by mirror
+/// symmetry). The root is found by bisection here, independently of the engine.
+#[test]
+fn a_frictionless_grain_in_a_v_rests_at_the_hand_solved_height() {
+    let (r, a, x0) = (0.5, 0.45, 5.0);
+    let mut scene = Scene::default();
+    scene.grains.r_min = r;
+    scene.grains.r_max = r;
+    scene.layer.width = 10.0;
+    scene.layer.n_rows = 1;
+    scene.layer.n_cols = 4;
+    scene.contact.mu = 0.0;
+    let (kn, mg) = (scene.contact.kn, scene.grains.density * std::f64::consts::PI * r * r * scene.gravity.g);
+    // Start 1% of a radius too deep: the contacts carry ~10x the weight.
+    let y_touch = (4.0 * r * r - a * a).sqrt();
+    let y_start = y_touch - 0.01 * r;
+    let recs = [
+        GrainRecord { tag: 0, x: x0, y: y_start, r, vx: 0.0, vy: 0.0, omega: 0.0, fixed: false },
+        GrainRecord { tag: 1, x: x0 - a, y: 0.0, r, vx: 0.0, vy: 0.0, omega: 0.0, fixed: true },
+        GrainRecord { tag: 2, x: x0 + a, y: 0.0, r, vx: 0.0, vy: 0.0, omega: 0.0, fixed: true },
+    ];
+    let AnyWorld::Frictionless(mut w) = Layer::from_records(&scene, 0, realization_rng(0), &recs).unwrap().world else {
+        unreachable!()
+    };
+    let up = |y: f64| {
+        let d = (a * a + y * y).sqrt();
+        2.0 * kn * (2.0 * r - d) * y / d - mg
+    };
+    let (mut lo, mut hi) = (y_start, y_touch);
+    assert!(up(lo) > 0.0 && up(hi) < 0.0);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if up(mid) > 0.0 { lo = mid } else { hi = mid }
+    }
+    let y_eq = 0.5 * (lo + hi);
+    let tol = 1e-12 * mg;
+    let solve = solve_static(&mut w, tol, 8).unwrap();
+    let row = w.grains.row_of[0] as usize;
+    eprintln!(
+        "{solve:?}; y = {:.15} (hand {y_eq:.15}), overlap {:.3e}",
+        w.grains.y[row],
+        2.0 * r - (a * a + y_eq * y_eq).sqrt()
+    );
+    assert!(solve.residual_before > 5.0 * mg && solve.residual_after <= tol);
+    assert!((w.grains.y[row] - y_eq).abs() < 1e-13, "y {} vs {y_eq}", w.grains.y[row]);
+    assert!((w.grains.x[row] - x0).abs() < 1e-15);
+    assert_eq!((w.grains.vx[row], w.grains.vy[row]), (0.0, 0.0));
+    assert!((w.bottom_force() / mg - 1.0).abs() < 1e-11);
+}
+
+/// A paper-100 layer, deposited by MD.
+fn deposited() -> (Scene, World<Frictional>) {
+    let scene = Scene::preset("paper-100").unwrap();
+    let layer = Layer::prepare(&scene, 3).unwrap();
+    let AnyWorld::Frictional(mut w) = layer.world else { unreachable!() };
+    run_to_equilibrium(&mut w, &scene, 0.0, &mut |_| {}).unwrap();
+    (scene, w)
+}
+
+/// Contact force vectors on grain `i` by tag pair.
+fn forces(w: &World<Frictional>) -> BTreeMap<u64, (f64, f64)> {
+    let g = &w.grains;
+    w.contacts()
+        .iter()
+        .map(|c| {
+            let f = &c.force;
+            let (tx, ty) = (-f.ny, f.nx);
+            let sign = if g.tag[c.i] < g.tag[c.j] { 1.0 } else { -1.0 };
+            (pair_key(g.tag[c.i], g.tag[c.j]), (sign * (f.fn_ * f.nx + f.ft * tx), sign * (f.fn_ * f.ny + f.ft * ty)))
+        })
+        .collect()
+}
+
+/// Positions by tag.
+fn positions(w: &World<Frictional>) -> Vec<(f64, f64)> {
+    let g = &w.grains;
+    (0..g.len()).map(|t| g.row_of[t] as usize).map(|k| (g.x[k], g.y[k])).collect()
+}
+
+/// A loaded paper-100 layer that has stopped slipping, forked: one copy is brought to rest by
+/// MD (no slip and no contact change on the way, checked at every step), the other by the
+/// static solve. Their end states agree to 1e-4 of what MD still moved and changed after the
+/// fork (positions and contact-force vectors).
+#[test]
+fn the_static_solve_lands_where_md_comes_to_rest() {
+    let (scene, reference) = deposited();
+    let tag = overload_points(&reference.grains, scene.width(), 6.0)[1];
+    let f0 = 5.0 * scene.mean_weight();
+    let mut w = reference.clone();
+    let row = w.grains.row_of[tag as usize] as usize;
+    for s in 1..=10_000u32 {
+        w.grains.ext_fy[row] = -f0 * s as f64 / 10_000.0;
+        w.step();
+    }
+    // Past the slips of the ramp (they go on for ~15,000 steps): on until no contact has
+    // slid at 50 consecutive tests, 100 steps apart.
+    let (mut quiet, mut tests) = (0, 0);
+    while quiet < 50 {
+        w.run(100);
+        quiet = if w.last.sliding == 0 { quiet + 1 } else { 0 };
+        tests += 1;
+        assert!(tests < 2000, "the loaded layer still slips");
+    }
+    let (mut md, mut solved) = (w.clone(), w.clone());
+    let unit = scene.mean_weight() * scene.mean_diameter();
+    let touching = md.last.touching;
+    let g = &md.grains;
+    let weight: f64 = (0..g.len()).filter(|&k| !g.is_fixed(k)).map(|k| md.dyn_.gravity / g.inv_mass[k]).sum();
+    // At rest: the bottom carries weight + F0 to 1e-13, and the kinetic energy is at its
+    // round-off floor (~3e-25 <m>g<D> per grain here).
+    let at_rest = |w: &World<Frictional>| {
+        let (bx, by) = w.bottom_force_vector();
+        w.kinetic_energy() / 100.0 / unit < 1e-23 && bx.hypot(by - weight - f0) < 1e-13 * (weight + f0)
+    };
+    let mut steps = 0u64;
+    while !at_rest(&md) {
+        md.step();
+        assert!(md.last.sliding == 0 && md.last.touching == touching, "MD slipped or changed contacts");
+        steps += 1;
+        assert!(steps < 3_000_000, "MD does not come to rest");
+    }
+    // Positions near x = 40 quantize the overlaps to ~1e-14, the forces to ~1e-11.
+    let solve = solve_static(&mut solved, 1e-10 * scene.mean_weight(), 8).unwrap();
+    let (p0, p_md, p_st) = (positions(&w), positions(&md), positions(&solved));
+    let wrap = |d: f64| d - scene.width() * (d / scene.width()).round();
+    let mut moved: f64 = 0.0;
+    let mut miss: f64 = 0.0;
+    for ((a, b), c) in p0.iter().zip(&p_md).zip(&p_st) {
+        moved = moved.max(wrap(b.0 - a.0).hypot(b.1 - a.1));
+        miss = miss.max(wrap(c.0 - b.0).hypot(c.1 - b.1));
+    }
+    let (f_ref, f_md, f_st) = (forces(&w), forces(&md), forces(&solved));
+    assert_eq!(f_md.keys().collect::<Vec<_>>(), f_st.keys().collect::<Vec<_>>(), "same contacts");
+    let zero = (0.0, 0.0);
+    let (mut changed, mut force_miss): (f64, f64) = (0.0, 0.0);
+    for (k, b) in &f_md {
+        let a = f_ref.get(k).unwrap_or(&zero);
+        let c = f_st[k];
+        changed = changed.max((b.0 - a.0).hypot(b.1 - a.1));
+        force_miss = force_miss.max((c.0 - b.0).hypot(c.1 - b.1));
+    }
+    eprintln!(
+        "MD to rest: {steps} steps; static solve {solve:?}; largest displacement {moved:.3e}, miss {miss:.3e}; \
+         largest force change {changed:.3e}, miss {force_miss:.3e} (both since the fork)"
+    );
+    assert!(miss < 1e-4 * moved, "positions differ by {miss:e} (displacements {moved:e})");
+    assert!(force_miss < 1e-4 * changed, "forces differ by {force_miss:e} (changes {changed:e})");
+}
+
+/// A layer still in flight (no contacts) cannot be solved: refused, world untouched.
+#[test]
+fn a_layer_in_flight_is_refused_and_left_unchanged() {
+    let scene = Scene::preset("paper-100").unwrap();
+    let AnyWorld::Frictional(mut w) = Layer::prepare(&scene, 3).unwrap().world else { unreachable!() };
+    w.run(50);
+    let before = (w.grains.x.clone(), w.grains.vy.clone(), w.pairs.s.clone(), w.step);
+    let err = solve_static(&mut w, 1e-9, 8).unwrap_err();
+    assert!(matches!(err, Refusal::Unheld(n) if n > 0), "{err}");
+    assert_eq!(before, (w.grains.x.clone(), w.grains.vy.clone(), w.pairs.s.clone(), w.step));
+}
+
+/// The response of `respond_point` with the static solve (the default) against MD to rest on
+/// the same reference: bottom profiles within 1e-3 (relative L2), in fewer steps.
+#[test]
+fn responses_with_and_without_the_static_solve_agree() {
+    let (scene, w) = deposited();
+    let setup = ResponseSetup { f0: 5.0 * scene.mean_weight(), depths_over_h: vec![1.0], window_over_z: 0.77 };
+    let (reference, rs) = prepare_reference(w, &scene, &setup).unwrap();
+    assert!(rs.equilibrium.static_solve_quiet_tests > 0, "the static solve is the default");
+    let mut md_scene = rs.clone();
+    md_scene.equilibrium.static_solve_quiet_tests = 0;
+    for &tag in overload_points(&reference.world.grains, scene.width(), 6.0).iter().take(3) {
+        let (fast, _) = respond_point(&reference, &rs, &setup, tag).unwrap();
+        let (md, _) = respond_point(&reference, &md_scene, &setup, tag).unwrap();
+        assert!(md.static_solve.is_none());
+        let response = |p: &granresp::response::overload::PointResponse| -> Vec<f64> {
+            let d = &p.depths[0];
+            d.szz_loaded.iter().zip(&d.szz_unloaded).map(|(a, b)| a - b).collect()
+        };
+        let (a, b) = (response(&fast), response(&md));
+        let diff = a.iter().zip(&b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>().sqrt();
+        let norm = b.iter().map(|y| y * y).sum::<f64>().sqrt();
+        eprintln!(
+            "point {tag}: {} steps (static solve {:?}) vs {} MD steps; relative L2 difference {:.2e}",
+            fast.steps,
+            fast.static_solve,
+            md.steps,
+            diff / norm
+        );
+        if let Some(s) = fast.static_solve {
+            assert!(fast.steps < md.steps, "the static solve must save steps");
+            assert!(s.iterations >= 1);
+        }
+        assert!(diff < 1e-3 * norm, "responses differ by {:.2e}", diff / norm);
+        assert!(fast.criteria.all_hold && md.criteria.all_hold);
+    }
+}
