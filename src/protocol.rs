@@ -5,7 +5,7 @@ use crate::contact::{Friction, pair_key};
 use crate::engine::World;
 use crate::grains::{GrainRecord, Grains};
 use crate::scene::{EquilibriumParams, Scene};
-use crate::statics::{StaticSolve, solve_static};
+use crate::statics::{Refusal, StaticSolve, solve_static};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -179,7 +179,7 @@ pub struct Status {
 }
 
 /// What a run to equilibrium did.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Debug)]
 pub struct Outcome {
     pub criteria: Criteria,
     /// Steps of this run.
@@ -187,6 +187,8 @@ pub struct Outcome {
     pub wall_s: f64,
     /// The static solve that finished the relaxation, if one was accepted.
     pub static_solve: Option<StaticSolve>,
+    /// Why each static solve tried before was refused, with the step of the try.
+    pub static_refusals: Vec<(u64, Refusal)>,
 }
 
 /// When a relaxation tries a static solve ([`crate::statics`]): after
@@ -205,7 +207,7 @@ struct StaticSolvePolicy {
 pub const STATIC_SOLVE_TRIES: u32 = 3;
 
 /// Newton iterations allowed per static solve.
-pub const STATIC_SOLVE_ITERATIONS: u32 = 8;
+pub const STATIC_SOLVE_ITERATIONS: u32 = 12;
 
 impl StaticSolvePolicy {
     /// The residual force asked of a solve: a thousandth of criterion 3's tolerance on the
@@ -290,6 +292,7 @@ fn equilibrate<F: Friction, A: FnMut(&mut World<F>, u64)>(
     let weight: f64 = (0..g.len()).filter(|&k| !g.is_fixed(k)).map(|k| w.dyn_.gravity / g.inv_mass[k]).sum();
     let mut policy = StaticSolvePolicy::new(p, weight + load, mobile);
     let mut accepted = None;
+    let mut refusals = Vec::new();
     loop {
         advance(w, p.check_interval);
         let steps = w.step - step0;
@@ -314,12 +317,15 @@ fn equilibrate<F: Friction, A: FnMut(&mut World<F>, u64)>(
         progress(&Status { step: w.step, criteria, elapsed_s: start.elapsed().as_secs_f64() });
         if criteria.all_hold {
             let wall_s = start.elapsed().as_secs_f64();
-            return Ok(Outcome { criteria, steps, wall_s, static_solve: accepted });
+            return Ok(Outcome { criteria, steps, wall_s, static_solve: accepted, static_refusals: refusals });
         }
         if accepted.is_none() && policy.due(&criteria, p) {
             match solve_static(w, policy.force_tol, STATIC_SOLVE_ITERATIONS) {
                 Ok(solve) => accepted = Some(solve),
-                Err(_) => policy.refused(),
+                Err(why) => {
+                    refusals.push((w.step, why));
+                    policy.refused();
+                }
             }
         }
         if steps >= p.max_steps {

@@ -15,13 +15,15 @@
 //! residual is then re-evaluated with the engine's own contact law; `K` is kept while each
 //! iteration divides the largest residual by at least 10, and re-assembled otherwise.
 //!
-//! # When the result is refused
-//! The static state is the one the damped dynamics would reach only if it stays in the same
-//! elastic regime. The solve is refused (and the world left as it was) when the network has
-//! grains it cannot hold (rattlers, one contact), when a contact slides or the number of
-//! touching pairs changes at an iterate, or when the residual does not fall below the
-//! tolerance within the iterations allowed. After a refusal the relaxation simply continues
-//! by MD.
+//! # Contacts that form or open, and when the result is refused
+//! A pair that comes into contact (or leaves it) at an iterate does so under the engine's own
+//! law, as it would in MD on the way to rest: a new contact starts with no tangential history,
+//! an opened one loses it, and the next iteration assembles the new network. A slip is
+//! different: where it ends depends on the path, which the static solve does not follow. The
+//! solve is therefore refused (and the world left as it was) when a contact slides at an
+//! iterate, when the network has grains it cannot hold (rattlers, one contact), or when the
+//! residual does not fall below the tolerance within the iterations allowed. After a refusal
+//! the relaxation continues by MD.
 
 use crate::contact::Friction;
 use crate::engine::World;
@@ -42,6 +44,10 @@ pub struct StaticSolve {
     pub residual_after: f64,
     /// Largest displacement of a grain over all iterations (length units).
     pub max_displacement: f64,
+    /// Iterations after which the set of touching pairs had changed (a contact formed or
+    /// opened on the way to the static state; the network is then re-assembled).
+    #[serde(default)]
+    pub contact_changes: u32,
 }
 
 /// Why a static solve was refused.
@@ -51,8 +57,6 @@ pub enum Refusal {
     Unheld(usize),
     #[error("{0} contacts slide at the static state")]
     Slides(u32),
-    #[error("the contacts changed at the static state ({before} touching pairs, then {after})")]
-    ContactsChanged { before: u32, after: u32 },
     #[error("the residual {residual:e} did not fall below {tolerance:e} in {iterations} iterations")]
     NotConverged { residual: f64, tolerance: f64, iterations: u32 },
     #[error("stiffness matrix: {0}")]
@@ -139,17 +143,14 @@ pub fn solve_static<F: Friction>(
 
 fn iterate<F: Friction>(w: &mut World<F>, force_tol: f64, max_iterations: u32) -> Result<StaticSolve, Refusal> {
     at_rest(w);
-    let touching = w.last.touching;
-    let check = |w: &World<F>| -> Result<(), Refusal> {
+    let slides = |w: &World<F>| -> Result<(), Refusal> {
         if w.last.sliding > 0 {
             return Err(Refusal::Slides(w.last.sliding));
         }
-        if w.last.touching != touching {
-            return Err(Refusal::ContactsChanged { before: touching, after: w.last.touching });
-        }
         Ok(())
     };
-    check(w)?;
+    slides(w)?;
+    let mut touching = w.last.touching;
     let mut out = StaticSolve { residual_before: max_residual(w), ..StaticSolve::default() };
     let mut residual_now = out.residual_before;
     let mut net: Option<LinearNetwork> = None;
@@ -182,11 +183,15 @@ fn iterate<F: Friction>(w: &mut World<F>, force_tol: f64, max_iterations: u32) -
         out.max_displacement = out.max_displacement.max(displace(w, &network, &u));
         out.iterations += 1;
         at_rest(w);
-        check(w)?;
+        slides(w)?;
         let previous = residual_now;
         residual_now = max_residual(w);
-        // Keep the factor while it converges fast; a slow step asks for a fresh Jacobian.
-        if residual_now <= 0.1 * previous {
+        if w.last.touching != touching {
+            // A contact formed or opened: the next iteration assembles the new network.
+            touching = w.last.touching;
+            out.contact_changes += 1;
+        } else if residual_now <= 0.1 * previous {
+            // Keep the factor while it converges fast; a slow step asks for a fresh Jacobian.
             net = Some(network);
         }
     }

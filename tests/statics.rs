@@ -13,11 +13,16 @@ use granresp::scene::Scene;
 use granresp::statics::{Refusal, solve_static};
 use std::collections::BTreeMap;
 
-/// A frictionless grain of radius `r` in the V of two fixed grains at `x0 -+ a`, `y = 0`:
-/// at rest `2 kn (2r - d) (y/d) = m g` with `d = sqrt(a^2 + y^2)` (x stays at `x0` by mirror
-/// symmetry). The root is found by bisection here, independently of the engine.
-#[test]
-fn a_frictionless_grain_in_a_v_rests_at_the_hand_solved_height() {
+/// A frictionless grain of radius `r` in the V of two fixed grains at `x0 -+ a`, `y = 0`,
+/// released at rest at height `y_start`, optionally above a third fixed grain of the same
+/// radius whose contact begins when the grain's centre comes down to `y_c`: at rest
+/// `2 kn (2r - d) (y/d) + kn max(0, y_c - y) = m g` with `d = sqrt(a^2 + y^2)` (x stays at
+/// `x0` by mirror symmetry). The root is found by bisection here, independently of the engine.
+/// Returns `(solve, y reached, y by hand, m g, bottom force)`.
+fn rest_in_a_v(
+    y_start_below_touch: f64,
+    y_c_below_touch: Option<f64>,
+) -> (granresp::statics::StaticSolve, f64, f64, f64, f64) {
     let (r, a, x0) = (0.5, 0.45, 5.0);
     let mut scene = Scene::default();
     scene.grains.r_min = r;
@@ -27,41 +32,55 @@ fn a_frictionless_grain_in_a_v_rests_at_the_hand_solved_height() {
     scene.layer.n_cols = 4;
     scene.contact.mu = 0.0;
     let (kn, mg) = (scene.contact.kn, scene.grains.density * std::f64::consts::PI * r * r * scene.gravity.g);
-    // Start 1% of a radius too deep: the contacts carry ~10x the weight.
     let y_touch = (4.0 * r * r - a * a).sqrt();
-    let y_start = y_touch - 0.01 * r;
-    let recs = [
-        GrainRecord { tag: 0, x: x0, y: y_start, r, vx: 0.0, vy: 0.0, omega: 0.0, fixed: false },
-        GrainRecord { tag: 1, x: x0 - a, y: 0.0, r, vx: 0.0, vy: 0.0, omega: 0.0, fixed: true },
-        GrainRecord { tag: 2, x: x0 + a, y: 0.0, r, vx: 0.0, vy: 0.0, omega: 0.0, fixed: true },
-    ];
+    let y_start = y_touch - y_start_below_touch;
+    let grain = |tag, x, y, fixed| GrainRecord { tag, x, y, r, vx: 0.0, vy: 0.0, omega: 0.0, fixed };
+    let mut recs = vec![grain(0, x0, y_start, false), grain(1, x0 - a, 0.0, true), grain(2, x0 + a, 0.0, true)];
+    let y_c = y_c_below_touch.map(|b| y_touch - b);
+    if let Some(y_c) = y_c {
+        recs.push(grain(3, x0, y_c - 2.0 * r, true));
+    }
     let AnyWorld::Frictionless(mut w) = Layer::from_records(&scene, 0, realization_rng(0), &recs).unwrap().world else {
         unreachable!()
     };
     let up = |y: f64| {
         let d = (a * a + y * y).sqrt();
-        2.0 * kn * (2.0 * r - d) * y / d - mg
+        2.0 * kn * (2.0 * r - d) * y / d + y_c.map_or(0.0, |c| kn * (c - y).max(0.0)) - mg
     };
-    let (mut lo, mut hi) = (y_start, y_touch);
+    let (mut lo, mut hi) = (y_touch - 0.1 * r, y_touch);
     assert!(up(lo) > 0.0 && up(hi) < 0.0);
     for _ in 0..200 {
         let mid = 0.5 * (lo + hi);
         if up(mid) > 0.0 { lo = mid } else { hi = mid }
     }
     let y_eq = 0.5 * (lo + hi);
-    let tol = 1e-12 * mg;
-    let solve = solve_static(&mut w, tol, 8).unwrap();
+    let solve = solve_static(&mut w, 1e-12 * mg, 12).unwrap();
     let row = w.grains.row_of[0] as usize;
-    eprintln!(
-        "{solve:?}; y = {:.15} (hand {y_eq:.15}), overlap {:.3e}",
-        w.grains.y[row],
-        2.0 * r - (a * a + y_eq * y_eq).sqrt()
-    );
-    assert!(solve.residual_before > 5.0 * mg && solve.residual_after <= tol);
-    assert!((w.grains.y[row] - y_eq).abs() < 1e-13, "y {} vs {y_eq}", w.grains.y[row]);
     assert!((w.grains.x[row] - x0).abs() < 1e-15);
     assert_eq!((w.grains.vx[row], w.grains.vy[row]), (0.0, 0.0));
-    assert!((w.bottom_force() / mg - 1.0).abs() < 1e-11);
+    eprintln!("{solve:?}; y = {:.15} (hand {y_eq:.15})", w.grains.y[row]);
+    (solve, w.grains.y[row], y_eq, mg, w.bottom_force())
+}
+
+#[test]
+fn a_frictionless_grain_in_a_v_rests_at_the_hand_solved_height() {
+    // Released 1% of a radius too deep: the contacts carry ~10x the weight.
+    let (solve, y, y_eq, mg, bottom) = rest_in_a_v(0.005, None);
+    assert!(solve.residual_before > 5.0 * mg && solve.residual_after <= 1e-12 * mg);
+    assert!((y - y_eq).abs() < 1e-13, "y {y} vs {y_eq}");
+    assert!((bottom / mg - 1.0).abs() < 1e-11);
+    assert_eq!(solve.contact_changes, 0);
+}
+
+/// Released just touching the V (overlap 1e-4 < the 4.9e-4 of rest): on its way down the grain
+/// meets a third grain, 3e-4 below, that the two-contact rest state would overlap; the solve
+/// takes the new contact in and lands on the three-contact rest state.
+#[test]
+fn a_contact_that_forms_on_the_way_to_rest_is_taken_in() {
+    let (solve, y, y_eq, mg, bottom) = rest_in_a_v(1e-4, Some(3e-4));
+    assert!(solve.contact_changes >= 1, "the third contact must form");
+    assert!((y - y_eq).abs() < 1e-13, "y {y} vs {y_eq}");
+    assert!((bottom / mg - 1.0).abs() < 1e-11);
 }
 
 /// A paper-100 layer, deposited by MD.
