@@ -133,3 +133,33 @@ fn respond_linear_writes_every_component_line_probe_and_coarse_grained() {
     assert_eq!(s["sum_rule_ok"], true);
     assert!(s["max_sum_rule_residual"].as_f64().unwrap() < 1e-9);
 }
+
+/// `respond` ends each MD point with a static solve by default and reports it per point;
+/// `--md-to-rest` relaxes by MD alone (and says so), with the same sum rule.
+#[test]
+fn respond_reports_the_static_solve_and_md_to_rest_turns_it_off() {
+    let dir = tempfile::tempdir().unwrap();
+    let l = dir.path().join("L");
+    let o = granresp(&["deposit", "--preset", "paper-100", "--seed", "3", "--out", l.to_str().unwrap(), "--quiet"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let ckpt = l.join("layer.ckpt");
+    let mut solved = Vec::new();
+    for (name, extra) in [("fast", None), ("md", Some("--md-to-rest"))] {
+        let r = dir.path().join(name);
+        let mut args = vec!["respond", "--layer", ckpt.to_str().unwrap(), "--out", r.to_str().unwrap()];
+        args.extend(["--points", "80", "--no-figures", "--quiet"]);
+        args.extend(extra);
+        let o = granresp(&args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let text = String::from_utf8_lossy(&o.stdout).to_string();
+        assert!(text.contains("relaxation: MD"), "{text}");
+        let s: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(r.join("summary.json")).unwrap()).unwrap();
+        assert_eq!(s["sum_rule_ok"], true);
+        let p = &s["points"][0];
+        solved.push((p["static_solve"].is_object(), p["steps"].as_u64().unwrap(), text));
+    }
+    assert!(solved[0].0 && solved[0].2.contains("static solve after 10 quiet tests: 1 of 1"), "{}", solved[0].2);
+    assert!(!solved[1].0 && solved[1].2.contains("MD to rest (--md-to-rest)"), "{}", solved[1].2);
+    assert!(solved[0].1 < solved[1].1, "steps {} vs {}", solved[0].1, solved[1].1);
+}

@@ -84,7 +84,16 @@ pub fn linear_responses<F: Friction>(
                     }
                 })
                 .collect();
-            PointResponse { tag, x0, steps: 0, wall_s: 0.0, criteria: Default::default(), static_solve: None, depths }
+            PointResponse {
+                tag,
+                x0,
+                steps: 0,
+                wall_s: 0.0,
+                criteria: Default::default(),
+                static_solve: None,
+                static_refusals: Vec::new(),
+                depths,
+            }
         })
         .collect();
     let cost = LinearCost {

@@ -97,6 +97,8 @@ pub struct PointResponse {
     pub criteria: Criteria,
     /// The static solve that finished the relaxation (None: MD to the end).
     pub static_solve: Option<StaticSolve>,
+    /// Static solves refused before, as `"step N: why"`.
+    pub static_refusals: Vec<String>,
     pub depths: Vec<DepthProfile>,
 }
 
@@ -157,8 +159,9 @@ pub fn respond_point<F: Friction>(
     let x0 = g_ref.x[g_ref.row_of[tag as usize] as usize];
     let depths = measure(reference, &w.grains, &w.contacts(), &[tag], x0, setup.f0, setup.window_over_z);
     let wall_s = t0.elapsed().as_secs_f64();
+    let static_refusals = out.static_refusals.iter().map(|(step, why)| format!("step {step}: {why}")).collect();
     let (steps, criteria, static_solve) = (out.steps, out.criteria, out.static_solve);
-    Ok((PointResponse { tag, x0, steps, wall_s, criteria, static_solve, depths }, w))
+    Ok((PointResponse { tag, x0, steps, wall_s, criteria, static_solve, static_refusals, depths }, w))
 }
 
 /// Coarse-grained `[sigma_zz, sigma_xz, sigma_xx]` of the reference and of a loaded state at

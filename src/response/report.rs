@@ -57,6 +57,9 @@ pub struct PointSummary {
     /// The static solve that finished the relaxation (absent: MD to the end, or linear).
     #[serde(default)]
     pub static_solve: Option<crate::statics::StaticSolve>,
+    /// Static solves refused before, as `"step N: why"` (the run then went on by MD).
+    #[serde(default)]
+    pub static_refusals: Vec<String>,
     /// `|integral delta sigma_zz dx - F0| / F0` per depth (same order as `depths_over_h`).
     pub sum_rule_residuals: Vec<f64>,
     /// `|integral delta sigma_xz dx| / F0` per depth.
@@ -74,6 +77,7 @@ impl PointSummary {
             wall_s: p.wall_s,
             criteria: p.criteria,
             static_solve: p.static_solve,
+            static_refusals: p.static_refusals.clone(),
             sum_rule_residuals: p.depths.iter().map(|d| d.sum_rule_residual).collect(),
             horizontal_residuals: p.depths.iter().map(|d| d.horizontal_residual).collect(),
         }
