@@ -232,11 +232,7 @@ fn integrate_lanes<F: Friction, L: Lane, const CLOSE: bool, const OPEN: bool>(
         let rad = L::load(r.r, k);
         let (u, ud) = (rad * omega, rad * (omega + alpha));
         let (vxd, vyd) = (vx + ax, vy + ay);
-        for l in 0..L::WIDTH {
-            r.pack[k + l] = PackedGrain {
-                v: [x.lane(l), y.lane(l), vx.lane(l), vy.lane(l), u.lane(l), vxd.lane(l), vyd.lane(l), ud.lane(l)],
-            };
-        }
+        L::records_into([x, y, vx, vy, u, vxd, vyd, ud], &mut r.pack[k..k + L::WIDTH]);
         let dx = (x - L::load(r.x_build, k)).wrap_delta(width);
         let dy = y - L::load(r.y_build, k);
         d2 = dx * dx + dy * dy;

@@ -156,7 +156,7 @@ pub fn scalar_pairs<F: Friction>(
 /// (`[x, y, vx, vy, u, vx_damp, vy_damp, u_damp]`).
 #[inline(always)]
 fn fields(pack: &[PackedGrain], rows: [usize; LANES]) -> [V; 8] {
-    V::transpose(std::array::from_fn(|l| V::from(&pack[rows[l]].v[..])))
+    crate::lanes::transpose8(std::array::from_fn(|l| V::from(&pack[rows[l]].v[..])))
 }
 
 /// The SIMD kernel over `slots` (`out`'s history starts at `slot0`); the last

@@ -2,6 +2,7 @@
 //! (`wide::f64x8`, one AVX-512 register): the same IEEE operations in both, so a loop written
 //! once over [`Lane`] gives bit-identical results on its vector body and its scalar tail.
 
+use crate::contact::PackedGrain;
 use std::ops::{Add, Mul, Neg, Sub};
 use wide::f64x8;
 
@@ -25,8 +26,9 @@ pub trait Lane: Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Se
     fn max_into(self, m: f64) -> f64;
     /// Lane `l` from `f(l)`.
     fn gather(f: impl Fn(usize) -> f64) -> Self;
-    /// Lane `l`.
-    fn lane(self, l: usize) -> f64;
+    /// Writes eight fields as `WIDTH` records: `records[l].v[f]` = lane `l` of `fields[f]`
+    /// (one 8x8 transpose for `f64x8`).
+    fn records_into(fields: [Self; 8], records: &mut [PackedGrain]);
 }
 
 impl Lane for f64 {
@@ -66,8 +68,8 @@ impl Lane for f64 {
         f(0)
     }
     #[inline(always)]
-    fn lane(self, _: usize) -> f64 {
-        self
+    fn records_into(fields: [f64; 8], records: &mut [PackedGrain]) {
+        records[0].v = fields;
     }
 }
 
@@ -106,7 +108,85 @@ impl Lane for f64x8 {
         f64x8::new(std::array::from_fn(f))
     }
     #[inline(always)]
-    fn lane(self, l: usize) -> f64 {
-        self.as_array()[l]
+    fn records_into(fields: [f64x8; 8], records: &mut [PackedGrain]) {
+        for (record, v) in records[..8].iter_mut().zip(transpose8(fields)) {
+            record.v = v.to_array();
+        }
+    }
+}
+
+/// The 8x8 transpose of eight rows, `out[f]` lane `l` = `rows[l]` lane `f`: 24 register
+/// shuffles with AVX-512 (unpack pairs, then swap 128-bit lanes twice); `wide`'s own
+/// `f64x8::transpose` moves the 64 values one by one.
+#[cfg(target_feature = "avx512f")]
+#[inline(always)]
+pub fn transpose8(rows: [f64x8; 8]) -> [f64x8; 8] {
+    use std::arch::x86_64::*;
+    // Two selectors of `_mm512_shuffle_f64x2`: 128-bit lanes (0, 2) or (1, 3) of each input.
+    const EVEN: i32 = 0b10_00_10_00;
+    const ODD: i32 = 0b11_01_11_01;
+    // SAFETY: AVX-512F is enabled at compile time (this item's cfg); the loads and stores
+    // touch only the local arrays.
+    unsafe {
+        let r: [__m512d; 8] = std::array::from_fn(|k| _mm512_loadu_pd(rows[k].as_array().as_ptr()));
+        let lo = |a, b| _mm512_unpacklo_pd(a, b);
+        let hi = |a, b| _mm512_unpackhi_pd(a, b);
+        // Pairs: t0 = (r0, r1) even columns, t1 = odd columns, and so on.
+        let t = [lo(r[0], r[1]), hi(r[0], r[1]), lo(r[2], r[3]), hi(r[2], r[3])];
+        let t2 = [lo(r[4], r[5]), hi(r[4], r[5]), lo(r[6], r[7]), hi(r[6], r[7])];
+        let mut out = [f64x8::ZERO; 8];
+        for parity in 0..2 {
+            let (a, b) = (t[parity], t[parity + 2]);
+            let (c, d) = (t2[parity], t2[parity + 2]);
+            let (u0, u1) = (_mm512_shuffle_f64x2::<EVEN>(a, b), _mm512_shuffle_f64x2::<ODD>(a, b));
+            let (u2, u3) = (_mm512_shuffle_f64x2::<EVEN>(c, d), _mm512_shuffle_f64x2::<ODD>(c, d));
+            let cols = [
+                (parity, _mm512_shuffle_f64x2::<EVEN>(u0, u2)),
+                (parity + 4, _mm512_shuffle_f64x2::<ODD>(u0, u2)),
+                (parity + 2, _mm512_shuffle_f64x2::<EVEN>(u1, u3)),
+                (parity + 6, _mm512_shuffle_f64x2::<ODD>(u1, u3)),
+            ];
+            for (f, v) in cols {
+                let mut a = [0.0f64; 8];
+                _mm512_storeu_pd(a.as_mut_ptr(), v);
+                out[f] = f64x8::from(a);
+            }
+        }
+        out
+    }
+}
+
+/// The 8x8 transpose of eight rows (no AVX-512: `wide`'s element-wise transpose).
+#[cfg(not(target_feature = "avx512f"))]
+#[inline(always)]
+pub fn transpose8(rows: [f64x8; 8]) -> [f64x8; 8] {
+    f64x8::transpose(rows)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn transpose8_swaps_rows_and_columns() {
+        let rows: [f64x8; 8] =
+            std::array::from_fn(|r| f64x8::from(std::array::from_fn::<f64, 8, _>(|c| (10 * r + c) as f64)));
+        let cols = transpose8(rows);
+        for (f, col) in cols.iter().enumerate() {
+            for (l, &v) in col.as_array().iter().enumerate() {
+                assert_eq!(v, (10 * l + f) as f64, "column {f} lane {l}");
+            }
+        }
+    }
+
+    #[test]
+    fn records_hold_lane_l_of_every_field() {
+        let fields: [f64x8; 8] =
+            std::array::from_fn(|f| f64x8::from(std::array::from_fn::<f64, 8, _>(|l| (f * 8 + l) as f64)));
+        let mut records = [PackedGrain::default(); 8];
+        f64x8::records_into(fields, &mut records);
+        for (l, r) in records.iter().enumerate() {
+            assert_eq!(r.v, std::array::from_fn(|f| (f * 8 + l) as f64));
+        }
     }
 }
