@@ -189,17 +189,11 @@ fn integrate_lanes<F: Friction, L: Lane, const CLOSE: bool, const OPEN: bool>(
     let (mut fx, mut fy, mut tq) = (L::load(r.fx, k), L::load(r.fy, k), L::load(r.torque, k));
     let (mut vx, mut vy, mut omega) = (L::load(r.vx, k), L::load(r.vy, k), L::load(r.omega, k));
     if CLOSE {
-        let sum = |acc: &[&mut [Accum]; CHUNKS], f: usize| {
-            let mut s = L::splat(0.0);
-            for a in acc {
-                s = s + L::gather(|l| a[k + l].0[f]);
-            }
-            s
-        };
-        fx = sum(&r.acc, 0) + L::load(r.ext_fx, k);
-        fy = sum(&r.acc, 1) + (L::load(r.ext_fy, k) - L::load(r.weight, k));
+        let [sx, sy, st] = L::sum_accums(&r.acc, k);
+        fx = sx + L::load(r.ext_fx, k);
+        fy = sy + (L::load(r.ext_fy, k) - L::load(r.weight, k));
         if F::ON {
-            tq = sum(&r.acc, 2);
+            tq = st;
         }
         for a in r.acc.iter_mut() {
             a[k..k + L::WIDTH].fill(Accum::default());

@@ -3,6 +3,7 @@
 //! once over [`Lane`] gives bit-identical results on its vector body and its scalar tail.
 
 use crate::contact::PackedGrain;
+use crate::force::{Accum, CHUNKS};
 use std::ops::{Add, Mul, Neg, Sub};
 use wide::f64x8;
 
@@ -24,8 +25,9 @@ pub trait Lane: Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Se
     fn wrap_into(self, w: f64) -> Self;
     /// `max(m, every lane)` by plain comparisons (a NaN lane is ignored).
     fn max_into(self, m: f64) -> f64;
-    /// Lane `l` from `f(l)`.
-    fn gather(f: impl Fn(usize) -> f64) -> Self;
+    /// `[f_x, f_y, torque]` of grains `k .. k + WIDTH` summed over the chunks' accumulators,
+    /// `(0 + a_0) + a_1 + ...` in chunk order.
+    fn sum_accums(acc: &[&mut [Accum]; CHUNKS], k: usize) -> [Self; 3];
     /// Writes eight fields as `WIDTH` records: `records[l].v[f]` = lane `l` of `fields[f]`
     /// (one 8x8 transpose for `f64x8`).
     fn records_into(fields: [Self; 8], records: &mut [PackedGrain]);
@@ -64,12 +66,12 @@ impl Lane for f64 {
         if self > m { self } else { m }
     }
     #[inline(always)]
-    fn gather(f: impl Fn(usize) -> f64) -> f64 {
-        f(0)
-    }
-    #[inline(always)]
     fn records_into(fields: [f64; 8], records: &mut [PackedGrain]) {
         records[0].v = fields;
+    }
+    #[inline(always)]
+    fn sum_accums(acc: &[&mut [Accum]; CHUNKS], k: usize) -> [f64; 3] {
+        std::array::from_fn(|f| acc.iter().fold(0.0, |s, a| s + a[k].0[f]))
     }
 }
 
@@ -104,14 +106,14 @@ impl Lane for f64x8 {
         self.to_array().iter().fold(m, |m, &v| v.max_into(m))
     }
     #[inline(always)]
-    fn gather(f: impl Fn(usize) -> f64) -> f64x8 {
-        f64x8::new(std::array::from_fn(f))
-    }
-    #[inline(always)]
     fn records_into(fields: [f64x8; 8], records: &mut [PackedGrain]) {
         for (record, v) in records[..8].iter_mut().zip(transpose8(fields)) {
             record.v = v.to_array();
         }
+    }
+    #[inline(always)]
+    fn sum_accums(acc: &[&mut [Accum]; CHUNKS], k: usize) -> [f64x8; 3] {
+        sum_accums8(acc, k)
     }
 }
 
@@ -122,38 +124,79 @@ impl Lane for f64x8 {
 #[inline(always)]
 pub fn transpose8(rows: [f64x8; 8]) -> [f64x8; 8] {
     use std::arch::x86_64::*;
-    // Two selectors of `_mm512_shuffle_f64x2`: 128-bit lanes (0, 2) or (1, 3) of each input.
-    const EVEN: i32 = 0b10_00_10_00;
-    const ODD: i32 = 0b11_01_11_01;
     // SAFETY: AVX-512F is enabled at compile time (this item's cfg); the loads and stores
     // touch only the local arrays.
     unsafe {
         let r: [__m512d; 8] = std::array::from_fn(|k| _mm512_loadu_pd(rows[k].as_array().as_ptr()));
+        transpose_m512(r).map(|v| {
+            let mut a = [0.0f64; 8];
+            _mm512_storeu_pd(a.as_mut_ptr(), v);
+            f64x8::from(a)
+        })
+    }
+}
+
+/// The register transpose behind [`transpose8`].
+#[cfg(target_feature = "avx512f")]
+#[inline(always)]
+fn transpose_m512(r: [std::arch::x86_64::__m512d; 8]) -> [std::arch::x86_64::__m512d; 8] {
+    use std::arch::x86_64::*;
+    // Two selectors of `_mm512_shuffle_f64x2`: 128-bit lanes (0, 2) or (1, 3) of each input.
+    const EVEN: i32 = 0b10_00_10_00;
+    const ODD: i32 = 0b11_01_11_01;
+    // SAFETY: AVX-512F is enabled at compile time (this item's cfg); register operations only.
+    unsafe {
         let lo = |a, b| _mm512_unpacklo_pd(a, b);
         let hi = |a, b| _mm512_unpackhi_pd(a, b);
         // Pairs: t0 = (r0, r1) even columns, t1 = odd columns, and so on.
         let t = [lo(r[0], r[1]), hi(r[0], r[1]), lo(r[2], r[3]), hi(r[2], r[3])];
         let t2 = [lo(r[4], r[5]), hi(r[4], r[5]), lo(r[6], r[7]), hi(r[6], r[7])];
-        let mut out = [f64x8::ZERO; 8];
+        let mut out = [_mm512_setzero_pd(); 8];
         for parity in 0..2 {
             let (a, b) = (t[parity], t[parity + 2]);
             let (c, d) = (t2[parity], t2[parity + 2]);
             let (u0, u1) = (_mm512_shuffle_f64x2::<EVEN>(a, b), _mm512_shuffle_f64x2::<ODD>(a, b));
             let (u2, u3) = (_mm512_shuffle_f64x2::<EVEN>(c, d), _mm512_shuffle_f64x2::<ODD>(c, d));
-            let cols = [
-                (parity, _mm512_shuffle_f64x2::<EVEN>(u0, u2)),
-                (parity + 4, _mm512_shuffle_f64x2::<ODD>(u0, u2)),
-                (parity + 2, _mm512_shuffle_f64x2::<EVEN>(u1, u3)),
-                (parity + 6, _mm512_shuffle_f64x2::<ODD>(u1, u3)),
-            ];
-            for (f, v) in cols {
-                let mut a = [0.0f64; 8];
-                _mm512_storeu_pd(a.as_mut_ptr(), v);
-                out[f] = f64x8::from(a);
-            }
+            out[parity] = _mm512_shuffle_f64x2::<EVEN>(u0, u2);
+            out[parity + 4] = _mm512_shuffle_f64x2::<ODD>(u0, u2);
+            out[parity + 2] = _mm512_shuffle_f64x2::<EVEN>(u1, u3);
+            out[parity + 6] = _mm512_shuffle_f64x2::<ODD>(u1, u3);
         }
         out
     }
+}
+
+/// [`Lane::sum_accums`] for eight grains: each grain's 32-byte accumulators summed as one
+/// 4-wide vector per chunk (the same additions, in the same order, as lane by lane), then
+/// one transpose into `[f_x, f_y, torque]` vectors.
+#[cfg(target_feature = "avx512f")]
+#[inline(always)]
+fn sum_accums8(acc: &[&mut [Accum]; CHUNKS], k: usize) -> [f64x8; 3] {
+    use std::arch::x86_64::*;
+    // SAFETY: AVX-512F (hence AVX) is enabled at compile time; every load reads one whole
+    // `Accum` (32 bytes, 32-aligned) of grain `k + l < k + 8`, in bounds by the slice index.
+    unsafe {
+        let rows: [__m512d; 8] = std::array::from_fn(|l| {
+            let mut s = _mm256_setzero_pd();
+            for a in acc {
+                s = _mm256_add_pd(s, _mm256_load_pd(a[k + l].0.as_ptr()));
+            }
+            _mm512_zextpd256_pd512(s)
+        });
+        let cols = transpose_m512(rows);
+        std::array::from_fn(|f| {
+            let mut a = [0.0f64; 8];
+            _mm512_storeu_pd(a.as_mut_ptr(), cols[f]);
+            f64x8::from(a)
+        })
+    }
+}
+
+/// [`Lane::sum_accums`] for eight grains without AVX-512: lane by lane.
+#[cfg(not(target_feature = "avx512f"))]
+#[inline(always)]
+fn sum_accums8(acc: &[&mut [Accum]; CHUNKS], k: usize) -> [f64x8; 3] {
+    std::array::from_fn(|f| acc.iter().fold(f64x8::ZERO, |s, a| s + f64x8::new(std::array::from_fn(|l| a[k + l].0[f]))))
 }
 
 /// The 8x8 transpose of eight rows (no AVX-512: `wide`'s element-wise transpose).
@@ -175,6 +218,20 @@ mod tests {
         for (f, col) in cols.iter().enumerate() {
             for (l, &v) in col.as_array().iter().enumerate() {
                 assert_eq!(v, (10 * l + f) as f64, "column {f} lane {l}");
+            }
+        }
+    }
+
+    #[test]
+    fn accumulator_sums_match_lane_by_lane() {
+        let mut a0: Vec<Accum> = (0..9).map(|g| Accum([g as f64 + 0.1, -(g as f64), 0.5 * g as f64, 0.0])).collect();
+        let mut a1: Vec<Accum> = (0..9).map(|g| Accum([1e-17 * g as f64, -0.0, 3.0, 0.0])).collect();
+        let acc = [&mut a0[..], &mut a1[..]];
+        let v = f64x8::sum_accums(&acc, 1);
+        for l in 0..8 {
+            let s = f64::sum_accums(&acc, 1 + l);
+            for f in 0..3 {
+                assert_eq!(v[f].as_array()[l].to_bits(), s[f].to_bits(), "field {f} lane {l}");
             }
         }
     }
