@@ -540,6 +540,12 @@ impl<F: Friction> World<F> {
         e
     }
 
+    /// Total weight `sum m g` of the mobile grains (force units), summed in storage order.
+    pub fn mobile_weight(&self) -> f64 {
+        let g = &self.grains;
+        (0..g.len()).filter(|&k| !g.is_fixed(k)).map(|k| self.dyn_.gravity / g.inv_mass[k]).sum()
+    }
+
     /// Gravitational potential energy `sum m g y` of the mobile grains.
     pub fn potential_energy(&self) -> f64 {
         let g = &self.grains;

@@ -117,7 +117,7 @@ impl EquilibriumMonitor {
         }
         let mobile: Vec<usize> = (0..g.len()).filter(|&k| !g.is_fixed(k)).collect();
         let min_contacts = mobile.iter().map(|&k| count[k]).min().unwrap_or(0);
-        let weight: f64 = mobile.iter().map(|&k| w.dyn_.gravity / g.inv_mass[k]).sum::<f64>() + load;
+        let weight = w.mobile_weight() + load;
         // The whole force vector on the bottom against (0, weight + loads): the horizontal
         // part catches a layer that still sways, which the kinetic energy hardly sees.
         let (bx, by) = w.bottom_force_vector();
@@ -289,8 +289,7 @@ fn equilibrate<F: Friction, A: FnMut(&mut World<F>, u64)>(
     let ext: f64 = g.ext_fx.iter().chain(&g.ext_fy).map(|f| f.abs()).sum();
     let energy_bound = 2.0 * (w.kinetic_energy() + w.potential_energy().max(0.0) + ext * height) + 1e-6 * unit;
     let mobile = (0..g.len()).filter(|&k| !g.is_fixed(k)).count();
-    let weight: f64 = (0..g.len()).filter(|&k| !g.is_fixed(k)).map(|k| w.dyn_.gravity / g.inv_mass[k]).sum();
-    let mut policy = StaticSolvePolicy::new(p, weight + load, mobile);
+    let mut policy = StaticSolvePolicy::new(p, w.mobile_weight() + load, mobile);
     let mut accepted = None;
     let mut refusals = Vec::new();
     loop {

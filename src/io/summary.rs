@@ -157,7 +157,7 @@ pub fn summarize(layer: &crate::layer::Layer, facts: RunFacts) -> RunSummary {
         let g = &w.grains;
         let n_fixed = (0..g.len()).filter(|&k| g.is_fixed(k)).count();
         let geo = LayerGeometry::measure(g, w.dyn_.width, scene.mean_diameter(), 2.0 * scene.grains.r_max);
-        let total_weight: f64 = (0..g.len()).filter(|&k| !g.is_fixed(k)).map(|k| w.dyn_.gravity / g.inv_mass[k]).sum();
+        let total_weight = w.mobile_weight();
         let c = &w.counters;
         let mut s = RunSummary {
             command: facts.command.to_string(),

@@ -269,8 +269,7 @@ pub fn prepare_reference_observed<F: Friction>(
     setup: &ResponseSetup,
     progress: &mut dyn FnMut(&Status),
 ) -> Result<(Reference<F>, Scene), RunError> {
-    let g = &world.grains;
-    let weight: f64 = (0..g.len()).filter(|&k| !g.is_fixed(k)).map(|k| world.dyn_.gravity / g.inv_mass[k]).sum();
+    let weight = world.mobile_weight();
     let rs = response_scene(scene, setup.f0, weight);
     run_to_equilibrium(&mut world, &rs, 0.0, progress)?;
     Ok((Reference::new(world, scene, setup), rs))
