@@ -113,8 +113,9 @@ pub type StepObserver<'a, F> = dyn FnMut(&World<F>) + 'a;
 
 /// Ramps the vertical loads `(tag, F)` (downward positive) linearly from their current
 /// values to the given ones over `ramp_steps`, holds them until static, and returns what the
-/// relaxation did, its `steps` counting the ramp too. `each_step`, when given, sees the world after every step; without it the
-/// relaxation runs many steps per call (`World::run`), which is faster.
+/// relaxation did, its `steps` counting the ramp too. `each_step`, when given, sees the world
+/// after every step; without it the relaxation runs many steps per call (`World::run`),
+/// which is faster.
 pub fn load_and_relax<F: Friction>(
     world: &mut World<F>,
     scene: &Scene,
