@@ -12,7 +12,7 @@
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use granresp::bench_layers;
-use granresp::contact::Frictional;
+use granresp::engine::Frictional;
 use granresp::engine::World;
 use granresp::stress::stiffness::LinearNetwork;
 use std::hint::black_box;

@@ -5,12 +5,12 @@
 //! One place for both users, so that the CLI and the criterion benches always time the same
 //! state.
 
-use crate::contact::Frictional;
+use crate::engine::Frictional;
 use crate::engine::{AnyWorld, World};
-use crate::grains::Tag;
+use crate::engine::Tag;
 use crate::io::checkpoint::{self, CheckpointError};
-use crate::layer::Layer;
-use crate::protocol::{RunError, Status, run_to_equilibrium};
+use crate::protocol::layer::Layer;
+use crate::protocol::{RunError, Status};
 use crate::response::surface::surface_grains;
 use crate::scene::{Scene, SceneError};
 use crate::stress::stiffness::{Dof, LinearNetwork};
@@ -65,10 +65,7 @@ pub fn load_or_deposit(
         let scene_err = |source| BenchLayerError::Scene { preset: preset.to_string(), source };
         let scene = Scene::preset(preset).map_err(scene_err)?;
         let mut layer = Layer::prepare(&scene, SEED).map_err(scene_err)?;
-        if let AnyWorld::Frictional(w) = &mut layer.world {
-            run_to_equilibrium(w, &scene, 0.0, progress)
-                .map_err(|source| BenchLayerError::Deposit { preset: preset.to_string(), source })?;
-        }
+        layer.deposit(progress).map_err(|source| BenchLayerError::Deposit { preset: preset.to_string(), source })?;
         let write_err = |source| BenchLayerError::Write { path: path.display().to_string(), source };
         std::fs::create_dir_all(dir).map_err(write_err)?;
         checkpoint::save(&layer, &path).map_err(write_err)?;
@@ -84,7 +81,7 @@ pub fn load_or_deposit(
 /// unknowns of `net` (a surface grain excluded from the linear system, e.g. held by one
 /// contact, cannot carry a load), and the number of surface grains.
 pub fn loadable_surface_grains(w: &World<Frictional>, net: &LinearNetwork) -> (Vec<Tag>, usize) {
-    let surface = surface_grains(&w.grains, w.dyn_.width);
+    let surface = surface_grains(w.grains(), w.width());
     let n = surface.len();
     (surface.into_iter().filter(|&t| net.dof_index(t, Dof::Uy).is_some()).collect(), n)
 }

@@ -1,25 +1,19 @@
-//! granresp: stress response functions of static 2D frictional granular layers
-//! (Atman & Claudin), by discrete-element dynamics.
+//! granresp: stress response functions of static 2D frictional granular layers (Atman &
+//! Claudin), by discrete-element dynamics.
 //!
-//! Data flow: [`scene`] -> [`protocol::prepare`] -> [`engine::World`] stepped to equilibrium
-//! ([`protocol::run_to_equilibrium`]) -> checkpoint ([`io::checkpoint`]).
+//! Data flows one way, down the folders: [`scene`] (the file format) validates into
+//! [`scene::Params`]; the [`engine`] steps a [`engine::World`]; the [`protocol`] prepares and
+//! deposits a [`protocol::Layer`] until static; [`stress`] measures line probes, coarse-grained
+//! fields and the stiffness matrix of a static state; [`response`] runs overloads, the linear
+//! method, validity tests and ensembles; [`elastic`] solves elastic layers; [`io`] writes and
+//! reads every file.
 
 pub mod bench_layers;
-pub mod contact;
 pub mod elastic;
 pub mod engine;
 pub mod figures;
-pub mod force;
-pub mod grains;
-pub mod integrate;
 pub mod io;
-pub mod kernel;
-pub mod lanes;
-pub mod layer;
-pub mod neighbors;
 pub mod protocol;
 pub mod response;
 pub mod scene;
-pub mod statics;
 pub mod stress;
-pub mod team;

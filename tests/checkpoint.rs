@@ -2,7 +2,7 @@
 //! corrupted and foreign files are refused with a message naming the file.
 
 use granresp::io::checkpoint::{self, from_bytes, to_bytes};
-use granresp::layer::Layer;
+use granresp::protocol::layer::Layer;
 use granresp::scene::Scene;
 use granresp::with_world;
 

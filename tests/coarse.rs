@@ -4,8 +4,8 @@
 
 use faer::MatRef;
 use granresp::engine::AnyWorld;
-use granresp::layer::Layer;
-use granresp::protocol::run_to_equilibrium;
+use granresp::protocol::layer::Layer;
+use granresp::protocol::{Tolerances, run_to_equilibrium};
 use granresp::response::overload::{ResponseSetup, prepare_reference, respond_point};
 use granresp::response::surface::overload_points;
 use granresp::scene::Scene;
@@ -30,7 +30,7 @@ fn x_integral_of_sigma_yy_is_the_weight_above_and_the_response_is_f0() {
     let scene = Scene::preset("paper-100").unwrap();
     let mut layer = Layer::prepare(&scene, 3).unwrap();
     let AnyWorld::Frictional(w) = &mut layer.world else { unreachable!() };
-    run_to_equilibrium(w, &scene, 0.0, &mut |_| {}).unwrap();
+    run_to_equilibrium(w, &Tolerances::deposition(&scene), 0.0, &mut |_| {}).unwrap();
     let setup = ResponseSetup { f0: 5.0 * scene.mean_weight(), depths_over_h: vec![1.0], window_over_z: 0.77 };
     let (r, rs) = prepare_reference(w.clone(), &scene, &setup).unwrap();
     let g = &r.world.grains;
@@ -43,7 +43,7 @@ fn x_integral_of_sigma_yy_is_the_weight_above_and_the_response_is_f0() {
     let nx = (width / (0.5 * kw)).ceil() as usize;
     let dx = width / nx as f64;
     let grid = FieldGrid { x0: 0.5 * dx, dx, nx, ys: ys.clone() };
-    let integral = |gr: &granresp::grains::Grains, contacts: &[granresp::contact::Contact]| -> Vec<f64> {
+    let integral = |gr: &granresp::engine::Grains, contacts: &[granresp::engine::Contact]| -> Vec<f64> {
         let op = CoarseGrainOperator::build(gr, contacts, width, grid.clone(), kw);
         let f = force_columns(contacts);
         let s = &op.matrix * MatRef::from_column_major_slice(&f, f.len(), 1);

@@ -39,9 +39,9 @@
 //! `e` 13% low at `zeta = 0.7`; now they are second order (`restitution_error_is_second_order_in_dt`).
 mod common;
 
-use granresp::contact::Frictionless;
+use granresp::engine::Frictionless;
 use granresp::engine::World;
-use granresp::integrate::TimeStep;
+use granresp::engine::TimeStep;
 use granresp::scene::Scene;
 use std::f64::consts::PI;
 

@@ -11,7 +11,7 @@
 //! sums, not the settling.
 mod common;
 
-use granresp::contact::Frictional;
+use granresp::engine::Frictional;
 use granresp::engine::World;
 use granresp::scene::Scene;
 

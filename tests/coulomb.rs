@@ -20,7 +20,7 @@
 //! `rho/omega_t = 1e-3 mu P`.
 mod common;
 
-use granresp::contact::{Contact, Frictional};
+use granresp::engine::{Contact, Frictional};
 use granresp::engine::World;
 use granresp::scene::Scene;
 
@@ -39,7 +39,7 @@ fn contact_on_mobile(w: &World<Frictional>) -> Option<(Contact, f64, f64)> {
     let c = w.contacts().into_iter().find(|c| c.i == me || c.j == me)?;
     let f = &c.force;
     let (tx, ty) = (-f.ny, f.nx);
-    let (fx, fy) = (f.fn_ * f.nx + f.ft * tx, f.fn_ * f.ny + f.ft * ty);
+    let (fx, fy) = (f.f_n * f.nx + f.ft * tx, f.f_n * f.ny + f.ft * ty);
     let sign = if c.i == me { 1.0 } else { -1.0 };
     Some((c, sign * fx, sign * fy))
 }
@@ -112,7 +112,7 @@ fn ramp() -> Ramp {
         }
         if f_push <= 0.9 * mu * P {
             assert!(!c.force.sliding, "slides at F = {:.4} mu P", f_push / (mu * P));
-            assert!(c.force.ft.abs() <= mu * c.force.fn_, "|ft| above mu fn while sticking");
+            assert!(c.force.ft.abs() <= mu * c.force.f_n, "|ft| above mu fn while sticking");
             let u = w.grains.x[me] - X0;
             out.worst_u = out.worst_u.max((u - f_push / kt).abs());
             out.worst_lag = out.worst_lag.max((fx + f_push).abs());
@@ -121,7 +121,7 @@ fn ramp() -> Ramp {
         if f_push >= mu * P + 2.0 * lag {
             assert!(c.force.sliding, "sticks at F = {:.6} mu P", f_push / (mu * P));
             out.sliding_steps += 1;
-            out.worst_coulomb = out.worst_coulomb.max((c.force.ft.abs() / (mu * c.force.fn_) - 1.0).abs());
+            out.worst_coulomb = out.worst_coulomb.max((c.force.ft.abs() / (mu * c.force.f_n) - 1.0).abs());
         }
     }
     println!(

@@ -3,8 +3,8 @@
 
 use granresp::engine::AnyWorld;
 use granresp::io::checkpoint;
-use granresp::layer::Layer;
-use granresp::protocol::run_to_equilibrium;
+use granresp::protocol::layer::Layer;
+use granresp::protocol::{Tolerances, run_to_equilibrium};
 use granresp::scene::Scene;
 use granresp::with_world;
 use std::f64::consts::PI;
@@ -14,7 +14,7 @@ fn deposit(preset: &str, seed: u64, threads: usize) -> Layer {
     let mut layer = Layer::prepare(&scene, seed).unwrap();
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
     pool.install(|| {
-        with_world!(&mut layer.world, w => run_to_equilibrium(w, &scene, 0.0, &mut |_| {}).unwrap());
+        with_world!(&mut layer.world, w => run_to_equilibrium(w, &Tolerances::deposition(&scene), 0.0, &mut |_| {}).unwrap());
     });
     layer
 }
@@ -37,8 +37,8 @@ fn check_static(layer: &Layer) {
     for c in &contacts {
         count[c.i] += 1;
         count[c.j] += 1;
-        assert!(c.force.fn_ > 0.0, "a listed contact carries no compression");
-        assert!(c.force.ft.abs() < scene.contact.mu * c.force.fn_, "a contact is at the Coulomb limit");
+        assert!(c.force.f_n > 0.0, "a listed contact carries no compression");
+        assert!(c.force.ft.abs() < scene.contact.mu * c.force.f_n, "a contact is at the Coulomb limit");
     }
     for k in (0..g.len()).filter(|&k| !g.is_fixed(k)) {
         assert!(count[k] >= 2, "grain {} has {} contacts", g.tag[k], count[k]);
@@ -83,7 +83,7 @@ fn too_soft_a_layer_stops_with_a_blow_up_message() {
     scene.contact.kn = 10.0;
     scene.contact.kt = 7.5;
     let mut layer = Layer::prepare(&scene, 1).unwrap();
-    let err = with_world!(&mut layer.world, w => run_to_equilibrium(w, &scene, 0.0, &mut |_| {})).unwrap_err();
+    let err = layer.deposit(&mut |_| {}).unwrap_err();
     let msg = err.to_string();
     assert!(msg.contains("blew up") && msg.contains("overlap") && msg.contains("likely cause"), "{msg}");
 }

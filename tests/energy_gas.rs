@@ -17,10 +17,10 @@
 //! property of the integrator at `t_c/50`, not of an implementation detail.
 mod common;
 
-use granresp::contact::Frictionless;
+use granresp::engine::Frictionless;
 use granresp::engine::World;
-use granresp::grains::GrainRecord;
-use granresp::integrate::TimeStep;
+use granresp::engine::GrainRecord;
+use granresp::engine::TimeStep;
 use granresp::scene::Scene;
 use std::f64::consts::PI;
 

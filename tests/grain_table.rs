@@ -1,7 +1,7 @@
 //! Grain tables (SPEC section 8): bit-exact round trip, extra columns, and a one-line error
 //! naming the file, the line and the column or value for every refusal.
 
-use granresp::grains::GrainRecord;
+use granresp::engine::GrainRecord;
 use granresp::io::grain_table::{
     GrainTableError, grain_table_string, parse_grain_table, read_grain_table, write_atomic, write_grain_table,
 };

@@ -3,7 +3,7 @@
 //! allocates nothing. A counting global allocator sees every allocation of this process.
 
 use granresp::engine::AnyWorld;
-use granresp::layer::Layer;
+use granresp::protocol::layer::Layer;
 use granresp::scene::Scene;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicU64, Ordering};

@@ -3,8 +3,8 @@
 
 use faer::MatRef;
 use granresp::engine::AnyWorld;
-use granresp::layer::Layer;
-use granresp::protocol::run_to_equilibrium;
+use granresp::protocol::layer::Layer;
+use granresp::protocol::{Tolerances, run_to_equilibrium};
 use granresp::response::overload::{ResponseSetup, measure, prepare_reference, respond_point};
 use granresp::response::surface::overload_points;
 use granresp::scene::Scene;
@@ -15,7 +15,7 @@ fn probe_operator_equals_direct_line_probes_on_paper_100() {
     let scene = Scene::preset("paper-100").unwrap();
     let mut layer = Layer::prepare(&scene, 2).unwrap();
     let AnyWorld::Frictional(w) = &mut layer.world else { unreachable!() };
-    run_to_equilibrium(w, &scene, 0.0, &mut |_| {}).unwrap();
+    run_to_equilibrium(w, &Tolerances::deposition(&scene), 0.0, &mut |_| {}).unwrap();
     let setup =
         ResponseSetup { f0: 5.0 * scene.mean_weight(), depths_over_h: vec![0.25, 0.5, 0.75, 1.0], window_over_z: 0.77 };
     let (r, rs) = prepare_reference(w.clone(), &scene, &setup).unwrap();

@@ -2,9 +2,9 @@
 //! tags: re-sorting and rebuilding every step must follow the trajectory of a run that
 //! re-sorts every 50 steps, to rounding (the summation order of forces changes).
 
-use granresp::contact::Frictional;
+use granresp::engine::Frictional;
 use granresp::engine::{AnyWorld, World};
-use granresp::layer::Layer;
+use granresp::protocol::layer::Layer;
 use granresp::scene::Scene;
 
 fn dense_world() -> World<Frictional> {
@@ -48,7 +48,7 @@ fn resort_every_step_follows_the_same_trajectory() {
             .neighbors
             .slot_rows()
             .filter(|&(s, _, _)| w.pairs.s[s] != 0.0)
-            .map(|(s, i, j)| (granresp::contact::pair_key(w.grains.tag[i], w.grains.tag[j]), w.pairs.s[s]))
+            .map(|(s, i, j)| (granresp::engine::pair_key(w.grains.tag[i], w.grains.tag[j]), w.pairs.s[s]))
             .collect();
         v.sort_by_key(|p| p.0);
         v

@@ -1,8 +1,8 @@
 //! Overload responses measured with line probes (SPEC sections 5-7).
 
 use granresp::engine::AnyWorld;
-use granresp::layer::Layer;
-use granresp::protocol::run_to_equilibrium;
+use granresp::protocol::layer::Layer;
+use granresp::protocol::{Tolerances, run_to_equilibrium};
 use granresp::response::overload::{ResponseSetup, prepare_reference, respond_point};
 use granresp::response::surface::overload_points;
 use granresp::scene::Scene;
@@ -12,7 +12,7 @@ fn sum_rule_holds_at_every_depth_of_a_paper_100_layer() {
     let scene = Scene::preset("paper-100").unwrap();
     let mut layer = Layer::prepare(&scene, 1).unwrap();
     let AnyWorld::Frictional(w) = &mut layer.world else { unreachable!() };
-    run_to_equilibrium(w, &scene, 0.0, &mut |_| {}).unwrap();
+    run_to_equilibrium(w, &Tolerances::deposition(&scene), 0.0, &mut |_| {}).unwrap();
     let setup =
         ResponseSetup { f0: 5.0 * scene.mean_weight(), depths_over_h: vec![0.25, 0.5, 0.75, 1.0], window_over_z: 0.77 };
     let (reference, rs) = prepare_reference(w.clone(), &scene, &setup).unwrap();
@@ -31,7 +31,7 @@ fn sum_rule_holds_at_every_depth_of_a_paper_100_layer() {
     }
 }
 
-use granresp::grains::GrainRecord;
+use granresp::engine::GrainRecord;
 use granresp::protocol::realization_rng;
 
 /// A triangular crystal of equal disks on a fixed row, relaxed as a response reference, and
@@ -40,7 +40,7 @@ use granresp::protocol::realization_rng;
 /// touch horizontally at zero overlap, contacts whose existence rounding decides on each side
 /// (measured: a 1.3e-4 asymmetric bottom response of the linear network); only the
 /// diagonal neighbours touch, at distance 1, rows `sqrt(1 - a^2/4)` apart.
-fn crystal() -> (granresp::response::overload::Reference<granresp::contact::Frictional>, Scene, ResponseSetup, u32) {
+fn crystal() -> (granresp::response::overload::Reference<granresp::engine::Frictional>, Scene, ResponseSetup, u32) {
     let (r, cols, rows) = (0.5, 24usize, 8usize);
     let a = 1.0 + 1.0 / 64.0;
     let width = cols as f64 * a;
@@ -68,7 +68,7 @@ fn crystal() -> (granresp::response::overload::Reference<granresp::contact::Fric
     scene.layer.n_cols = cols;
     let mut layer = Layer::from_records(&scene, 0, realization_rng(0), &records).unwrap();
     let AnyWorld::Frictional(w) = &mut layer.world else { unreachable!() };
-    run_to_equilibrium(w, &scene, 0.0, &mut |_| {}).unwrap();
+    run_to_equilibrium(w, &Tolerances::deposition(&scene), 0.0, &mut |_| {}).unwrap();
     let setup =
         ResponseSetup { f0: 5.0 * std::f64::consts::PI * r * r, depths_over_h: vec![0.5, 1.0], window_over_z: 0.77 };
     let (reference, rs) = prepare_reference(w.clone(), &scene, &setup).unwrap();
@@ -147,7 +147,7 @@ fn linear_responses_satisfy_the_sum_rule_to_1e_9() {
     let scene = Scene::preset("paper-100").unwrap();
     let mut layer = Layer::prepare(&scene, 1).unwrap();
     let AnyWorld::Frictional(w) = &mut layer.world else { unreachable!() };
-    run_to_equilibrium(w, &scene, 0.0, &mut |_| {}).unwrap();
+    run_to_equilibrium(w, &Tolerances::deposition(&scene), 0.0, &mut |_| {}).unwrap();
     let setup =
         ResponseSetup { f0: 5.0 * scene.mean_weight(), depths_over_h: vec![0.25, 0.5, 0.75, 1.0], window_over_z: 0.77 };
     let (reference, _) = prepare_reference(w.clone(), &scene, &setup).unwrap();

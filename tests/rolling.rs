@@ -24,7 +24,7 @@
 //! `s_lim omega_t = 0.028`, 1.7% of `|v_f|`, so means over the window are compared).
 mod common;
 
-use granresp::contact::Frictional;
+use granresp::engine::Frictional;
 use granresp::engine::World;
 use granresp::scene::Scene;
 

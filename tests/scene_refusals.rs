@@ -180,7 +180,7 @@ fn dt_above_the_stability_limit_is_refused_and_just_below_passes() {
     for (what, base) in cases {
         let limit = stability_limit(&base);
         assert!(limit.is_finite() && limit > 0.0, "{what}");
-        let ts = granresp::integrate::TimeStep::choose(&base).unwrap();
+        let ts = granresp::engine::TimeStep::choose(&base).unwrap();
         assert!((ts.limit - limit).abs() <= 1e-12 * limit, "{what}: engine limit {} vs {limit}", ts.limit);
         let below = with(|s| {
             *s = base.clone();

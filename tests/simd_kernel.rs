@@ -5,18 +5,18 @@
 //! histories), fixed grains, and the periodic seam; both friction kinds and both dashpot
 //! clips are covered.
 
-use granresp::contact::{ContactLaw, Friction, Frictional, Frictionless, PackedGrain};
-use granresp::force::Accum;
-use granresp::grains::{GrainRecord, Grains};
-use granresp::kernel::{KernelCounts, KernelInput, KernelOut, SlotConstants, scalar_pairs, simd_pairs};
-use granresp::neighbors::NeighborList;
+use granresp::engine::{ContactLaw, Friction, Frictional, Frictionless, PackedGrain};
+use granresp::engine::force::Accum;
+use granresp::engine::{GrainRecord, Grains};
+use granresp::engine::force::kernel::{KernelCounts, KernelInput, KernelOut, SlotConstants, scalar_pairs, simd_pairs};
+use granresp::engine::NeighborList;
 use proptest::prelude::*;
 
 struct Outputs {
     acc: Vec<Accum>,
     s: Vec<f64>,
     sliding: Vec<u8>,
-    fn_: Vec<f64>,
+    f_n: Vec<f64>,
     counts: KernelCounts,
 }
 
@@ -28,10 +28,10 @@ fn run<F: Friction>(inp: &KernelInput, s0: &[f64], simd: bool) -> Outputs {
         acc: vec![Accum::default(); n],
         s: if F::ON { s0.to_vec() } else { Vec::new() },
         sliding: vec![0; hist],
-        fn_: vec![0.0; hist],
+        f_n: vec![0.0; hist],
         counts: KernelCounts::default(),
     };
-    let mut out = KernelOut { acc: &mut o.acc, s: &mut o.s, sliding: &mut o.sliding, fn_: &mut o.fn_ };
+    let mut out = KernelOut { acc: &mut o.acc, s: &mut o.s, sliding: &mut o.sliding, f_n: &mut o.f_n };
     o.counts = if simd { simd_pairs::<F>(inp, 0..m, 0, &mut out) } else { scalar_pairs::<F>(inp, 0..m, 0, &mut out) };
     o
 }
@@ -100,7 +100,7 @@ fn compare<F: Friction>(seed: u64, n: usize, width: f64, limit_damping: bool) {
         assert_eq!(col(&a), col(&b), "{}", ["fx", "fy", "torque"][c]);
     }
     assert_eq!(bits(&a.s), bits(&b.s), "tangential history");
-    assert_eq!(bits(&a.fn_), bits(&b.fn_), "normal force");
+    assert_eq!(bits(&a.f_n), bits(&b.f_n), "normal force");
     assert_eq!(a.sliding, b.sliding, "sliding flags");
 }
 

@@ -2,15 +2,15 @@
 //! damped dynamics comes to rest, checked against a hand-solved equilibrium and against MD run
 //! to rest from the same state.
 
-use granresp::contact::{Frictional, pair_key};
+use granresp::engine::{Frictional, pair_key};
 use granresp::engine::{AnyWorld, World};
-use granresp::grains::GrainRecord;
-use granresp::layer::Layer;
+use granresp::engine::GrainRecord;
+use granresp::protocol::layer::Layer;
 use granresp::protocol::{realization_rng, run_to_equilibrium};
 use granresp::response::overload::{ResponseSetup, prepare_reference, respond_point};
 use granresp::response::surface::overload_points;
 use granresp::scene::Scene;
-use granresp::statics::{Refusal, solve_static};
+use granresp::protocol::statics::{Refusal, solve_static};
 use std::collections::BTreeMap;
 
 /// A frictionless grain of radius `r` in the V of two fixed grains at `x0 -+ a`, `y = 0`,
@@ -22,7 +22,7 @@ use std::collections::BTreeMap;
 fn rest_in_a_v(
     y_start_below_touch: f64,
     y_c_below_touch: Option<f64>,
-) -> (granresp::statics::StaticSolve, f64, f64, f64, f64) {
+) -> (granresp::protocol::statics::StaticSolve, f64, f64, f64, f64) {
     let (r, a, x0) = (0.5, 0.45, 5.0);
     let mut scene = Scene::default();
     scene.grains.r_min = r;
@@ -88,7 +88,7 @@ fn deposited() -> (Scene, World<Frictional>) {
     let scene = Scene::preset("paper-100").unwrap();
     let layer = Layer::prepare(&scene, 3).unwrap();
     let AnyWorld::Frictional(mut w) = layer.world else { unreachable!() };
-    run_to_equilibrium(&mut w, &scene, 0.0, &mut |_| {}).unwrap();
+    run_to_equilibrium(&mut w, &Tolerances::deposition(&scene), 0.0, &mut |_| {}).unwrap();
     (scene, w)
 }
 
@@ -101,7 +101,7 @@ fn forces(w: &World<Frictional>) -> BTreeMap<u64, (f64, f64)> {
             let f = &c.force;
             let (tx, ty) = (-f.ny, f.nx);
             let sign = if g.tag[c.i] < g.tag[c.j] { 1.0 } else { -1.0 };
-            (pair_key(g.tag[c.i], g.tag[c.j]), (sign * (f.fn_ * f.nx + f.ft * tx), sign * (f.fn_ * f.ny + f.ft * ty)))
+            (pair_key(g.tag[c.i], g.tag[c.j]), (sign * (f.f_n * f.nx + f.ft * tx), sign * (f.f_n * f.ny + f.ft * ty)))
         })
         .collect()
 }

@@ -3,10 +3,10 @@
 //! responses, agreement with the MD overload at small `F0`, a hand-computed grain on two
 //! supports, and the reporting of grains that would make `K` singular.
 
-use granresp::contact::{Contact, Frictional};
+use granresp::engine::{Contact, Frictional};
 use granresp::engine::{AnyWorld, World};
-use granresp::grains::{GrainRecord, Grains};
-use granresp::layer::Layer;
+use granresp::engine::{GrainRecord, Grains};
+use granresp::protocol::layer::Layer;
 use granresp::protocol::{realization_rng, run_to_equilibrium};
 use granresp::response::overload::{ResponseSetup, load_and_relax, prepare_reference, response_scene};
 use granresp::response::surface::{overload_points, surface_grains};
@@ -21,7 +21,7 @@ fn deposited(preset: &str) -> (Scene, World<Frictional>) {
     let scene = Scene::preset(preset).unwrap();
     let layer = Layer::prepare(&scene, 1).unwrap();
     let AnyWorld::Frictional(mut w) = layer.world else { unreachable!() };
-    run_to_equilibrium(&mut w, &scene, 0.0, &mut |_| {}).unwrap();
+    run_to_equilibrium(&mut w, &Tolerances::deposition(&scene), 0.0, &mut |_| {}).unwrap();
     (scene, w)
 }
 
@@ -169,11 +169,11 @@ fn unit_responses_are_exact_equilibria() {
         let lc = net.loaded_contacts(&r[0], 2.0);
         let c = &net.contacts()[3];
         let (fx, fy) = (
-            lc[3].force.fn_ * c.force.nx - lc[3].force.ft * c.force.ny,
-            lc[3].force.fn_ * c.force.ny + lc[3].force.ft * c.force.nx,
+            lc[3].force.f_n * c.force.nx - lc[3].force.ft * c.force.ny,
+            lc[3].force.f_n * c.force.ny + lc[3].force.ft * c.force.nx,
         );
         let (rx, ry) =
-            (c.force.fn_ * c.force.nx - c.force.ft * c.force.ny, c.force.fn_ * c.force.ny + c.force.ft * c.force.nx);
+            (c.force.f_n * c.force.nx - c.force.ft * c.force.ny, c.force.f_n * c.force.ny + c.force.ft * c.force.nx);
         assert!((fx - rx - 2.0 * r[0][3].0).abs() < 1e-12 && (fy - ry - 2.0 * r[0][3].1).abs() < 1e-12);
     }
 }
@@ -184,10 +184,10 @@ fn by_pair(g: &Grains, contacts: &[Contact]) -> BTreeMap<(u32, u32), [f64; 4]> {
         .iter()
         .map(|c| {
             let f = &c.force;
-            let (fx, fy) = (f.fn_ * f.nx - f.ft * f.ny, f.fn_ * f.ny + f.ft * f.nx);
+            let (fx, fy) = (f.f_n * f.nx - f.ft * f.ny, f.f_n * f.ny + f.ft * f.nx);
             let (ti, tj) = (g.tag[c.i], g.tag[c.j]);
             let s = if ti < tj { 1.0 } else { -1.0 };
-            ((ti.min(tj), ti.max(tj)), [s * fx, s * fy, f.fn_, f.ft])
+            ((ti.min(tj), ti.max(tj)), [s * fx, s * fy, f.f_n, f.ft])
         })
         .collect()
 }
@@ -406,7 +406,7 @@ fn a_grain_on_two_supports_matches_the_hand_calculation() {
     assert_eq!(net.dofs(), 3);
     let fn0 = kn * delta;
     for c in net.contacts() {
-        assert!((c.force.fn_ - fn0).abs() < 1e-9 && c.force.ft == 0.0, "{:?}", c.force);
+        assert!((c.force.f_n - fn0).abs() < 1e-9 && c.force.ft == 0.0, "{:?}", c.force);
     }
     // K of the grain: sum over the two contacts of kn n n^T + (kt - fn/d) t t^T on the
     // translation, kt r^2 on the rotation, -kt r t on the coupling (b_t = (t, -r)).
@@ -590,7 +590,7 @@ fn a_frictionless_layer_has_no_rotation_dofs_and_balances_exactly() {
     scene.contact.mu = 0.0;
     let layer = Layer::prepare(&scene, 1).unwrap();
     let AnyWorld::Frictionless(mut w) = layer.world else { unreachable!() };
-    run_to_equilibrium(&mut w, &scene, 0.0, &mut |_| {}).unwrap();
+    run_to_equilibrium(&mut w, &Tolerances::deposition(&scene), 0.0, &mut |_| {}).unwrap();
     let net = LinearNetwork::assemble(&w).unwrap();
     assert_eq!(net.free_rotations().len(), 100, "every rotation is free without friction");
     assert_eq!(net.dofs(), 200);

@@ -3,18 +3,18 @@
 //! slides, and contacts near the Coulomb limit slide already at a fraction of a grain weight.
 
 use granresp::engine::AnyWorld;
-use granresp::layer::Layer;
-use granresp::protocol::run_to_equilibrium;
+use granresp::protocol::layer::Layer;
+use granresp::protocol::{Tolerances, run_to_equilibrium};
 use granresp::response::overload::{ResponseSetup, prepare_reference};
 use granresp::response::surface::overload_points;
 use granresp::response::validity::{additivity, linearity, load_stages, reversibility};
 use granresp::scene::Scene;
 
-fn reference() -> (granresp::response::overload::Reference<granresp::contact::Frictional>, Scene, Vec<u32>) {
+fn reference() -> (granresp::response::overload::Reference<granresp::engine::Frictional>, Scene, Vec<u32>) {
     let scene = Scene::preset("paper-100").unwrap();
     let mut layer = Layer::prepare(&scene, 1).unwrap();
     let AnyWorld::Frictional(w) = &mut layer.world else { unreachable!() };
-    run_to_equilibrium(w, &scene, 0.0, &mut |_| {}).unwrap();
+    run_to_equilibrium(w, &Tolerances::deposition(&scene), 0.0, &mut |_| {}).unwrap();
     let setup = ResponseSetup { f0: 0.05 * scene.mean_weight(), depths_over_h: vec![1.0], window_over_z: 0.77 };
     let (r, rs) = prepare_reference(w.clone(), &scene, &setup).unwrap();
     let pts = overload_points(&r.world.grains, scene.width(), 6.0);

@@ -20,7 +20,7 @@
 use super::progress::Progress;
 use anyhow::{Context, Result, ensure};
 use granresp::bench_layers;
-use granresp::contact::Frictional;
+use granresp::engine::Frictional;
 use granresp::engine::World;
 use granresp::scene::Scene;
 use granresp::stress::stiffness::LinearNetwork;
@@ -179,7 +179,7 @@ pub fn bench(a: BenchArgs) -> Result<()> {
     for &n in &a.sizes {
         let preset = bench_layers::preset_name(n);
         let w = load_layer(&a.layers, &preset, &pools.iter().find(|p| p.0 == t_max).expect("listed").1)?;
-        let grains = w.grains.len();
+        let grains = w.grains().len();
 
         // Full steps.
         let fewest = &pools.iter().find(|p| p.0 == t_min).expect("listed").1;
@@ -212,7 +212,7 @@ pub fn bench(a: BenchArgs) -> Result<()> {
                 rows.push(
                     Row::new(&preset, grains, what, Some(*t), "ms")
                         .with_samples(ms)
-                        .with_notes(format!("{calls} calls per run, {} listed pairs", w.neighbors.len())),
+                        .with_notes(format!("{calls} calls per run, {} listed pairs", w.listed_pairs())),
                 );
             }
         }
@@ -224,9 +224,9 @@ pub fn bench(a: BenchArgs) -> Result<()> {
         let mut c = w.clone();
         c.rebuild(true);
         c.step();
-        let (gb, nb, pb) = (c.grains.memory_bytes(), c.neighbors.memory_bytes(), c.pairs.memory_bytes());
-        let sb = c.scratch_bytes();
-        let per = (gb + nb + pb + sb) as f64 / grains as f64;
+        let mem = c.memory();
+        let (gb, nb, pb, sb) = (mem.grains, mem.neighbors, mem.pairs, mem.scratch);
+        let per = mem.total() as f64 / grains as f64;
         let label = "world state (grains + neighbour list + pair states + step scratch)";
         let mut m = Row::new(&preset, grains, label, None, "B/grain");
         (m.median, m.min, m.max) = (per, per, per);
@@ -326,7 +326,7 @@ fn samples(
 /// Assembly, factorization and all-surface-grain solve of the linear response, `repeat`
 /// times each (the caller's pool; faer's global parallelism is sequential).
 fn linear_rows(w: &World<Frictional>, preset: &str, repeat: usize) -> Result<Vec<Row>> {
-    let grains = w.grains.len();
+    let grains = w.grains().len();
     let (mut asm, mut fac) = (Vec::new(), Vec::new());
     let mut last = None;
     for _ in 0..repeat {

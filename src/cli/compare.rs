@@ -3,7 +3,7 @@
 
 use super::{make_out_dir, thread_pool};
 use anyhow::{Context, Result};
-use granresp::contact::Friction;
+use granresp::engine::Friction;
 use granresp::figures::{Curve, profiles};
 use granresp::io::checkpoint;
 use granresp::io::summary::write_json;
@@ -69,7 +69,7 @@ fn compare_one<F: Friction>(
             let t0 = Instant::now();
             let md: Vec<PointResponse> = tags
                 .par_iter()
-                .map(|&t| respond_point(r, rs, &setup, t).map(|x| x.0))
+                .map(|&t| respond_point(r, &setup, t).map(|x| x.0))
                 .collect::<Result<_, _>>()
                 .context("MD response")?;
             let md_wall_s = t0.elapsed().as_secs_f64();
@@ -114,8 +114,8 @@ pub fn compare(a: CompareArgs) -> Result<()> {
         };
         let tags = reference.points(&choice);
         match &reference {
-            AnyReference::Frictional(r, rs) => compare_one(r, rs, &tags, &a),
-            AnyReference::Frictionless(r, rs) => compare_one(r, rs, &tags, &a),
+            AnyReference::Frictional(r) => compare_one(r, &layer.scene, &tags, &a),
+            AnyReference::Frictionless(r) => compare_one(r, &layer.scene, &tags, &a),
         }
     })?;
     let curves: Vec<Curve> = a

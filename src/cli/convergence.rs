@@ -8,14 +8,12 @@ use anyhow::{Context, Result, ensure};
 use granresp::io::atomic::write_atomic;
 use granresp::io::checkpoint;
 use granresp::io::summary::{cpu_seconds, write_json};
-use granresp::layer::Layer;
-use granresp::protocol::run_to_equilibrium;
+use granresp::protocol::layer::Layer;
 use granresp::response::convergence::{
     ConvergenceError, ConvergenceReport, convergence, convergence_csv, convergence_figure, sorted_unique, spread_points,
 };
 use granresp::response::overload::ResponseSetup;
 use granresp::scene::Scene;
-use granresp::with_world;
 use serde::Serialize;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -87,8 +85,7 @@ fn layer_of(a: &ConvergenceArgs) -> Result<(Layer, String)> {
     let mut layer = Layer::prepare(&Scene::preset(DEFAULT_PRESET)?, DEFAULT_SEED)?;
     let label = format!("deposit {DEFAULT_PRESET} seed {DEFAULT_SEED}");
     let mut progress = Progress::new(&label, a.quiet);
-    let scene = layer.scene.clone();
-    with_world!(&mut layer.world, w => run_to_equilibrium(w, &scene, 0.0, &mut |s| progress.update(s)))?;
+    layer.deposit(&mut |s| progress.update(s))?;
     progress.finish();
     let path = a.out.join("layer.ckpt");
     checkpoint::save(&layer, &path).with_context(|| format!("{}: cannot write", path.display()))?;

@@ -7,8 +7,8 @@ use granresp::io::checkpoint;
 use granresp::io::contact_table::contact_table_string;
 use granresp::io::grain_table::grain_table_string;
 use granresp::io::summary::{RunFacts, cpu_seconds, summarize};
-use granresp::layer::Layer;
-use granresp::protocol::{RunError, run_to_equilibrium};
+use granresp::protocol::layer::Layer;
+use granresp::protocol::{RunError, Tolerances};
 use granresp::scene::Scene;
 use granresp::with_world;
 use std::path::PathBuf;
@@ -71,18 +71,17 @@ pub fn deposit(a: DepositArgs) -> Result<()> {
         }
         _ => bail!("deposit: give exactly one of --preset, --scene or --resume"),
     };
+    // An override of this invocation only: the saved scene keeps its own step budget.
+    let mut tol = Tolerances::deposition(&layer.scene);
     if let Some(m) = a.max_steps {
         anyhow::ensure!(m > 0, "--max-steps: must be at least 1");
-        layer.scene.equilibrium.max_steps = m;
+        tol.equilibrium.max_steps = m;
     }
     make_out_dir(&a.out)?;
     let pool = thread_pool(a.threads)?;
     let mut progress = Progress::new(&label, a.quiet);
     let start = Instant::now();
-    let scene = layer.scene.clone();
-    let result = pool.install(
-        || with_world!(&mut layer.world, w => run_to_equilibrium(w, &scene, 0.0, &mut |s| progress.update(s))),
-    );
+    let result = pool.install(|| layer.settle(&tol, &mut |s| progress.update(s)));
     progress.finish();
     let outcome = match result {
         Ok(o) => o,
@@ -111,8 +110,8 @@ pub fn deposit(a: DepositArgs) -> Result<()> {
     let ckpt = a.out.join("layer.ckpt");
     checkpoint::save(&layer, &ckpt).with_context(|| format!("{}: cannot write", ckpt.display()))?;
     let (grains, contacts) = with_world!(&layer.world, w => (
-        grain_table_string(&w.grains.records_by_tag()),
-        contact_table_string(&w.grains, &w.contacts()),
+        grain_table_string(&w.grains().records_by_tag()),
+        contact_table_string(w.grains(), &w.contacts()),
     ));
     println!("  wrote {}", ckpt.display());
     write_run_outputs(&a.out, &[("grains.csv", grains), ("contacts.csv", contacts)], &summary)

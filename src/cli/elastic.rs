@@ -6,7 +6,7 @@ use granresp::elastic::{self, Bottom, Fit, Medium, MediumKind, Peak, Profiles};
 use granresp::figures::{Curve, profiles};
 use granresp::io::atomic::write_atomic;
 use granresp::io::summary::write_json;
-use granresp::response::overload::DX_OVER_H;
+use granresp::stress::profiles::DX_OVER_H;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::time::Instant;

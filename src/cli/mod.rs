@@ -103,9 +103,8 @@ pub fn run() -> Result<()> {
 /// Reads and validates a scene file.
 fn read_scene(path: &Path) -> Result<Scene> {
     let text = std::fs::read_to_string(path).with_context(|| format!("{}: cannot read scene", path.display()))?;
-    let scene = Scene::from_toml(&text).with_context(|| format!("{}", path.display()))?;
-    scene.validate().with_context(|| format!("{}", path.display()))?;
-    Ok(scene)
+    let params = Scene::from_toml(&text).with_context(|| format!("{}", path.display()))?;
+    Ok(params.scene)
 }
 
 /// Creates the output directory.

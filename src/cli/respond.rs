@@ -7,7 +7,7 @@ use granresp::engine::AnyWorld;
 use granresp::io::atomic::write_atomic;
 use granresp::io::checkpoint;
 use granresp::io::summary::{cpu_seconds, write_json};
-use granresp::layer::Layer;
+use granresp::protocol::layer::Layer;
 use granresp::response::ensemble::ensemble_csv;
 use granresp::response::overload::ResponseSetup;
 use granresp::response::plots::{ensemble_profiles, layer_network, response_network_of};
@@ -185,7 +185,7 @@ pub(super) fn point_bar(n: u64, quiet: bool, label: &str) -> ProgressBar {
 }
 
 /// The force-chain network of the unloaded layer and the response network of one point.
-fn networks<F: granresp::contact::Friction>(
+fn networks<F: granresp::engine::Friction>(
     reference: &granresp::engine::World<F>,
     loaded: &granresp::engine::World<F>,
     tag: u32,
@@ -233,7 +233,7 @@ pub fn respond_layers(
     let choice = match &opts.points {
         Some(t) => {
             for (name, l) in layers {
-                let n = granresp::with_world!(&l.world, w => w.grains.len());
+                let n = granresp::with_world!(&l.world, w => w.grains().len());
                 let mobile = l.scene.n_mobile();
                 if let Some(bad) = t.iter().find(|&&t| t as usize >= mobile.min(n)) {
                     bail!("--points: {name}: tag {bad} is not a mobile grain (tags 0..{mobile})");
@@ -274,10 +274,10 @@ pub fn respond_layers(
         let tag = study.points.first().map(|p| p.1.tag);
         let title = |tag| format!("response to F0 = {f0_weights} <m>g on grain {tag}: black increased, grey decreased");
         match (&study.first_loaded, references.first(), tag) {
-            (Some(AnyWorld::Frictional(lw)), Some(AnyReference::Frictional(r, _)), Some(t)) => {
+            (Some(AnyWorld::Frictional(lw)), Some(AnyReference::Frictional(r)), Some(t)) => {
                 networks(&r.world, lw, t, out, &title(t))?
             }
-            (Some(AnyWorld::Frictionless(lw)), Some(AnyReference::Frictionless(r, _)), Some(t)) => {
+            (Some(AnyWorld::Frictionless(lw)), Some(AnyReference::Frictionless(r)), Some(t)) => {
                 networks(&r.world, lw, t, out, &title(t))?
             }
             _ => {}

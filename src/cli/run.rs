@@ -4,7 +4,7 @@ use super::{make_out_dir, read_scene, thread_pool, write_run_outputs};
 use anyhow::{Context, Result};
 use granresp::io::grain_table::{grain_table_string, read_grain_table};
 use granresp::io::summary::{RunFacts, cpu_seconds, summarize};
-use granresp::layer::Layer;
+use granresp::protocol::layer::Layer;
 use granresp::protocol::realization_rng;
 use granresp::with_world;
 use std::fmt::Write as _;
@@ -51,7 +51,7 @@ pub fn run(a: RunArgs) -> Result<()> {
     pool.install(|| {
         with_world!(&mut layer.world, w => {
             let mut line = |w: &granresp::engine::World<_>| {
-                let _ = writeln!(energy, "{},{:?},{:?},{:?},{:?}", w.step, w.step as f64 * w.dt(),
+                let _ = writeln!(energy, "{},{:?},{:?},{:?},{:?}", w.step_count(), w.step_count() as f64 * w.dt(),
                     w.kinetic_energy(), w.elastic_energy(), w.potential_energy());
             };
             line(w);
@@ -75,6 +75,6 @@ pub fn run(a: RunArgs) -> Result<()> {
             criteria: None,
         },
     );
-    let final_table = with_world!(&layer.world, w => grain_table_string(&w.grains.records_by_tag()));
+    let final_table = with_world!(&layer.world, w => grain_table_string(&w.grains().records_by_tag()));
     write_run_outputs(&a.out, &[("final.csv", final_table), ("energy.csv", energy)], &summary)
 }

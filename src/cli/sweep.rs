@@ -9,12 +9,10 @@ use granresp::figures::{Curve, profiles};
 use granresp::io::atomic::write_atomic;
 use granresp::io::checkpoint;
 use granresp::io::summary::write_json;
-use granresp::layer::Layer;
-use granresp::protocol::run_to_equilibrium;
+use granresp::protocol::layer::Layer;
 use granresp::response::ensemble::{Component, EnsembleRow, PeakStats};
 use granresp::response::report::ResponseSummary;
 use granresp::scene::Scene;
-use granresp::with_world;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -263,7 +261,7 @@ fn layer_of(scene: &Scene, seed: u64, dir: &Path) -> Result<(String, Layer)> {
         return Ok((name, layer));
     }
     let mut layer = Layer::prepare(scene, seed)?;
-    with_world!(&mut layer.world, w => run_to_equilibrium(w, scene, 0.0, &mut |_| {}))
+    layer.deposit(&mut |_| {})
         .with_context(|| format!("depositing {name}"))?;
     make_out_dir(dir)?;
     checkpoint::save(&layer, &path).with_context(|| format!("{name}: cannot write"))?;

@@ -75,14 +75,13 @@ pub fn validate(a: ValidateArgs) -> Result<()> {
     let setup = ResponseSetup { f0: smallest, depths_over_h: vec![1.0], window_over_z: a.window_over_z };
     let pool = thread_pool(a.threads)?;
     let report = pool.install(|| -> Result<ValidateReport> {
-        let (reference, rs) =
-            prepare_reference(w.clone(), &layer.scene, &setup).context("relaxing the unloaded layer")?;
+        let reference = prepare_reference(w.clone(), &layer.scene, &setup).context("relaxing the unloaded layer")?;
         let tags = match &a.points {
             Some(p) if p.len() == 2 => (p[0], p[1]),
             Some(_) => bail!("--points: give exactly two tags"),
             None => {
                 let pts =
-                    overload_points(&reference.world.grains, layer.scene.width(), 6.0 * layer.scene.mean_diameter());
+                    overload_points(reference.world.grains(), layer.scene.width(), 6.0 * layer.scene.mean_diameter());
                 anyhow::ensure!(pts.len() >= 2, "{}: fewer than two overload points", a.layer.display());
                 (pts[0], pts[pts.len() / 2])
             }
@@ -96,11 +95,11 @@ pub fn validate(a: ValidateArgs) -> Result<()> {
         let ((lin, rev), add) = rayon::join(
             || {
                 rayon::join(
-                    || linearity(&reference, &rs, tags.0, &f0s, weight, a.window_over_z),
-                    || reversibility(&reference, &rs, tags.0, a.f0 * weight, weight, a.window_over_z),
+                    || linearity(&reference, tags.0, &f0s, weight, a.window_over_z),
+                    || reversibility(&reference, tags.0, a.f0 * weight, weight, a.window_over_z),
                 )
             },
-            || additivity(&reference, &rs, tags, a.f0 * weight, weight, a.window_over_z),
+            || additivity(&reference, tags, a.f0 * weight, weight, a.window_over_z),
         );
         let linearity = lin?;
         let linearity_breaks_at =

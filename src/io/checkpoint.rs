@@ -5,18 +5,13 @@
 //! Layout (little endian): magic `GRANRESP-CKPT\0\0\0` (16 bytes), format version (u32),
 //! payload length (u64), CRC-32 of the payload (u32), payload.
 
-use crate::contact::PairStates;
-use crate::engine::{AnyWorld, Counters, Dynamics, World};
-use crate::grains::Grains;
-use crate::integrate::TimeStep;
+use crate::engine::{AnyWorld, Friction, World, WorldState};
 use crate::io::atomic::write_atomic;
-use crate::layer::Layer;
-use crate::neighbors::NeighborList;
+use crate::protocol::Layer;
 use crate::scene::Scene;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use std::path::Path;
-use std::time::Duration;
 
 const MAGIC: &[u8; 16] = b"GRANRESP-CKPT\0\0\0";
 /// Checkpoint format version written by this build.
@@ -48,7 +43,7 @@ pub fn to_bytes(layer: &Layer) -> Vec<u8> {
     p.extend_from_slice(&layer.rng.get_seed());
     put_u64(&mut p, layer.rng.get_stream());
     p.extend_from_slice(&layer.rng.get_word_pos().to_le_bytes());
-    put_f64(&mut p, layer.time_step.dt);
+    crate::with_world!(&layer.world, w => put_f64(&mut p, w.dt()));
     crate::with_world!(&layer.world, w => {
         p.push(u8::from(matches!(layer.world, AnyWorld::Frictional(_))));
         put_world(&mut p, w);
@@ -62,28 +57,27 @@ pub fn to_bytes(layer: &Layer) -> Vec<u8> {
     out
 }
 
-fn put_world<F: crate::contact::Friction>(p: &mut Vec<u8>, w: &World<F>) {
-    put_u64(p, w.step);
-    let c = &w.counters;
-    for v in [c.rebuilds, c.sorts, c.rebuilds_since_sort as u64, w.neighbors.builds] {
+fn put_world<F: Friction>(p: &mut Vec<u8>, w: &World<F>) {
+    let st = w.to_state();
+    put_u64(p, st.step);
+    for v in [st.rebuilds, st.sorts, st.rebuilds_since_sort, st.builds] {
         put_u64(p, v);
     }
-    let mut g = w.grains.clone();
-    put_u64(p, g.len() as u64);
-    for col in g.f64_columns_mut() {
-        for &v in col.iter() {
+    put_u64(p, st.tag.len() as u64);
+    for col in &st.columns {
+        for &v in col {
             put_f64(p, v);
         }
     }
-    put_u32s(p, &g.tag);
-    put_u32s(p, &w.neighbors.offsets);
-    put_u32s(p, &w.neighbors.partner);
-    put_u64(p, w.pairs.s.len() as u64);
-    for &s in &w.pairs.s {
+    put_u32s(p, &st.tag);
+    put_u32s(p, &st.offsets);
+    put_u32s(p, &st.partner);
+    put_u64(p, st.s.len() as u64);
+    for &s in &st.s {
         put_f64(p, s);
     }
-    put_bytes(p, &w.pairs.sliding);
-    for &f in &w.pairs.fn_ {
+    put_bytes(p, &st.sliding);
+    for &f in &st.f_n {
         put_f64(p, f);
     }
 }
@@ -127,7 +121,7 @@ pub fn from_bytes(bytes: &[u8], name: &str) -> Result<Layer, CheckpointError> {
     let mut r = Reader { b: payload, at: 0 };
     let scene_text =
         String::from_utf8(r.bytes().ok_or_else(|| bad("scene"))?.to_vec()).map_err(|_| bad("scene is not UTF-8"))?;
-    let scene = Scene::from_toml(&scene_text).map_err(|e| bad(&format!("scene: {e}")))?;
+    let params = Scene::from_toml(&scene_text).map_err(|e| bad(&format!("scene: {e}")))?;
     let seed = r.u64().ok_or_else(|| bad("seed"))?;
     let rng_seed: [u8; 32] = r.take(32).ok_or_else(|| bad("rng"))?.try_into().unwrap();
     let stream = r.u64().ok_or_else(|| bad("rng stream"))?;
@@ -136,69 +130,41 @@ pub fn from_bytes(bytes: &[u8], name: &str) -> Result<Layer, CheckpointError> {
     rng.set_stream(stream);
     rng.set_word_pos(word_pos);
     let dt = r.f64().ok_or_else(|| bad("dt"))?;
-    let time_step = TimeStep::choose(&scene).map_err(|e| bad(&format!("scene: {e}")))?;
-    if time_step.dt.to_bits() != dt.to_bits() {
+    if params.dynamics.dt().to_bits() != dt.to_bits() {
         return Err(bad("the time step differs from the one of its scene"));
     }
     let frictional = r.take(1).ok_or_else(|| bad("friction flag"))?[0] == 1;
-    let dyn_ = Dynamics::new(&scene, dt);
+    let state = read_state(&mut r).ok_or_else(|| bad("world state"))?;
+    let dynamics = params.dynamics;
     let world = if frictional {
-        AnyWorld::Frictional(read_world(&mut r, dyn_).ok_or_else(|| bad("world state"))?)
+        AnyWorld::Frictional(World::from_state(state, dynamics).map_err(|e| bad(&format!("world state: {e}")))?)
     } else {
-        AnyWorld::Frictionless(read_world(&mut r, dyn_).ok_or_else(|| bad("world state"))?)
+        AnyWorld::Frictionless(World::from_state(state, dynamics).map_err(|e| bad(&format!("world state: {e}")))?)
     };
     if r.at != payload.len() {
         return Err(bad("trailing bytes after the world state"));
     }
+    let scene = params.scene;
     if frictional != (scene.contact.mu > 0.0) {
         return Err(bad("friction flag disagrees with contact.mu"));
     }
-    Ok(Layer { scene, seed, rng, time_step, world })
+    Ok(Layer { scene, seed, rng, world })
 }
 
-fn read_world<F: crate::contact::Friction>(r: &mut Reader, dyn_: Dynamics) -> Option<World<F>> {
+/// The world state as [`put_world`] wrote it; `None` when the bytes end early.
+fn read_state(r: &mut Reader) -> Option<WorldState> {
     let step = r.u64()?;
-    let (rebuilds, sorts, since, builds) = (r.u64()?, r.u64()?, r.u64()?, r.u64()?);
+    let (rebuilds, sorts, rebuilds_since_sort, builds) = (r.u64()?, r.u64()?, r.u64()?, r.u64()?);
     let n = r.u64()? as usize;
-    let mut g = Grains::default();
-    for col in g.f64_columns_mut() {
-        *col = (0..n).map(|_| r.f64()).collect::<Option<Vec<f64>>>()?;
-    }
-    g.tag = r.u32s()?;
-    if g.tag.len() != n {
-        return None;
-    }
-    g.row_of = vec![u32::MAX; n];
-    for (row, &t) in g.tag.iter().enumerate() {
-        let slot = g.row_of.get_mut(t as usize)?;
-        if *slot != u32::MAX {
-            return None;
-        }
-        *slot = row as u32;
-    }
+    let columns = (0..15).map(|_| (0..n).map(|_| r.f64()).collect::<Option<Vec<f64>>>()).collect::<Option<_>>()?;
+    let tag = r.u32s()?;
     let offsets = r.u32s()?;
     let partner = r.u32s()?;
-    if offsets.len() != n + 1 || *offsets.last()? as usize != partner.len() || partner.iter().any(|&j| j as usize >= n)
-    {
-        return None;
-    }
     let ns = r.u64()? as usize;
     let s = (0..ns).map(|_| r.f64()).collect::<Option<Vec<f64>>>()?;
     let sliding = r.bytes()?.to_vec();
-    if F::ON && (s.len() != partner.len() || sliding.len() != partner.len()) {
-        return None;
-    }
-    let fn_ = (0..s.len()).map(|_| r.f64()).collect::<Option<Vec<f64>>>()?;
-    let neighbors = NeighborList::from_csr(offsets, partner, builds);
-    let counters = Counters {
-        rebuilds,
-        sorts,
-        rebuilds_since_sort: since as u32,
-        t_force: Duration::ZERO,
-        t_neighbor: Duration::ZERO,
-        t_integrate: Duration::ZERO,
-    };
-    Some(World::from_parts(g, neighbors, PairStates { s, sliding, fn_ }, dyn_, step, counters))
+    let f_n = (0..s.len()).map(|_| r.f64()).collect::<Option<Vec<f64>>>()?;
+    Some(WorldState { step, rebuilds, sorts, rebuilds_since_sort, builds, columns, tag, offsets, partner, s, sliding, f_n })
 }
 
 fn put_u64(p: &mut Vec<u8>, v: u64) {

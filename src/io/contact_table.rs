@@ -2,8 +2,8 @@
 //! the tags of the two grains, the contact point, the unit normal from j to i, the normal
 //! force (compression positive) and the tangential force on i along `t = (-n_y, n_x)`.
 
-use crate::contact::Contact;
-use crate::grains::Grains;
+use crate::engine::Contact;
+use crate::engine::Grains;
 use std::fmt::Write as _;
 
 /// Header of the contact table.
@@ -21,7 +21,7 @@ pub fn contact_table_string(g: &Grains, contacts: &[Contact]) -> String {
         let _ = writeln!(
             s,
             "{a},{b},{:?},{:?},{:?},{:?},{:?},{:?},{}",
-            c.xc, c.yc, f.nx, f.ny, f.fn_, f.ft, f.sliding as u8
+            c.xc, c.yc, f.nx, f.ny, f.f_n, f.ft, f.sliding as u8
         );
     }
     s

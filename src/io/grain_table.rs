@@ -13,7 +13,7 @@
 //! Writing uses the shortest round-trip float formatting (`{:?}`), so write -> read is bit-exact
 //! (including `-0.0`), and is atomic (`<path>.tmp`, sync, rename).
 
-use crate::grains::{GrainRecord, Tag};
+use crate::engine::{GrainRecord, Tag};
 use std::fmt::Write as _;
 use std::path::Path;
 

@@ -1,7 +1,8 @@
 //! Run summaries (SPEC section 8): one JSON document per run with the field names scripts
 //! rely on, and the same facts as human-readable terminal lines.
 
-use crate::protocol::{Criteria, LayerGeometry};
+use crate::protocol::Criteria;
+use crate::stress::geometry::LayerGeometry;
 use crate::scene::Scene;
 use serde::Serialize;
 use std::path::Path;
@@ -151,14 +152,14 @@ pub struct RunFacts<'a> {
 }
 
 /// The summary of a layer after a run.
-pub fn summarize(layer: &crate::layer::Layer, facts: RunFacts) -> RunSummary {
+pub fn summarize(layer: &crate::protocol::Layer, facts: RunFacts) -> RunSummary {
     let scene = &layer.scene;
     crate::with_world!(&layer.world, w => {
-        let g = &w.grains;
+        let g = w.grains();
         let n_fixed = (0..g.len()).filter(|&k| g.is_fixed(k)).count();
-        let geo = LayerGeometry::measure(g, w.dyn_.width, scene.mean_diameter(), 2.0 * scene.grains.r_max);
+        let geo = LayerGeometry::measure(g, w.width(), scene.mean_diameter(), 2.0 * scene.grains.r_max);
         let total_weight = w.mobile_weight();
-        let c = &w.counters;
+        let c = w.counters();
         let mut s = RunSummary {
             command: facts.command.to_string(),
             version: env!("CARGO_PKG_VERSION").to_string(),
@@ -166,11 +167,11 @@ pub fn summarize(layer: &crate::layer::Layer, facts: RunFacts) -> RunSummary {
             n_grains: g.len() - n_fixed,
             n_fixed,
             steps: facts.steps,
-            total_steps: w.step,
-            simulated_time: w.step as f64 * w.dt(),
+            total_steps: w.step_count(),
+            simulated_time: w.step_count() as f64 * w.dt(),
             dt: w.dt(),
-            dt_reason: layer.time_step.reason.clone(),
-            dt_stability_limit: layer.time_step.limit,
+            dt_reason: w.time_step().to_string(),
+            dt_stability_limit: w.time_step().limit,
             wall_s: facts.wall_s,
             cpu_s: facts.cpu_s,
             particle_steps_per_s: g.len() as f64 * facts.steps as f64 / facts.wall_s.max(1e-12),
@@ -179,17 +180,17 @@ pub fn summarize(layer: &crate::layer::Layer, facts: RunFacts) -> RunSummary {
             h: 0.0,
             h_over_mean_d: 0.0,
             h_over_max_d: 0.0,
-            width: w.dyn_.width,
+            width: w.width(),
             width_over_h: 0.0,
             bottom_force: w.bottom_force(),
             total_weight,
             criteria: facts.criteria,
             neighbor: NeighborReport {
                 rebuilds: c.rebuilds,
-                mean_rebuild_interval_steps: w.step as f64 / c.rebuilds.max(1) as f64,
+                mean_rebuild_interval_steps: w.step_count() as f64 / c.rebuilds.max(1) as f64,
                 morton_sorts: c.sorts,
-                skin: w.dyn_.skin,
-                listed_pairs: w.neighbors.len(),
+                skin: w.dynamics().skin,
+                listed_pairs: w.listed_pairs(),
             },
             stage_seconds: StageSeconds {
                 force: c.t_force.as_secs_f64(),

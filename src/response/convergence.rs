@@ -1,7 +1,7 @@
 //! Error against run time (issue 5, item 5): one small response problem run at several time
 //! steps and equilibrium tolerances, each compared with the finest run.
 //!
-//! A case is a pair `(s, f)`: the time step `dt = t_c / s` ([`crate::integrate::TimeStep`],
+//! A case is a pair `(s, f)`: the time step `dt = t_c / s` ([`crate::engine::TimeStep`],
 //! `s` = `numerics.steps_per_contact`) and the factor `f` that scales every tolerance of the
 //! response runs (`equilibrium.bottom_force_tol`, `overload.sum_rule_tol`,
 //! `overload.kinetic_energy_tol`, so that both criterion 3 and criterion 5 of the response
@@ -19,11 +19,9 @@
 //! points, against the reference case (largest `s`, smallest `f`):
 //! `e = || R - R_ref || / || R_ref ||` (dimensionless).
 
-use crate::engine::Dynamics;
-use crate::grains::Tag;
-use crate::integrate::TimeStep;
+use crate::engine::Tag;
 use crate::io::summary::cpu_seconds;
-use crate::layer::Layer;
+use crate::protocol::layer::Layer;
 use crate::response::overload::ResponseSetup;
 use crate::response::study::{Method, PointChoice, StudyError, reference_of, run_study};
 use crate::response::surface::overload_points;
@@ -107,7 +105,8 @@ pub struct ConvergenceReport {
 pub fn rescaled_layer(layer: &Layer, steps_per_contact: f64, tol_factor: f64) -> Result<Layer, ConvergenceError> {
     let scene_error = |cause| ConvergenceError::Scene { steps_per_contact, cause };
     let mut l = layer.clone();
-    let ratio = steps_per_contact * layer.time_step.dt / layer.time_step.t_c;
+    let ts = with_world!(&layer.world, w => *w.time_step());
+    let ratio = steps_per_contact * ts.dt / ts.t_c;
     let scaled = |n: u64| ((n as f64 * ratio).round() as u64).max(1);
     let s = &mut l.scene;
     s.numerics.dt = 0.0;
@@ -118,10 +117,8 @@ pub fn rescaled_layer(layer: &Layer, steps_per_contact: f64, tol_factor: f64) ->
     s.equilibrium.bottom_force_tol *= tol_factor;
     s.overload.sum_rule_tol *= tol_factor;
     s.overload.kinetic_energy_tol *= tol_factor;
-    s.validate().map_err(scene_error)?;
-    l.time_step = TimeStep::choose(&l.scene).map_err(scene_error)?;
-    let dyn_ = Dynamics::new(&l.scene, l.time_step.dt);
-    with_world!(&mut l.world, w => w.dyn_ = dyn_);
+    let time_step = s.validate().map_err(scene_error)?.dynamics.time_step;
+    with_world!(&mut l.world, w => w.set_time_step(time_step));
     Ok(l)
 }
 
@@ -130,7 +127,7 @@ pub fn rescaled_layer(layer: &Layer, steps_per_contact: f64, tol_factor: f64) ->
 /// `W / n` would give fewer than `n`).
 pub fn spread_points(layer: &Layer, n: usize) -> Vec<Tag> {
     let width = layer.scene.width();
-    let mut tags = with_world!(&layer.world, w => overload_points(&w.grains, width, width / (n + 1) as f64));
+    let mut tags = with_world!(&layer.world, w => overload_points(w.grains(), width, width / (n + 1) as f64));
     tags.truncate(n);
     tags
 }
@@ -152,7 +149,7 @@ fn run_case(
     let start = Instant::now();
     let cpu0 = cpu_seconds();
     let reference = reference_of(&l, setup, &mut |_| {}).map_err(|e| run_error(e.into()))?;
-    let reference_steps = reference.steps() - with_world!(&l.world, w => w.step);
+    let reference_steps = reference.steps() - with_world!(&l.world, w => w.step_count());
     let (study, _) =
         run_study(&[reference], setup, &PointChoice::Tags(tags.to_vec()), Method::Md, tick).map_err(run_error)?;
     let wall_s = start.elapsed().as_secs_f64();
@@ -160,7 +157,7 @@ fn run_case(
     let profiles: Vec<_> = study.points.iter().map(|(_, p)| depth(p)).collect();
     Ok(CaseResult {
         steps_per_contact,
-        dt: l.time_step.dt,
+        dt: with_world!(&l.world, w => w.dt()),
         tol_factor,
         error: f64::NAN,
         wall_s,

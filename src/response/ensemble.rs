@@ -2,7 +2,8 @@
 //! on the common grid `x/h = k * DX_OVER_H`, each value with its standard error and count;
 //! peak height and full width at half maximum of the bottom response with jackknife errors.
 
-use crate::response::overload::{DX_OVER_H, PointResponse};
+use crate::response::overload::PointResponse;
+use crate::stress::profiles::DX_OVER_H;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 

@@ -3,9 +3,10 @@
 //! one call, and the loaded force vectors `F_ref + F0 dF` are fed to the probe operator.
 //! The outputs are those of the MD method (`PointResponse`), with no steps.
 
-use crate::contact::Friction;
-use crate::grains::Tag;
-use crate::response::overload::{DepthProfile, PointResponse, Reference, ResponseSetup, coarse_pair};
+use crate::engine::Friction;
+use crate::engine::Tag;
+use crate::response::overload::{PointResponse, Reference, ResponseSetup};
+use crate::stress::profiles::{DepthProfile, coarse_pair};
 use crate::stress::operator::{ProbeOperator, force_columns};
 use crate::stress::probe::total_down;
 use crate::stress::stiffness::{LinearNetwork, StiffnessError};
@@ -38,34 +39,35 @@ pub fn linear_responses<F: Friction>(
     let unit = net.unit_responses(tags)?;
     let solve_s = t0.elapsed().as_secs_f64();
     let t1 = Instant::now();
-    let g = &reference.world.grains;
-    let h = reference.geometry.h;
-    let base = force_columns(&reference.contacts);
+    let frame = &reference.frame;
+    let g = reference.world.grains();
+    let h = frame.geometry.h;
+    let base = force_columns(&frame.contacts);
     let points = tags
         .iter()
         .zip(&unit)
         .map(|(&tag, resp)| {
             let x0 = g.x[g.row_of[tag as usize] as usize];
             let loaded = net.loaded_contacts(resp, setup.f0);
-            let op = ProbeOperator::build(reference, g, &reference.contacts, &[tag], x0, setup.window_over_z);
+            let op = ProbeOperator::build(frame, g, &frame.contacts, &[tag], x0, setup.window_over_z);
             let lf = force_columns(&loaded);
             let cols = Mat::from_fn(base.len(), 2, |r, c| if c == 0 { base[r] } else { lf[r] });
             let prof = op.apply(cols.as_ref());
-            let depths = reference
+            let depths = frame
                 .probes
                 .iter()
                 .enumerate()
                 .map(|(d, probe)| {
                     let [zz_u, xz_u, xx_u] = op.block(&prof, d, 0);
                     let [zz_l, xz_l, xx_l] = op.block(&prof, d, 1);
-                    let ref_cross = probe.crossings(g, &reference.contacts, &[tag]);
+                    let ref_cross = probe.crossings(g, &frame.contacts, &[tag]);
                     let cross = probe.crossings(g, &loaded, &[tag]);
                     let dz = total_down(&cross) - total_down(&ref_cross);
                     let dx: f64 = cross.iter().map(|c| c.horizontal).sum::<f64>()
                         - ref_cross.iter().map(|c| c.horizontal).sum::<f64>();
                     let window = setup.window_over_z * probe.depth;
                     let (cg_unloaded, cg_loaded) =
-                        coarse_pair(reference, g, &loaded, x0, &op.grid, probe.y_line, window);
+                        coarse_pair(frame, g, &loaded, x0, &op.grid, probe.y_line, window);
                     DepthProfile {
                         depth_over_h: probe.depth / h,
                         depth: probe.depth,

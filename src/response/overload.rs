@@ -3,20 +3,13 @@
 //! criteria hold with the bottom carrying weight + `F0`; line-probe profiles of the unloaded
 //! and loaded layers at every depth, and the sum-rule residual of each.
 
-use crate::contact::Friction;
-use crate::engine::World;
-use crate::grains::Tag;
-use crate::protocol::{
-    Criteria, LayerGeometry, Outcome, RunError, Status, run_to_equilibrium, run_to_equilibrium_observed,
-};
+use crate::engine::{Friction, Tag, World};
+use crate::protocol::statics::StaticSolve;
+use crate::protocol::{Criteria, Outcome, RunError, Status, Tolerances, run_to_equilibrium, run_to_equilibrium_observed};
 use crate::scene::Scene;
-use crate::statics::StaticSolve;
-use crate::stress::probe::{HorizontalProbe, sigma_xx_profile, total_down, windowed};
+use crate::stress::profiles::{DepthProfile, ProbeFrame, measure};
 use serde::Serialize;
 use std::time::Instant;
-
-/// Grid step of the response profiles in `x/h`; grids of all layers share its multiples.
-pub const DX_OVER_H: f64 = 0.05;
 
 /// What a response measurement asks for.
 #[derive(Clone, Debug, PartialEq)]
@@ -29,61 +22,26 @@ pub struct ResponseSetup {
     pub window_over_z: f64,
 }
 
-/// The reference (unloaded) layer's probes and profiles, shared by every overload point.
+/// The reference (unloaded) layer: the static world every overload starts from, its
+/// measurement frame, and the tolerances and ramp of the response runs.
 #[derive(Clone, Debug)]
 pub struct Reference<F: Friction> {
+    /// The static unloaded world.
     pub world: World<F>,
-    pub geometry: LayerGeometry,
-    pub probes: Vec<HorizontalProbe>,
-    /// Contacts of the reference state.
-    pub contacts: Vec<crate::contact::Contact>,
-    /// Largest radius.
-    pub r_max: f64,
+    /// Its probes, thickness and contacts.
+    pub frame: ProbeFrame,
+    /// Tolerances of the response runs ([`Tolerances::response`]).
+    pub tolerances: Tolerances,
+    /// Steps of the linear ramp of a load.
+    pub ramp_steps: u64,
 }
 
 impl<F: Friction> Reference<F> {
-    /// Probes of a static reference layer.
-    pub fn new(world: World<F>, scene: &Scene, setup: &ResponseSetup) -> Reference<F> {
-        let geometry =
-            LayerGeometry::measure(&world.grains, world.dyn_.width, scene.mean_diameter(), 2.0 * scene.grains.r_max);
-        let probes: Vec<HorizontalProbe> = setup
-            .depths_over_h
-            .iter()
-            .map(|&d| {
-                let bottom = (d - 1.0).abs() < 1e-12;
-                HorizontalProbe::new(&world.grains, geometry.y_top, d * geometry.h, bottom, geometry.y_bottom_top)
-            })
-            .collect();
-        let contacts = world.contacts();
-        let r_max = world.grains.r.iter().cloned().fold(0.0, f64::max);
-        Reference { world, geometry, probes, contacts, r_max }
+    /// The reference of a static layer of `scene`, with the response tolerances `tolerances`.
+    pub fn new(world: World<F>, scene: &Scene, setup: &ResponseSetup, tolerances: Tolerances) -> Reference<F> {
+        let frame = ProbeFrame::new(&world, scene.mean_diameter(), 2.0 * scene.grains.r_max, &setup.depths_over_h);
+        Reference { world, frame, tolerances, ramp_steps: scene.overload.ramp_steps }
     }
-}
-
-/// Profiles of one depth for one overload point, on the grid `x/h = k * DX_OVER_H`.
-#[derive(Clone, Debug, Serialize)]
-pub struct DepthProfile {
-    pub depth_over_h: f64,
-    pub depth: f64,
-    /// Probe length `l`.
-    pub window: f64,
-    /// Grid indices `k` (x/h = k * DX_OVER_H), x measured from the overload point, wrapped.
-    pub grid: Vec<i32>,
-    pub szz_unloaded: Vec<f64>,
-    pub szz_loaded: Vec<f64>,
-    pub sxz_unloaded: Vec<f64>,
-    pub sxz_loaded: Vec<f64>,
-    /// `sigma_xx` from vertical probes of height `l` centred at the line's height.
-    pub sxx_unloaded: Vec<f64>,
-    pub sxx_loaded: Vec<f64>,
-    /// Coarse-grained fields at the line's height (Gaussian of width `l/sqrt(12)`, the
-    /// window's variance): `[sigma_zz, sigma_xz, sigma_xx]`, unloaded and loaded.
-    pub cg_unloaded: [Vec<f64>; 3],
-    pub cg_loaded: [Vec<f64>; 3],
-    /// `|integral of delta sigma_zz dx - F0| / F0`, from the crossing forces (exact integral).
-    pub sum_rule_residual: f64,
-    /// `|integral of delta sigma_xz dx| / F0` (the horizontal load is zero).
-    pub horizontal_residual: f64,
 }
 
 /// The result of one overload point.
@@ -102,164 +60,67 @@ pub struct PointResponse {
     pub depths: Vec<DepthProfile>,
 }
 
-/// Grid indices covering `[-W/2, W/2)` for a layer of thickness `h`.
-pub fn grid_indices(width: f64, h: f64) -> Vec<i32> {
-    let kmax = ((0.5 * width / h) / DX_OVER_H).floor() as i32;
-    (-kmax..=kmax).filter(|&k| (k as f64 * DX_OVER_H * h) < 0.5 * width).collect()
-}
-
 /// Something that looks at the world after every step.
 pub type StepObserver<'a, F> = dyn FnMut(&World<F>) + 'a;
 
 /// Ramps the vertical loads `(tag, F)` (downward positive) linearly from their current
-/// values to the given ones over `ramp_steps`, holds them until static, and returns what the
-/// relaxation did, its `steps` counting the ramp too. `each_step`, when given, sees the world
-/// after every step; without it the relaxation runs many steps per call (`World::run`),
-/// which is faster.
+/// values to the given ones over `ramp_steps`, holds them until the criteria of `tol` hold,
+/// and returns what the relaxation did, its `steps` counting the ramp too. `each_step`, when
+/// given, sees the world after every step; without it the relaxation runs many steps per call
+/// (`World::run`), which is faster.
 pub fn load_and_relax<F: Friction>(
     world: &mut World<F>,
-    scene: &Scene,
+    tol: &Tolerances,
+    ramp_steps: u64,
     loads: &[(Tag, f64)],
     mut each_step: Option<&mut StepObserver<F>>,
 ) -> Result<Outcome, RunError> {
-    let ramp = scene.overload.ramp_steps.max(1);
-    let start = world.step;
-    let initial: Vec<f64> =
-        loads.iter().map(|&(tag, _)| -world.grains.ext_fy[world.grains.row_of[tag as usize] as usize]).collect();
+    let ramp = ramp_steps.max(1);
+    let start = world.step_count();
+    let initial: Vec<f64> = loads.iter().map(|&(tag, _)| -world.external_force(tag).1).collect();
     for s in 1..=ramp {
         let frac = s as f64 / ramp as f64;
         for (&(tag, f), &f_start) in loads.iter().zip(&initial) {
-            let row = world.grains.row_of[tag as usize] as usize;
-            world.grains.ext_fy[row] = -(f_start + (f - f_start) * frac);
+            world.set_vertical_load(tag, f_start + (f - f_start) * frac);
         }
         world.step();
         if let Some(observe) = each_step.as_mut() {
             observe(world);
         }
     }
-    let g = &world.grains;
-    let total: f64 = -g.ext_fy.iter().sum::<f64>();
+    let total = world.vertical_load();
     let out = match each_step {
-        Some(observe) => run_to_equilibrium_observed(world, scene, total, &mut |_| {}, observe)?,
-        None => run_to_equilibrium(world, scene, total, &mut |_| {})?,
+        Some(observe) => run_to_equilibrium_observed(world, tol, total, &mut |_| {}, observe)?,
+        None => run_to_equilibrium(world, tol, total, &mut |_| {})?,
     };
-    Ok(Outcome { steps: world.step - start, ..out })
+    Ok(Outcome { steps: world.step_count() - start, ..out })
 }
 
 /// The response of the reference layer to `F0` on grain `tag`, with the loaded world.
 pub fn respond_point<F: Friction>(
     reference: &Reference<F>,
-    scene: &Scene,
     setup: &ResponseSetup,
     tag: Tag,
 ) -> Result<(PointResponse, World<F>), RunError> {
     let t0 = Instant::now();
     let mut w = reference.world.clone();
-    let out = load_and_relax(&mut w, scene, &[(tag, setup.f0)], None)?;
-    let g_ref = &reference.world.grains;
+    let out = load_and_relax(&mut w, &reference.tolerances, reference.ramp_steps, &[(tag, setup.f0)], None)?;
+    let g_ref = reference.world.grains();
     let x0 = g_ref.x[g_ref.row_of[tag as usize] as usize];
-    let depths = measure(reference, &w.grains, &w.contacts(), &[tag], x0, setup.f0, setup.window_over_z);
+    let depths = measure(&reference.frame, w.grains(), &w.contacts(), &[tag], x0, setup.f0, setup.window_over_z);
     let wall_s = t0.elapsed().as_secs_f64();
     let static_refusals = out.static_refusals.iter().map(|(step, why)| format!("step {step}: {why}")).collect();
     let (steps, criteria, static_solve) = (out.steps, out.criteria, out.static_solve);
     Ok((PointResponse { tag, x0, steps, wall_s, criteria, static_solve, static_refusals, depths }, w))
 }
 
-/// Coarse-grained `[sigma_zz, sigma_xz, sigma_xx]` of the reference and of a loaded state at
-/// height `y`, on the grid `x0 + k DX_OVER_H h` (kernel width `window/sqrt(12)`).
-pub fn coarse_pair<F: Friction>(
-    reference: &Reference<F>,
-    g: &crate::grains::Grains,
-    contacts: &[crate::contact::Contact],
-    x0: f64,
-    grid: &[i32],
-    y: f64,
-    window: f64,
-) -> ([Vec<f64>; 3], [Vec<f64>; 3]) {
-    let (h, width) = (reference.geometry.h, reference.world.dyn_.width);
-    let dx = DX_OVER_H * h;
-    let start = x0 + grid.first().copied().unwrap_or(0) as f64 * dx;
-    let w = window / 12f64.sqrt();
-    let at = |g: &crate::grains::Grains, c: &[crate::contact::Contact]| {
-        crate::stress::coarse::paper_profile(g, c, width, start, dx, grid.len(), y, w)
-    };
-    (at(&reference.world.grains, &reference.contacts), at(g, contacts))
-}
-
-/// Profiles of a loaded state (grains `g` with their `contacts`) against the reference at
-/// every probe depth, x measured from `x0`; `loaded` are the tags that carry the loads
-/// (members of every `U`), `f0` the total vertical load the sum rule expects.
-pub fn measure<F: Friction>(
-    reference: &Reference<F>,
-    g: &crate::grains::Grains,
-    contacts: &[crate::contact::Contact],
-    loaded: &[Tag],
-    x0: f64,
-    f0: f64,
-    window_over_z: f64,
-) -> Vec<DepthProfile> {
-    let g_ref = &reference.world.grains;
-    let (h, width) = (reference.geometry.h, reference.world.dyn_.width);
-    let grid = grid_indices(width, h);
-    let xs: Vec<f64> = grid.iter().map(|&k| k as f64 * DX_OVER_H * h).collect();
-    reference
-        .probes
-        .iter()
-        .map(|probe| {
-            let ref_cross = &probe.crossings(g_ref, &reference.contacts, loaded);
-            let loaded_cross = probe.crossings(g, contacts, loaded);
-            let window = window_over_z * probe.depth;
-            let (szz_u, sxz_u) = windowed(ref_cross, x0, width, window, &xs);
-            let (szz_l, sxz_l) = windowed(&loaded_cross, x0, width, window, &xs);
-            let reach = 4.0 * reference.r_max;
-            let sxx = |g: &crate::grains::Grains, c: &[crate::contact::Contact]| {
-                sigma_xx_profile(g_ref, g, c, x0, width, probe.y_line, window, reach, &xs)
-            };
-            let sxx_u = sxx(g_ref, &reference.contacts);
-            let sxx_l = sxx(g, contacts);
-            let dz = total_down(&loaded_cross) - total_down(ref_cross);
-            let dx: f64 = loaded_cross.iter().map(|c| c.horizontal).sum::<f64>()
-                - ref_cross.iter().map(|c| c.horizontal).sum::<f64>();
-            let (cg_unloaded, cg_loaded) = coarse_pair(reference, g, contacts, x0, &grid, probe.y_line, window);
-            DepthProfile {
-                depth_over_h: probe.depth / h,
-                depth: probe.depth,
-                window,
-                grid: grid.clone(),
-                szz_unloaded: szz_u,
-                szz_loaded: szz_l,
-                sxz_unloaded: sxz_u,
-                sxz_loaded: sxz_l,
-                sxx_unloaded: sxx_u,
-                sxx_loaded: sxx_l,
-                cg_unloaded,
-                cg_loaded,
-                sum_rule_residual: (dz - f0).abs() / f0,
-                horizontal_residual: dx.abs() / f0,
-            }
-        })
-        .collect()
-}
-
-/// The scene of the response runs: criterion 3 tightened so that the bottom force is right
-/// to `sum_rule_tol / 10` of `F0` (the deposition's tolerance is relative to the whole weight,
-/// far too loose for a response of a few grain weights).
-pub fn response_scene(scene: &Scene, f0: f64, weight: f64) -> Scene {
-    let mut s = scene.clone();
-    let tol = 0.1 * scene.overload.sum_rule_tol * f0 / (weight + f0);
-    s.equilibrium.bottom_force_tol = scene.equilibrium.bottom_force_tol.min(tol);
-    s.equilibrium.kinetic_energy_tol = scene.overload.kinetic_energy_tol;
-    s.equilibrium.static_solve_quiet_tests = scene.overload.static_solve_quiet_tests;
-    s.equilibrium.static_solve_kinetic_energy = scene.equilibrium.kinetic_energy_tol;
-    s
-}
-
-/// Relaxes a deposited layer to the response scene's criteria (no load) and measures its probes.
+/// Relaxes a deposited layer of `scene` without load to the response tolerances
+/// ([`Tolerances::response`]) and measures its probes.
 pub fn prepare_reference<F: Friction>(
     world: World<F>,
     scene: &Scene,
     setup: &ResponseSetup,
-) -> Result<(Reference<F>, Scene), RunError> {
+) -> Result<Reference<F>, RunError> {
     prepare_reference_observed(world, scene, setup, &mut |_| {})
 }
 
@@ -269,9 +130,8 @@ pub fn prepare_reference_observed<F: Friction>(
     scene: &Scene,
     setup: &ResponseSetup,
     progress: &mut dyn FnMut(&Status),
-) -> Result<(Reference<F>, Scene), RunError> {
-    let weight = world.mobile_weight();
-    let rs = response_scene(scene, setup.f0, weight);
-    run_to_equilibrium(&mut world, &rs, 0.0, progress)?;
-    Ok((Reference::new(world, scene, setup), rs))
+) -> Result<Reference<F>, RunError> {
+    let tolerances = Tolerances::response(scene, setup.f0, world.mobile_weight());
+    run_to_equilibrium(&mut world, &tolerances, 0.0, progress)?;
+    Ok(Reference::new(world, scene, setup, tolerances))
 }

@@ -1,11 +1,11 @@
 //! The figures of a response study (paper Figs. 2-4): force-chain network of the unloaded
 //! layer, the response network of one overload point, and ensemble profiles with bands.
 
-use crate::contact::{Contact, Friction, pair_key};
+use crate::engine::{Contact, Friction, pair_key};
 use crate::engine::World;
 use crate::figures::{Curve, FigureError, Segment, force_network, profiles, response_network};
-use crate::grains::Grains;
-use crate::neighbors::wrap_delta;
+use crate::engine::Grains;
+use crate::engine::wrap_delta;
 use crate::response::ensemble::{Component, EnsembleRow};
 use rustc_hash::FxHashMap;
 use std::path::{Path, PathBuf};
@@ -23,9 +23,9 @@ fn segment(g: &Grains, c: &Contact, width: f64, value: f64) -> Segment {
 
 /// Force-chain network of a layer (paper Fig. 2 left): width proportional to `f_n`.
 pub fn layer_network<F: Friction>(w: &World<F>, stem: &Path, title: &str) -> Result<[PathBuf; 2], FigureError> {
-    let g = &w.grains;
-    let segs: Vec<Segment> = w.contacts().iter().map(|c| segment(g, c, w.dyn_.width, c.force.fn_)).collect();
-    force_network(stem, title, w.dyn_.width, &circles(g), &segs)
+    let g = w.grains();
+    let segs: Vec<Segment> = w.contacts().iter().map(|c| segment(g, c, w.width(), c.force.f_n)).collect();
+    force_network(stem, title, w.width(), &circles(g), &segs)
 }
 
 /// Response network (paper Fig. 2 right): the change of `f_n` of every contact between the
@@ -37,23 +37,23 @@ pub fn response_network_of<F: Friction>(
     stem: &Path,
     title: &str,
 ) -> Result<[PathBuf; 2], FigureError> {
-    let (gr, gl) = (&reference.grains, &loaded.grains);
+    let (gr, gl) = (reference.grains(), loaded.grains());
     let before: FxHashMap<u64, f64> =
-        reference.contacts().iter().map(|c| (pair_key(gr.tag[c.i], gr.tag[c.j]), c.force.fn_)).collect();
+        reference.contacts().iter().map(|c| (pair_key(gr.tag[c.i], gr.tag[c.j]), c.force.f_n)).collect();
     let mut segs: Vec<Segment> = Vec::new();
     let mut seen = rustc_hash::FxHashSet::default();
     for c in loaded.contacts() {
         let key = pair_key(gl.tag[c.i], gl.tag[c.j]);
         seen.insert(key);
-        segs.push(segment(gl, &c, loaded.dyn_.width, c.force.fn_ - before.get(&key).copied().unwrap_or(0.0)));
+        segs.push(segment(gl, &c, loaded.width(), c.force.f_n - before.get(&key).copied().unwrap_or(0.0)));
     }
     for c in reference.contacts() {
         if !seen.contains(&pair_key(gr.tag[c.i], gr.tag[c.j])) {
-            segs.push(segment(gr, &c, reference.dyn_.width, -c.force.fn_));
+            segs.push(segment(gr, &c, reference.width(), -c.force.f_n));
         }
     }
     let row = gl.row_of[load_tag as usize] as usize;
-    response_network(stem, title, loaded.dyn_.width, &circles(gl), &segs, Some((gl.x[row], gl.y[row] + gl.r[row])))
+    response_network(stem, title, loaded.width(), &circles(gl), &segs, Some((gl.x[row], gl.y[row] + gl.r[row])))
 }
 
 /// One figure per component: `h delta sigma / F0` against `x/h`, a curve per depth with its

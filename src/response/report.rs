@@ -2,7 +2,8 @@
 
 use crate::protocol::Criteria;
 use crate::response::ensemble::PeakStats;
-use crate::response::overload::{DX_OVER_H, PointResponse};
+use crate::response::overload::PointResponse;
+use crate::stress::profiles::DX_OVER_H;
 use crate::scene::Scene;
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
@@ -56,7 +57,7 @@ pub struct PointSummary {
     pub criteria: Criteria,
     /// The static solve that finished the relaxation (absent: MD to the end, or linear).
     #[serde(default)]
-    pub static_solve: Option<crate::statics::StaticSolve>,
+    pub static_solve: Option<crate::protocol::statics::StaticSolve>,
     /// Static solves refused before, as `"step N: why"` (the run then went on by MD).
     #[serde(default)]
     pub static_refusals: Vec<String>,

@@ -2,16 +2,15 @@
 //! run in parallel (independent work items, so the results do not depend on the thread
 //! count), and their ensemble.
 
-use crate::contact::{Frictional, Frictionless};
+use crate::engine::{Frictional, Frictionless};
 use crate::engine::AnyWorld;
-use crate::grains::Tag;
-use crate::layer::Layer;
+use crate::engine::Tag;
+use crate::protocol::layer::Layer;
 use crate::protocol::{RunError, Status};
 use crate::response::ensemble::{EnsembleRow, PeakStats, Sample, bottom_peak, ensemble};
 use crate::response::linear::{LinearCost, linear_responses};
 use crate::response::overload::{PointResponse, Reference, ResponseSetup, prepare_reference_observed, respond_point};
 use crate::response::surface::overload_points;
-use crate::scene::Scene;
 use rayon::prelude::*;
 
 /// How overload points are chosen.
@@ -36,32 +35,34 @@ pub enum Method {
 
 /// A reference of either friction kind.
 pub enum AnyReference {
-    Frictional(Reference<Frictional>, Scene),
-    Frictionless(Reference<Frictionless>, Scene),
+    /// With friction.
+    Frictional(Reference<Frictional>),
+    /// Without friction.
+    Frictionless(Reference<Frictionless>),
 }
 
 impl AnyReference {
     /// Thickness of the layer.
     pub fn h(&self) -> f64 {
         match self {
-            AnyReference::Frictional(r, _) => r.geometry.h,
-            AnyReference::Frictionless(r, _) => r.geometry.h,
+            AnyReference::Frictional(r) => r.frame.geometry.h,
+            AnyReference::Frictionless(r) => r.frame.geometry.h,
         }
     }
 
     /// Relaxation steps spent on the reference.
     pub fn steps(&self) -> u64 {
         match self {
-            AnyReference::Frictional(r, _) => r.world.step,
-            AnyReference::Frictionless(r, _) => r.world.step,
+            AnyReference::Frictional(r) => r.world.step_count(),
+            AnyReference::Frictionless(r) => r.world.step_count(),
         }
     }
 
     /// The overload points of this reference.
     pub fn points(&self, choice: &PointChoice) -> Vec<Tag> {
         let (g, w) = match self {
-            AnyReference::Frictional(r, _) => (&r.world.grains, r.world.dyn_.width),
-            AnyReference::Frictionless(r, _) => (&r.world.grains, r.world.dyn_.width),
+            AnyReference::Frictional(r) => (r.world.grains(), r.world.width()),
+            AnyReference::Frictionless(r) => (r.world.grains(), r.world.width()),
         };
         match choice {
             PointChoice::Spacing(s) => overload_points(g, w, *s),
@@ -79,12 +80,10 @@ pub fn reference_of(
 ) -> Result<AnyReference, RunError> {
     Ok(match &layer.world {
         AnyWorld::Frictional(w) => {
-            let (r, s) = prepare_reference_observed(w.clone(), &layer.scene, setup, progress)?;
-            AnyReference::Frictional(r, s)
+            AnyReference::Frictional(prepare_reference_observed(w.clone(), &layer.scene, setup, progress)?)
         }
         AnyWorld::Frictionless(w) => {
-            let (r, s) = prepare_reference_observed(w.clone(), &layer.scene, setup, progress)?;
-            AnyReference::Frictionless(r, s)
+            AnyReference::Frictionless(prepare_reference_observed(w.clone(), &layer.scene, setup, progress)?)
         }
     })
 }
@@ -124,8 +123,8 @@ pub fn run_study(
             .map(|r| {
                 let tags = r.points(choice);
                 let out = match r {
-                    AnyReference::Frictional(r, _) => linear_responses(r, setup, &tags),
-                    AnyReference::Frictionless(r, _) => linear_responses(r, setup, &tags),
+                    AnyReference::Frictional(r) => linear_responses(r, setup, &tags),
+                    AnyReference::Frictionless(r) => linear_responses(r, setup, &tags),
                 };
                 tick();
                 out
@@ -171,11 +170,11 @@ fn run_md(
         .map(|(n, &(l, tag))| {
             let keep = |w| if n == 0 { Some(w) } else { None };
             let p = match &references[l] {
-                AnyReference::Frictional(r, s) => {
-                    respond_point(r, s, setup, tag).map(|(p, w)| (p, keep(AnyWorld::Frictional(w))))
+                AnyReference::Frictional(r) => {
+                    respond_point(r, setup, tag).map(|(p, w)| (p, keep(AnyWorld::Frictional(w))))
                 }
-                AnyReference::Frictionless(r, s) => {
-                    respond_point(r, s, setup, tag).map(|(p, w)| (p, keep(AnyWorld::Frictionless(w))))
+                AnyReference::Frictionless(r) => {
+                    respond_point(r, setup, tag).map(|(p, w)| (p, keep(AnyWorld::Frictionless(w))))
                 }
             };
             tick();

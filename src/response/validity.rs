@@ -5,12 +5,10 @@
 //! Differences are given for the bottom response profile and for the contact forces, and
 //! every loaded run counts the contacts that slid, opened or closed.
 
-use crate::contact::{Friction, pair_key};
-use crate::engine::World;
-use crate::grains::Tag;
+use crate::engine::{Friction, Tag, World, pair_key};
 use crate::protocol::RunError;
-use crate::response::overload::{DepthProfile, Reference, load_and_relax, measure};
-use crate::scene::Scene;
+use crate::response::overload::{Reference, load_and_relax};
+use crate::stress::profiles::{DepthProfile, measure};
 use rustc_hash::{FxHashMap, FxHashSet};
 use serde::Serialize;
 
@@ -19,8 +17,8 @@ pub type ForceMap = FxHashMap<u64, (f64, f64)>;
 
 /// Contact forces of a state.
 pub fn contact_forces<F: Friction>(w: &World<F>) -> ForceMap {
-    let g = &w.grains;
-    w.contacts().iter().map(|c| (pair_key(g.tag[c.i], g.tag[c.j]), (c.force.fn_, c.force.ft))).collect()
+    let g = w.grains();
+    w.contacts().iter().map(|c| (pair_key(g.tag[c.i], g.tag[c.j]), (c.force.f_n, c.force.ft))).collect()
 }
 
 /// `|| a - b || / || b ||` over the union of pairs (a missing pair counts as zero force).
@@ -76,21 +74,15 @@ pub struct Loaded<F: Friction> {
 /// until static) to a copy of the reference, recording the contacts that slid.
 pub fn load_stages<F: Friction>(
     reference: &Reference<F>,
-    scene: &Scene,
     stages: &[Vec<(Tag, f64)>],
 ) -> Result<Loaded<F>, RunError> {
     let mut w = reference.world.clone();
     let mut slid: FxHashSet<u64> = FxHashSet::default();
     let mut steps = 0;
     for loads in stages {
-        let mut record = |w: &World<F>| {
-            for (slot, i, j) in w.neighbors.slot_rows() {
-                if F::ON && w.pairs.sliding[slot] != 0 {
-                    slid.insert(pair_key(w.grains.tag[i], w.grains.tag[j]));
-                }
-            }
-        };
-        steps += load_and_relax(&mut w, scene, loads, Some(&mut record))?.steps;
+        let mut record = |w: &World<F>| slid.extend(w.sliding_pairs());
+        let tol = &reference.tolerances;
+        steps += load_and_relax(&mut w, tol, reference.ramp_steps, loads, Some(&mut record))?.steps;
     }
     let forces = contact_forces(&w);
     let before = contact_forces(&reference.world);
@@ -124,25 +116,24 @@ pub struct LinearityRow {
 /// The loaded runs are independent and run in parallel.
 pub fn linearity<F: Friction>(
     reference: &Reference<F>,
-    scene: &Scene,
     tag: Tag,
     f0s: &[f64],
     weight: f64,
     window_over_z: f64,
 ) -> Result<Vec<LinearityRow>, RunError> {
-    let g = &reference.world.grains;
+    let g = reference.world.grains();
     let x0 = g.x[g.row_of[tag as usize] as usize];
-    let h = reference.geometry.h;
+    let h = reference.frame.geometry.h;
     let before = contact_forces(&reference.world);
     use rayon::prelude::*;
     let runs = f0s
         .par_iter()
         .map(|&f0| {
-            let l = load_stages(reference, scene, &[vec![(tag, f0)]])?;
-            let prof = measure(reference, &l.world.grains, &l.world.contacts(), &[tag], x0, f0, window_over_z);
+            let l = load_stages(reference, &[vec![(tag, f0)]])?;
+            let prof = measure(&reference.frame, l.world.grains(), &l.world.contacts(), &[tag], x0, f0, window_over_z);
             let bottom: Vec<f64> = bottom_response(&prof).iter().map(|v| v * h / f0).collect();
             let grid: Vec<f64> =
-                prof[0].grid.iter().map(|&k| k as f64 * crate::response::overload::DX_OVER_H).collect();
+                prof[0].grid.iter().map(|&k| k as f64 * crate::stress::profiles::DX_OVER_H).collect();
             Ok((f0, bottom, difference(&l.forces, &before, 1.0 / f0), l.events, grid))
         })
         .collect::<Result<Vec<_>, RunError>>()?;
@@ -178,19 +169,18 @@ pub struct Reversibility {
 /// Load `F0` on `tag`, then unload it (ramped back to zero) and compare with the original.
 pub fn reversibility<F: Friction>(
     reference: &Reference<F>,
-    scene: &Scene,
     tag: Tag,
     f0: f64,
     weight: f64,
     window_over_z: f64,
 ) -> Result<Reversibility, RunError> {
     let before = contact_forces(&reference.world);
-    let loaded = load_stages(reference, scene, &[vec![(tag, f0)]])?;
-    let back = load_stages(reference, scene, &[vec![(tag, f0)], vec![(tag, 0.0)]])?;
-    let g = &reference.world.grains;
+    let loaded = load_stages(reference, &[vec![(tag, f0)]])?;
+    let back = load_stages(reference, &[vec![(tag, f0)], vec![(tag, 0.0)]])?;
+    let g = reference.world.grains();
     let x0 = g.x[g.row_of[tag as usize] as usize];
-    let prof_l = measure(reference, &loaded.world.grains, &loaded.world.contacts(), &[tag], x0, f0, window_over_z);
-    let prof_b = measure(reference, &back.world.grains, &back.world.contacts(), &[tag], x0, f0, window_over_z);
+    let prof_l = measure(&reference.frame, loaded.world.grains(), &loaded.world.contacts(), &[tag], x0, f0, window_over_z);
+    let prof_b = measure(&reference.frame, back.world.grains(), &back.world.contacts(), &[tag], x0, f0, window_over_z);
     let residual = difference(&back.forces, &before, 1.0);
     let response = difference(&loaded.forces, &before, 1.0);
     Ok(Reversibility {
@@ -227,19 +217,18 @@ pub struct Additivity {
 /// Two simultaneous overloads against the sum of the single ones.
 pub fn additivity<F: Friction>(
     reference: &Reference<F>,
-    scene: &Scene,
     tags: (Tag, Tag),
     f0: f64,
     weight: f64,
     window_over_z: f64,
 ) -> Result<Additivity, RunError> {
     let before = contact_forces(&reference.world);
-    let one = load_stages(reference, scene, &[vec![(tags.0, f0)]])?;
-    let two = load_stages(reference, scene, &[vec![(tags.1, f0)]])?;
-    let both = load_stages(reference, scene, &[vec![(tags.0, f0), (tags.1, f0)]])?;
+    let one = load_stages(reference, &[vec![(tags.0, f0)]])?;
+    let two = load_stages(reference, &[vec![(tags.1, f0)]])?;
+    let both = load_stages(reference, &[vec![(tags.0, f0), (tags.1, f0)]])?;
     let all = [tags.0, tags.1];
     let bottom = |w: &World<F>, total: f64| {
-        bottom_response(&measure(reference, &w.grains, &w.contacts(), &all, 0.0, total, window_over_z))
+        bottom_response(&measure(&reference.frame, w.grains(), &w.contacts(), &all, 0.0, total, window_over_z))
     };
     let (b1, b2, b12) = (bottom(&one.world, f0), bottom(&two.world, f0), bottom(&both.world, 2.0 * f0));
     let sum: Vec<f64> = b1.iter().zip(&b2).map(|(a, b)| a + b).collect();

@@ -12,9 +12,9 @@
 //! between grain rows is the total vertical force across that height: the sum rule of the
 //! line probe, up to the smoothing error.
 
-use crate::contact::Contact;
-use crate::grains::Grains;
-use crate::neighbors::wrap_delta;
+use crate::engine::Contact;
+use crate::engine::Grains;
+use crate::engine::wrap_delta;
 use faer::sparse::{SparseColMat, Triplet};
 
 /// The kernel is cut at `CUT * w` (the Gaussian's weight beyond is `exp(-8) = 3e-4`).

@@ -1,6 +1,11 @@
-//! Stress measurements on static layers: line probes (SPEC section 6).
+//! Measurements on static layers: the layer's thickness, line probes (SPEC section 6), the
+//! response profiles at the probe depths and their grid, the probe operator, coarse-grained
+//! fields, and the contact-network stiffness matrix. Reads the engine's state only; knows
+//! nothing of overloads, protocols or ensembles.
 
 pub mod coarse;
+pub mod geometry;
 pub mod operator;
 pub mod probe;
+pub mod profiles;
 pub mod stiffness;

@@ -11,10 +11,10 @@
 //! point, with `f = -F_i` when `i` is in `U` and `f = F_i` otherwise; across a vertical line
 //! `f_x / l` of the force the left grain exerts.
 
-use crate::contact::{Contact, Friction};
-use crate::grains::{Grains, Tag};
-use crate::neighbors::wrap_delta;
-use crate::response::overload::{DX_OVER_H, Reference, grid_indices};
+use crate::engine::Contact;
+use crate::engine::{Grains, Tag};
+use crate::engine::wrap_delta;
+use crate::stress::profiles::{DX_OVER_H, ProbeFrame, grid_indices};
 use faer::sparse::{SparseColMat, Triplet};
 use faer::{Mat, MatRef};
 
@@ -34,7 +34,7 @@ pub fn force_columns(contacts: &[Contact]) -> Vec<f64> {
         .iter()
         .flat_map(|c| {
             let f = &c.force;
-            [f.fn_ * f.nx - f.ft * f.ny, f.fn_ * f.ny + f.ft * f.nx]
+            [f.f_n * f.nx - f.ft * f.ny, f.f_n * f.ny + f.ft * f.nx]
         })
         .collect()
 }
@@ -43,16 +43,16 @@ impl ProbeOperator {
     /// The operator of the state `(g, contacts)` (a layer in equilibrium, or the reference
     /// geometry carrying linear force increments), with `U` and the left sets of the
     /// reference, the `loaded` grains in every `U`, x measured from `x0`.
-    pub fn build<F: Friction>(
-        reference: &Reference<F>,
+    pub fn build(
+        reference: &ProbeFrame,
         g: &Grains,
         contacts: &[Contact],
         loaded: &[Tag],
         x0: f64,
         window_over_z: f64,
     ) -> ProbeOperator {
-        let g_ref = &reference.world.grains;
-        let (h, width) = (reference.geometry.h, reference.world.dyn_.width);
+        let g_ref = &reference.grains;
+        let (h, width) = (reference.geometry.h, reference.width);
         let grid = grid_indices(width, h);
         let xs: Vec<f64> = grid.iter().map(|&k| k as f64 * DX_OVER_H * h).collect();
         let n = grid.len();

@@ -12,9 +12,9 @@
 //! `[x - l/2, x + l/2)` (periodic). Since `U` is fixed by identity, in any equilibrium
 //! `sum -f_y` = weight of `U` + loads on `U` exactly: the response integrates to `F0`.
 
-use crate::contact::Contact;
-use crate::grains::{Grains, Tag};
-use crate::neighbors::wrap_delta;
+use crate::engine::Contact;
+use crate::engine::{Grains, Tag};
+use crate::engine::wrap_delta;
 
 /// The set `U` of one horizontal probe, by tag.
 #[derive(Clone, Debug, PartialEq)]
@@ -70,7 +70,7 @@ impl HorizontalProbe {
             }
             let f = &c.force;
             // Force on i: fn n + ft t, t = (-n_y, n_x).
-            let (fx_i, fy_i) = (f.fn_ * f.nx - f.ft * f.ny, f.fn_ * f.ny + f.ft * f.nx);
+            let (fx_i, fy_i) = (f.f_n * f.nx - f.ft * f.ny, f.f_n * f.ny + f.ft * f.nx);
             // Exerted by the U grain on the other one: on j (= -F_i) if i is in U, else on i.
             let (fx, fy) = if ui { (-fx_i, -fy_i) } else { (fx_i, fy_i) };
             out.push(Crossing { x: c.xc, down: -fy, horizontal: fx });
@@ -131,7 +131,7 @@ pub fn sigma_xx_profile(
             continue;
         }
         let f = &c.force;
-        let fx_i = f.fn_ * f.nx - f.ft * f.ny;
+        let fx_i = f.f_n * f.nx - f.ft * f.ny;
         let (xi, xj) = (ref_x(c.i), ref_x(c.j));
         for (k, &x) in xs.iter().enumerate() {
             let xl = x0 + x;

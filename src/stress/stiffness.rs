@@ -7,7 +7,7 @@
 //! contacts has a tangential spring, `theta` (radians, counter-clockwise positive). Fixed
 //! (bottom) grains are clamped and have no dofs. Dofs are numbered in tag order
 //! (`u_x, u_y[, theta]` per grain), so the numbering does not depend on the storage order.
-//! x is periodic: the contact normals of [`crate::contact::contacts`] are built from the
+//! x is periodic: the contact normals of [`crate::engine::contacts`] are built from the
 //! minimum-image branch vector, which is all the assembly needs (no coordinate is unwrapped).
 //!
 //! # One contact `i-j`
@@ -76,9 +76,9 @@
 //! makes the Cholesky factorization fail with [`StiffnessError::NotPositiveDefinite`] naming the
 //! grain and dof of the pivot, never a panic.
 
-use crate::contact::{Contact, Friction};
+use crate::engine::{Contact, Friction};
 use crate::engine::World;
-use crate::grains::Tag;
+use crate::engine::Tag;
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::solvers::Solve;
 use faer::sparse::linalg::SupernodalThreshold;
@@ -337,8 +337,8 @@ impl LinearNetwork {
     /// sliding flags as [`World::contacts`] reports them) with the chosen terms.
     pub fn assemble_with<F: Friction>(w: &World<F>, options: Options) -> Result<LinearNetwork, StiffnessError> {
         let t0 = Instant::now();
-        let g = &w.grains;
-        let law = &w.dyn_.law;
+        let g = w.grains();
+        let law = &w.dynamics().law;
         let n = g.len();
         let contacts = w.contacts();
         let friction = F::ON && law.kt > 0.0;
@@ -440,7 +440,7 @@ impl LinearNetwork {
                 bg: [tx, ty, 0.0, -tx, -ty, 0.0],
                 kn: law.kn,
                 kt: if sticks(c) { law.kt } else { 0.0 },
-                gn: if options.normal_prestress { f.fn_ / d } else { 0.0 },
+                gn: if options.normal_prestress { f.f_n / d } else { 0.0 },
                 gt: if options.tangential_prestress && friction { f.ft / d } else { 0.0 },
                 nx,
                 ny,
@@ -480,8 +480,8 @@ impl LinearNetwork {
 
         // Pairs of the neighbour list that do not touch (they may close under load).
         let mut gaps = Vec::new();
-        for (_, i, j) in w.neighbors.slot_rows() {
-            let (dx, dy) = (crate::neighbors::wrap_delta(g.x[i] - g.x[j], w.dyn_.width), g.y[i] - g.y[j]);
+        for (i, j) in w.near_pairs() {
+            let (dx, dy) = (crate::engine::wrap_delta(g.x[i] - g.x[j], w.width()), g.y[i] - g.y[j]);
             let dist = dx.hypot(dy);
             let gap = dist - g.r[i] - g.r[j];
             if gap > 0.0 && (kept[i] || kept[j]) && in_net(i) && in_net(j) {
@@ -720,7 +720,7 @@ impl LinearNetwork {
                 continue;
             }
             let d = s.increment(u);
-            let (fn0, ft0) = (c.force.fn_, c.force.ft);
+            let (fn0, ft0) = (c.force.f_n, c.force.ft);
             if d.dfn < 0.0 {
                 consider(-fn0 / d.dfn, k, FailureKind::Opens);
             }
@@ -756,10 +756,10 @@ impl LinearNetwork {
             .map(|(c, &(dx, dy))| {
                 let f = &c.force;
                 let (tx, ty) = (-f.ny, f.nx);
-                let fx = f.fn_ * f.nx + f.ft * tx + scale * dx;
-                let fy = f.fn_ * f.ny + f.ft * ty + scale * dy;
+                let fx = f.f_n * f.nx + f.ft * tx + scale * dx;
+                let fy = f.f_n * f.ny + f.ft * ty + scale * dy;
                 let mut out = *c;
-                out.force.fn_ = fx * f.nx + fy * f.ny;
+                out.force.f_n = fx * f.nx + fy * f.ny;
                 out.force.ft = fx * tx + fy * ty;
                 out
             })

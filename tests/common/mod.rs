@@ -3,10 +3,10 @@
 //! dependency-free random stream, and tag-based look-ups (storage rows move at re-sorts).
 #![allow(dead_code)]
 
-use granresp::contact::Friction;
+use granresp::engine::Friction;
 use granresp::engine::{Dynamics, World};
-use granresp::grains::{GrainRecord, Grains};
-use granresp::integrate::TimeStep;
+use granresp::engine::{GrainRecord, Grains};
+use granresp::engine::TimeStep;
 use granresp::scene::Scene;
 
 /// A mobile grain record.

@@ -9,7 +9,7 @@
 //! `bumpalo` arena reset each build; the cell contents and the parts' output are kept and
 //! reused, so a build allocates nothing once grown.
 
-use crate::grains::{Grains, morton_key};
+use crate::engine::grains::{Grains, morton_key};
 use bumpalo::Bump;
 
 /// Half neighbour list: the partners of row `i` are `partner[offsets[i]..offsets[i+1]]`,
@@ -276,7 +276,7 @@ impl NeighborList {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::grains::GrainRecord;
+    use crate::engine::grains::GrainRecord;
 
     fn brute_pairs(g: &Grains, w: f64, skin: f64) -> Vec<(u32, u32)> {
         let mut v = Vec::new();

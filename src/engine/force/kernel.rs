@@ -13,11 +13,12 @@
 //! no fused multiply-add, and the scatter adds in slot order: the two kernels give
 //! bit-identical forces and histories (tested in `tests/simd_kernel.rs`, tolerance 0).
 
-use crate::contact::{ContactLaw, Friction, PackedGrain, PairKinematics, normal_damping};
-use crate::force::Accum;
-use crate::grains::Grains;
-use crate::lanes::Lane;
-use crate::neighbors::NeighborList;
+use crate::engine::contact::Friction;
+use crate::engine::contact::law::{ContactLaw, PackedGrain, PairKinematics, normal_damping};
+use crate::engine::force::accum::Accum;
+use crate::engine::grains::Grains;
+use crate::engine::force::lanes::Lane;
+use crate::engine::neighbors::NeighborList;
 use std::ops::Range;
 use wide::f64x8;
 
@@ -48,7 +49,7 @@ pub struct KernelOut<'a> {
     pub acc: &'a mut [Accum],
     pub s: &'a mut [f64],
     pub sliding: &'a mut [u8],
-    pub fn_: &'a mut [f64],
+    pub f_n: &'a mut [f64],
 }
 
 /// Counts of one kernel call.
@@ -88,7 +89,7 @@ impl SlotConstants {
 }
 
 /// Everything the kernels read: the packed grain records and the radii, the list and its
-/// slot constants, the law and the periodic width.
+/// slot constants, the law, the time step and the periodic width.
 #[derive(Clone, Copy)]
 pub struct KernelInput<'a> {
     pub pack: &'a [PackedGrain],
@@ -96,6 +97,8 @@ pub struct KernelInput<'a> {
     pub nl: &'a NeighborList,
     pub slot: &'a SlotConstants,
     pub law: &'a ContactLaw,
+    /// Time step (the tangential springs advance by `v_t dt`).
+    pub dt: f64,
     pub width: f64,
 }
 
@@ -132,19 +135,19 @@ pub fn scalar_pairs<F: Friction>(
         let k = PairKinematics::of(&inp.pack[i], &inp.pack[j], inp.r[i], inp.r[j], inp.width, inp.slot.gn[slot]);
         let local = slot - slot0;
         let hist = if F::ON { &mut out.s[local] } else { &mut no_history };
-        let Some(f) = inp.law.apply::<F>(&k, hist) else {
+        let Some(f) = inp.law.apply::<F>(&k, inp.dt, hist) else {
             if F::ON {
                 out.sliding[local] = 0;
-                out.fn_[local] = 0.0;
+                out.f_n[local] = 0.0;
             }
             continue;
         };
-        let px = f.fn_ * f.nx + f.ft * -f.ny;
-        let py = f.fn_ * f.ny + f.ft * f.nx;
+        let px = f.f_n * f.nx + f.ft * -f.ny;
+        let py = f.f_n * f.ny + f.ft * f.nx;
         deposit::<F>(out, inp.r, i, j, px, py, f.ft);
         if F::ON {
             out.sliding[local] = f.sliding as u8;
-            out.fn_[local] = f.fn_;
+            out.f_n[local] = f.f_n;
             counts.sliding += f.sliding as u32;
         }
         counts.touching += 1;
@@ -156,7 +159,7 @@ pub fn scalar_pairs<F: Friction>(
 /// (`[x, y, vx, vy, u, vx_damp, vy_damp, u_damp]`).
 #[inline(always)]
 fn fields(pack: &[PackedGrain], rows: [usize; LANES]) -> [V; 8] {
-    crate::lanes::transpose8(std::array::from_fn(|l| V::from(&pack[rows[l]].v[..])))
+    crate::engine::force::lanes::transpose8(std::array::from_fn(|l| V::from(&pack[rows[l]].v[..])))
 }
 
 /// The SIMD kernel over `slots` (`out`'s history starts at `slot0`); the last
@@ -170,7 +173,7 @@ pub fn simd_pairs<F: Friction>(
     let (law, nl) = (inp.law, inp.nl);
     let zero = V::ZERO;
     let (kn, kt, mu, gt, dt) =
-        (V::splat(law.kn), V::splat(law.kt), V::splat(law.mu), V::splat(law.gt), V::splat(law.dt));
+        (V::splat(law.kn), V::splat(law.kt), V::splat(law.mu), V::splat(law.gt), V::splat(inp.dt));
     let mut counts = KernelCounts::default();
     let full = slots.start + (slots.len() / LANES) * LANES;
     for base in (slots.start..full).step_by(LANES) {
@@ -189,7 +192,7 @@ pub fn simd_pairs<F: Friction>(
             if F::ON {
                 out.s[local..local + LANES].fill(0.0);
                 out.sliding[local..local + LANES].fill(0);
-                out.fn_[local..local + LANES].fill(0.0);
+                out.f_n[local..local + LANES].fill(0.0);
             }
             continue;
         }
@@ -200,9 +203,9 @@ pub fn simd_pairs<F: Friction>(
         let (dvx_damp, dvy_damp) = (vxdi - vxdj, vydi - vydj);
         let vn = dvx_damp * nx + dvy_damp * ny;
         let gn = V::from(&inp.slot.gn[base..base + LANES]);
-        let mut fn_ = kn * delta - gn * vn;
+        let mut f_n = kn * delta - gn * vn;
         if law.limit_damping {
-            fn_ = fn_.simd_lt(zero).select(zero, fn_);
+            f_n = f_n.simd_lt(zero).select(zero, f_n);
         }
         let mut ft = zero;
         let mut slide_bits = 0u32;
@@ -211,7 +214,7 @@ pub fn simd_pairs<F: Friction>(
             let vt_damp = -dvx_damp * ny + dvy_damp * nx - (udi + udj);
             let mut s = V::from(&out.s[local..local + LANES]) + vt * dt;
             ft = -kt * s - gt * vt_damp;
-            let limit = mu * fn_.simd_lt(zero).select(zero, fn_);
+            let limit = mu * f_n.simd_lt(zero).select(zero, f_n);
             let slide = ft.abs().simd_gt(limit) & touch;
             ft = slide.select(ft.simd_lt(zero).select(-limit, limit), ft);
             if slide.any() {
@@ -219,12 +222,12 @@ pub fn simd_pairs<F: Friction>(
                 s = slide.select(-(ft + gt * vt_damp) / kt, s);
             }
             out.s[local..local + LANES].copy_from_slice(touch.select(s, zero).as_array());
-            out.fn_[local..local + LANES].copy_from_slice(touch.select(fn_, zero).as_array());
+            out.f_n[local..local + LANES].copy_from_slice(touch.select(f_n, zero).as_array());
             slide_bits = slide.to_bitmask();
             out.sliding[local..local + LANES].copy_from_slice(&LANE_FLAGS[slide_bits as usize]);
         }
-        let px = (fn_ * nx + ft * -ny).to_array();
-        let py = (fn_ * ny + ft * nx).to_array();
+        let px = (f_n * nx + ft * -ny).to_array();
+        let py = (f_n * ny + ft * nx).to_array();
         let fts = ft.to_array();
         let mut bits = touch_bits;
         while bits != 0 {

@@ -25,9 +25,7 @@
 //! residual does not fall below the tolerance within the iterations allowed. After a refusal
 //! the relaxation continues by MD.
 
-use crate::contact::Friction;
-use crate::engine::World;
-use crate::neighbors::wrap_delta;
+use crate::engine::{Friction, World};
 use crate::stress::stiffness::{Dof, LinearNetwork, StiffnessError};
 use faer::Mat;
 
@@ -65,22 +63,19 @@ pub enum Refusal {
 
 /// Largest net force `|(f_x, f_y)|` on a mobile grain of the last force evaluation.
 fn max_residual<F: Friction>(w: &World<F>) -> f64 {
-    let g = &w.grains;
+    let g = w.grains();
     (0..g.len()).filter(|&k| !g.is_fixed(k)).map(|k| g.fx[k].hypot(g.fy[k])).fold(0.0, f64::max)
 }
 
 /// Zeroes every velocity and evaluates the static forces.
 fn at_rest<F: Friction>(w: &mut World<F>) {
-    let g = &mut w.grains;
-    g.vx.fill(0.0);
-    g.vy.fill(0.0);
-    g.omega.fill(0.0);
+    w.stop_motion();
     w.evaluate_forces();
 }
 
 /// The residual `(f_x, f_y, torque)` of every dof of `net`, from the last force evaluation.
 fn residual<F: Friction>(w: &World<F>, net: &LinearNetwork) -> Mat<f64> {
-    let g = &w.grains;
+    let g = w.grains();
     let mut r = Mat::<f64>::zeros(net.dofs(), 1);
     for d in 0..net.dofs() {
         let (tag, dof) = net.dof_owner(d);
@@ -94,36 +89,16 @@ fn residual<F: Friction>(w: &World<F>, net: &LinearNetwork) -> Mat<f64> {
     r
 }
 
-/// Moves the grains by the displacements `u` (dof numbering of `net`) and adds each touching
-/// pair's slip to its tangential history. Returns the largest grain displacement.
+/// Moves the grains by the displacements `u` (dof numbering of `net`), adding each touching
+/// pair's slip to its tangential history ([`World::displace`]). Returns the largest grain
+/// displacement.
 fn displace<F: Friction>(w: &mut World<F>, net: &LinearNetwork, u: &Mat<f64>) -> f64 {
-    let n = w.grains.len();
-    let width = w.dyn_.width;
-    let mut du = vec![[0.0f64; 3]; n];
+    let mut du = vec![[0.0f64; 3]; w.grains().len()];
     for d in 0..net.dofs() {
         let (tag, dof) = net.dof_owner(d);
-        du[w.grains.row_of[tag as usize] as usize][dof as usize] = u[(d, 0)];
+        du[tag as usize][dof as usize] = u[(d, 0)];
     }
-    if F::ON {
-        let g = &w.grains;
-        for (slot, i, j) in w.neighbors.slot_rows() {
-            let (dx, dy) = (wrap_delta(g.x[i] - g.x[j], width), g.y[i] - g.y[j]);
-            let d = dx.hypot(dy);
-            if d < g.r[i] + g.r[j] {
-                let (tx, ty) = (-dy / d, dx / d);
-                let (a, b) = (du[i], du[j]);
-                w.pairs.s[slot] += tx * (a[0] - b[0]) + ty * (a[1] - b[1]) - (g.r[i] * a[2] + g.r[j] * b[2]);
-            }
-        }
-    }
-    let g = &mut w.grains;
-    let mut largest = 0.0f64;
-    for (k, d) in du.iter().enumerate() {
-        g.x[k] = (g.x[k] + d[0]).rem_euclid(width);
-        g.y[k] += d[1];
-        largest = largest.max(d[0].hypot(d[1]));
-    }
-    largest
+    w.displace(&du)
 }
 
 /// Brings `w` to the static equilibrium of its current contact network by Newton iterations,
@@ -144,13 +119,13 @@ pub fn solve_static<F: Friction>(
 fn iterate<F: Friction>(w: &mut World<F>, force_tol: f64, max_iterations: u32) -> Result<StaticSolve, Refusal> {
     at_rest(w);
     let slides = |w: &World<F>| -> Result<(), Refusal> {
-        if w.last.sliding > 0 {
-            return Err(Refusal::Slides(w.last.sliding));
+        if w.last_counts().sliding > 0 {
+            return Err(Refusal::Slides(w.last_counts().sliding));
         }
         Ok(())
     };
     slides(w)?;
-    let mut touching = w.last.touching;
+    let mut touching = w.last_counts().touching;
     let mut out = StaticSolve { residual_before: max_residual(w), ..StaticSolve::default() };
     let mut residual_now = out.residual_before;
     let mut net: Option<LinearNetwork> = None;
@@ -167,7 +142,7 @@ fn iterate<F: Friction>(w: &mut World<F>, force_tol: f64, max_iterations: u32) -
             None => {
                 let n = match LinearNetwork::assemble(w) {
                     Err(StiffnessError::Empty) => {
-                        let g = &w.grains;
+                        let g = w.grains();
                         return Err(Refusal::Unheld((0..g.len()).filter(|&k| !g.is_fixed(k)).count()));
                     }
                     other => other?,
@@ -186,9 +161,9 @@ fn iterate<F: Friction>(w: &mut World<F>, force_tol: f64, max_iterations: u32) -
         slides(w)?;
         let previous = residual_now;
         residual_now = max_residual(w);
-        if w.last.touching != touching {
+        if w.last_counts().touching != touching {
             // A contact formed or opened: the next iteration assembles the new network.
-            touching = w.last.touching;
+            touching = w.last_counts().touching;
             out.contact_changes += 1;
         } else if residual_now <= 0.1 * previous {
             // Keep the factor while it converges fast; a slow step asks for a fresh Jacobian.

@@ -2,8 +2,8 @@
 //! (`wide::f64x8`, one AVX-512 register): the same IEEE operations in both, so a loop written
 //! once over [`Lane`] gives bit-identical results on its vector body and its scalar tail.
 
-use crate::contact::PackedGrain;
-use crate::force::{Accum, CHUNKS};
+use crate::engine::contact::law::PackedGrain;
+use crate::engine::force::accum::{Accum, CHUNKS};
 use std::ops::{Add, Mul, Neg, Sub};
 use wide::f64x8;
 
@@ -18,7 +18,7 @@ pub trait Lane: Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Se
     /// Writes into `col[k .. k + WIDTH]`.
     fn store(self, col: &mut [f64], k: usize);
     /// Minimum image on a periodic axis of length `w`: `d - w` above `w/2`, `d + w` below `-w/2`
-    /// (as [`crate::neighbors::wrap_delta`]).
+    /// (as [`crate::engine::neighbors::wrap_delta`]).
     fn wrap_delta(self, w: f64) -> Self;
     /// A coordinate after one drift brought back into `[0, w)`: `x - w` at `x >= w`, `x + w`
     /// below 0.
@@ -49,7 +49,7 @@ impl Lane for f64 {
     }
     #[inline(always)]
     fn wrap_delta(self, w: f64) -> f64 {
-        crate::neighbors::wrap_delta(self, w)
+        crate::engine::neighbors::wrap_delta(self, w)
     }
     #[inline(always)]
     fn wrap_into(self, w: f64) -> f64 {

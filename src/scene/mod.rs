@@ -1,10 +1,14 @@
 //! The scene: every physical and numerical parameter of a run (SPEC sections 1-5), as a
-//! versioned TOML document, the paper presets, and the validation that turns it into
-//! typed parameters or refuses it with a one-line error naming the key.
+//! versioned TOML document, the paper presets, and the validation that turns it into typed
+//! [`Params`] (the engine's [`crate::engine::Dynamics`] with the time step chosen once) or
+//! refuses it with a one-line error naming the key. Runs nothing.
 //!
 //! Units are those of SPEC section 1: lengths in mean diameters `<D>` (with the default
 //! radii), areal density `rho`, gravity `g`; forces in the same units (`<m> g = 7 pi/27`).
 
+mod params;
+
+pub use params::Params;
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 
@@ -313,13 +317,11 @@ impl Scene {
         Ok(s)
     }
 
-    /// Parses and validates a TOML scene: syntax errors, unknown keys, wrong types, a wrong
+    /// Parses and validates a TOML scene into its [`Params`]: syntax errors, unknown keys, wrong types, a wrong
     /// `version` and every refusal of [`Scene::validate`] give one line naming the dotted key
     /// (`contact.kk: unknown key (line 5) ...`), or the line when no key applies.
-    pub fn from_toml(text: &str) -> Result<Scene, SceneError> {
-        let scene = Scene::parse_toml(text)?;
-        scene.validate()?;
-        Ok(scene)
+    pub fn from_toml(text: &str) -> Result<Params, SceneError> {
+        Scene::parse_toml(text)?.validate()
     }
 
     /// Parses a TOML scene and checks its `version`, without [`Scene::validate`] (for tools
@@ -396,8 +398,9 @@ impl Scene {
         self.mean_mass() * self.gravity.g
     }
 
-    /// Checks every parameter; the first impossible value is refused naming its key.
-    pub fn validate(&self) -> Result<(), SceneError> {
+    /// Checks every parameter and chooses the time step; the first impossible value is
+    /// refused naming its key.
+    pub fn validate(&self) -> Result<Params, SceneError> {
         let positive = |key: &str, v: f64| {
             if v.is_finite() && v > 0.0 {
                 Ok(())
@@ -469,8 +472,7 @@ impl Scene {
         non_negative("overload.f0", self.overload.f0)?;
         positive("overload.sum_rule_tol", self.overload.sum_rule_tol)?;
         positive("overload.kinetic_energy_tol", self.overload.kinetic_energy_tol)?;
-        crate::integrate::TimeStep::choose(self)?;
-        Ok(())
+        Params::of(self)
     }
 
     /// The complete scene as commented TOML, every parameter with its value and meaning:

@@ -1,15 +1,25 @@
-//! `World::run`: a short, linear list of phases per step (close the previous step and open
+//! The world: the whole dynamic state of one run, sealed. Its fields are private; the
+//! protocol and the measurements read it through accessors ([`World::grains`],
+//! [`World::contacts`], the energies) and change it only through the named mutators
+//! ([`World::set_external_force`], [`World::set_velocity`], [`World::stop_motion`],
+//! [`World::displace`], [`World::set_time_step`]).
+//!
+//! `World::run` is a short, linear list of phases per step (close the previous step and open
 //! this one: sum forces, half kick, half kick, drift -> maybe rebuild -> forces), each timed,
-//! run in fixed parts by one or two threads ([`crate::team`]). Generic over [`Friction`], so
-//! a frictionless scene compiles without history, pair table or rotation.
+//! run in fixed parts by one or two threads ([`crate::engine::team`]). Generic over
+//! [`Friction`], so a frictionless scene compiles without history, pair table or rotation.
 
-use crate::contact::{Contact, ContactLaw, Friction, PairStates, PairTable, contacts};
-use crate::force::{CHUNKS, ForceBuffers, chunk_forces, chunk_slots};
-use crate::grains::{Grains, Permutation};
-use crate::integrate::{Derived, Rows, integrate_rows};
-use crate::kernel::{KernelCounts, KernelInput, SlotConstants};
-use crate::neighbors::{CellGrid, NeighborList, SEARCH_PARTS};
-use crate::team::with_crew;
+use crate::engine::contact::history::{PairStates, PairTable, pair_key};
+use crate::engine::contact::law::{ContactLaw, PackedGrain};
+use crate::engine::contact::{Contact, Friction, contacts};
+use crate::engine::force::accum::{Accum, CHUNKS, ForceBuffers};
+use crate::engine::force::kernel::{KernelCounts, KernelInput, SlotConstants};
+use crate::engine::force::{chunk_forces, chunk_slots};
+use crate::engine::grains::{Grains, Permutation, Tag};
+use crate::engine::integrate::{Derived, Rows, integrate_rows};
+use crate::engine::neighbors::{CellGrid, NeighborList, SEARCH_PARTS, wrap_delta};
+use crate::engine::team::with_crew;
+use crate::engine::time_step::TimeStep;
 use bumpalo::Bump;
 use std::cell::UnsafeCell;
 use std::marker::PhantomData;
@@ -20,7 +30,10 @@ use std::time::{Duration, Instant};
 /// Constants of the dynamics of one run.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Dynamics {
+    /// The contact law.
     pub law: ContactLaw,
+    /// The time step, chosen once (the only home of `dt`).
+    pub time_step: TimeStep,
     /// Periodic width `W`.
     pub width: f64,
     /// Gravity `g` (acting along `-y`).
@@ -32,15 +45,29 @@ pub struct Dynamics {
 }
 
 impl Dynamics {
-    /// The dynamics of a scene with the chosen time step.
-    pub fn new(scene: &crate::scene::Scene, dt: f64) -> Dynamics {
-        Dynamics {
-            law: ContactLaw::new(scene, dt),
-            width: scene.width(),
-            gravity: scene.gravity.g,
-            skin: scene.numerics.skin,
-            sort_every_rebuilds: scene.numerics.sort_every_rebuilds,
-        }
+    /// Time step `dt`.
+    pub fn dt(&self) -> f64 {
+        self.time_step.dt
+    }
+}
+
+/// Heap bytes held by a world, by store.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct MemoryUse {
+    /// Grain columns.
+    pub grains: usize,
+    /// Neighbour list.
+    pub neighbors: usize,
+    /// Per-slot pair states.
+    pub pairs: usize,
+    /// Per-step scratch of the kernels (records, accumulators, weights, slot constants).
+    pub scratch: usize,
+}
+
+impl MemoryUse {
+    /// All stores together.
+    pub fn total(&self) -> usize {
+        self.grains + self.neighbors + self.pairs + self.scratch
     }
 }
 
@@ -64,17 +91,17 @@ pub struct Counters {
 /// The whole dynamic state of a run.
 #[derive(Debug)]
 pub struct World<F: Friction> {
-    pub grains: Grains,
-    pub neighbors: NeighborList,
-    pub pairs: PairStates,
+    pub(super) grains: Grains,
+    pub(super) neighbors: NeighborList,
+    pub(super) pairs: PairStates,
     /// Histories across rebuilds; stays empty in a frictionless scene.
-    pub table: PairTable,
-    pub dyn_: Dynamics,
+    table: PairTable,
+    dynamics: Dynamics,
     /// Steps done.
-    pub step: u64,
-    pub counters: Counters,
+    pub(super) step: u64,
+    pub(super) counters: Counters,
     /// What the last force evaluation saw.
-    pub last: KernelCounts,
+    last: KernelCounts,
     scratch_state: StepScratch,
     /// Per-rebuild scratch; in a Mutex only so that a World can be shared read-only across
     /// threads (rebuilds reach it through `get_mut`, never locking).
@@ -109,7 +136,7 @@ impl<F: Friction> Clone for World<F> {
             self.grains.clone(),
             self.neighbors.clone(),
             self.pairs.clone(),
-            self.dyn_,
+            self.dynamics,
             self.step,
             self.counters,
         )
@@ -142,9 +169,6 @@ const PARALLEL_MIN_PARTICLE_STEPS: u64 = 5_000;
 struct PhaseView<F: Friction> {
     world: *mut World<F>,
     n: usize,
-    h: f64,
-    dt: f64,
-    width: f64,
     max_sq: [AtomicU64; ROW_PARTS],
     touching: [AtomicU32; CHUNKS],
     sliding: [AtomicU32; CHUNKS],
@@ -234,7 +258,10 @@ impl<F: Friction> PhaseView<F> {
                 y_build: rows_of(&raw mut (*g).y_build, &r),
             }
         };
-        let (h, dt, width) = (self.h, self.dt, self.width);
+        // SAFETY: the dynamics are not written during a phase.
+        let d = unsafe { &(*w).dynamics };
+        let (dt, width) = (d.time_step.dt, d.width);
+        let h = 0.5 * dt;
         let max_sq = match phase {
             OPEN => integrate_rows::<F, false, true>(rows, h, dt, width),
             CLOSE_OPEN => integrate_rows::<F, true, true>(rows, h, dt, width),
@@ -258,8 +285,9 @@ impl<F: Friction> PhaseView<F> {
                 r: &(*w).grains.r,
                 nl: &(*w).neighbors,
                 slot: &(*st).slot,
-                law: &(*w).dyn_.law,
-                width: self.width,
+                law: &(*w).dynamics.law,
+                dt: (*w).dynamics.time_step.dt,
+                width: (*w).dynamics.width,
             };
             let all = 0..self.n;
             let b = &raw mut (*st).buffers;
@@ -269,7 +297,7 @@ impl<F: Friction> PhaseView<F> {
                 (
                     rows_of(&raw mut (*p).s, &slots),
                     std::slice::from_raw_parts_mut((*p).sliding.as_mut_ptr().add(slots.start), slots.len()),
-                    rows_of(&raw mut (*p).fn_, &slots),
+                    rows_of(&raw mut (*p).f_n, &slots),
                 )
             } else {
                 (&mut [][..], &mut [][..], &mut [][..])
@@ -284,21 +312,21 @@ impl<F: Friction> PhaseView<F> {
 
 impl<F: Friction> World<F> {
     /// A world at step 0: sorted, listed, with the forces of the initial state evaluated.
-    pub fn new(grains: Grains, dyn_: Dynamics) -> World<F> {
+    pub fn new(grains: Grains, dynamics: Dynamics) -> World<F> {
         let mut w =
-            World::from_parts(grains, NeighborList::default(), PairStates::default(), dyn_, 0, Counters::default());
+            World::from_parts(grains, NeighborList::default(), PairStates::default(), dynamics, 0, Counters::default());
         w.rebuild(true);
         w.in_phases(0, true);
         w
     }
 
-    /// A world restored from saved parts (checkpoint): no rebuild, no force evaluation,
-    /// so that the continuation is bit-identical.
-    pub fn from_parts(
+    /// A world restored from saved parts (a [`crate::engine::snapshot::WorldState`]): no
+    /// rebuild, no force evaluation, so that the continuation is bit-identical.
+    pub(super) fn from_parts(
         grains: Grains,
         neighbors: NeighborList,
         pairs: PairStates,
-        dyn_: Dynamics,
+        dynamics: Dynamics,
         step: u64,
         counters: Counters,
     ) -> World<F> {
@@ -307,7 +335,7 @@ impl<F: Friction> World<F> {
             neighbors,
             pairs,
             table: PairTable::default(),
-            dyn_,
+            dynamics,
             step,
             counters,
             last: KernelCounts::default(),
@@ -326,9 +354,9 @@ impl<F: Friction> World<F> {
         self
     }
 
-    /// Time step.
+    /// Time step `dt`.
     pub fn dt(&self) -> f64 {
-        self.dyn_.law.dt
+        self.dynamics.time_step.dt
     }
 
     /// One velocity-Verlet step.
@@ -346,12 +374,12 @@ impl<F: Friction> World<F> {
 
     /// Bytes held by the per-step scratch: the kernels' grain records, the chunk
     /// accumulators, the weights and the slot constants.
-    pub fn scratch_bytes(&self) -> usize {
+    fn scratch_bytes(&self) -> usize {
         let st = &self.scratch_state;
         let d = &st.derived;
-        d.pack.capacity() * size_of::<crate::contact::PackedGrain>()
+        d.pack.capacity() * size_of::<PackedGrain>()
             + d.weight.capacity() * 8
-            + st.buffers.acc.iter().map(|a| a.capacity() * size_of::<crate::force::Accum>()).sum::<usize>()
+            + st.buffers.acc.iter().map(|a| a.capacity() * size_of::<Accum>()).sum::<usize>()
             + (st.slot.gn.capacity() + st.slot.rs.capacity()) * 8
     }
 
@@ -364,20 +392,20 @@ impl<F: Friction> World<F> {
     /// Re-derives the per-slot and per-grain columns if the list, law or gravity changed.
     fn refresh_derived(&mut self) {
         let n = self.grains.len();
-        let slot_key = (self.neighbors.builds, self.neighbors.len(), self.dyn_.law);
-        let grain_key = (self.counters.sorts, n, self.dyn_.gravity);
+        let slot_key = (self.neighbors.builds, self.neighbors.len(), self.dynamics.law);
+        let grain_key = (self.counters.sorts, n, self.dynamics.gravity);
         let st = &mut self.scratch_state;
         if st.grains_for != Some(grain_key) {
             if st.derived.weight.len() != n {
-                st.derived = Derived::of(&self.grains, self.dyn_.gravity);
+                st.derived = Derived::of(&self.grains, self.dynamics.gravity);
                 st.buffers = ForceBuffers::zeroed(n);
             } else {
-                st.derived.set_weights(&self.grains, self.dyn_.gravity);
+                st.derived.set_weights(&self.grains, self.dynamics.gravity);
             }
             st.grains_for = Some(grain_key);
         }
         if st.slots_for != Some(slot_key) {
-            st.slot.derive(&self.dyn_.law, &self.grains, &self.neighbors);
+            st.slot.derive(&self.dynamics.law, &self.grains, &self.neighbors);
             st.chunks = chunk_slots(self.neighbors.len());
             st.slots_for = Some(slot_key);
         }
@@ -405,7 +433,7 @@ impl<F: Friction> World<F> {
                 crew.run_phase(REDUCE, ROW_PARTS as u8, &work);
                 w.counters.t_force += t.elapsed();
             }
-            let half_skin = 0.5 * w.dyn_.skin;
+            let half_skin = 0.5 * w.dynamics.skin;
             for s in 0..n {
                 let t = Instant::now();
                 crew.run_phase(if s == 0 { OPEN } else { CLOSE_OPEN }, ROW_PARTS as u8, &work);
@@ -414,7 +442,7 @@ impl<F: Friction> World<F> {
                 let v = unsafe { &*view_ptr.get() };
                 let max_sq = v.max_sq.iter().map(|m| f64::from_bits(m.load(Ordering::Relaxed))).fold(0.0, f64::max);
                 if max_sq > half_skin * half_skin {
-                    let every = w.dyn_.sort_every_rebuilds;
+                    let every = w.dynamics.sort_every_rebuilds;
                     let sort = every > 0 && w.counters.rebuilds_since_sort + 1 >= every;
                     let t = Instant::now();
                     w.rebuild_begin(sort);
@@ -423,7 +451,7 @@ impl<F: Friction> World<F> {
                     w.counters.t_neighbor += t.elapsed();
                     w.refresh_derived();
                     if sort {
-                        w.scratch_state.derived.repack::<F>(&w.grains, 0.5 * w.dyn_.law.dt);
+                        w.scratch_state.derived.repack::<F>(&w.grains, 0.5 * w.dynamics.time_step.dt);
                     }
                     // SAFETY: between phases, the helper holds no part.
                     unsafe { *view_ptr.get() = w.view() };
@@ -445,13 +473,9 @@ impl<F: Friction> World<F> {
     }
 
     fn view(&mut self) -> PhaseView<F> {
-        let d = self.dyn_;
         PhaseView {
             world: self as *mut World<F>,
             n: self.grains.len(),
-            h: 0.5 * d.law.dt,
-            dt: d.law.dt,
-            width: d.width,
             max_sq: Default::default(),
             touching: Default::default(),
             sliding: Default::default(),
@@ -476,7 +500,7 @@ impl<F: Friction> World<F> {
         }
         if sort {
             let r_max = self.grains.r.iter().cloned().fold(0.0, f64::max);
-            let grid = CellGrid::covering(&self.grains, self.dyn_.width, 2.0 * r_max + self.dyn_.skin);
+            let grid = CellGrid::covering(&self.grains, self.dynamics.width, 2.0 * r_max + self.dynamics.skin);
             let arena = self.arena.get_mut().unwrap_or_else(|e| e.into_inner());
             arena.reset();
             let keys = arena.alloc_slice_fill_copy(self.grains.len(), 0u64);
@@ -489,7 +513,7 @@ impl<F: Friction> World<F> {
             self.counters.rebuilds_since_sort += 1;
         }
         let arena = self.arena.get_mut().unwrap_or_else(|e| e.into_inner());
-        self.neighbors.bin(&self.grains, self.dyn_.width, self.dyn_.skin, arena);
+        self.neighbors.bin(&self.grains, self.dynamics.width, self.dynamics.skin, arena);
     }
 
     /// A rebuild after the pair search: the list joined, histories restored.
@@ -509,7 +533,7 @@ impl<F: Friction> World<F> {
 
     /// The touching pairs of the current state.
     pub fn contacts(&self) -> Vec<Contact> {
-        contacts::<F>(&self.grains, &self.neighbors, &self.pairs, &self.dyn_.law, self.dyn_.width)
+        contacts::<F>(&self.grains, &self.neighbors, &self.pairs, &self.dynamics.law, self.dynamics.width)
     }
 
     /// Kinetic energy, translation + rotation, of the mobile grains.
@@ -529,7 +553,7 @@ impl<F: Friction> World<F> {
 
     /// Elastic energy of the contacts, `sum 1/2 kn delta^2 + 1/2 kt s^2`.
     pub fn elastic_energy(&self) -> f64 {
-        let law = &self.dyn_.law;
+        let law = &self.dynamics.law;
         let mut e = 0.0;
         for c in self.contacts() {
             e += 0.5 * law.kn * c.force.delta * c.force.delta;
@@ -543,13 +567,13 @@ impl<F: Friction> World<F> {
     /// Total weight `sum m g` of the mobile grains (force units), summed in storage order.
     pub fn mobile_weight(&self) -> f64 {
         let g = &self.grains;
-        (0..g.len()).filter(|&k| !g.is_fixed(k)).map(|k| self.dyn_.gravity / g.inv_mass[k]).sum()
+        (0..g.len()).filter(|&k| !g.is_fixed(k)).map(|k| self.dynamics.gravity / g.inv_mass[k]).sum()
     }
 
     /// Gravitational potential energy `sum m g y` of the mobile grains.
     pub fn potential_energy(&self) -> f64 {
         let g = &self.grains;
-        (0..g.len()).filter(|&k| g.inv_mass[k] > 0.0).map(|k| self.dyn_.gravity * g.y[k] / g.inv_mass[k]).sum()
+        (0..g.len()).filter(|&k| g.inv_mass[k] > 0.0).map(|k| self.dynamics.gravity * g.y[k] / g.inv_mass[k]).sum()
     }
 
     /// Force exerted on the fixed grains: `(f_x, -f_y)`, i.e. horizontal and downward.
@@ -565,40 +589,180 @@ impl<F: Friction> World<F> {
     }
 }
 
-/// A world of either friction kind, as read from a checkpoint or chosen from a scene.
-#[derive(Clone, Debug)]
-pub enum AnyWorld {
-    Frictional(World<crate::contact::Frictional>),
-    Frictionless(World<crate::contact::Frictionless>),
-}
 
-/// Runs `$body` with `$w` bound to the concrete world inside an [`AnyWorld`] (monomorphised
-/// per friction kind, no runtime flag in the hot loop).
-#[macro_export]
-macro_rules! with_world {
-    ($any:expr, $w:ident => $body:expr) => {
-        match $any {
-            $crate::engine::AnyWorld::Frictional($w) => $body,
-            $crate::engine::AnyWorld::Frictionless($w) => $body,
-        }
-    };
-}
+/// The read-only view of the state: what the protocol, the measurements and the outputs see.
+impl<F: Friction> World<F> {
+    /// The grain columns (positions, velocities, radii, last forces, tags), read-only.
+    pub fn grains(&self) -> &Grains {
+        &self.grains
+    }
 
-impl AnyWorld {
-    /// A world at step 0 for `grains`: frictional when `mu > 0`, frictionless otherwise.
-    pub fn new(grains: Grains, dyn_: Dynamics) -> AnyWorld {
-        if dyn_.law.mu > 0.0 {
-            AnyWorld::Frictional(World::new(grains, dyn_))
-        } else {
-            AnyWorld::Frictionless(World::new(grains, dyn_))
+    /// The constants of the dynamics (law, time step, width, gravity, skin, sort interval).
+    pub fn dynamics(&self) -> &Dynamics {
+        &self.dynamics
+    }
+
+    /// The chosen time step with its stability limit and the mode that set it.
+    pub fn time_step(&self) -> &TimeStep {
+        &self.dynamics.time_step
+    }
+
+    /// Periodic width `W`.
+    pub fn width(&self) -> f64 {
+        self.dynamics.width
+    }
+
+    /// Steps done since the layer was prepared.
+    pub fn step_count(&self) -> u64 {
+        self.step
+    }
+
+    /// Counters and stage times of the run.
+    pub fn counters(&self) -> &Counters {
+        &self.counters
+    }
+
+    /// Touching and sliding pairs seen by the last force evaluation.
+    pub fn last_counts(&self) -> KernelCounts {
+        self.last
+    }
+
+    /// Number of pairs in the neighbour list.
+    pub fn listed_pairs(&self) -> usize {
+        self.neighbors.len()
+    }
+
+    /// Storage rows `(i, j)`, `i < j`, of every pair in the neighbour list (the pairs within
+    /// `r_i + r_j + skin` at the last build: every touching pair and the near ones).
+    pub fn near_pairs(&self) -> impl Iterator<Item = (usize, usize)> + '_ {
+        self.neighbors.slot_rows().map(|(_, i, j)| (i, j))
+    }
+
+    /// Pair keys (`pair_key` of the two tags) of the listed pairs that slid at the last force
+    /// evaluation.
+    pub fn sliding_pairs(&self) -> impl Iterator<Item = u64> + '_ {
+        let tag = &self.grains.tag;
+        self.neighbors
+            .slot_rows()
+            .filter(move |&(slot, _, _)| F::ON && self.pairs.sliding[slot] != 0)
+            .map(move |(_, i, j)| pair_key(tag[i], tag[j]))
+    }
+
+    /// Heap bytes held, from the vectors' capacities.
+    pub fn memory(&self) -> MemoryUse {
+        MemoryUse {
+            grains: self.grains.memory_bytes(),
+            neighbors: self.neighbors.memory_bytes(),
+            pairs: self.pairs.memory_bytes(),
+            scratch: self.scratch_bytes(),
         }
     }
 
-    /// Which parts of the physics are active.
-    pub fn physics(&self) -> &'static str {
-        match self {
-            AnyWorld::Frictional(_) => crate::contact::Frictional::NAME,
-            AnyWorld::Frictionless(_) => crate::contact::Frictionless::NAME,
+    /// The tangential history `(pair_key(tag_i, tag_j), s, sliding)` of every listed pair
+    /// that carries one (`s != 0` or sliding), keyed by the permanent tags, sorted by key.
+    pub fn histories(&self) -> Vec<(u64, f64, bool)> {
+        if !F::ON {
+            return Vec::new();
         }
+        let tag = &self.grains.tag;
+        let mut out: Vec<(u64, f64, bool)> = self
+            .neighbors
+            .slot_rows()
+            .filter(|&(slot, _, _)| self.pairs.s[slot] != 0.0 || self.pairs.sliding[slot] != 0)
+            .map(|(slot, i, j)| (pair_key(tag[i], tag[j]), self.pairs.s[slot], self.pairs.sliding[slot] != 0))
+            .collect();
+        out.sort_by_key(|h| h.0);
+        out
     }
 }
+
+/// The mutators the protocol needs; everything else about the state is the step's business.
+impl<F: Friction> World<F> {
+    /// Sets the external force `(fx, fy)` on grain `tag` (an overload; a downward load has
+    /// `fy < 0`). It acts from the next half kick on; the forces of the last evaluation are
+    /// not changed ([`World::evaluate_forces`] re-evaluates them).
+    pub fn set_external_force(&mut self, tag: Tag, fx: f64, fy: f64) {
+        let row = self.grains.row_of[tag as usize] as usize;
+        self.grains.ext_fx[row] = fx;
+        self.grains.ext_fy[row] = fy;
+    }
+
+    /// Sets the downward vertical load `f` on grain `tag` (`fy = -f`), its horizontal external
+    /// force unchanged.
+    pub fn set_vertical_load(&mut self, tag: Tag, f: f64) {
+        let row = self.grains.row_of[tag as usize] as usize;
+        self.grains.ext_fy[row] = -f;
+    }
+
+    /// Total downward external load `-sum fy_ext` on all grains (summed in storage order).
+    pub fn vertical_load(&self) -> f64 {
+        -self.grains.ext_fy.iter().sum::<f64>()
+    }
+
+    /// The external force `(fx, fy)` on grain `tag`.
+    pub fn external_force(&self, tag: Tag) -> (f64, f64) {
+        let row = self.grains.row_of[tag as usize] as usize;
+        (self.grains.ext_fx[row], self.grains.ext_fy[row])
+    }
+
+    /// Sets the velocity `(vx, vy)` and angular velocity `omega` of the mobile grain `tag`.
+    pub fn set_velocity(&mut self, tag: Tag, vx: f64, vy: f64, omega: f64) {
+        let row = self.grains.row_of[tag as usize] as usize;
+        if !self.grains.is_fixed(row) {
+            (self.grains.vx[row], self.grains.vy[row], self.grains.omega[row]) = (vx, vy, omega);
+        }
+    }
+
+    /// Zeroes every velocity and angular velocity (forces are not re-evaluated).
+    pub fn stop_motion(&mut self) {
+        self.grains.vx.fill(0.0);
+        self.grains.vy.fill(0.0);
+        self.grains.omega.fill(0.0);
+    }
+
+    /// Replaces the time step (a run at another `dt` from the same state).
+    pub fn set_time_step(&mut self, time_step: TimeStep) {
+        self.dynamics.time_step = time_step;
+    }
+
+    /// A static displacement: grain `tag` moves by `(du[tag][0], du[tag][1])` and turns by
+    /// `du[tag][2]` (indexed by tag; fixed grains must have zeros). Every touching pair's
+    /// tangential history grows by its contact point's slip
+    /// `a_t = t . (u_i - u_j) - (r_i theta_i + r_j theta_j)`, exactly what `s += v_t dt`
+    /// accumulates along a path with that end point. When a grain has moved more than
+    /// `skin/2` since the last neighbour build, the list is rebuilt (histories carried by
+    /// tag), so the list stays valid. Returns the largest translation `|(u_x, u_y)|`.
+    pub fn displace(&mut self, du: &[[f64; 3]]) -> f64 {
+        let width = self.dynamics.width;
+        let g = &self.grains;
+        let by_row = |row: usize| du[g.tag[row] as usize];
+        if F::ON {
+            for (slot, i, j) in self.neighbors.slot_rows() {
+                let (dx, dy) = (wrap_delta(g.x[i] - g.x[j], width), g.y[i] - g.y[j]);
+                let d = dx.hypot(dy);
+                if d < g.r[i] + g.r[j] {
+                    let (tx, ty) = (-dy / d, dx / d);
+                    let (a, b) = (by_row(i), by_row(j));
+                    self.pairs.s[slot] += tx * (a[0] - b[0]) + ty * (a[1] - b[1]) - (g.r[i] * a[2] + g.r[j] * b[2]);
+                }
+            }
+        }
+        let g = &mut self.grains;
+        let mut largest = 0.0f64;
+        let mut max_sq = 0.0f64;
+        for k in 0..g.len() {
+            let d = du[g.tag[k] as usize];
+            g.x[k] = (g.x[k] + d[0]).rem_euclid(width);
+            g.y[k] += d[1];
+            largest = largest.max(d[0].hypot(d[1]));
+            let (bx, by) = (wrap_delta(g.x[k] - g.x_build[k], width), g.y[k] - g.y_build[k]);
+            max_sq = max_sq.max(bx * bx + by * by);
+        }
+        let half_skin = 0.5 * self.dynamics.skin;
+        if max_sq > half_skin * half_skin {
+            self.rebuild(false);
+        }
+        largest
+    }
+}
+

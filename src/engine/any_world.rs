@@ -1,0 +1,44 @@
+//! A world of either friction kind, for what is chosen at run time (a scene's `mu`, a
+//! checkpoint's flag): the hot loop stays monomorphised per kind.
+
+use crate::engine::contact::{Friction, Frictional, Frictionless};
+use crate::engine::grains::Grains;
+use crate::engine::world::{Dynamics, World};
+
+/// A world of either friction kind, as read from a checkpoint or chosen from a scene.
+#[derive(Clone, Debug)]
+pub enum AnyWorld {
+    Frictional(World<Frictional>),
+    Frictionless(World<Frictionless>),
+}
+
+/// Runs `$body` with `$w` bound to the concrete world inside an [`AnyWorld`] (monomorphised
+/// per friction kind, no runtime flag in the hot loop).
+#[macro_export]
+macro_rules! with_world {
+    ($any:expr, $w:ident => $body:expr) => {
+        match $any {
+            $crate::engine::AnyWorld::Frictional($w) => $body,
+            $crate::engine::AnyWorld::Frictionless($w) => $body,
+        }
+    };
+}
+
+impl AnyWorld {
+    /// A world at step 0 for `grains`: frictional when `mu > 0`, frictionless otherwise.
+    pub fn new(grains: Grains, dynamics: Dynamics) -> AnyWorld {
+        if dynamics.law.mu > 0.0 {
+            AnyWorld::Frictional(World::new(grains, dynamics))
+        } else {
+            AnyWorld::Frictionless(World::new(grains, dynamics))
+        }
+    }
+
+    /// Which parts of the physics are active.
+    pub fn physics(&self) -> &'static str {
+        match self {
+            AnyWorld::Frictional(_) => Frictional::NAME,
+            AnyWorld::Frictionless(_) => Frictionless::NAME,
+        }
+    }
+}

@@ -1,0 +1,27 @@
+//! Force accumulators: the fixed number of slot chunks and each chunk's per-grain
+//! `[fx, fy, torque]` buffers. The split depends on the list only, never on the thread count,
+//! so 1 and 2 threads give bit-identical forces.
+
+/// Fixed number of slot chunks (and force buffers), independent of the thread count.
+pub const CHUNKS: usize = 2;
+
+/// Force and torque a chunk has put on one grain, `[fx, fy, torque, unused]`: the three a
+/// contact updates share one half cache line.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[repr(C, align(32))]
+pub struct Accum(pub [f64; 4]);
+
+/// Per-chunk accumulators over all grains. Zero between two force evaluations: the
+/// integrator clears each entry as it sums it.
+#[derive(Clone, Debug, Default)]
+pub struct ForceBuffers {
+    pub acc: [Vec<Accum>; CHUNKS],
+}
+
+impl ForceBuffers {
+    /// Zeroed buffers for `n` grains.
+    pub fn zeroed(n: usize) -> ForceBuffers {
+        ForceBuffers { acc: std::array::from_fn(|_| vec![Accum::default(); n]) }
+    }
+}
+

@@ -1,0 +1,35 @@
+//! Force evaluation over the half neighbour list, split into [`CHUNKS`] fixed runs of slots,
+//! each accumulating into its own force buffers ([`accum`]); the integrator sums the buffers
+//! in a fixed order. The kernels ([`kernel`]) and the lane arithmetic they share with the
+//! integrator ([`lanes`]) live here.
+
+pub mod accum;
+pub mod kernel;
+pub mod lanes;
+
+use crate::engine::contact::Friction;
+use crate::engine::force::accum::{Accum, CHUNKS};
+use crate::engine::force::kernel::{KernelCounts, KernelInput, KernelOut, LANES, simd_pairs};
+
+/// Slot where chunk `c` starts: halves of the list, cut at a multiple of [`LANES`].
+pub fn chunk_slots(total: usize) -> [usize; CHUNKS + 1] {
+    let mut starts = [total; CHUNKS + 1];
+    starts[0] = 0;
+    for (c, st) in starts.iter_mut().enumerate().take(CHUNKS).skip(1) {
+        *st = ((total * c / CHUNKS) / LANES * LANES).min(total);
+    }
+    starts
+}
+
+/// Forces of chunk `c` (slots `starts[c]..starts[c+1]`) into its accumulators, with the
+/// chunk's slice of the pair states.
+pub fn chunk_forces<F: Friction>(
+    inp: &KernelInput,
+    slots: std::ops::Range<usize>,
+    acc: &mut [Accum],
+    hist: (&mut [f64], &mut [u8], &mut [f64]),
+) -> KernelCounts {
+    let slot0 = slots.start;
+    let mut out = KernelOut { acc, s: hist.0, sliding: hist.1, f_n: hist.2 };
+    simd_pairs::<F>(inp, slots, slot0, &mut out)
+}

@@ -1,0 +1,14 @@
+//! The protocol: preparation of a layer, the deposition's run to equilibrium (the five
+//! criteria, blow-up detection), the static solve that ends relaxations, and the layer that
+//! checkpoints store. Reads the engine only through `World`'s accessors and mutators.
+
+pub mod criteria;
+pub mod equilibrate;
+pub mod layer;
+pub mod prepare;
+pub mod statics;
+
+pub use criteria::{Criteria, EquilibriumMonitor, Tolerances};
+pub use equilibrate::{Outcome, RunError, Status, run_to_equilibrium, run_to_equilibrium_observed};
+pub use layer::Layer;
+pub use prepare::{prepare, realization_rng};

@@ -1,0 +1,68 @@
+//! Preparation of a layer (SPEC section 4): the fixed bottom line and the grid of mobile
+//! grains with random radii and velocities, drawn from one ChaCha8 stream per realization.
+
+use crate::engine::GrainRecord;
+use crate::scene::Scene;
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+/// The random stream of a realization: ChaCha8 seeded from the realization's seed.
+pub fn realization_rng(seed: u64) -> ChaCha8Rng {
+    ChaCha8Rng::seed_from_u64(seed)
+}
+
+/// The prepared layer of SPEC section 4, as grain records in tag order.
+///
+/// Tags `0..N` are the mobile grains, row by row from the bottom (`N = n_rows * n_cols`, on
+/// the nodes of a grid of spacing `2 Rmax`, the first row at `y = 2 Rmax`), then the fixed
+/// bottom grains, centres at `y = 0`. Draws, in this order: bottom radii, mobile radii,
+/// mobile velocities (uniform in `[-v0, v0]` per component).
+pub fn prepare(scene: &Scene, rng: &mut ChaCha8Rng) -> Vec<GrainRecord> {
+    let (rmin, rmax) = (scene.grains.r_min, scene.grains.r_max);
+    let w = scene.width();
+    let radius = |rng: &mut ChaCha8Rng| rmin + (rmax - rmin) * rng.random::<f64>();
+    // Bottom line: as many grains as fit side by side, then equal gaps g = (W - sum d)/n,
+    // so that the gap is below 2 r_next / n <= 2 Rmin for n >= 2 (no grain passes through).
+    let mut bottom_r = Vec::new();
+    let mut used = 0.0;
+    loop {
+        let r = radius(rng);
+        if used + 2.0 * r > w && bottom_r.len() >= 2 {
+            break;
+        }
+        used += 2.0 * r;
+        bottom_r.push(r);
+    }
+    let gap = ((w - used) / bottom_r.len() as f64).max(0.0);
+    let n = scene.n_mobile();
+    let spacing = 2.0 * rmax;
+    let mut recs = Vec::with_capacity(n + bottom_r.len());
+    let mobile_r: Vec<f64> = (0..n).map(|_| radius(rng)).collect();
+    let v0 = scene.layer.v0;
+    for (k, &r) in mobile_r.iter().enumerate() {
+        let (row, col) = (k / scene.layer.n_cols, k % scene.layer.n_cols);
+        let vx = v0 * (2.0 * rng.random::<f64>() - 1.0);
+        let vy = v0 * (2.0 * rng.random::<f64>() - 1.0);
+        recs.push(GrainRecord {
+            tag: k as u32,
+            x: ((col as f64 + 0.5) * spacing).rem_euclid(w),
+            y: (row as f64 + 1.0) * spacing,
+            r,
+            vx,
+            vy,
+            omega: 0.0,
+            fixed: false,
+        });
+    }
+    let mut x = 0.0;
+    for (b, &r) in bottom_r.iter().enumerate() {
+        if b > 0 {
+            x += bottom_r[b - 1] + gap + r;
+        } else {
+            x = r;
+        }
+        recs.push(GrainRecord { tag: (n + b) as u32, x, y: 0.0, r, vx: 0.0, vy: 0.0, omega: 0.0, fixed: true });
+    }
+    recs
+}
+
