@@ -42,7 +42,7 @@ fn bench_step(c: &mut Criterion) {
     let mut group = c.benchmark_group("step_dense_static");
     for preset in PRESETS {
         let layer = static_layer(preset);
-        group.throughput(Throughput::Elements(STEPS_PER_ITER * layer.grains.len() as u64));
+        group.throughput(Throughput::Elements(STEPS_PER_ITER * layer.grains().len() as u64));
         for t in THREADS {
             let pool = pool(t);
             let mut w = layer.clone();
@@ -60,7 +60,7 @@ fn bench_force(c: &mut Criterion) {
     let mut group = c.benchmark_group("force_dense_static");
     for preset in PRESETS {
         let layer = static_layer(preset);
-        group.throughput(Throughput::Elements(layer.grains.len() as u64));
+        group.throughput(Throughput::Elements(layer.grains().len() as u64));
         for t in THREADS {
             let pool = pool(t);
             let mut w = layer.clone();
@@ -77,7 +77,7 @@ fn bench_rebuild(c: &mut Criterion) {
     let mut group = c.benchmark_group("neighbor_rebuild");
     for preset in PRESETS {
         let mut w = static_layer(preset);
-        group.throughput(Throughput::Elements(w.grains.len() as u64));
+        group.throughput(Throughput::Elements(w.grains().len() as u64));
         group.bench_function(BenchmarkId::new("rebuild", preset), |b| {
             pool.install(|| b.iter(|| black_box(&mut w).rebuild(false)))
         });

@@ -13,6 +13,7 @@ pub mod elastic;
 pub mod engine;
 pub mod figures;
 pub mod io;
+pub mod process;
 pub mod protocol;
 pub mod response;
 pub mod scene;

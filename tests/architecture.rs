@@ -25,7 +25,7 @@ use std::path::Path;
 use std::{env, fs};
 
 /// Top-level library folders (or flat `name.rs` files), lowest layer first.
-const LAYERS: &[&str] = &["scene", "engine", "protocol", "stress", "response", "elastic", "io", "study", "bench"];
+const LAYERS: &[&str] = &["elastic", "engine", "scene", "stress", "protocol", "response", "io", "study", "bench"];
 
 /// Whether a layering violation fails the test; the env var `ARCH_ENFORCE_LAYERS` (`0` or `1`) overrides it.
 const ENFORCE_LAYERS: bool = true;

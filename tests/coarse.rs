@@ -3,14 +3,12 @@
 //! centres lie above (static equilibrium of that set), and for the response, `F0`.
 
 use faer::MatRef;
-use granresp::engine::AnyWorld;
-use granresp::protocol::layer::Layer;
-use granresp::protocol::{Tolerances, run_to_equilibrium};
-use granresp::response::overload::{ResponseSetup, prepare_reference, respond_point};
+mod common;
+
+use granresp::response::overload::respond_point;
 use granresp::response::surface::overload_points;
-use granresp::scene::Scene;
 use granresp::stress::coarse::{CUT, CoarseGrainOperator, FieldGrid};
-use granresp::stress::operator::force_columns;
+use granresp::stress::forces::force_columns;
 
 /// Heights at least `CUT w` from every centre (the kernel does not straddle any centre).
 fn clear_heights(ys: &[f64], w: f64, lo: f64, hi: f64) -> Vec<f64> {
@@ -27,13 +25,8 @@ fn clear_heights(ys: &[f64], w: f64, lo: f64, hi: f64) -> Vec<f64> {
 
 #[test]
 fn x_integral_of_sigma_yy_is_the_weight_above_and_the_response_is_f0() {
-    let scene = Scene::preset("paper-100").unwrap();
-    let mut layer = Layer::prepare(&scene, 3).unwrap();
-    let AnyWorld::Frictional(w) = &mut layer.world else { unreachable!() };
-    run_to_equilibrium(w, &Tolerances::deposition(&scene), 0.0, &mut |_| {}).unwrap();
-    let setup = ResponseSetup { f0: 5.0 * scene.mean_weight(), depths_over_h: vec![1.0], window_over_z: 0.77 };
-    let (r, rs) = prepare_reference(w.clone(), &scene, &setup).unwrap();
-    let g = &r.world.grains;
+    let (r, scene, setup) = common::paper_reference("paper-100", 3, 5.0, &[1.0]);
+    let g = r.world.grains();
     let width = scene.width();
     let kw = 0.01;
     let centres: Vec<f64> = (0..g.len()).map(|k| g.y[k]).collect();
@@ -50,7 +43,7 @@ fn x_integral_of_sigma_yy_is_the_weight_above_and_the_response_is_f0() {
         let npts = grid.len();
         (0..ys.len()).map(|iy| (0..nx).map(|ix| s[(npts + grid.index(ix, iy), 0)]).sum::<f64>() * dx).collect()
     };
-    let unloaded = integral(g, &r.contacts);
+    let unloaded = integral(g, &r.frame.contacts);
     for (iy, &y) in ys.iter().enumerate() {
         let above: f64 = (0..g.len()).filter(|&k| !g.is_fixed(k) && g.y[k] > y).map(|k| 1.0 / g.inv_mass[k]).sum();
         let rel = (unloaded[iy] - above).abs() / above;
@@ -62,9 +55,9 @@ fn x_integral_of_sigma_yy_is_the_weight_above_and_the_response_is_f0() {
         assert!((unloaded[iy] - above).abs() < 1e-3 * setup.f0, "y = {y}: {rel:e}");
     }
     let tag = overload_points(g, width, 6.0)[0];
-    let (_, loaded) = respond_point(&r, &rs, &setup, tag).unwrap();
+    let (_, loaded) = respond_point(&r, &setup, tag).unwrap();
     let before: Vec<f64> = unloaded.clone();
-    let after = integral(&loaded.grains, &loaded.contacts());
+    let after = integral(loaded.grains(), &loaded.contacts());
     let top = g.y[g.row_of[tag as usize] as usize];
     for (iy, &y) in ys.iter().enumerate() {
         if y > top {
@@ -73,8 +66,8 @@ fn x_integral_of_sigma_yy_is_the_weight_above_and_the_response_is_f0() {
         let moved: f64 = (0..g.len())
             .filter(|&k| !g.is_fixed(k))
             .map(|k| {
-                let row = loaded.grains.row_of[g.tag[k] as usize] as usize;
-                ((loaded.grains.y[row] > y) as u8 as f64 - (g.y[k] > y) as u8 as f64) / g.inv_mass[k]
+                let row = loaded.grains().row_of[g.tag[k] as usize] as usize;
+                ((loaded.grains().y[row] > y) as u8 as f64 - (g.y[k] > y) as u8 as f64) / g.inv_mass[k]
             })
             .sum();
         let rel = ((after[iy] - before[iy]) - setup.f0 - moved).abs() / setup.f0;

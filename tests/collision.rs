@@ -41,7 +41,6 @@ mod common;
 
 use granresp::engine::Frictionless;
 use granresp::engine::World;
-use granresp::engine::TimeStep;
 use granresp::scene::Scene;
 use std::f64::consts::PI;
 
@@ -85,7 +84,7 @@ fn scene(zeta: f64, limit: bool, steps_per_contact: f64) -> Scene {
 
 /// One collision; the first touch happens `1 - phase` of a step before a force evaluation.
 fn collide(scene: &Scene, phase: f64) -> Collision {
-    let dt = TimeStep::choose(scene).unwrap().dt;
+    let dt = common::dt_of(scene);
     let gap = (3.0 + phase) * V * dt;
     let recs = [
         common::mobile(0, 20.0, 5.0, R, 0.5 * V, 0.0, 0.0),
@@ -94,7 +93,7 @@ fn collide(scene: &Scene, phase: f64) -> Collision {
     let mut w = common::world::<Frictionless>(scene, &recs);
     let overlap = |w: &World<Frictionless>| {
         let (a, b) = (common::row(w, 0), common::row(w, 1));
-        2.0 * R - (w.grains.x[b] - w.grains.x[a]).hypot(w.grains.y[b] - w.grains.y[a])
+        2.0 * R - (w.grains().x[b] - w.grains().x[a]).hypot(w.grains().y[b] - w.grains().y[a])
     };
     let (mut prev, mut t_in, mut t_out) = (overlap(&w), None, None);
     let t_c = PI / (scene.contact.kn / (0.5 * common::disk_mass(1.0, R))).sqrt();
@@ -114,12 +113,12 @@ fn collide(scene: &Scene, phase: f64) -> Collision {
     let t_out = t_out.expect("the grains separate within 20 contact times");
     w.step(); // a free step after the exit: the velocities are final
     let (a, b) = (common::row(&w, 0), common::row(&w, 1));
-    Collision { e: (w.grains.vx[b] - w.grains.vx[a]) / V, duration: t_out - t_in.unwrap() }
+    Collision { e: (w.grains().vx[b] - w.grains().vx[a]) / V, duration: t_out - t_in.unwrap() }
 }
 
 fn averaged(zeta: f64, limit: bool, steps_per_contact: f64) -> Averaged {
     let s = scene(zeta, limit, steps_per_contact);
-    let dt = TimeStep::choose(&s).unwrap().dt;
+    let dt = common::dt_of(&s);
     let omega0 = (s.contact.kn / (0.5 * common::disk_mass(s.grains.density, R))).sqrt();
     let runs: Vec<Collision> = (0..PHASES).map(|k| collide(&s, (k as f64 + 0.5) / PHASES as f64)).collect();
     let n = PHASES as f64;
@@ -305,7 +304,7 @@ fn richardson_extrapolation_matches_every_analytic_result() {
 #[test]
 fn unclipped_critical_damping_never_rebounds() {
     let s = scene(1.0, false, 50.0);
-    let dt = TimeStep::choose(&s).unwrap().dt;
+    let dt = common::dt_of(&s);
     let recs = [
         common::mobile(0, 20.0, 5.0, R, 0.5 * V, 0.0, 0.0),
         common::mobile(1, 20.0 + 2.0 * R + 3.5 * V * dt, 5.0, R, -0.5 * V, 0.0, 0.0),
@@ -316,11 +315,11 @@ fn unclipped_critical_damping_never_rebounds() {
     for _ in 0..(20.0 * t_c / dt) as u64 {
         w.step();
         let (a, b) = (common::row(&w, 0), common::row(&w, 1));
-        let overlap = 2.0 * R - (w.grains.x[b] - w.grains.x[a]);
+        let overlap = 2.0 * R - (w.grains().x[b] - w.grains().x[a]);
         touched |= overlap > 0.0;
         assert!(!touched || overlap > 0.0, "the grains separated: a rebound");
     }
     let (a, b) = (common::row(&w, 0), common::row(&w, 1));
-    let dv = (w.grains.vx[b] - w.grains.vx[a]).abs();
+    let dv = (w.grains().vx[b] - w.grains().vx[a]).abs();
     assert!(touched && dv < 1e-6 * V, "relative velocity {dv:e} after 20 contact times");
 }

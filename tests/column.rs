@@ -32,10 +32,10 @@ fn settle_column(k: u32) -> (f64, f64, u64) {
         w.run(1000);
         steps += 1000;
         assert!(
-            w.last.sliding == 0 && w.contacts().iter().all(|c| c.force.ft == 0.0),
+            w.last_counts().sliding == 0 && w.contacts().iter().all(|c| c.force.ft == 0.0),
             "tangential force in a symmetric column"
         );
-        assert_eq!(w.last.touching, k, "column of {k} must have {k} contacts");
+        assert_eq!(w.last_counts().touching, k, "column of {k} must have {k} contacts");
         if w.kinetic_energy() < 1e-20 {
             break;
         }
@@ -43,7 +43,7 @@ fn settle_column(k: u32) -> (f64, f64, u64) {
     }
     for t in 0..k {
         let row = common::row(&w, t);
-        assert_eq!(w.grains.x[row], X0, "grain {t} left the axis");
+        assert_eq!(w.grains().x[row], X0, "grain {t} left the axis");
     }
     (w.bottom_force(), weight, steps)
 }

@@ -20,8 +20,7 @@
 //! `rho/omega_t = 1e-3 mu P`.
 mod common;
 
-use granresp::engine::{Contact, Frictional};
-use granresp::engine::World;
+use granresp::engine::{Contact, Frictional, Grains, World};
 use granresp::scene::Scene;
 
 /// Mobile grain radius.
@@ -70,12 +69,13 @@ fn ramp() -> Ramp {
     let (mu, kn, kt) = (scene.contact.mu, scene.contact.kn, scene.contact.kt);
     let delta0 = P / kn;
     let recs = [common::mobile(0, X0, R - delta0, R, 0.0, 0.0, 0.0), common::fixed(1, X0, -R_F, R_F)];
-    let mut w: World<Frictional> = common::world(&scene, &recs);
-    let me = common::row(&w, 0);
-    w.grains.inv_inertia[me] = 0.0;
-    w.grains.ext_fy[me] = -P;
+    // The block cannot rotate: its inverse inertia is zero.
+    let mut grains = Grains::from_records(&recs, scene.grains.density);
+    grains.inv_inertia[0] = 0.0;
+    let mut w: World<Frictional> = common::world_of(&scene, grains);
+    w.set_external_force(0, 0.0, -P);
     // World::new evaluated the forces before the load was set: the first half kick must see it.
-    w.grains.fy[me] -= P;
+    w.evaluate_forces();
     let m = common::disk_mass(scene.grains.density, R);
     let omega_t = (kt / m).sqrt();
     let lag = 1e-3 * mu * P;
@@ -98,22 +98,21 @@ fn ramp() -> Ramp {
     loop {
         n += 1;
         let f_push = rho * n as f64 * dt;
-        let me = common::row(&w, 0);
-        w.grains.ext_fx[me] = f_push;
+        w.set_external_force(0, f_push, -P);
         w.step();
         if f_push > 1.2 * mu * P {
             break;
         }
         let me = common::row(&w, 0);
         let (c, fx, fy) = contact_on_mobile(&w).expect("the grain stays on the floor");
-        assert!(w.grains.omega[me] == 0.0, "rotation is frozen");
+        assert!(w.grains().omega[me] == 0.0, "rotation is frozen");
         if c.force.sliding && out.f_slip.is_nan() {
             out.f_slip = f_push;
         }
         if f_push <= 0.9 * mu * P {
             assert!(!c.force.sliding, "slides at F = {:.4} mu P", f_push / (mu * P));
             assert!(c.force.ft.abs() <= mu * c.force.f_n, "|ft| above mu fn while sticking");
-            let u = w.grains.x[me] - X0;
+            let u = w.grains().x[me] - X0;
             out.worst_u = out.worst_u.max((u - f_push / kt).abs());
             out.worst_lag = out.worst_lag.max((fx + f_push).abs());
             out.worst_fy = out.worst_fy.max((fy - P).abs());

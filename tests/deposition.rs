@@ -24,7 +24,7 @@ fn deposit(preset: &str, seed: u64, threads: usize) -> Layer {
 fn check_static(layer: &Layer) {
     let scene = &layer.scene;
     let AnyWorld::Frictional(w) = &layer.world else { panic!("paper presets are frictional") };
-    let g = &w.grains;
+    let g = &w.grains();
     let weight: f64 = (0..g.len())
         .filter(|&k| !g.is_fixed(k))
         .map(|k| scene.grains.density * PI * g.r[k] * g.r[k] * scene.gravity.g)

@@ -18,9 +18,8 @@
 mod common;
 
 use granresp::engine::Frictionless;
-use granresp::engine::World;
 use granresp::engine::GrainRecord;
-use granresp::engine::TimeStep;
+use granresp::engine::World;
 use granresp::scene::Scene;
 use std::f64::consts::PI;
 
@@ -91,7 +90,7 @@ fn max_drift(steps_per_contact: f64, steps: u64, seed: u64) -> f64 {
 /// section 2 law at `zeta = 0`, `mu = 0`: `f = kn delta n`. Returns positions after `steps`.
 fn reference_positions(steps: u64, seed: u64) -> (Vec<f64>, Vec<f64>) {
     let s = scene(50.0);
-    let dt = TimeStep::choose(&s).unwrap().dt;
+    let dt = common::dt_of(&s);
     let recs = gas(seed);
     let n = recs.len();
     let kn = s.contact.kn;
@@ -157,16 +156,16 @@ fn engine_is_exactly_velocity_verlet() {
     let mut contact_steps = 0u64;
     for _ in 0..steps {
         w.step();
-        contact_steps += w.last.touching as u64;
+        contact_steps += w.last_counts().touching as u64;
     }
-    println!("contact-steps {contact_steps}, rebuilds {}", w.counters.rebuilds);
-    assert!(w.counters.rebuilds > 1, "the run must go through neighbour rebuilds");
+    println!("contact-steps {contact_steps}, rebuilds {}", w.counters().rebuilds);
+    assert!(w.counters().rebuilds > 1, "the run must go through neighbour rebuilds");
     assert!(contact_steps > 1000, "the run must go through many collisions");
     let mut worst = 0.0f64;
     for t in 0..recs.len() {
         let row = common::row(&w, t as u32);
-        let dx = (w.grains.x[row] - xr[t]).abs();
-        worst = worst.max(dx.min(W - dx).hypot(w.grains.y[row] - yr[t]));
+        let dx = (w.grains().x[row] - xr[t]).abs();
+        worst = worst.max(dx.min(W - dx).hypot(w.grains().y[row] - yr[t]));
     }
     println!("max position difference after {steps} steps: {worst:.3e}");
     assert!(worst < 1e-10, "engine and reference velocity Verlet differ by {worst:.3e}");

@@ -43,7 +43,7 @@ fn stepping_rebuilding_and_resorting_allocate_nothing() {
             w.run(10);
         }
         let before = ALLOCATIONS.load(Ordering::Relaxed);
-        let rebuilds = w.counters.rebuilds;
+        let rebuilds = w.counters().rebuilds;
         for k in 0..2_000 {
             w.step();
             if k % 10 == 0 {
@@ -51,7 +51,7 @@ fn stepping_rebuilding_and_resorting_allocate_nothing() {
             }
         }
         let allocated = ALLOCATIONS.load(Ordering::Relaxed) - before;
-        assert!(w.counters.rebuilds - rebuilds >= 200);
+        assert!(w.counters().rebuilds - rebuilds >= 200);
         assert_eq!(allocated, 0, "{allocated} allocations in 2000 steps with 200 rebuilds");
     });
 }

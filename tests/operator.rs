@@ -2,29 +2,24 @@
 //! profiles of the direct path, to rounding.
 
 use faer::MatRef;
-use granresp::engine::AnyWorld;
-use granresp::protocol::layer::Layer;
-use granresp::protocol::{Tolerances, run_to_equilibrium};
-use granresp::response::overload::{ResponseSetup, measure, prepare_reference, respond_point};
+mod common;
+
+use granresp::response::overload::respond_point;
 use granresp::response::surface::overload_points;
-use granresp::scene::Scene;
-use granresp::stress::operator::{ProbeOperator, force_columns};
+use granresp::stress::forces::force_columns;
+use granresp::stress::operator::ProbeOperator;
+use granresp::stress::profiles::measure;
 
 #[test]
 fn probe_operator_equals_direct_line_probes_on_paper_100() {
-    let scene = Scene::preset("paper-100").unwrap();
-    let mut layer = Layer::prepare(&scene, 2).unwrap();
-    let AnyWorld::Frictional(w) = &mut layer.world else { unreachable!() };
-    run_to_equilibrium(w, &Tolerances::deposition(&scene), 0.0, &mut |_| {}).unwrap();
-    let setup =
-        ResponseSetup { f0: 5.0 * scene.mean_weight(), depths_over_h: vec![0.25, 0.5, 0.75, 1.0], window_over_z: 0.77 };
-    let (r, rs) = prepare_reference(w.clone(), &scene, &setup).unwrap();
-    let tag = overload_points(&r.world.grains, scene.width(), 6.0)[0];
-    let (_, loaded) = respond_point(&r, &rs, &setup, tag).unwrap();
-    let x0 = r.world.grains.x[r.world.grains.row_of[tag as usize] as usize];
+    let (r, scene, setup) = common::paper_reference("paper-100", 2, 5.0, &[0.25, 0.5, 0.75, 1.0]);
+    let tag = overload_points(r.world.grains(), scene.width(), 6.0)[0];
+    let (_, loaded) = respond_point(&r, &setup, tag).unwrap();
+    let x0 = r.world.grains().x[r.world.grains().row_of[tag as usize] as usize];
     let contacts = loaded.contacts();
-    let direct = measure(&r, &loaded.grains, &contacts, &[tag], x0, setup.f0, 0.77);
-    let op = ProbeOperator::build(&r, &loaded.grains, &contacts, &[tag], x0, 0.77);
+    let l = setup.window_over_z;
+    let direct = measure(&r.frame, loaded.grains(), &contacts, &[tag], x0, setup.f0, l);
+    let op = ProbeOperator::build(&r.frame, loaded.grains(), &contacts, &[tag], x0, l);
     let f = force_columns(&contacts);
     let prof = op.apply(MatRef::from_column_major_slice(&f, f.len(), 1));
     let mut worst = 0.0f64;

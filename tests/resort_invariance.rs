@@ -31,8 +31,8 @@ fn resort_every_step_follows_the_same_trajectory() {
             every_50.rebuild(true);
         }
     }
-    assert!(every_step.counters.sorts >= 2000);
-    let (a, b) = (&every_step.grains, &every_50.grains);
+    assert!(every_step.counters().sorts >= 2000);
+    let (a, b) = (every_step.grains(), every_50.grains());
     let mut worst = 0.0f64;
     for tag in 0..a.len() {
         let (ra, rb) = (a.row_of[tag] as usize, b.row_of[tag] as usize);
@@ -43,15 +43,8 @@ fn resort_every_step_follows_the_same_trajectory() {
     assert!(worst < 1e-9, "positions differ by {worst:e} relative");
     // A history that went missing would show as a difference far above rounding, and so
     // would a store left out of the permutation; check the tangential histories agree too.
-    let hist = |w: &World<Frictional>| {
-        let mut v: Vec<(u64, f64)> = w
-            .neighbors
-            .slot_rows()
-            .filter(|&(s, _, _)| w.pairs.s[s] != 0.0)
-            .map(|(s, i, j)| (granresp::engine::pair_key(w.grains.tag[i], w.grains.tag[j]), w.pairs.s[s]))
-            .collect();
-        v.sort_by_key(|p| p.0);
-        v
+    let hist = |w: &World<Frictional>| -> Vec<(u64, f64)> {
+        w.histories().into_iter().filter(|h| h.1 != 0.0).map(|(key, s, _)| (key, s)).collect()
     };
     let (ha, hb) = (hist(&every_step), hist(&every_50));
     assert_eq!(ha.len(), hb.len());

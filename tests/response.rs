@@ -1,25 +1,19 @@
 //! Overload responses measured with line probes (SPEC sections 5-7).
 
-use granresp::engine::AnyWorld;
-use granresp::protocol::layer::Layer;
-use granresp::protocol::{Tolerances, run_to_equilibrium};
+mod common;
+
+use granresp::protocol::Layer;
 use granresp::response::overload::{ResponseSetup, prepare_reference, respond_point};
 use granresp::response::surface::overload_points;
 use granresp::scene::Scene;
 
 #[test]
 fn sum_rule_holds_at_every_depth_of_a_paper_100_layer() {
-    let scene = Scene::preset("paper-100").unwrap();
-    let mut layer = Layer::prepare(&scene, 1).unwrap();
-    let AnyWorld::Frictional(w) = &mut layer.world else { unreachable!() };
-    run_to_equilibrium(w, &Tolerances::deposition(&scene), 0.0, &mut |_| {}).unwrap();
-    let setup =
-        ResponseSetup { f0: 5.0 * scene.mean_weight(), depths_over_h: vec![0.25, 0.5, 0.75, 1.0], window_over_z: 0.77 };
-    let (reference, rs) = prepare_reference(w.clone(), &scene, &setup).unwrap();
-    let points = overload_points(&reference.world.grains, scene.width(), 6.0);
+    let (reference, scene, setup) = common::paper_reference("paper-100", 1, 5.0, &[0.25, 0.5, 0.75, 1.0]);
+    let points = overload_points(reference.world.grains(), scene.width(), 6.0);
     assert!(points.len() >= 3, "{} points", points.len());
     for &p in &points[..3] {
-        let (r, _) = respond_point(&reference, &rs, &setup, p).unwrap();
+        let (r, _) = respond_point(&reference, &setup, p).unwrap();
         for d in &r.depths {
             eprintln!(
                 "point {p} depth {} steps {} residual {:e} horizontal {:e}",
@@ -67,14 +61,14 @@ fn crystal() -> (granresp::response::overload::Reference<granresp::engine::Frict
     scene.layer.n_rows = rows;
     scene.layer.n_cols = cols;
     let mut layer = Layer::from_records(&scene, 0, realization_rng(0), &records).unwrap();
-    let AnyWorld::Frictional(w) = &mut layer.world else { unreachable!() };
-    run_to_equilibrium(w, &Tolerances::deposition(&scene), 0.0, &mut |_| {}).unwrap();
+    layer.deposit(&mut |_| {}).unwrap();
+    let granresp::engine::AnyWorld::Frictional(w) = layer.world else { unreachable!() };
     let setup =
-        ResponseSetup { f0: 5.0 * std::f64::consts::PI * r * r, depths_over_h: vec![0.5, 1.0], window_over_z: 0.77 };
-    let (reference, rs) = prepare_reference(w.clone(), &scene, &setup).unwrap();
+        ResponseSetup { f0: 5.0 * std::f64::consts::PI * r * r, ..common::paper_setup(&scene, 0.0, &[0.5, 1.0]) };
+    let reference = prepare_reference(w, &scene, &setup).unwrap();
     // The top row (odd index 7) has grains at x = a c: overload the one at the middle.
     let top = ((rows - 1) * cols + cols / 2) as u32;
-    (reference, rs, setup, top)
+    (reference, scene, setup, top)
 }
 
 /// Largest `|a(k) - sign a(-k)|` over the grid, relative to the largest `|a|`.
@@ -94,15 +88,15 @@ fn mirror_asymmetry(grid: &[i32], a: &[f64], sign: f64) -> f64 {
 /// `d sigma_xz(x) = -d sigma_xz(-x)`.
 #[test]
 fn a_mirror_symmetric_crystal_gives_a_mirror_symmetric_response() {
-    let (reference, rs, setup, top) = crystal();
-    let (p, _) = respond_point(&reference, &rs, &setup, top).unwrap();
+    let (reference, _, setup, top) = crystal();
+    let (p, _) = respond_point(&reference, &setup, top).unwrap();
     let mut worst = 0.0f64;
     let mut ref_worst = 0.0f64;
     for d in &p.depths {
         let idx = |k: i32| d.grid.iter().position(|&g| g == k);
         let resp = |a: &[f64], b: &[f64], n: usize| a[n] - b[n];
         let peak = d.szz_loaded.iter().zip(&d.szz_unloaded).map(|(l, u)| (l - u).abs()).fold(0.0, f64::max);
-        assert!(peak > 0.1 * setup.f0 / reference.geometry.h, "no response at depth {}", d.depth_over_h);
+        assert!(peak > 0.1 * setup.f0 / reference.frame.geometry.h, "no response at depth {}", d.depth_over_h);
         for &k in &d.grid {
             let (Some(a), Some(b)) = (idx(k), idx(-k)) else { continue };
             let zz = (resp(&d.szz_loaded, &d.szz_unloaded, a), resp(&d.szz_loaded, &d.szz_unloaded, b));
@@ -144,14 +138,8 @@ fn the_linear_response_of_the_crystal_is_mirror_symmetric() {
 /// every depth to 1e-9 (they are exact equilibria of the solved network).
 #[test]
 fn linear_responses_satisfy_the_sum_rule_to_1e_9() {
-    let scene = Scene::preset("paper-100").unwrap();
-    let mut layer = Layer::prepare(&scene, 1).unwrap();
-    let AnyWorld::Frictional(w) = &mut layer.world else { unreachable!() };
-    run_to_equilibrium(w, &Tolerances::deposition(&scene), 0.0, &mut |_| {}).unwrap();
-    let setup =
-        ResponseSetup { f0: 5.0 * scene.mean_weight(), depths_over_h: vec![0.25, 0.5, 0.75, 1.0], window_over_z: 0.77 };
-    let (reference, _) = prepare_reference(w.clone(), &scene, &setup).unwrap();
-    let tags = granresp::response::surface::surface_grains(&reference.world.grains, scene.width());
+    let (reference, scene, setup) = common::paper_reference("paper-100", 1, 5.0, &[0.25, 0.5, 0.75, 1.0]);
+    let tags = granresp::response::surface::surface_grains(reference.world.grains(), scene.width());
     let (points, _) = granresp::response::linear::linear_responses(&reference, &setup, &tags).unwrap();
     assert_eq!(points.len(), tags.len());
     for p in &points {

@@ -70,10 +70,8 @@ fn spinning_disk_rolls_with_omega0_over_3() {
     let dt = w.dt();
     w.run(2000);
     let me = common::row(&w, 0);
-    println!("settled: vx {:.2e}, vy {:.2e}, omega {:.2e}", w.grains.vx[me], w.grains.vy[me], w.grains.omega[me]);
-    w.grains.vx[me] = 0.0;
-    w.grains.vy[me] = 0.0;
-    w.grains.omega[me] = OMEGA0;
+    println!("settled: vx {:.2e}, vy {:.2e}, omega {:.2e}", w.grains().vx[me], w.grains().vy[me], w.grains().omega[me]);
+    w.set_velocity(0, 0.0, 0.0, OMEGA0);
     let e0 = total_energy(&w);
 
     let t_s = OMEGA0 * R / (3.0 * mu * g);
@@ -89,7 +87,7 @@ fn spinning_disk_rolls_with_omega0_over_3() {
         w.step();
         n += 1;
         let me = common::row(&w, 0);
-        let (v, om) = (w.grains.vx[me], w.grains.omega[me]);
+        let (v, om) = (w.grains().vx[me], w.grains().omega[me]);
         let vc = v + om * R;
         let (ft, sliding) = floor_contact(&w);
         if sliding {

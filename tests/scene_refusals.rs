@@ -8,8 +8,8 @@ use std::f64::consts::PI;
 /// The refusal of a TOML scene, checked to be one line that starts with `key: `.
 fn refusal(text: &str, key: &str) -> SceneError {
     let err = match Scene::from_toml(text) {
-        Ok(scene) => {
-            panic!("accepted a scene that must be refused for `{key}`:\n{text}\n{scene:?}")
+        Ok(params) => {
+            panic!("accepted a scene that must be refused for `{key}`:\n{text}\n{:?}", params.scene)
         }
         Err(e) => e,
     };
@@ -180,14 +180,14 @@ fn dt_above_the_stability_limit_is_refused_and_just_below_passes() {
     for (what, base) in cases {
         let limit = stability_limit(&base);
         assert!(limit.is_finite() && limit > 0.0, "{what}");
-        let ts = granresp::engine::TimeStep::choose(&base).unwrap();
+        let ts = base.validate().unwrap().dynamics.time_step;
         assert!((ts.limit - limit).abs() <= 1e-12 * limit, "{what}: engine limit {} vs {limit}", ts.limit);
         let below = with(|s| {
             *s = base.clone();
             s.numerics.dt = limit * (1.0 - 1e-9);
         });
         below.validate().unwrap_or_else(|e| panic!("{what}: dt just below the limit refused: {e}"));
-        let back = Scene::from_toml(&below.to_commented_toml(what)).unwrap();
+        let back = Scene::from_toml(&below.to_commented_toml(what)).unwrap().scene;
         assert_eq!(back.numerics.dt, below.numerics.dt);
         let above = with(|s| {
             *s = base.clone();
@@ -233,7 +233,7 @@ fn wrong_types_are_refused_naming_the_key() {
     refusal("version = 1\ncontact = 3\n", "contact");
     refusal("version = 1\n[equilibrium]\nmax_steps = [1, 2]\n", "equilibrium.max_steps");
     // Integers are accepted where a float is expected.
-    let s = Scene::from_toml("version = 1\n[contact]\nkn = 2000\n").unwrap();
+    let s = Scene::from_toml("version = 1\n[contact]\nkn = 2000\n").unwrap().scene;
     assert_eq!(s.contact.kn, 2000.0);
 }
 
@@ -306,7 +306,7 @@ fn commented_toml_round_trips_every_preset_exactly() {
     for (name, _) in PRESETS {
         let scene = Scene::preset(name).unwrap();
         let text = scene.to_commented_toml(name);
-        let back = Scene::from_toml(&text).unwrap_or_else(|e| panic!("{name}: {e}\n{text}"));
+        let back = Scene::from_toml(&text).unwrap_or_else(|e| panic!("{name}: {e}\n{text}")).scene;
         assert_eq!(back, scene, "{name}");
         // Bit-exact, not only ==.
         assert_eq!(back.grains.r_min.to_bits(), scene.grains.r_min.to_bits());
@@ -333,7 +333,7 @@ fn commented_toml_round_trips_awkward_values() {
         s.numerics.dt = 1e-6;
     });
     s.validate().unwrap();
-    let back = Scene::from_toml(&s.to_commented_toml("awkward")).unwrap();
+    let back = Scene::from_toml(&s.to_commented_toml("awkward")).unwrap().scene;
     assert_eq!(back, s);
 }
 

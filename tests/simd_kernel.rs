@@ -5,11 +5,11 @@
 //! histories), fixed grains, and the periodic seam; both friction kinds and both dashpot
 //! clips are covered.
 
-use granresp::engine::{ContactLaw, Friction, Frictional, Frictionless, PackedGrain};
-use granresp::engine::force::Accum;
-use granresp::engine::{GrainRecord, Grains};
+use granresp::engine::contact::law::PackedGrain;
+use granresp::engine::force::accum::Accum;
 use granresp::engine::force::kernel::{KernelCounts, KernelInput, KernelOut, SlotConstants, scalar_pairs, simd_pairs};
-use granresp::engine::NeighborList;
+use granresp::engine::neighbors::NeighborList;
+use granresp::engine::{ContactLaw, Friction, Frictional, Frictionless, GrainRecord, Grains};
 use proptest::prelude::*;
 
 struct Outputs {
@@ -74,20 +74,13 @@ fn compare<F: Friction>(seed: u64, n: usize, width: f64, limit_damping: bool) {
     let (mut g, pack) = cloud(seed, n, width, 6.0);
     let mut nl = NeighborList::default();
     nl.build(&mut g, width, 0.1, &mut bumpalo::Bump::new());
-    let law = ContactLaw {
-        kn: 1e5,
-        kt: 5e4,
-        mu: 0.5,
-        two_zeta_sqrt_kn: 2.0 * 0.5 * 1e5f64.sqrt(),
-        gt: 3.0,
-        limit_damping,
-        dt: 1e-3,
-    };
+    let law =
+        ContactLaw { kn: 1e5, kt: 5e4, mu: 0.5, two_zeta_sqrt_kn: 2.0 * 0.5 * 1e5f64.sqrt(), gt: 3.0, limit_damping };
     let mut slot = SlotConstants::default();
     slot.derive(&law, &g, &nl);
     // Histories from -0.2 to 0.2 diameters: many beyond the Coulomb limit (mu fn / kt).
     let s0: Vec<f64> = (0..nl.len()).map(|k| 0.4 * ((k as f64 * 0.618_033_988_7).fract() - 0.5)).collect();
-    let inp = KernelInput { pack: &pack, r: &g.r, nl: &nl, slot: &slot, law: &law, width };
+    let inp = KernelInput { pack: &pack, r: &g.r, nl: &nl, slot: &slot, law: &law, dt: 1e-3, width };
     let a = run::<F>(&inp, &s0, false);
     let b = run::<F>(&inp, &s0, true);
     assert!(a.counts.touching > 8, "the cloud must have contacts ({} touching)", a.counts.touching);

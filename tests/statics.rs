@@ -2,15 +2,14 @@
 //! damped dynamics comes to rest, checked against a hand-solved equilibrium and against MD run
 //! to rest from the same state.
 
-use granresp::engine::{Frictional, pair_key};
-use granresp::engine::{AnyWorld, World};
-use granresp::engine::GrainRecord;
-use granresp::protocol::layer::Layer;
-use granresp::protocol::{realization_rng, run_to_equilibrium};
-use granresp::response::overload::{ResponseSetup, prepare_reference, respond_point};
+mod common;
+
+use granresp::engine::{AnyWorld, Frictional, GrainRecord, World, pair_key};
+use granresp::protocol::statics::{Refusal, solve_static};
+use granresp::protocol::{Layer, realization_rng};
+use granresp::response::overload::{prepare_reference, respond_point};
 use granresp::response::surface::overload_points;
 use granresp::scene::Scene;
-use granresp::protocol::statics::{Refusal, solve_static};
 use std::collections::BTreeMap;
 
 /// A frictionless grain of radius `r` in the V of two fixed grains at `x0 -+ a`, `y = 0`,
@@ -55,11 +54,11 @@ fn rest_in_a_v(
     }
     let y_eq = 0.5 * (lo + hi);
     let solve = solve_static(&mut w, 1e-12 * mg, 12).unwrap();
-    let row = w.grains.row_of[0] as usize;
-    assert!((w.grains.x[row] - x0).abs() < 1e-15);
-    assert_eq!((w.grains.vx[row], w.grains.vy[row]), (0.0, 0.0));
-    eprintln!("{solve:?}; y = {:.15} (hand {y_eq:.15})", w.grains.y[row]);
-    (solve, w.grains.y[row], y_eq, mg, w.bottom_force())
+    let row = w.grains().row_of[0] as usize;
+    assert!((w.grains().x[row] - x0).abs() < 1e-15);
+    assert_eq!((w.grains().vx[row], w.grains().vy[row]), (0.0, 0.0));
+    eprintln!("{solve:?}; y = {:.15} (hand {y_eq:.15})", w.grains().y[row]);
+    (solve, w.grains().y[row], y_eq, mg, w.bottom_force())
 }
 
 #[test]
@@ -85,16 +84,12 @@ fn a_contact_that_forms_on_the_way_to_rest_is_taken_in() {
 
 /// A paper-100 layer, deposited by MD.
 fn deposited() -> (Scene, World<Frictional>) {
-    let scene = Scene::preset("paper-100").unwrap();
-    let layer = Layer::prepare(&scene, 3).unwrap();
-    let AnyWorld::Frictional(mut w) = layer.world else { unreachable!() };
-    run_to_equilibrium(&mut w, &Tolerances::deposition(&scene), 0.0, &mut |_| {}).unwrap();
-    (scene, w)
+    common::deposited("paper-100", 3)
 }
 
 /// Contact force vectors on grain `i` by tag pair.
 fn forces(w: &World<Frictional>) -> BTreeMap<u64, (f64, f64)> {
-    let g = &w.grains;
+    let g = w.grains();
     w.contacts()
         .iter()
         .map(|c| {
@@ -108,7 +103,7 @@ fn forces(w: &World<Frictional>) -> BTreeMap<u64, (f64, f64)> {
 
 /// Positions by tag.
 fn positions(w: &World<Frictional>) -> Vec<(f64, f64)> {
-    let g = &w.grains;
+    let g = w.grains();
     (0..g.len()).map(|t| g.row_of[t] as usize).map(|k| (g.x[k], g.y[k])).collect()
 }
 
@@ -119,12 +114,11 @@ fn positions(w: &World<Frictional>) -> Vec<(f64, f64)> {
 #[test]
 fn the_static_solve_lands_where_md_comes_to_rest() {
     let (scene, reference) = deposited();
-    let tag = overload_points(&reference.grains, scene.width(), 6.0)[1];
+    let tag = overload_points(reference.grains(), scene.width(), 6.0)[1];
     let f0 = 5.0 * scene.mean_weight();
     let mut w = reference.clone();
-    let row = w.grains.row_of[tag as usize] as usize;
     for s in 1..=10_000u32 {
-        w.grains.ext_fy[row] = -f0 * s as f64 / 10_000.0;
+        w.set_vertical_load(tag, f0 * s as f64 / 10_000.0);
         w.step();
     }
     // Past the slips of the ramp (they go on for ~15,000 steps): on until no contact has
@@ -132,15 +126,15 @@ fn the_static_solve_lands_where_md_comes_to_rest() {
     let (mut quiet, mut tests) = (0, 0);
     while quiet < 50 {
         w.run(100);
-        quiet = if w.last.sliding == 0 { quiet + 1 } else { 0 };
+        quiet = if w.last_counts().sliding == 0 { quiet + 1 } else { 0 };
         tests += 1;
         assert!(tests < 2000, "the loaded layer still slips");
     }
     let (mut md, mut solved) = (w.clone(), w.clone());
     let unit = scene.mean_weight() * scene.mean_diameter();
-    let touching = md.last.touching;
-    let g = &md.grains;
-    let weight: f64 = (0..g.len()).filter(|&k| !g.is_fixed(k)).map(|k| md.dyn_.gravity / g.inv_mass[k]).sum();
+    let touching = md.last_counts().touching;
+    let g = md.grains();
+    let weight: f64 = (0..g.len()).filter(|&k| !g.is_fixed(k)).map(|k| md.dynamics().gravity / g.inv_mass[k]).sum();
     // At rest: the bottom carries weight + F0 to 1e-13, and the kinetic energy is at its
     // round-off floor (~3e-25 <m>g<D> per grain here).
     let at_rest = |w: &World<Frictional>| {
@@ -150,7 +144,10 @@ fn the_static_solve_lands_where_md_comes_to_rest() {
     let mut steps = 0u64;
     while !at_rest(&md) {
         md.step();
-        assert!(md.last.sliding == 0 && md.last.touching == touching, "MD slipped or changed contacts");
+        assert!(
+            md.last_counts().sliding == 0 && md.last_counts().touching == touching,
+            "MD slipped or changed contacts"
+        );
         steps += 1;
         assert!(steps < 3_000_000, "MD does not come to rest");
     }
@@ -188,10 +185,10 @@ fn a_layer_in_flight_is_refused_and_left_unchanged() {
     let scene = Scene::preset("paper-100").unwrap();
     let AnyWorld::Frictional(mut w) = Layer::prepare(&scene, 3).unwrap().world else { unreachable!() };
     w.run(50);
-    let before = (w.grains.x.clone(), w.grains.vy.clone(), w.pairs.s.clone(), w.step);
+    let before = (w.grains().x.clone(), w.grains().vy.clone(), w.histories(), w.step_count());
     let err = solve_static(&mut w, 1e-9, 8).unwrap_err();
     assert!(matches!(err, Refusal::Unheld(n) if n > 0), "{err}");
-    assert_eq!(before, (w.grains.x.clone(), w.grains.vy.clone(), w.pairs.s.clone(), w.step));
+    assert_eq!(before, (w.grains().x.clone(), w.grains().vy.clone(), w.histories(), w.step_count()));
 }
 
 /// The response of `respond_point` with the static solve (the default) against MD to rest on
@@ -199,14 +196,14 @@ fn a_layer_in_flight_is_refused_and_left_unchanged() {
 #[test]
 fn responses_with_and_without_the_static_solve_agree() {
     let (scene, w) = deposited();
-    let setup = ResponseSetup { f0: 5.0 * scene.mean_weight(), depths_over_h: vec![1.0], window_over_z: 0.77 };
-    let (reference, rs) = prepare_reference(w, &scene, &setup).unwrap();
-    assert!(rs.equilibrium.static_solve_quiet_tests > 0, "the static solve is the default");
-    let mut md_scene = rs.clone();
-    md_scene.equilibrium.static_solve_quiet_tests = 0;
-    for &tag in overload_points(&reference.world.grains, scene.width(), 6.0).iter().take(3) {
-        let (fast, _) = respond_point(&reference, &rs, &setup, tag).unwrap();
-        let (md, _) = respond_point(&reference, &md_scene, &setup, tag).unwrap();
+    let setup = common::paper_setup(&scene, 5.0, &[1.0]);
+    let reference = prepare_reference(w, &scene, &setup).unwrap();
+    assert!(reference.tolerances.equilibrium.static_solve_quiet_tests > 0, "the static solve is the default");
+    let mut md_reference = reference.clone();
+    md_reference.tolerances.equilibrium.static_solve_quiet_tests = 0;
+    for &tag in overload_points(reference.world.grains(), scene.width(), 6.0).iter().take(3) {
+        let (fast, _) = respond_point(&reference, &setup, tag).unwrap();
+        let (md, _) = respond_point(&md_reference, &setup, tag).unwrap();
         assert!(md.static_solve.is_none());
         let response = |p: &granresp::response::overload::PointResponse| -> Vec<f64> {
             let d = &p.depths[0];

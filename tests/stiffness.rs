@@ -3,12 +3,11 @@
 //! responses, agreement with the MD overload at small `F0`, a hand-computed grain on two
 //! supports, and the reporting of grains that would make `K` singular.
 
-use granresp::engine::{Contact, Frictional};
-use granresp::engine::{AnyWorld, World};
-use granresp::engine::{GrainRecord, Grains};
-use granresp::protocol::layer::Layer;
-use granresp::protocol::{realization_rng, run_to_equilibrium};
-use granresp::response::overload::{ResponseSetup, load_and_relax, prepare_reference, response_scene};
+mod common;
+
+use granresp::engine::{AnyWorld, Contact, Frictional, GrainRecord, Grains, World};
+use granresp::protocol::{Layer, Tolerances, realization_rng, run_to_equilibrium};
+use granresp::response::overload::{load_and_relax, prepare_reference};
 use granresp::response::surface::{overload_points, surface_grains};
 use granresp::scene::Scene;
 use granresp::stress::stiffness::{
@@ -18,11 +17,7 @@ use std::collections::{BTreeMap, HashMap};
 
 /// A deposited layer of a preset (seed 1).
 fn deposited(preset: &str) -> (Scene, World<Frictional>) {
-    let scene = Scene::preset(preset).unwrap();
-    let layer = Layer::prepare(&scene, 1).unwrap();
-    let AnyWorld::Frictional(mut w) = layer.world else { unreachable!() };
-    run_to_equilibrium(&mut w, &Tolerances::deposition(&scene), 0.0, &mut |_| {}).unwrap();
-    (scene, w)
+    common::deposited(preset, 1)
 }
 
 /// `(max |K_ab - K_ba|, max |K_ab|)` over the stored entries.
@@ -68,10 +63,10 @@ fn k_is_symmetric_and_positive_definite_on_deposited_layers() {
         assert!(worst <= 1e-14 * big, "K must be symmetric to rounding: {worst:e}");
         assert!(net.excluded().is_empty(), "a deposited layer has >= 2 contacts per grain");
         // Every grain of a deposited layer keeps its three dofs.
-        let mobile = (0..w.grains.len()).filter(|&k| !w.grains.is_fixed(k)).count();
+        let mobile = (0..w.grains().len()).filter(|&k| !w.grains().is_fixed(k)).count();
         assert_eq!(net.dofs(), 3 * mobile);
         // Both Cholesky variants factor it and give the same displacements.
-        let tags = surface_grains(&w.grains, w.dyn_.width);
+        let tags = surface_grains(w.grains(), w.width());
         let f = net.unit_loads(&tags).unwrap();
         let u = net.solve(&f).unwrap();
         for sn in [true, false] {
@@ -122,7 +117,7 @@ fn equilibrium_errors(net: &LinearNetwork, g: &Grains, tags: &[u32], inc: &[Vec<
 #[test]
 fn unit_responses_are_exact_equilibria() {
     let (_, w) = deposited("paper-100");
-    let tags = surface_grains(&w.grains, w.dyn_.width);
+    let tags = surface_grains(w.grains(), w.width());
     assert!(tags.len() >= 10, "{} surface grains", tags.len());
     let variants = [
         ("no pre-stress", Options { normal_prestress: false, ..Options::default() }),
@@ -146,7 +141,7 @@ fn unit_responses_are_exact_equilibria() {
             eprintln!("{name}: rel. L2 difference to the previous variant: {:.2e}", (d / n).sqrt());
         }
         responses.push(inc.clone());
-        let worst = equilibrium_errors(&net, &w.grains, &tags, &inc)
+        let worst = equilibrium_errors(&net, w.grains(), &tags, &inc)
             .into_iter()
             .fold([0.0f64; 4], |a, e| [a[0].max(e[0]), a[1].max(e[1]), a[2].max(e[2]), a[3].max(e[3])]);
         eprintln!(
@@ -234,13 +229,8 @@ fn linear_by_pair(net: &LinearNetwork, col: &[Increment]) -> BTreeMap<(u32, u32)
 
 /// Contacts (by pair of tags) that were at the Coulomb limit at some step of `w`'s history
 /// seen by the recorder.
-fn record_slips(w: &World<Frictional>, slid: &mut std::collections::BTreeSet<(u32, u32)>) {
-    for (slot, i, j) in w.neighbors.slot_rows() {
-        if w.pairs.sliding[slot] != 0 {
-            let (a, b) = (w.grains.tag[i], w.grains.tag[j]);
-            slid.insert((a.min(b), a.max(b)));
-        }
-    }
+fn record_slips(w: &World<Frictional>, slid: &mut std::collections::BTreeSet<u64>) {
+    slid.extend(w.sliding_pairs());
 }
 
 #[test]
@@ -252,9 +242,9 @@ fn md_response_approaches_the_linear_one_at_small_f0() {
     let weight_unit = scene.mean_weight();
     let f0s = [0.01, 0.05, 0.2, 1.0, 5.0];
     // The reference relaxed to the tightest tolerance (that of the smallest F0).
-    let setup = ResponseSetup { f0: f0s[0] * weight_unit, depths_over_h: vec![1.0], window_over_z: 0.77 };
-    let (reference, _) = prepare_reference(w, &scene, &setup).unwrap();
-    let g_ref = &reference.world.grains;
+    let setup = common::paper_setup(&scene, f0s[0], &[1.0]);
+    let reference = prepare_reference(w, &scene, &setup).unwrap();
+    let g_ref = &reference.world.grains();
     let weight: f64 = (0..g_ref.len()).filter(|&k| !g_ref.is_fixed(k)).map(|k| g_ref.mass(k) * scene.gravity.g).sum();
     let points: Vec<u32> = overload_points(g_ref, scene.width(), 6.0).into_iter().take(3).collect();
     let variants = [
@@ -265,7 +255,7 @@ fn md_response_approaches_the_linear_one_at_small_f0() {
     let nets: Vec<LinearNetwork> =
         variants.iter().map(|(_, o)| LinearNetwork::assemble_with(&reference.world, *o).unwrap()).collect();
     let lin: Vec<Vec<Vec<Increment>>> = nets.iter().map(|n| n.unit_increments(&points).unwrap()).collect();
-    let ref_map = by_pair(g_ref, &reference.contacts);
+    let ref_map = by_pair(g_ref, &reference.frame.contacts);
     // The load at which the linear response itself predicts the first opening or slip.
     let u = nets[1].solve(&nets[1].unit_loads(&points).unwrap()).unwrap();
     let failures: Vec<_> = (0..points.len()).map(|c| nets[1].first_failure(u.col(c)).unwrap()).collect();
@@ -283,7 +273,7 @@ fn md_response_approaches_the_linear_one_at_small_f0() {
     // One MD overload per point: the differences per variant, and the contact events
     // (slid at some step, opened, closed).
     type PointRow = (Vec<(f64, f64)>, (usize, usize, usize));
-    let run = |f0w: f64, rs: &Scene| -> Vec<PointRow> {
+    let run = |f0w: f64, tol: &Tolerances| -> Vec<PointRow> {
         let f0 = f0w * weight_unit;
         points
             .iter()
@@ -291,8 +281,9 @@ fn md_response_approaches_the_linear_one_at_small_f0() {
             .map(|(p, &tag)| {
                 let mut loaded = reference.world.clone();
                 let mut slid = std::collections::BTreeSet::new();
-                load_and_relax(&mut loaded, rs, &[(tag, f0)], Some(&mut |w| record_slips(w, &mut slid))).unwrap();
-                let md = by_pair(&loaded.grains, &loaded.contacts());
+                let observe = &mut |w: &World<Frictional>| record_slips(w, &mut slid);
+                load_and_relax(&mut loaded, tol, reference.ramp_steps, &[(tag, f0)], Some(observe)).unwrap();
+                let md = by_pair(loaded.grains(), &loaded.contacts());
                 let opened = ref_map.keys().filter(|k| !md.contains_key(k)).count();
                 let closed = md.keys().filter(|k| !ref_map.contains_key(k)).count();
                 let diffs = nets
@@ -323,7 +314,7 @@ fn md_response_approaches_the_linear_one_at_small_f0() {
     };
     let mut table = Vec::new();
     for &f0w in &f0s {
-        let rows = run(f0w, &response_scene(&scene, f0w * weight_unit, weight));
+        let rows = run(f0w, &Tolerances::response(&scene, f0w * weight_unit, weight));
         show("", f0w, &rows);
         table.push(rows);
     }
@@ -333,7 +324,7 @@ fn md_response_approaches_the_linear_one_at_small_f0() {
     tight.overload.sum_rule_tol *= 0.1;
     let mut tight_rows = Vec::new();
     for f0w in [0.05, 0.2] {
-        let rows = run(f0w, &response_scene(&tight, f0w * weight_unit, weight));
+        let rows = run(f0w, &Tolerances::response(&tight, f0w * weight_unit, weight));
         show(" (tight MD)", f0w, &rows);
         tight_rows.push(rows);
     }
@@ -434,7 +425,7 @@ fn a_grain_on_two_supports_matches_the_hand_calculation() {
     let inc = net.unit_increments(&[0]).unwrap();
     let (mut sx, mut sy) = (0.0, 0.0);
     for (c, dlt) in net.contacts().iter().zip(&inc[0]) {
-        let on_grain = if w.grains.tag[c.i] == 0 { 1.0 } else { -1.0 };
+        let on_grain = if w.grains().tag[c.i] == 0 { 1.0 } else { -1.0 };
         // Normal and tangent pointing from the support to the grain.
         let (nx, ny) = (on_grain * c.force.nx, on_grain * c.force.ny);
         let (tx, ty) = (-ny, nx);
@@ -534,7 +525,7 @@ fn timings_on_a_deposited_checkpoint() {
     let layer = granresp::io::checkpoint::load(std::path::Path::new(&path)).unwrap();
     let AnyWorld::Frictional(w) = layer.world else { panic!("frictional layer expected") };
     faer::set_global_parallelism(faer::Par::Seq);
-    let tags = surface_grains(&w.grains, w.dyn_.width);
+    let tags = surface_grains(w.grains(), w.width());
     // Best of 5 (the machine may be shared).
     let best = |f: &mut dyn FnMut() -> f64| (0..5).map(|_| f()).fold(f64::INFINITY, f64::min);
     for sn in [None, Some(true), Some(false)] {
@@ -560,7 +551,7 @@ fn timings_on_a_deposited_checkpoint() {
             t.elapsed().as_secs_f64()
         });
         let inc = net.increments(&u);
-        let worst = equilibrium_errors(&net, &w.grains, &tags, &inc)
+        let worst = equilibrium_errors(&net, w.grains(), &tags, &inc)
             .into_iter()
             .fold(0.0f64, |a, e| a.max(e[0]).max(e[1]).max(e[2]).max(e[3]));
         eprintln!(
@@ -568,7 +559,7 @@ fn timings_on_a_deposited_checkpoint() {
              assembly {:.2} ms, factorization {:.2} ms; solve of {} RHS {:.2} ms (of which the residual check {:.2} ms); \
              increments {:.2} ms; worst equilibrium error {worst:.1e}",
             net.is_supernodal(),
-            w.grains.len(),
+            w.grains().len(),
             net.contacts().len(),
             net.dofs(),
             net.nnz(),
@@ -594,10 +585,10 @@ fn a_frictionless_layer_has_no_rotation_dofs_and_balances_exactly() {
     let net = LinearNetwork::assemble(&w).unwrap();
     assert_eq!(net.free_rotations().len(), 100, "every rotation is free without friction");
     assert_eq!(net.dofs(), 200);
-    let tags = surface_grains(&w.grains, w.dyn_.width);
+    let tags = surface_grains(w.grains(), w.width());
     let inc = net.unit_increments(&tags).unwrap();
     assert!(inc.iter().flatten().all(|d| d.dft == 0.0));
-    for e in equilibrium_errors(&net, &w.grains, &tags, &inc) {
+    for e in equilibrium_errors(&net, w.grains(), &tags, &inc) {
         assert!(e.iter().all(|&x| x < 1e-9), "{e:?}");
     }
 }

@@ -2,23 +2,16 @@
 //! here and explained: the response of this model is linear only as long as no contact
 //! slides, and contacts near the Coulomb limit slide already at a fraction of a grain weight.
 
-use granresp::engine::AnyWorld;
-use granresp::protocol::layer::Layer;
-use granresp::protocol::{Tolerances, run_to_equilibrium};
-use granresp::response::overload::{ResponseSetup, prepare_reference};
+mod common;
+
 use granresp::response::surface::overload_points;
 use granresp::response::validity::{additivity, linearity, load_stages, reversibility};
 use granresp::scene::Scene;
 
 fn reference() -> (granresp::response::overload::Reference<granresp::engine::Frictional>, Scene, Vec<u32>) {
-    let scene = Scene::preset("paper-100").unwrap();
-    let mut layer = Layer::prepare(&scene, 1).unwrap();
-    let AnyWorld::Frictional(w) = &mut layer.world else { unreachable!() };
-    run_to_equilibrium(w, &Tolerances::deposition(&scene), 0.0, &mut |_| {}).unwrap();
-    let setup = ResponseSetup { f0: 0.05 * scene.mean_weight(), depths_over_h: vec![1.0], window_over_z: 0.77 };
-    let (r, rs) = prepare_reference(w.clone(), &scene, &setup).unwrap();
-    let pts = overload_points(&r.world.grains, scene.width(), 6.0);
-    (r, rs, pts)
+    let (r, scene, _) = common::paper_reference("paper-100", 1, 0.05, &[1.0]);
+    let pts = overload_points(r.world.grains(), scene.width(), 6.0);
+    (r, scene, pts)
 }
 
 /// Linearity: far below the first slip the response is linear to the equilibrium tolerance;
@@ -32,12 +25,12 @@ fn reference() -> (granresp::response::overload::Reference<granresp::engine::Fri
 /// slips, which also asserts that the difference is real and comes with slips.
 #[test]
 fn linearity_holds_until_contacts_slide() {
-    let (r, rs, pts) = reference();
-    let w = rs.mean_weight();
-    let small = linearity(&r, &rs, pts[0], &[0.05 * w, 0.1 * w], w, 0.77).unwrap();
+    let (r, scene, pts) = reference();
+    let w = scene.mean_weight();
+    let small = linearity(&r, pts[0], &[0.05 * w, 0.1 * w], w, 0.77).unwrap();
     assert_eq!(small[1].events.slid, 0, "no contact slides at 0.1 weights");
     assert!(small[1].bottom_rel_l2 < 1e-2, "small loads: {}", small[1].bottom_rel_l2);
-    let paper = linearity(&r, &rs, pts[0], &[2.5 * w, 5.0 * w], w, 0.77).unwrap();
+    let paper = linearity(&r, pts[0], &[2.5 * w, 5.0 * w], w, 0.77).unwrap();
     eprintln!(
         "0.05 vs 0.1: {:.3e}; 2.5 vs 5: {:.3e} (slid {} / {})",
         small[1].bottom_rel_l2, paper[1].bottom_rel_l2, paper[0].events.slid, paper[1].events.slid
@@ -54,10 +47,10 @@ fn linearity_holds_until_contacts_slide() {
 /// more than 1e-2 of the response (the irreversibility is real), with slips.
 #[test]
 fn reversibility_without_and_with_slips() {
-    let (r, rs, pts) = reference();
-    let w = rs.mean_weight();
-    let tiny = reversibility(&r, &rs, pts[0], 0.1 * w, w, 0.77).unwrap();
-    let paper = reversibility(&r, &rs, pts[0], 5.0 * w, w, 0.77).unwrap();
+    let (r, scene, pts) = reference();
+    let w = scene.mean_weight();
+    let tiny = reversibility(&r, pts[0], 0.1 * w, w, 0.77).unwrap();
+    let paper = reversibility(&r, pts[0], 5.0 * w, w, 0.77).unwrap();
     eprintln!("{tiny:?}\n{paper:?}");
     assert_eq!(tiny.load_and_unload.slid, 0);
     assert!(tiny.forces_rel_to_response < 5e-3, "{}", tiny.forces_rel_to_response);
@@ -73,11 +66,11 @@ fn reversibility_without_and_with_slips() {
 /// two responses overlap). Bounds at 5 weights: 5e-2 (bottom), 0.25 (forces).
 #[test]
 fn two_overloads_add_up() {
-    let (r, rs, pts) = reference();
-    let w = rs.mean_weight();
+    let (r, scene, pts) = reference();
+    let w = scene.mean_weight();
     let pair = (pts[0], pts[pts.len() / 2]);
-    let tiny = additivity(&r, &rs, pair, 0.1 * w, w, 0.77).unwrap();
-    let paper = additivity(&r, &rs, pair, 5.0 * w, w, 0.77).unwrap();
+    let tiny = additivity(&r, pair, 0.1 * w, w, 0.77).unwrap();
+    let paper = additivity(&r, pair, 5.0 * w, w, 0.77).unwrap();
     eprintln!("{tiny:?}\n{paper:?}");
     assert_eq!(tiny.events_both.slid, 0);
     assert!(tiny.bottom_rel_l2 < 1e-2 && tiny.forces_rel_l2 < 1e-2, "{tiny:?}");
@@ -89,8 +82,8 @@ fn two_overloads_add_up() {
 /// equilibrium tolerance (a response measured against a drifting reference would be wrong).
 #[test]
 fn a_zero_load_changes_nothing() {
-    let (r, rs, pts) = reference();
-    let null = load_stages(&r, &rs, &[vec![(pts[0], 0.0)]]).unwrap();
+    let (r, _, pts) = reference();
+    let null = load_stages(&r, &[vec![(pts[0], 0.0)]]).unwrap();
     let before = granresp::response::validity::contact_forces(&r.world);
     let d = granresp::response::validity::rel_l2_forces(&null.forces, &before);
     assert!(d < 1e-5, "{d:e}");

@@ -7,7 +7,8 @@ use super::{make_out_dir, thread_pool};
 use anyhow::{Context, Result, ensure};
 use granresp::io::atomic::write_atomic;
 use granresp::io::checkpoint;
-use granresp::io::summary::{cpu_seconds, write_json};
+use granresp::io::summary::write_json;
+use granresp::process::cpu_seconds;
 use granresp::protocol::layer::Layer;
 use granresp::response::convergence::{
     ConvergenceError, ConvergenceReport, convergence, convergence_csv, convergence_figure, sorted_unique, spread_points,

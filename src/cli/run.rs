@@ -3,7 +3,8 @@
 use super::{make_out_dir, read_scene, thread_pool, write_run_outputs};
 use anyhow::{Context, Result};
 use granresp::io::grain_table::{grain_table_string, read_grain_table};
-use granresp::io::summary::{RunFacts, cpu_seconds, summarize};
+use granresp::io::summary::{RunFacts, summarize};
+use granresp::process::cpu_seconds;
 use granresp::protocol::layer::Layer;
 use granresp::protocol::realization_rng;
 use granresp::with_world;

@@ -8,7 +8,8 @@
 //! then reports no standard error), and the orthotropic one only through the characteristic
 //! roots, so one direction of the three is flat.
 
-use super::{Bottom, ElasticError, Medium, Spectrum};
+use crate::elastic::layer::{Spectrum, golden_min};
+use crate::elastic::medium::{Bottom, ElasticError, Medium};
 use faer::Mat;
 use faer::linalg::solvers::DenseSolveCore;
 use serde::Serialize;
@@ -237,30 +238,6 @@ fn admissible(m: &Medium) -> bool {
     let Ok((q1, q2)) = m.roots() else { return false };
     let box_ok = (0.01..=100.0).contains(&c33) && (0.01..=100.0).contains(&c55);
     box_ok && q1.re.min(q2.re) >= 0.1 && q1.norm().max(q2.norm()) <= 10.0
-}
-
-/// Minimum of a unimodal `f` on `[a, b]` by golden section: `(x, f(x))`.
-pub(crate) fn golden_min(mut f: impl FnMut(f64) -> f64, mut a: f64, mut b: f64, tol: f64) -> (f64, f64) {
-    let g = 0.5 * (5f64.sqrt() - 1.0);
-    let (mut c, mut d) = (b - g * (b - a), a + g * (b - a));
-    let (mut fc, mut fd) = (f(c), f(d));
-    while b - a > tol {
-        if fc < fd {
-            b = d;
-            d = c;
-            fd = fc;
-            c = b - g * (b - a);
-            fc = f(c);
-        } else {
-            a = c;
-            c = d;
-            fc = fd;
-            d = a + g * (b - a);
-            fd = f(d);
-        }
-    }
-    let x = 0.5 * (a + b);
-    (x, f(x))
 }
 
 /// Nelder-Mead minimisation (reflection 1, expansion 2, contraction 1/2, shrink 1/2) from

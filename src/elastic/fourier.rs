@@ -20,7 +20,7 @@
 //! solution of the isotropic double root), so isotropic, near-isotropic, real and complex roots
 //! all go through the same code.
 
-use super::{Bottom, ElasticError};
+use crate::elastic::medium::{Bottom, ElasticError, Medium};
 use faer::linalg::solvers::Solve;
 use faer::{Mat, c64};
 
@@ -183,5 +183,16 @@ impl Kernel {
                 FourierStress { szz: s.re, txz: t.re, sxx: x.re, ux: -u.re, uz: -w.re, imag }
             })
             .collect())
+    }
+}
+
+impl Medium {
+    /// The characteristic roots `(q1, q2)` (complex, `Re q > 0`): the solutions decay like
+    /// `e^{-k q z}`. `q^2` solves `c33 c55 q^4 - (c11 c33 - c13^2 - 2 c13 c55) q^2 + c11 c55 = 0`;
+    /// `q1 = q2 = 1` for every isotropic medium.
+    pub fn roots(&self) -> Result<(faer::c64, faer::c64), ElasticError> {
+        let (c33, c13, c55) = self.ratios()?;
+        let k = Kernel::new(c33, c13, c55, Bottom::NoSlip)?;
+        Ok((k.q1, k.q2))
     }
 }

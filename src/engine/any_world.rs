@@ -1,7 +1,7 @@
 //! A world of either friction kind, for what is chosen at run time (a scene's `mu`, a
 //! checkpoint's flag): the hot loop stays monomorphised per kind.
 
-use crate::engine::contact::{Friction, Frictional, Frictionless};
+use crate::engine::contact::friction::{Friction, Frictional, Frictionless};
 use crate::engine::grains::Grains;
 use crate::engine::world::{Dynamics, World};
 
@@ -18,8 +18,8 @@ pub enum AnyWorld {
 macro_rules! with_world {
     ($any:expr, $w:ident => $body:expr) => {
         match $any {
-            $crate::engine::AnyWorld::Frictional($w) => $body,
-            $crate::engine::AnyWorld::Frictionless($w) => $body,
+            $crate::engine::any_world::AnyWorld::Frictional($w) => $body,
+            $crate::engine::any_world::AnyWorld::Frictionless($w) => $body,
         }
     };
 }

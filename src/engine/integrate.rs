@@ -7,7 +7,7 @@
 //! dashpot lags by `dt/2` and the damped part is first order in `dt`; with the prediction
 //! it is second order (measured in `tests/collision.rs`).
 
-use crate::engine::contact::Friction;
+use crate::engine::contact::friction::Friction;
 use crate::engine::contact::law::PackedGrain;
 use crate::engine::force::accum::{Accum, CHUNKS};
 use crate::engine::force::lanes::Lane;

@@ -3,7 +3,7 @@
 //! list, the per-slot pair states, the step and rebuild counters). The file format is
 //! `crate::io::checkpoint`'s; this module only copies the state out and checks it back in.
 
-use crate::engine::contact::Friction;
+use crate::engine::contact::friction::Friction;
 use crate::engine::contact::history::PairStates;
 use crate::engine::grains::Grains;
 use crate::engine::neighbors::NeighborList;

@@ -9,9 +9,10 @@
 //! run in fixed parts by one or two threads ([`crate::engine::team`]). Generic over
 //! [`Friction`], so a frictionless scene compiles without history, pair table or rotation.
 
+use crate::engine::contact::friction::Friction;
 use crate::engine::contact::history::{PairStates, PairTable, pair_key};
 use crate::engine::contact::law::{ContactLaw, PackedGrain};
-use crate::engine::contact::{Contact, Friction, contacts};
+use crate::engine::contact::{Contact, contacts};
 use crate::engine::force::accum::{Accum, CHUNKS, ForceBuffers};
 use crate::engine::force::kernel::{KernelCounts, KernelInput, SlotConstants};
 use crate::engine::force::{chunk_forces, chunk_slots};
@@ -159,7 +160,7 @@ const ROW_PARTS: usize = 2;
 
 /// Smallest run (grains x steps, a force evaluation counting as one step) worth a second
 /// thread: below it the hand-over (a `rayon::join` per call) costs more than the second
-/// core gains (a paper-100 step takes about 3 µs).
+/// core gains (PERF.md).
 const PARALLEL_MIN_PARTICLE_STEPS: u64 = 5_000;
 
 /// Raw pointers to what the phases read and write, made by the leader between phases
@@ -589,7 +590,6 @@ impl<F: Friction> World<F> {
     }
 }
 
-
 /// The read-only view of the state: what the protocol, the measurements and the outputs see.
 impl<F: Friction> World<F> {
     /// The grain columns (positions, velocities, radii, last forces, tags), read-only.
@@ -765,4 +765,3 @@ impl<F: Friction> World<F> {
         largest
     }
 }
-

@@ -164,7 +164,20 @@ fn read_state(r: &mut Reader) -> Option<WorldState> {
     let s = (0..ns).map(|_| r.f64()).collect::<Option<Vec<f64>>>()?;
     let sliding = r.bytes()?.to_vec();
     let f_n = (0..s.len()).map(|_| r.f64()).collect::<Option<Vec<f64>>>()?;
-    Some(WorldState { step, rebuilds, sorts, rebuilds_since_sort, builds, columns, tag, offsets, partner, s, sliding, f_n })
+    Some(WorldState {
+        step,
+        rebuilds,
+        sorts,
+        rebuilds_since_sort,
+        builds,
+        columns,
+        tag,
+        offsets,
+        partner,
+        s,
+        sliding,
+        f_n,
+    })
 }
 
 fn put_u64(p: &mut Vec<u8>, v: u64) {

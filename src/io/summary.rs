@@ -2,8 +2,8 @@
 //! rely on, and the same facts as human-readable terminal lines.
 
 use crate::protocol::Criteria;
-use crate::stress::geometry::LayerGeometry;
 use crate::scene::Scene;
+use crate::stress::geometry::LayerGeometry;
 use serde::Serialize;
 use std::path::Path;
 
@@ -130,15 +130,6 @@ pub fn write_json<T: Serialize>(path: &Path, value: &T) -> std::io::Result<()> {
     let mut text = serde_json::to_string_pretty(value).map_err(std::io::Error::other)?;
     text.push('\n');
     crate::io::atomic::write_atomic(path, text.as_bytes())
-}
-
-/// CPU time of this process (user + system), from `/proc/self/stat` on Linux.
-pub fn cpu_seconds() -> Option<f64> {
-    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
-    let rest = &stat[stat.rfind(')')? + 2..];
-    let f: Vec<&str> = rest.split_whitespace().collect();
-    let ticks: f64 = f.get(11)?.parse::<f64>().ok()? + f.get(12)?.parse::<f64>().ok()?;
-    Some(ticks / 100.0)
 }
 
 /// What a finished run was, for [`summarize`].

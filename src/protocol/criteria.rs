@@ -138,4 +138,3 @@ fn symmetric_difference_len(a: &[u64], b: &[u64]) -> u64 {
     }
     n + (a.len() - i + b.len() - j) as u64
 }
-

@@ -182,4 +182,3 @@ fn blow_up(step: u64, what: String, kn: f64) -> RunError {
     );
     RunError::BlowUp { step, what, cause }
 }
-

@@ -65,4 +65,3 @@ pub fn prepare(scene: &Scene, rng: &mut ChaCha8Rng) -> Vec<GrainRecord> {
     }
     recs
 }
-

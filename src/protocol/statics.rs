@@ -1,8 +1,8 @@
 //! The static end of a relaxation: once a layer has stopped changing contacts and slipping,
 //! its remaining motion is the damped oscillation of a linear elastic network, whose rest
 //! state is the solution of `K u = R`. Newton iterations on that network land on it directly
-//! instead of waiting for the slowest modes to decay (an e-fold takes ~40,000 steps on
-//! paper-1600 with contact damping only).
+//! instead of waiting for the slowest modes to decay, which with contact damping alone takes
+//! most of a response run's steps (figures in PERF.md).
 //!
 //! # One iteration
 //! With every velocity zeroed, the engine's force evaluation gives the static residual

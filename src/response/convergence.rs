@@ -1,4 +1,4 @@
-//! Error against run time (issue 5, item 5): one small response problem run at several time
+//! Error against run time: one small response problem run at several time
 //! steps and equilibrium tolerances, each compared with the finest run.
 //!
 //! A case is a pair `(s, f)`: the time step `dt = t_c / s` ([`crate::engine::TimeStep`],
@@ -20,7 +20,7 @@
 //! `e = || R - R_ref || / || R_ref ||` (dimensionless).
 
 use crate::engine::Tag;
-use crate::io::summary::cpu_seconds;
+use crate::process::cpu_seconds;
 use crate::protocol::layer::Layer;
 use crate::response::overload::ResponseSetup;
 use crate::response::study::{Method, PointChoice, StudyError, reference_of, run_study};

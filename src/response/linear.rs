@@ -1,4 +1,4 @@
-//! The exact linear response of a static layer (issue 4): the contact network's stiffness
+//! The exact linear response of a static layer: the contact network's stiffness
 //! matrix is factored once, the unit vertical load on every chosen surface grain is solved in
 //! one call, and the loaded force vectors `F_ref + F0 dF` are fed to the probe operator.
 //! The outputs are those of the MD method (`PointResponse`), with no steps.
@@ -6,9 +6,10 @@
 use crate::engine::Friction;
 use crate::engine::Tag;
 use crate::response::overload::{PointResponse, Reference, ResponseSetup};
-use crate::stress::profiles::{DepthProfile, coarse_pair};
-use crate::stress::operator::{ProbeOperator, force_columns};
+use crate::stress::forces::force_columns;
+use crate::stress::operator::ProbeOperator;
 use crate::stress::probe::total_down;
+use crate::stress::profiles::{DepthProfile, coarse_pair};
 use crate::stress::stiffness::{LinearNetwork, StiffnessError};
 use faer::Mat;
 use std::time::Instant;
@@ -66,8 +67,7 @@ pub fn linear_responses<F: Friction>(
                     let dx: f64 = cross.iter().map(|c| c.horizontal).sum::<f64>()
                         - ref_cross.iter().map(|c| c.horizontal).sum::<f64>();
                     let window = setup.window_over_z * probe.depth;
-                    let (cg_unloaded, cg_loaded) =
-                        coarse_pair(frame, g, &loaded, x0, &op.grid, probe.y_line, window);
+                    let (cg_unloaded, cg_loaded) = coarse_pair(frame, g, &loaded, x0, &op.grid, probe.y_line, window);
                     DepthProfile {
                         depth_over_h: probe.depth / h,
                         depth: probe.depth,

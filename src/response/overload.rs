@@ -5,7 +5,9 @@
 
 use crate::engine::{Friction, Tag, World};
 use crate::protocol::statics::StaticSolve;
-use crate::protocol::{Criteria, Outcome, RunError, Status, Tolerances, run_to_equilibrium, run_to_equilibrium_observed};
+use crate::protocol::{
+    Criteria, Outcome, RunError, Status, Tolerances, run_to_equilibrium, run_to_equilibrium_observed,
+};
 use crate::scene::Scene;
 use crate::stress::profiles::{DepthProfile, ProbeFrame, measure};
 use serde::Serialize;

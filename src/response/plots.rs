@@ -1,11 +1,11 @@
 //! The figures of a response study (paper Figs. 2-4): force-chain network of the unloaded
 //! layer, the response network of one overload point, and ensemble profiles with bands.
 
-use crate::engine::{Contact, Friction, pair_key};
-use crate::engine::World;
-use crate::figures::{Curve, FigureError, Segment, force_network, profiles, response_network};
 use crate::engine::Grains;
+use crate::engine::World;
 use crate::engine::wrap_delta;
+use crate::engine::{Contact, Friction, pair_key};
+use crate::figures::{Curve, FigureError, Segment, force_network, profiles, response_network};
 use crate::response::ensemble::{Component, EnsembleRow};
 use rustc_hash::FxHashMap;
 use std::path::{Path, PathBuf};

@@ -3,8 +3,8 @@
 use crate::protocol::Criteria;
 use crate::response::ensemble::PeakStats;
 use crate::response::overload::PointResponse;
-use crate::stress::profiles::DX_OVER_H;
 use crate::scene::Scene;
+use crate::stress::profiles::DX_OVER_H;
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 

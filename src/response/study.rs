@@ -2,9 +2,9 @@
 //! run in parallel (independent work items, so the results do not depend on the thread
 //! count), and their ensemble.
 
-use crate::engine::{Frictional, Frictionless};
 use crate::engine::AnyWorld;
 use crate::engine::Tag;
+use crate::engine::{Frictional, Frictionless};
 use crate::protocol::layer::Layer;
 use crate::protocol::{RunError, Status};
 use crate::response::ensemble::{EnsembleRow, PeakStats, Sample, bottom_peak, ensemble};

@@ -1,7 +1,7 @@
 //! Surface grains and overload points.
 
-use crate::engine::{Grains, Tag};
 use crate::engine::wrap_delta;
+use crate::engine::{Grains, Tag};
 
 /// The surface grains: a mobile grain is at the surface when the highest point of the layer
 /// above its own centre is its own top (`y_i + r_i >= y_j + sqrt(r_j^2 - (x_i - x_j)^2)` for

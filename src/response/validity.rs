@@ -72,10 +72,7 @@ pub struct Loaded<F: Friction> {
 
 /// Applies the successive load sets `stages` (each ramped from the previous one, then held
 /// until static) to a copy of the reference, recording the contacts that slid.
-pub fn load_stages<F: Friction>(
-    reference: &Reference<F>,
-    stages: &[Vec<(Tag, f64)>],
-) -> Result<Loaded<F>, RunError> {
+pub fn load_stages<F: Friction>(reference: &Reference<F>, stages: &[Vec<(Tag, f64)>]) -> Result<Loaded<F>, RunError> {
     let mut w = reference.world.clone();
     let mut slid: FxHashSet<u64> = FxHashSet::default();
     let mut steps = 0;
@@ -132,8 +129,7 @@ pub fn linearity<F: Friction>(
             let l = load_stages(reference, &[vec![(tag, f0)]])?;
             let prof = measure(&reference.frame, l.world.grains(), &l.world.contacts(), &[tag], x0, f0, window_over_z);
             let bottom: Vec<f64> = bottom_response(&prof).iter().map(|v| v * h / f0).collect();
-            let grid: Vec<f64> =
-                prof[0].grid.iter().map(|&k| k as f64 * crate::stress::profiles::DX_OVER_H).collect();
+            let grid: Vec<f64> = prof[0].grid.iter().map(|&k| k as f64 * crate::stress::profiles::DX_OVER_H).collect();
             Ok((f0, bottom, difference(&l.forces, &before, 1.0 / f0), l.events, grid))
         })
         .collect::<Result<Vec<_>, RunError>>()?;
@@ -179,7 +175,8 @@ pub fn reversibility<F: Friction>(
     let back = load_stages(reference, &[vec![(tag, f0)], vec![(tag, 0.0)]])?;
     let g = reference.world.grains();
     let x0 = g.x[g.row_of[tag as usize] as usize];
-    let prof_l = measure(&reference.frame, loaded.world.grains(), &loaded.world.contacts(), &[tag], x0, f0, window_over_z);
+    let prof_l =
+        measure(&reference.frame, loaded.world.grains(), &loaded.world.contacts(), &[tag], x0, f0, window_over_z);
     let prof_b = measure(&reference.frame, back.world.grains(), &back.world.contacts(), &[tag], x0, f0, window_over_z);
     let residual = difference(&back.forces, &before, 1.0);
     let response = difference(&loaded.forces, &before, 1.0);

@@ -74,7 +74,7 @@ impl FieldGrid {
 
 /// The contact part of the coarse-grained stress as a sparse matrix: rows are three blocks
 /// (`sigma_xx`, `sigma_yy`, `sigma_xy`) of `grid` points, columns the force columns of
-/// [`crate::stress::operator::force_columns`] (`F_x, F_y` per contact).
+/// [`crate::stress::forces::force_columns`] (`F_x, F_y` per contact).
 pub struct CoarseGrainOperator {
     pub matrix: SparseColMat<usize, f64>,
     pub grid: FieldGrid,
@@ -166,7 +166,7 @@ pub fn paper_profile(
     let grid = FieldGrid { x0, dx, nx, ys: vec![y] };
     let kin = kinetic_stress(g, w_box, &grid, w);
     let op = CoarseGrainOperator::build(g, contacts, w_box, grid, w);
-    let f = crate::stress::operator::force_columns(contacts);
+    let f = crate::stress::forces::force_columns(contacts);
     let s = &op.matrix * faer::MatRef::from_column_major_slice(&f, f.len(), 1);
     let comp = |b: usize| (0..nx).map(|k| s[(b * nx + k, 0)] + kin[b * nx + k]).collect::<Vec<f64>>();
     let (xx, yy, xy) = (comp(0), comp(1), comp(2));

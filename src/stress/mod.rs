@@ -4,6 +4,7 @@
 //! nothing of overloads, protocols or ensembles.
 
 pub mod coarse;
+pub mod forces;
 pub mod geometry;
 pub mod operator;
 pub mod probe;

@@ -12,8 +12,8 @@
 //! `f_x / l` of the force the left grain exerts.
 
 use crate::engine::Contact;
-use crate::engine::{Grains, Tag};
 use crate::engine::wrap_delta;
+use crate::engine::{Grains, Tag};
 use crate::stress::profiles::{DX_OVER_H, ProbeFrame, grid_indices};
 use faer::sparse::{SparseColMat, Triplet};
 use faer::{Mat, MatRef};
@@ -25,18 +25,6 @@ pub struct ProbeOperator {
     pub grid: Vec<i32>,
     /// Number of probe depths.
     pub depths: usize,
-}
-
-/// The force vector of every contact, `[F_x, F_y]` of the force on grain `i`, as the
-/// operator's columns expect.
-pub fn force_columns(contacts: &[Contact]) -> Vec<f64> {
-    contacts
-        .iter()
-        .flat_map(|c| {
-            let f = &c.force;
-            [f.f_n * f.nx - f.ft * f.ny, f.f_n * f.ny + f.ft * f.nx]
-        })
-        .collect()
 }
 
 impl ProbeOperator {

@@ -13,8 +13,8 @@
 //! `sum -f_y` = weight of `U` + loads on `U` exactly: the response integrates to `F0`.
 
 use crate::engine::Contact;
-use crate::engine::{Grains, Tag};
 use crate::engine::wrap_delta;
+use crate::engine::{Grains, Tag};
 
 /// The set `U` of one horizontal probe, by tag.
 #[derive(Clone, Debug, PartialEq)]

@@ -101,9 +101,7 @@ pub fn coarse_pair(
     let dx = DX_OVER_H * h;
     let start = x0 + grid.first().copied().unwrap_or(0) as f64 * dx;
     let w = window / 12f64.sqrt();
-    let at = |g: &Grains, c: &[Contact]| {
-        paper_profile(g, c, width, start, dx, grid.len(), y, w)
-    };
+    let at = |g: &Grains, c: &[Contact]| paper_profile(g, c, width, start, dx, grid.len(), y, w);
     (at(&reference.grains, &reference.contacts), at(g, contacts))
 }
 
@@ -133,9 +131,8 @@ pub fn measure(
             let (szz_u, sxz_u) = windowed(ref_cross, x0, width, window, &xs);
             let (szz_l, sxz_l) = windowed(&loaded_cross, x0, width, window, &xs);
             let reach = 4.0 * reference.r_max;
-            let sxx = |g: &Grains, c: &[Contact]| {
-                sigma_xx_profile(g_ref, g, c, x0, width, probe.y_line, window, reach, &xs)
-            };
+            let sxx =
+                |g: &Grains, c: &[Contact]| sigma_xx_profile(g_ref, g, c, x0, width, probe.y_line, window, reach, &xs);
             let sxx_u = sxx(g_ref, &reference.contacts);
             let sxx_l = sxx(g, contacts);
             let dz = total_down(&loaded_cross) - total_down(ref_cross);
@@ -161,4 +158,3 @@ pub fn measure(
         })
         .collect()
 }
-

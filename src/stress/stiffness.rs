@@ -1,5 +1,5 @@
 //! The stiffness matrix of a static layer's contact network and its exact linear response
-//! to unit point loads (issue 4, item 2): assemble once, factor once (sparse Cholesky), solve
+//! to unit point loads: assemble once, factor once (sparse Cholesky), solve
 //! every right-hand side in one call, and turn the displacements into contact-force increments.
 //!
 //! # Degrees of freedom
@@ -76,9 +76,9 @@
 //! makes the Cholesky factorization fail with [`StiffnessError::NotPositiveDefinite`] naming the
 //! grain and dof of the pivot, never a panic.
 
-use crate::engine::{Contact, Friction};
-use crate::engine::World;
 use crate::engine::Tag;
+use crate::engine::World;
+use crate::engine::{Contact, Friction};
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::solvers::Solve;
 use faer::sparse::linalg::SupernodalThreshold;

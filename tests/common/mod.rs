@@ -1,13 +1,14 @@
-//! Shared helpers of the physics validation tests (collision, energy_gas, coulomb, rolling,
-//! column): grain records, world construction with the scene's automatic time step, a
+//! Shared helpers of the tests: grain records, world construction with the scene's automatic
+//! time step, the repeated fixture of the response tests (a deposited paper layer, its
+//! unloaded reference and the response setup with the paper's probe rule), a
 //! dependency-free random stream, and tag-based look-ups (storage rows move at re-sorts).
 #![allow(dead_code)]
 
-use granresp::engine::Friction;
-use granresp::engine::{Dynamics, World};
-use granresp::engine::{GrainRecord, Grains};
-use granresp::engine::TimeStep;
+use granresp::engine::{Friction, Frictional, GrainRecord, Grains, World};
+use granresp::protocol::Layer;
+use granresp::response::overload::{Reference, ResponseSetup, prepare_reference};
 use granresp::scene::Scene;
+use granresp::stress::profiles::PAPER_WINDOW_OVER_Z;
 
 /// A mobile grain record.
 pub fn mobile(tag: u32, x: f64, y: f64, r: f64, vx: f64, vy: f64, omega: f64) -> GrainRecord {
@@ -20,22 +21,64 @@ pub fn fixed(tag: u32, x: f64, y: f64, r: f64) -> GrainRecord {
 }
 
 /// The world of `records` under `scene`, with the time step the scene chooses
-/// (`TimeStep::choose`: automatic `t_c / steps_per_contact` unless `numerics.dt` is set).
+/// (automatic `t_c / steps_per_contact` unless `numerics.dt` is set).
 pub fn world<F: Friction>(scene: &Scene, records: &[GrainRecord]) -> World<F> {
-    scene.validate().expect("test scene must be valid");
-    let ts = TimeStep::choose(scene).expect("time step");
-    let g = Grains::from_records(records, scene.grains.density);
-    World::<F>::new(g, Dynamics::new(scene, ts.dt))
+    world_of(scene, Grains::from_records(records, scene.grains.density))
+}
+
+/// The world of prepared grain columns under `scene` (for columns a test edits first, e.g.
+/// a grain that cannot rotate).
+pub fn world_of<F: Friction>(scene: &Scene, grains: Grains) -> World<F> {
+    let params = scene.validate().expect("test scene must be valid");
+    World::<F>::new(grains, params.dynamics)
+}
+
+/// The time step `dt` that `scene` chooses.
+pub fn dt_of(scene: &Scene) -> f64 {
+    scene.validate().expect("test scene must be valid").dynamics.dt()
 }
 
 /// Storage row of the grain with tag `tag`.
 pub fn row<F: Friction>(w: &World<F>, tag: u32) -> usize {
-    w.grains.row_of[tag as usize] as usize
+    w.grains().row_of[tag as usize] as usize
 }
 
 /// Mass of a grain of radius `r` at areal density `rho`: `rho pi r^2`.
 pub fn disk_mass(rho: f64, r: f64) -> f64 {
     rho * std::f64::consts::PI * r * r
+}
+
+/// The deposited (static) frictional layer of a preset and seed.
+pub fn deposited(preset: &str, seed: u64) -> (Scene, World<Frictional>) {
+    let scene = Scene::preset(preset).unwrap();
+    let mut layer = Layer::prepare(&scene, seed).unwrap();
+    layer.deposit(&mut |_| {}).unwrap();
+    let granresp::engine::AnyWorld::Frictional(w) = layer.world else { unreachable!("paper presets have friction") };
+    (scene, w)
+}
+
+/// The response setup of `f0_weights` mean grain weights at `depths` (z/h), with the paper's
+/// probe rule `l = 0.77 z`.
+pub fn paper_setup(scene: &Scene, f0_weights: f64, depths: &[f64]) -> ResponseSetup {
+    ResponseSetup {
+        f0: f0_weights * scene.mean_weight(),
+        depths_over_h: depths.to_vec(),
+        window_over_z: PAPER_WINDOW_OVER_Z,
+    }
+}
+
+/// The unloaded reference of a deposited preset layer of `seed` for a response of
+/// `f0_weights` at `depths`, with its scene and setup: the fixture of the response tests.
+pub fn paper_reference(
+    preset: &str,
+    seed: u64,
+    f0_weights: f64,
+    depths: &[f64],
+) -> (Reference<Frictional>, Scene, ResponseSetup) {
+    let (scene, w) = deposited(preset, seed);
+    let setup = paper_setup(&scene, f0_weights, depths);
+    let reference = prepare_reference(w, &scene, &setup).unwrap();
+    (reference, scene, setup)
 }
 
 /// A 64-bit linear congruential generator (Knuth's MMIX constants), so that the test

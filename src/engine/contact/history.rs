@@ -72,4 +72,3 @@ impl PairTable {
         self.map.is_empty()
     }
 }
-

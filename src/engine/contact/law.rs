@@ -15,7 +15,7 @@
 //!
 //! Owns the law's constants and its scalar evaluation; knows nothing of lists or storage.
 
-use crate::engine::contact::Friction;
+use crate::engine::contact::friction::Friction;
 use crate::engine::grains::Grains;
 use crate::engine::neighbors::wrap_delta;
 
@@ -170,4 +170,3 @@ impl ContactLaw {
         Some(PairForce { nx, ny, delta, f_n, ft, sliding })
     }
 }
-

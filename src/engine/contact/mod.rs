@@ -1,37 +1,16 @@
 //! Contacts: the compile-time friction switch, the touching pairs of a state as the
 //! measurements see them, and (in submodules) the contact law and the pair histories.
 
+pub mod friction;
 pub mod history;
 pub mod law;
+
+pub use friction::{Friction, Frictional, Frictionless};
 
 use crate::engine::contact::history::PairStates;
 use crate::engine::contact::law::{ContactLaw, PackedGrain, PairForce, PairKinematics, normal_damping};
 use crate::engine::grains::Grains;
 use crate::engine::neighbors::NeighborList;
-
-/// Compile-time switch: a frictionless scene carries no history and integrates no rotation.
-pub trait Friction: Copy + Send + Sync + 'static {
-    /// True when tangential forces, histories and rotations are active.
-    const ON: bool;
-    /// Name in run reports.
-    const NAME: &'static str;
-}
-
-/// Coulomb friction, tangential springs with history, rotations.
-#[derive(Clone, Copy, Debug)]
-pub struct Frictional;
-/// Normal forces only: no pair table, no rotation.
-#[derive(Clone, Copy, Debug)]
-pub struct Frictionless;
-
-impl Friction for Frictional {
-    const ON: bool = true;
-    const NAME: &'static str = "frictional (normal + tangential + Coulomb, rotations, pair history)";
-}
-impl Friction for Frictionless {
-    const ON: bool = false;
-    const NAME: &'static str = "frictionless (normal forces only, no rotation, no pair history)";
-}
 
 /// One touching pair of the current state, for criteria, reports and stress probes.
 #[derive(Clone, Copy, Debug, PartialEq)]

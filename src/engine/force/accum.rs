@@ -24,4 +24,3 @@ impl ForceBuffers {
         ForceBuffers { acc: std::array::from_fn(|_| vec![Accum::default(); n]) }
     }
 }
-

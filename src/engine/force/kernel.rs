@@ -13,11 +13,11 @@
 //! no fused multiply-add, and the scatter adds in slot order: the two kernels give
 //! bit-identical forces and histories (tested in `tests/simd_kernel.rs`, tolerance 0).
 
-use crate::engine::contact::Friction;
+use crate::engine::contact::friction::Friction;
 use crate::engine::contact::law::{ContactLaw, PackedGrain, PairKinematics, normal_damping};
 use crate::engine::force::accum::Accum;
-use crate::engine::grains::Grains;
 use crate::engine::force::lanes::Lane;
+use crate::engine::grains::Grains;
 use crate::engine::neighbors::NeighborList;
 use std::ops::Range;
 use wide::f64x8;

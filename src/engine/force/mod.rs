@@ -7,7 +7,7 @@ pub mod accum;
 pub mod kernel;
 pub mod lanes;
 
-use crate::engine::contact::Friction;
+use crate::engine::contact::friction::Friction;
 use crate::engine::force::accum::{Accum, CHUNKS};
 use crate::engine::force::kernel::{KernelCounts, KernelInput, KernelOut, LANES, simd_pairs};
 

@@ -1,0 +1,385 @@
+//! The scene file format: the serde structs of every section with their defaults, the
+//! paper presets, and the TOML parser whose errors name the key (syntax, unknown keys, types,
+//! version). Validation of the values is [`crate::scene::validate`]'s.
+
+use serde::{Deserialize, Serialize};
+
+/// The scene format version this build reads and writes.
+pub const SCENE_VERSION: u32 = 1;
+
+/// A complete scene. `deny_unknown_fields` everywhere: a misspelt key is an error, not a
+/// silently ignored parameter.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scene {
+    /// Scene format version; must equal [`SCENE_VERSION`].
+    pub version: u32,
+    #[serde(default)]
+    pub grains: GrainParams,
+    #[serde(default)]
+    pub contact: ContactParams,
+    #[serde(default)]
+    pub gravity: GravityParams,
+    #[serde(default)]
+    pub layer: LayerParams,
+    #[serde(default)]
+    pub numerics: NumericsParams,
+    #[serde(default)]
+    pub equilibrium: EquilibriumParams,
+    #[serde(default)]
+    pub overload: OverloadParams,
+}
+
+/// Grain size distribution and material.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct GrainParams {
+    /// Smallest radius `Rmin`; radii are uniform in `[Rmin, Rmax]`.
+    pub r_min: f64,
+    /// Largest radius `Rmax` (the paper: `2 Rmin`).
+    pub r_max: f64,
+    /// Areal density `rho`: mass `m = rho pi r^2`, moment of inertia `m r^2 / 2`.
+    pub density: f64,
+}
+
+/// Contact law (SPEC section 2): Kelvin-Voigt normal force and Coulomb-limited tangential spring.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ContactParams {
+    /// Normal stiffness `kn` (force per length).
+    pub kn: f64,
+    /// Tangential stiffness `kt` (force per length).
+    pub kt: f64,
+    /// Coulomb friction coefficient `mu`; `mu = 0` makes a frictionless scene (no history, no rotation).
+    pub mu: f64,
+    /// Normal damping ratio `zeta`: `gn = 2 zeta sqrt(m_eff kn)`; 1 is critical damping.
+    pub zeta: f64,
+    /// Tangential viscous damping coefficient `gt` (force per velocity), default 0.
+    pub gt: f64,
+    /// Clip the normal force at zero (`fn >= 0`, no cohesion), as SPEC section 2 says.
+    /// `false` lets the dashpot pull at the end of a collision (LAMMPS' default without
+    /// `limit_damping`); then the textbook restitution `exp(-pi zeta/sqrt(1-zeta^2))` holds exactly.
+    pub limit_damping: bool,
+}
+
+/// Gravity `(0, -g)`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct GravityParams {
+    /// Gravitational acceleration `g` (downwards).
+    pub g: f64,
+}
+
+/// The layer prepared for deposition (SPEC section 4).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LayerParams {
+    /// Rows of the initial grid (`N = n_rows * n_cols` mobile grains).
+    pub n_rows: usize,
+    /// Columns of the initial grid; the paper's aspect ratio is `n_cols = 4 n_rows`.
+    pub n_cols: usize,
+    /// Uniform initial velocity components in `[-v0, v0]` (units `sqrt(g <D>)`).
+    pub v0: f64,
+    /// Periodic width `W`; 0 means the grid's width `n_cols * 2 Rmax`.
+    pub width: f64,
+}
+
+/// Time step, neighbour lists and re-ordering.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct NumericsParams {
+    /// Time step; 0 means automatic: `t_c / steps_per_contact` for the stiffest mode.
+    pub dt: f64,
+    /// Steps per undamped contact duration `t_c` of the stiffest mode when `dt = 0`.
+    pub steps_per_contact: f64,
+    /// Verlet skin (length): pairs closer than `r_i + r_j + skin` are listed; the list is
+    /// rebuilt when a grain has moved more than `skin / 2` since the last build.
+    pub skin: f64,
+    /// Re-sort grains into Morton order every this many neighbour rebuilds (0: never).
+    pub sort_every_rebuilds: u32,
+    /// A run stops as blown up when an overlap exceeds this fraction of the smaller radius.
+    pub max_overlap_fraction: f64,
+}
+
+/// The equilibrium criteria (SPEC section 4), tested every `check_interval` steps.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct EquilibriumParams {
+    /// Steps between two tests of the criteria (the paper: 100).
+    pub check_interval: u64,
+    /// Criterion 3: relative tolerance on (bottom force - weight - overloads) / (weight + overloads).
+    pub bottom_force_tol: f64,
+    /// Criterion 5: kinetic energy per grain below this, in units of `<m> g <D>`.
+    pub kinetic_energy_tol: f64,
+    /// Criterion 4: least number of contacts of every mobile grain.
+    pub min_contacts: u32,
+    /// Give up (an error of the run) after this many steps without equilibrium.
+    pub max_steps: u64,
+    /// Finish the relaxation with a static solve ([`crate::statics`]) once criteria 1, 2 and 4
+    /// have held at this many consecutive tests and criterion 5 at
+    /// `static_solve_kinetic_energy`; 0: never (the relaxation is MD to the end).
+    pub static_solve_quiet_tests: u32,
+    /// Kinetic energy per grain (`<m> g <D>`) below which a static solve may be tried.
+    pub static_solve_kinetic_energy: f64,
+}
+
+/// The overload of SPEC section 5.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct OverloadParams {
+    /// Overload `F0` in units of the mean grain weight `<m> g`.
+    pub f0: f64,
+    /// Steps of the linear ramp from 0 to `F0`.
+    pub ramp_steps: u64,
+    /// Tolerance of the sum rule `|integral of delta sigma_zz dx - F0| / F0` (and of the
+    /// horizontal balance); the response runs tighten criterion 3 to a tenth of it, relative
+    /// to `F0` rather than to the whole weight.
+    pub sum_rule_tol: f64,
+    /// Criterion 5 of the response runs, kinetic energy per grain in `<m> g <D>`: the loaded
+    /// layer must be at rest well beyond the deposition's threshold for the sum rule and the
+    /// horizontal balance to hold to ~1e-4 of `F0` (README, Response choices).
+    pub kinetic_energy_tol: f64,
+    /// The response runs (the unloaded reference and every overload) finish with a static
+    /// solve once criteria 1, 2 and 4 have held at this many consecutive tests and the kinetic
+    /// energy is below the deposition's criterion 5; 0: MD to the end (the paper's method).
+    pub static_solve_quiet_tests: u32,
+}
+
+impl Default for GrainParams {
+    fn default() -> Self {
+        Self { r_min: 1.0 / 3.0, r_max: 2.0 / 3.0, density: 1.0 }
+    }
+}
+impl Default for ContactParams {
+    fn default() -> Self {
+        Self { kn: 1000.0, kt: 750.0, mu: 0.5, zeta: 1.0, gt: 0.0, limit_damping: true }
+    }
+}
+impl Default for GravityParams {
+    fn default() -> Self {
+        Self { g: 1.0 }
+    }
+}
+impl Default for LayerParams {
+    fn default() -> Self {
+        Self { n_rows: 20, n_cols: 80, v0: 0.2, width: 0.0 }
+    }
+}
+impl Default for NumericsParams {
+    fn default() -> Self {
+        Self { dt: 0.0, steps_per_contact: 50.0, skin: 0.1, sort_every_rebuilds: 20, max_overlap_fraction: 0.5 }
+    }
+}
+impl Default for EquilibriumParams {
+    fn default() -> Self {
+        Self {
+            check_interval: 100,
+            bottom_force_tol: 1e-4,
+            kinetic_energy_tol: 1e-8,
+            min_contacts: 2,
+            max_steps: 20_000_000,
+            static_solve_quiet_tests: 0,
+            static_solve_kinetic_energy: 1e-8,
+        }
+    }
+}
+impl Default for OverloadParams {
+    fn default() -> Self {
+        Self {
+            f0: 5.0,
+            ramp_steps: 10_000,
+            sum_rule_tol: 0.01,
+            kinetic_energy_tol: 1e-12,
+            static_solve_quiet_tests: 10,
+        }
+    }
+}
+
+impl Default for Scene {
+    fn default() -> Self {
+        Self {
+            version: SCENE_VERSION,
+            grains: GrainParams::default(),
+            contact: ContactParams::default(),
+            gravity: GravityParams::default(),
+            layer: LayerParams::default(),
+            numerics: NumericsParams::default(),
+            equilibrium: EquilibriumParams::default(),
+            overload: OverloadParams::default(),
+        }
+    }
+}
+
+/// A refused scene: the offending key and why, printed as one line.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{key}: {reason}")]
+pub struct SceneError {
+    /// Dotted TOML key, e.g. `contact.kn`.
+    pub key: String,
+    /// What is wrong with its value.
+    pub reason: String,
+}
+
+pub(super) fn refuse(key: &str, reason: impl Into<String>) -> SceneError {
+    SceneError { key: key.to_string(), reason: reason.into() }
+}
+
+/// 1-based line of a byte offset.
+fn line_of(text: &str, pos: usize) -> usize {
+    let pos = pos.min(text.len());
+    text.as_bytes()[..pos].iter().filter(|&&b| b == b'\n').count() + 1
+}
+
+/// Collapses a (possibly multi-line) message into one trimmed line.
+fn one_line(msg: &str) -> String {
+    msg.split_whitespace().collect::<Vec<_>>().join(" ")
+}
+
+fn dotted(prefix: &str, key: &str) -> String {
+    if prefix.is_empty() { key.to_string() } else { format!("{prefix}.{key}") }
+}
+
+/// Refuses the first key of `doc` that `schema` (the serialized default scene) does not know,
+/// naming its dotted path, its line and the keys that would have been accepted there.
+fn check_known_keys(
+    text: &str,
+    doc: &toml::de::DeTable<'_>,
+    schema: &toml::Table,
+    prefix: &str,
+) -> Result<(), SceneError> {
+    let mut entries: Vec<_> = doc.iter().collect();
+    entries.sort_by_key(|(k, _)| k.span().start);
+    for (key, value) in entries {
+        let name: &str = key.get_ref();
+        let path = dotted(prefix, name);
+        match schema.get(name) {
+            None => {
+                let known: Vec<&str> = schema.keys().map(String::as_str).collect();
+                let place = if prefix.is_empty() { "at the top level".to_string() } else { format!("in [{prefix}]") };
+                return Err(refuse(
+                    &path,
+                    format!(
+                        "unknown key (line {}); known keys {place}: {}",
+                        line_of(text, key.span().start),
+                        known.join(", ")
+                    ),
+                ));
+            }
+            Some(toml::Value::Table(sub)) => {
+                // A non-table value here is a type error, reported by the deserializer.
+                if let Some(inner) = value.get_ref().as_table() {
+                    check_known_keys(text, inner, sub, &path)?;
+                }
+            }
+            Some(_) => {}
+        }
+    }
+    Ok(())
+}
+
+/// The dotted key whose key or (non-table) value span holds the byte offset `pos`.
+fn key_at(doc: &toml::de::DeTable<'_>, pos: usize, prefix: &str) -> Option<String> {
+    for (key, value) in doc.iter() {
+        let path = dotted(prefix, key.get_ref());
+        if let Some(inner) = value.get_ref().as_table() {
+            if let Some(found) = key_at(inner, pos, &path) {
+                return Some(found);
+            }
+        } else if key.span().contains(&pos) || value.span().contains(&pos) {
+            return Some(path);
+        }
+    }
+    None
+}
+
+/// The paper's sizes: `paper-N` with `N = n_rows * 4 n_rows`.
+pub const PRESETS: [(&str, usize); 5] =
+    [("paper-100", 5), ("paper-400", 10), ("paper-1600", 20), ("paper-3600", 30), ("paper-6400", 40)];
+
+impl Scene {
+    /// The scene of a named preset (`paper-100` ... `paper-6400`).
+    pub fn preset(name: &str) -> Result<Scene, SceneError> {
+        let Some(&(_, rows)) = PRESETS.iter().find(|(n, _)| *n == name) else {
+            let names: Vec<&str> = PRESETS.iter().map(|(n, _)| *n).collect();
+            return Err(refuse("preset", format!("unknown preset '{name}' (known: {})", names.join(", "))));
+        };
+        let mut s = Scene::default();
+        s.layer.n_rows = rows;
+        s.layer.n_cols = 4 * rows;
+        Ok(s)
+    }
+
+    /// Parses a TOML scene and checks its `version`, without [`Scene::validate`] (for tools
+    /// that want to print or repair an impossible scene). Same one-line errors as
+    /// [`Scene::from_toml`].
+    pub fn parse_toml(text: &str) -> Result<Scene, SceneError> {
+        let doc = toml::de::DeTable::parse(text).map_err(|e| match e.span() {
+            Some(sp) => {
+                let line = line_of(text, sp.start);
+                let content = text.lines().nth(line - 1).unwrap_or("").trim();
+                let mut shown: String = content.chars().take(60).collect();
+                if shown.len() < content.len() {
+                    shown.push_str("...");
+                }
+                refuse(&format!("line {line}"), format!("{} in `{shown}`", one_line(e.message())))
+            }
+            None => refuse("scene", one_line(e.message())),
+        })?;
+        let schema = toml::Table::try_from(Scene::default()).expect("the default scene serializes to a TOML table");
+        check_known_keys(text, doc.get_ref(), &schema, "")?;
+        let scene: Scene = toml::from_str(text).map_err(|e| {
+            let msg = one_line(e.message());
+            let located =
+                e.span().and_then(|sp| key_at(doc.get_ref(), sp.start, "").map(|key| (key, line_of(text, sp.start))));
+            match located {
+                Some((key, line)) => refuse(&key, format!("{msg} (line {line})")),
+                None => {
+                    // `missing field `version``: the only field without a default.
+                    let named = msg.strip_prefix("missing field `").and_then(|r| r.split('`').next());
+                    match (named, e.span()) {
+                        (Some("version"), _) => {
+                            refuse("version", format!("missing: every scene starts with `version = {SCENE_VERSION}`"))
+                        }
+                        (Some(key), _) => refuse(key, msg.clone()),
+                        (None, Some(sp)) => refuse(&format!("line {}", line_of(text, sp.start)), msg),
+                        (None, None) => refuse("scene", msg),
+                    }
+                }
+            }
+        })?;
+        if scene.version != SCENE_VERSION {
+            return Err(refuse(
+                "version",
+                format!("scene version {} is not supported (this build reads {SCENE_VERSION})", scene.version),
+            ));
+        }
+        Ok(scene)
+    }
+
+    /// Mobile grains of the initial grid.
+    pub fn n_mobile(&self) -> usize {
+        self.layer.n_rows * self.layer.n_cols
+    }
+
+    /// The periodic width `W`: the explicit one, or the grid's `n_cols * 2 Rmax`.
+    pub fn width(&self) -> f64 {
+        if self.layer.width > 0.0 { self.layer.width } else { self.layer.n_cols as f64 * 2.0 * self.grains.r_max }
+    }
+
+    /// Mean grain mass `<m> = rho pi <r^2>` for radii uniform in `[Rmin, Rmax]`.
+    pub fn mean_mass(&self) -> f64 {
+        let (a, b) = (self.grains.r_min, self.grains.r_max);
+        let mean_r2 = (a * a + a * b + b * b) / 3.0;
+        self.grains.density * std::f64::consts::PI * mean_r2
+    }
+
+    /// Mean diameter `<D> = Rmin + Rmax`.
+    pub fn mean_diameter(&self) -> f64 {
+        self.grains.r_min + self.grains.r_max
+    }
+
+    /// Mean grain weight `<m> g` (the unit of `F0`).
+    pub fn mean_weight(&self) -> f64 {
+        self.mean_mass() * self.gravity.g
+    }
+}
