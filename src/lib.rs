@@ -8,6 +8,8 @@
 //! method, validity tests and ensembles; [`elastic`] solves elastic layers; [`io`] writes and
 //! reads every file.
 
+#![warn(missing_docs)]
+
 pub mod bench_layers;
 pub mod elastic;
 pub mod engine;

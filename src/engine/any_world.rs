@@ -8,7 +8,9 @@ use crate::engine::world::{Dynamics, World};
 /// A world of either friction kind, as read from a checkpoint or chosen from a scene.
 #[derive(Clone, Debug)]
 pub enum AnyWorld {
+    /// A scene with `mu > 0`: tangential springs, histories and rotations.
     Frictional(World<Frictional>),
+    /// A scene with `mu = 0`: normal forces only, no history, no rotation.
     Frictionless(World<Frictionless>),
 }
 

@@ -49,13 +49,21 @@ pub struct Grains {
 /// One grain as read from or written to a grain table (SPEC section 8).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct GrainRecord {
+    /// Permanent identity of the grain.
     pub tag: Tag,
+    /// Centre x, in `[0, W)` (length units).
     pub x: f64,
+    /// Centre y (up, length units).
     pub y: f64,
+    /// Radius (length units).
     pub r: f64,
+    /// Velocity x (ignored for a fixed grain).
     pub vx: f64,
+    /// Velocity y (ignored for a fixed grain).
     pub vy: f64,
+    /// Angular velocity, counter-clockwise positive (ignored for a fixed grain).
     pub omega: f64,
+    /// Fixed grain: infinite mass and inertia, never moves.
     pub fixed: bool,
 }
 
@@ -195,6 +203,7 @@ impl Grains {
 /// A re-ordering of the storage rows: new row `k` holds what old row `new_to_old[k]` held.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct Permutation {
+    /// Old storage row of each new row.
     pub new_to_old: Vec<u32>,
 }
 

@@ -61,24 +61,41 @@ impl Derived {
 
 /// The per-grain columns one integration part reads and writes, cut to its rows.
 pub struct Rows<'a> {
+    /// Centre x, wrapped into `[0, W)` by the drift.
     pub x: &'a mut [f64],
+    /// Centre y (up).
     pub y: &'a mut [f64],
+    /// Velocity x.
     pub vx: &'a mut [f64],
+    /// Velocity y.
     pub vy: &'a mut [f64],
+    /// Angular velocity (counter-clockwise positive).
     pub omega: &'a mut [f64],
+    /// Total force x, written by `CLOSE` (contacts + external - weight).
     pub fx: &'a mut [f64],
+    /// Total force y, written by `CLOSE` (contacts + external - weight).
     pub fy: &'a mut [f64],
+    /// Total torque, written by `CLOSE`.
     pub torque: &'a mut [f64],
+    /// The kernels' record of each grain, written by `OPEN`.
     pub pack: &'a mut [PackedGrain],
     /// The chunks' force buffers (summed in chunk order, then cleared).
     pub acc: [&'a mut [Accum]; CHUNKS],
+    /// Radius.
     pub r: &'a [f64],
+    /// `1/m` (0 for a fixed grain).
     pub inv_mass: &'a [f64],
+    /// `1/I`, `I = m r^2 / 2` (0 for a fixed grain).
     pub inv_inertia: &'a [f64],
+    /// External force x (overloads).
     pub ext_fx: &'a [f64],
+    /// External force y (overloads; a downward load is negative).
     pub ext_fy: &'a [f64],
+    /// Weight `m g` (0 for a fixed grain), subtracted from the force y.
     pub weight: &'a [f64],
+    /// Centre x at the last neighbour build (for the displacement returned).
     pub x_build: &'a [f64],
+    /// Centre y at the last neighbour build.
     pub y_build: &'a [f64],
 }
 

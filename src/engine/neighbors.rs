@@ -115,10 +115,15 @@ impl Binning {
 /// `cell` starting at `y0`.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct CellGrid {
+    /// Number of periodic cell columns across the width `W`.
     pub nx: u32,
+    /// Number of cell rows covering the grains' heights.
     pub ny: u32,
+    /// Cell width `W / nx` (length units).
     pub cell_w: f64,
+    /// Cell height, no smaller than the largest pair cutoff (length units).
     pub cell_h: f64,
+    /// Bottom of the lowest cell row: the lowest grain centre (length units, `y` up).
     pub y0: f64,
 }
 

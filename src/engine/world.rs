@@ -166,7 +166,7 @@ const PARALLEL_MIN_PARTICLE_STEPS: u64 = 5_000;
 /// Raw pointers to what the phases read and write, made by the leader between phases
 /// (after every rebuild, which may move the columns). Parts of one phase touch disjoint
 /// rows (integration) or own their buffers and slots (forces); a phase starts only when the
-/// previous one is finished ([`crate::team::Crew`]), which makes the sharing sound.
+/// previous one is finished ([`crate::engine::team::Crew`]), which makes the sharing sound.
 struct PhaseView<F: Friction> {
     world: *mut World<F>,
     n: usize,

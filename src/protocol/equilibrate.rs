@@ -11,26 +11,46 @@ use std::time::Instant;
 /// Why a run stopped without reaching equilibrium.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum RunError {
+    /// The dynamics diverged: a non-finite state, an overlap too large or more kinetic energy
+    /// than the layer can hold.
     #[error("blew up at step {step}: {what}; likely cause: {cause}")]
-    BlowUp { step: u64, what: String, cause: String },
+    BlowUp {
+        /// World step at which the blow-up was detected.
+        step: u64,
+        /// What was seen, with the values.
+        what: String,
+        /// The likely cause and the scene keys to change.
+        cause: String,
+    },
+    /// The criteria did not all hold within `equilibrium.max_steps`.
     #[error("no equilibrium after {steps} steps (equilibrium.max_steps); last criteria: {criteria}")]
-    NotStatic { steps: u64, criteria: String },
+    NotStatic {
+        /// Steps of this run.
+        steps: u64,
+        /// The last criteria tested, printed.
+        criteria: String,
+    },
 }
 
 /// Live status of a run, handed to the progress display at every test of the criteria.
 #[derive(Clone, Copy, Debug)]
 pub struct Status {
+    /// The world's step count at this test.
     pub step: u64,
+    /// The five criteria at this test.
     pub criteria: Criteria,
+    /// Wall-clock time since the run started (s).
     pub elapsed_s: f64,
 }
 
 /// What a run to equilibrium did.
 #[derive(Clone, Debug)]
 pub struct Outcome {
+    /// The criteria at the test where they all held.
     pub criteria: Criteria,
     /// Steps of this run.
     pub steps: u64,
+    /// Wall-clock time of this run (s).
     pub wall_s: f64,
     /// The static solve that finished the relaxation, if one was accepted.
     pub static_solve: Option<StaticSolve>,
@@ -38,7 +58,7 @@ pub struct Outcome {
     pub static_refusals: Vec<(u64, Refusal)>,
 }
 
-/// When a relaxation tries a static solve ([`crate::statics`]): after
+/// When a relaxation tries a static solve ([`crate::protocol::statics`]): after
 /// `static_solve_quiet_tests` consecutive tests with criteria 1, 2 and 4 holding and the
 /// kinetic energy below `static_solve_kinetic_energy`. A refused solve doubles the quiet
 /// tests asked for the next try; after [`STATIC_SOLVE_TRIES`] refusals the run stays MD.

@@ -51,12 +51,23 @@ pub struct StaticSolve {
 /// Why a static solve was refused.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum Refusal {
+    /// Mobile grains the contact network cannot hold (rattlers, grains with one contact).
     #[error("{0} mobile grains cannot be held by the network (rattlers or one contact)")]
     Unheld(usize),
+    /// Contacts at the Coulomb limit at an iterate: the end of a slip depends on the path.
     #[error("{0} contacts slide at the static state")]
     Slides(u32),
+    /// The residual force stayed above the tolerance within the iterations allowed.
     #[error("the residual {residual:e} did not fall below {tolerance:e} in {iterations} iterations")]
-    NotConverged { residual: f64, tolerance: f64, iterations: u32 },
+    NotConverged {
+        /// Largest residual force on a mobile grain after the last iteration (force units).
+        residual: f64,
+        /// Residual force asked for (force units).
+        tolerance: f64,
+        /// Newton iterations done.
+        iterations: u32,
+    },
+    /// The stiffness matrix could not be assembled or factorized.
     #[error("stiffness matrix: {0}")]
     Stiffness(#[from] StiffnessError),
 }

@@ -14,18 +14,25 @@ pub const SCENE_VERSION: u32 = 1;
 pub struct Scene {
     /// Scene format version; must equal [`SCENE_VERSION`].
     pub version: u32,
+    /// `[grains]`: radius distribution and areal density.
     #[serde(default)]
     pub grains: GrainParams,
+    /// `[contact]`: the contact law's stiffnesses, damping and friction.
     #[serde(default)]
     pub contact: ContactParams,
+    /// `[gravity]`: the gravity `g`.
     #[serde(default)]
     pub gravity: GravityParams,
+    /// `[layer]`: the layer prepared for deposition.
     #[serde(default)]
     pub layer: LayerParams,
+    /// `[numerics]`: time step, neighbour lists and re-ordering.
     #[serde(default)]
     pub numerics: NumericsParams,
+    /// `[equilibrium]`: the equilibrium criteria.
     #[serde(default)]
     pub equilibrium: EquilibriumParams,
+    /// `[overload]`: the surface overload.
     #[serde(default)]
     pub overload: OverloadParams,
 }
@@ -115,7 +122,7 @@ pub struct EquilibriumParams {
     pub min_contacts: u32,
     /// Give up (an error of the run) after this many steps without equilibrium.
     pub max_steps: u64,
-    /// Finish the relaxation with a static solve ([`crate::statics`]) once criteria 1, 2 and 4
+    /// Finish the relaxation with a static solve ([`crate::protocol::statics`]) once criteria 1, 2 and 4
     /// have held at this many consecutive tests and criterion 5 at
     /// `static_solve_kinetic_energy`; 0: never (the relaxation is MD to the end).
     pub static_solve_quiet_tests: u32,

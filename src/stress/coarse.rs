@@ -38,9 +38,13 @@ pub fn line_integral(ax: f64, ay: f64, bx: f64, by: f64, w: f64) -> f64 {
 /// when used), at each of the heights `ys`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct FieldGrid {
+    /// x of the first point of each row (length units).
     pub x0: f64,
+    /// Spacing of the points along x (length units).
     pub dx: f64,
+    /// Number of points per row.
     pub nx: usize,
+    /// Heights of the rows (`y` up, length units).
     pub ys: Vec<f64>,
 }
 
@@ -76,7 +80,9 @@ impl FieldGrid {
 /// (`sigma_xx`, `sigma_yy`, `sigma_xy`) of `grid` points, columns the force columns of
 /// [`crate::stress::forces::force_columns`] (`F_x, F_y` per contact).
 pub struct CoarseGrainOperator {
+    /// `3 grid.len()` rows (`sigma_xx`, `sigma_yy`, `sigma_xy` blocks) by `2` columns per contact.
     pub matrix: SparseColMat<usize, f64>,
+    /// The field points of each row block.
     pub grid: FieldGrid,
     /// Kernel width `w`.
     pub width: f64,

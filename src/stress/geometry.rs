@@ -1,4 +1,4 @@
-//! The layer's thickness and the derived ratios (SPEC section 6), from a grain table.
+//! The layer's thickness and the derived ratios (SPEC section 6), from the grains of a state.
 
 use crate::engine::Grains;
 use serde::{Deserialize, Serialize};
@@ -11,9 +11,13 @@ use serde::{Deserialize, Serialize};
 /// fixed grains.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct LayerGeometry {
+    /// Thickness `h = y_top - y_bottom_top` (length units).
     pub h: f64,
+    /// `h / <D>`, the thickness in mean diameters.
     pub h_over_mean_d: f64,
+    /// `h / Dmax`, the thickness in largest diameters.
     pub h_over_max_d: f64,
+    /// Aspect ratio `W / h` of the periodic width to the thickness.
     pub width_over_h: f64,
     /// Height of the top of the bottom line.
     pub y_bottom_top: f64,

@@ -20,6 +20,7 @@ use faer::{Mat, MatRef};
 
 /// All line probes of one overload point as a sparse matrix.
 pub struct ProbeOperator {
+    /// Per depth three blocks (`sigma_zz`, `sigma_xz`, `sigma_xx`) of `grid.len()` rows, by `2` columns per contact.
     pub matrix: SparseColMat<usize, f64>,
     /// Grid indices `k` of the rows of each block.
     pub grid: Vec<i32>,

@@ -57,22 +57,30 @@ impl ProbeFrame {
 /// Profiles of one depth for one overload point, on the grid `x/h = k * DX_OVER_H`.
 #[derive(Clone, Debug, Serialize)]
 pub struct DepthProfile {
+    /// Probe depth `z/h` below the top surface.
     pub depth_over_h: f64,
+    /// Probe depth `z` below the top surface (length units, `z` down).
     pub depth: f64,
     /// Probe length `l`.
     pub window: f64,
     /// Grid indices `k` (x/h = k * DX_OVER_H), x measured from the overload point, wrapped.
     pub grid: Vec<i32>,
+    /// Windowed `sigma_zz` of the reference state (compression positive, force per length).
     pub szz_unloaded: Vec<f64>,
+    /// Windowed `sigma_zz` of the loaded state (compression positive, force per length).
     pub szz_loaded: Vec<f64>,
+    /// Windowed `sigma_xz` of the reference state (force per length).
     pub sxz_unloaded: Vec<f64>,
+    /// Windowed `sigma_xz` of the loaded state (force per length).
     pub sxz_loaded: Vec<f64>,
     /// `sigma_xx` from vertical probes of height `l` centred at the line's height.
     pub sxx_unloaded: Vec<f64>,
+    /// `sigma_xx` of the loaded state, from the same vertical probes.
     pub sxx_loaded: Vec<f64>,
     /// Coarse-grained fields at the line's height (Gaussian of width `l/sqrt(12)`, the
     /// window's variance): `[sigma_zz, sigma_xz, sigma_xx]`, unloaded and loaded.
     pub cg_unloaded: [Vec<f64>; 3],
+    /// Coarse-grained `[sigma_zz, sigma_xz, sigma_xx]` of the loaded state at the line's height.
     pub cg_loaded: [Vec<f64>; 3],
     /// `|integral of delta sigma_zz dx - F0| / F0`, from the crossing forces (exact integral).
     pub sum_rule_residual: f64,

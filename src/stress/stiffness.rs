@@ -7,11 +7,11 @@
 //! contacts has a tangential spring, `theta` (radians, counter-clockwise positive). Fixed
 //! (bottom) grains are clamped and have no dofs. Dofs are numbered in tag order
 //! (`u_x, u_y[, theta]` per grain), so the numbering does not depend on the storage order.
-//! x is periodic: the contact normals of [`crate::engine::contacts`] are built from the
+//! x is periodic: the contact normals of [`crate::engine::World::contacts`] are built from the
 //! minimum-image branch vector, which is all the assembly needs (no coordinate is unwrapped).
 //!
 //! # One contact `i-j`
-//! Sign conventions of [`crate::contact`]: `n` unit normal from `j` to `i`, `t = (-n_y, n_x)`,
+//! Sign conventions of [`crate::engine::contact::law`]: `n` unit normal from `j` to `i`, `t = (-n_y, n_x)`,
 //! force on `i` = `f_n n + f_t t` (opposite on `j`), torque on each grain `-r f_t`, branch
 //! length `d = |x_i - x_j| = r_i + r_j - delta`. With `du = u_i - u_j`, the contact's three
 //! relative displacements (linear in the dofs, length units) are
@@ -202,16 +202,33 @@ pub enum StiffnessError {
         "the stiffness matrix is not positive definite: Cholesky pivot {pivot} ({dof} of grain {tag}) is not positive \
          (a zero or unstable mode: e.g. a grain held only by parallel contacts, or a geometric softening larger than the springs)"
     )]
-    NotPositiveDefinite { tag: Tag, dof: &'static str, pivot: usize },
+    NotPositiveDefinite {
+        /// Tag of the grain owning the pivot's dof.
+        tag: Tag,
+        /// Which of its dofs: `u_x`, `u_y` or `theta`.
+        dof: &'static str,
+        /// Index of the dof in the dof numbering.
+        pivot: usize,
+    },
     /// A load on a grain that has no `u_y` in the system (fixed, excluded, or unknown tag).
     #[error("grain {tag} has no degree of freedom in the linear network: {reason}")]
-    NotInSystem { tag: Tag, reason: String },
+    NotInSystem {
+        /// Tag of the loaded grain.
+        tag: Tag,
+        /// Why it has no `u_y`: fixed, excluded (and why), or no such tag.
+        reason: String,
+    },
     /// The solution of one right-hand side is not finite or does not satisfy `K u = f`
     /// to 1e-8 relative (`tag`: the grain carrying that column's largest load).
     #[error(
         "the linear solve failed for the load on grain {tag}: relative residual |K u - f|/|f| = {residual:e} (singular matrix?)"
     )]
-    BadSolve { tag: Tag, residual: f64 },
+    BadSolve {
+        /// Tag of the grain carrying the column's largest load.
+        tag: Tag,
+        /// Relative residual `|K u - f| / |f|` of that column.
+        residual: f64,
+    },
     /// Every mobile grain was excluded.
     #[error("no mobile grain keeps a degree of freedom (every grain excluded)")]
     Empty,

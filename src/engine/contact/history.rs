@@ -11,8 +11,11 @@ use rustc_hash::FxHashMap;
 /// reports satisfy `|f_t| <= mu f_n` exactly as the dynamics did). Empty in a frictionless scene.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct PairStates {
+    /// Tangential elastic displacement `s` of each slot, along `t` (length units).
     pub s: Vec<f64>,
+    /// 1 where the slot's contact slid (at the Coulomb limit), 0 otherwise.
     pub sliding: Vec<u8>,
+    /// Normal force `f_n` of each slot at the last force evaluation (compression positive, force units).
     pub f_n: Vec<f64>,
 }
 

@@ -41,6 +41,7 @@ pub struct ContactLaw {
 pub struct PairForce {
     /// Unit normal from j to i.
     pub nx: f64,
+    /// y component of the unit normal from j to i.
     pub ny: f64,
     /// Overlap `delta > 0`.
     pub delta: f64,
@@ -55,20 +56,27 @@ pub struct PairForce {
 /// Relative kinematics of a pair, everything the law reads.
 #[derive(Clone, Copy, Debug)]
 pub struct PairKinematics {
+    /// Separation `x_i - x_j` (minimum image in x, length units).
     pub dx: f64,
+    /// Separation `y_i - y_j` (length units).
     pub dy: f64,
     /// Relative velocity that advances the tangential spring (the half-step velocity in the
     /// integrator: the midpoint of the step, so `s` is second order).
     pub dvx: f64,
+    /// y component of that relative velocity, `vy_i - vy_j`.
     pub dvy: f64,
     /// `u_i + u_j = r_i w_i + r_j w_j` with the same velocities.
     pub spin: f64,
     /// Relative velocity seen by the dashpots: the full-step velocity predicted as
     /// `v(n+1/2) + dt/2 a(n)`, which keeps the damped part second order in `dt`.
     pub dvx_damp: f64,
+    /// y component of the relative velocity the dashpots see.
     pub dvy_damp: f64,
+    /// Rim-speed sum `r_i w_i + r_j w_j` the tangential dashpot sees, with the predicted velocities.
     pub spin_damp: f64,
+    /// Radius `r_i` of grain i (length units).
     pub ri: f64,
+    /// Radius `r_j` of grain j (length units).
     pub rj: f64,
     /// `r_i + r_j`.
     pub rs: f64,
@@ -135,7 +143,7 @@ impl PairKinematics {
 impl ContactLaw {
     /// The scalar reference law over a step `dt`. `s` is the pair's tangential displacement:
     /// advanced by `v_t dt` and cut at the Coulomb limit when `F::ON`, zeroed when the pair is apart.
-    /// Returns `None` for a pair that does not touch. The SIMD kernel ([`crate::kernel`])
+    /// Returns `None` for a pair that does not touch. The SIMD kernel ([`crate::engine::force::kernel`])
     /// performs exactly these operations in the same order, lane by lane.
     #[inline(always)]
     pub fn apply<F: Friction>(&self, k: &PairKinematics, dt: f64, s: &mut f64) -> Option<PairForce> {

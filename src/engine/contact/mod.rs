@@ -17,10 +17,13 @@ use crate::engine::neighbors::NeighborList;
 pub struct Contact {
     /// Storage rows (i < j).
     pub i: usize,
+    /// Storage row of the second grain (`j > i`).
     pub j: usize,
     /// Contact point: the middle of the overlap, `x_j + (r_j - delta/2) n`, x wrapped to `[0, W)`.
     pub xc: f64,
+    /// Height of the contact point, `y_j + (r_j - delta/2) n_y` (`y` up, length units).
     pub yc: f64,
+    /// The law's force at this contact: normal `n` from j to i, overlap, `f_n`, `f_t` on i, sliding.
     pub force: PairForce,
 }
 

@@ -15,6 +15,7 @@ pub struct Accum(pub [f64; 4]);
 /// integrator clears each entry as it sums it.
 #[derive(Clone, Debug, Default)]
 pub struct ForceBuffers {
+    /// One `[fx, fy, torque]` buffer over all grains per slot chunk, indexed by storage row.
     pub acc: [Vec<Accum>; CHUNKS],
 }
 

@@ -47,8 +47,11 @@ type V = f64x8;
 pub struct KernelOut<'a> {
     /// `[fx, fy, torque]` per grain.
     pub acc: &'a mut [Accum],
+    /// Tangential elastic displacement `s` per slot (length units).
     pub s: &'a mut [f64],
+    /// Sliding flag per slot: 1 at the Coulomb limit, 0 otherwise.
     pub sliding: &'a mut [u8],
+    /// Normal force `f_n` per slot used by this evaluation (compression positive, force units).
     pub f_n: &'a mut [f64],
 }
 
@@ -92,13 +95,19 @@ impl SlotConstants {
 /// slot constants, the law, the time step and the periodic width.
 #[derive(Clone, Copy)]
 pub struct KernelInput<'a> {
+    /// Packed record of every grain (position and the velocities the law reads), by storage row.
     pub pack: &'a [PackedGrain],
+    /// Radius of every grain, by storage row (length units).
     pub r: &'a [f64],
+    /// The half neighbour list whose slots are evaluated.
     pub nl: &'a NeighborList,
+    /// Per-slot constants `g_n` and `r_i + r_j` of that list.
     pub slot: &'a SlotConstants,
+    /// The contact law's constants.
     pub law: &'a ContactLaw,
     /// Time step (the tangential springs advance by `v_t dt`).
     pub dt: f64,
+    /// Periodic width `W` of the layer in x (length units).
     pub width: f64,
 }
 
