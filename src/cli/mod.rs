@@ -1,5 +1,6 @@
 //! Subcommands of `granresp` (SPEC section 9).
 
+mod args;
 mod bench;
 mod compare;
 mod convergence;
@@ -14,6 +15,7 @@ mod validate;
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 use granresp::scene::Scene;
+use granresp::study::{make_out_dir, read_scene, thread_pool};
 use std::path::{Path, PathBuf};
 
 /// Stress response functions of static 2D granular layers (Atman & Claudin) by DEM.
@@ -86,7 +88,7 @@ pub fn run() -> Result<()> {
         Command::Sweep(a) => sweep::sweep(a),
         Command::Compare(a) => compare::compare(a),
         Command::Elastic(a) => elastic::elastic(a),
-        Command::Convergence(a) => convergence::convergence_cmd(a),
+        Command::Convergence(a) => convergence::convergence(a),
         Command::Bench(a) => bench::bench(a),
         Command::Scene { preset } => {
             let scene = Scene::preset(&preset)?;
@@ -95,28 +97,9 @@ pub fn run() -> Result<()> {
         }
         Command::Demo { out, threads } => {
             deposit::deposit(deposit::DepositArgs::demo(out.join("layer"), threads))?;
-            respond::respond(respond::RespondArgs::demo(&out, threads))
+            respond::demo(&out, threads)
         }
     }
-}
-
-/// Reads and validates a scene file.
-fn read_scene(path: &Path) -> Result<Scene> {
-    let text = std::fs::read_to_string(path).with_context(|| format!("{}: cannot read scene", path.display()))?;
-    let scene = Scene::from_toml(&text).with_context(|| format!("{}", path.display()))?;
-    scene.validate().with_context(|| format!("{}", path.display()))?;
-    Ok(scene)
-}
-
-/// Creates the output directory.
-fn make_out_dir(out: &Path) -> Result<()> {
-    std::fs::create_dir_all(out).with_context(|| format!("{}: cannot create output directory", out.display()))
-}
-
-/// A rayon pool of `threads` workers; the whole run executes inside it.
-fn thread_pool(threads: usize) -> Result<rayon::ThreadPool> {
-    anyhow::ensure!(threads >= 1, "--threads: must be at least 1, got {threads}");
-    rayon::ThreadPoolBuilder::new().num_threads(threads).build().context("cannot start the thread pool")
 }
 
 /// Writes the text files of a run atomically into `out`, then its summary, and prints it.

@@ -1,12 +1,20 @@
-//! Live progress of runs to equilibrium: an indicatif spinner with the five criteria, shown
-//! only on a terminal and only once a run has lasted more than two seconds.
+//! Live progress on a terminal: an indicatif spinner with the five criteria of a run to
+//! equilibrium (shown once a run has lasted more than two seconds), a counter of finished work
+//! items, and [`Observer`], which shows a study's progress through both and prints its notes.
 
 use granresp::protocol::Status;
+use granresp::study::StudyObserver;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
+use std::sync::Mutex;
 
 /// Seconds before the display appears.
 const DELAY_S: f64 = 2.0;
+
+/// True when progress may be drawn: not `quiet` and stderr is a terminal.
+fn shown(quiet: bool) -> bool {
+    !quiet && std::io::stderr().is_terminal()
+}
 
 /// A lazily shown progress line.
 pub struct Progress {
@@ -18,7 +26,7 @@ pub struct Progress {
 impl Progress {
     /// A display for a run called `label`; silent when `quiet` or stderr is no terminal.
     pub fn new(label: &str, quiet: bool) -> Progress {
-        Progress { label: label.to_string(), bar: None, enabled: !quiet && std::io::stderr().is_terminal() }
+        Progress { label: label.to_string(), bar: None, enabled: shown(quiet) }
     }
 
     /// Shows the latest status.
@@ -52,5 +60,62 @@ impl Progress {
         if let Some(b) = self.bar.take() {
             b.finish_and_clear();
         }
+    }
+}
+
+/// A study's progress on the terminal; notes go to stdout.
+pub struct Observer {
+    quiet: bool,
+    /// The relaxation of the first layer stands for all of them.
+    relax: Mutex<Option<Progress>>,
+    items: Mutex<Option<ProgressBar>>,
+}
+
+impl Observer {
+    /// An observer that draws nothing when `quiet` (notes are still printed).
+    pub fn new(quiet: bool) -> Observer {
+        Observer { quiet, relax: Mutex::new(None), items: Mutex::new(None) }
+    }
+}
+
+impl StudyObserver for Observer {
+    fn relaxing(&self, label: &str, layer: usize, status: &Status) {
+        if layer == 0 {
+            let mut p = self.relax.lock().expect("progress lock");
+            p.get_or_insert_with(|| Progress::new(label, self.quiet)).update(status);
+        }
+    }
+
+    fn relaxed(&self) {
+        if let Some(mut p) = self.relax.lock().expect("progress lock").take() {
+            p.finish();
+        }
+    }
+
+    fn items(&self, label: &str, n: u64) {
+        let target = if shown(self.quiet) { ProgressDrawTarget::stderr() } else { ProgressDrawTarget::hidden() };
+        let bar = ProgressBar::with_draw_target(Some(n), target);
+        bar.set_style(
+            ProgressStyle::with_template("{prefix} [{elapsed_precise}] {bar:30} {pos}/{len} points, eta {eta}")
+                .expect("valid template"),
+        );
+        bar.set_prefix(label.to_string());
+        *self.items.lock().expect("progress lock") = Some(bar);
+    }
+
+    fn item_done(&self) {
+        if let Some(b) = self.items.lock().expect("progress lock").as_ref() {
+            b.inc(1);
+        }
+    }
+
+    fn items_done(&self) {
+        if let Some(b) = self.items.lock().expect("progress lock").take() {
+            b.finish_and_clear();
+        }
+    }
+
+    fn note(&self, line: &str) {
+        println!("{line}");
     }
 }

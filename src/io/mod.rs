@@ -1,7 +1,11 @@
-//! Files: checkpoints, grain and contact tables, run summaries; every write is atomic.
+//! Files: checkpoints, grain, contact and ensemble tables, the sweep file, run summaries and
+//! figures; every write is atomic. Nothing here computes physics.
 
 pub mod atomic;
 pub mod checkpoint;
 pub mod contact_table;
+pub mod ensemble_table;
+pub mod figures;
 pub mod grain_table;
 pub mod summary;
+pub mod sweep_file;

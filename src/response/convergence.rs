@@ -1,4 +1,4 @@
-//! Error against run time (issue 5, item 5): one small response problem run at several time
+//! Error against run time: one small response problem run at several time
 //! steps and equilibrium tolerances, each compared with the finest run.
 //!
 //! A case is a pair `(s, f)`: the time step `dt = t_c / s` ([`crate::integrate::TimeStep`],
@@ -270,56 +270,4 @@ pub fn convergence(
         cases,
         orders,
     })
-}
-
-/// `convergence.csv`: one row per case.
-pub fn convergence_csv(report: &ConvergenceReport) -> String {
-    let mut s = String::from(
-        "steps_per_contact,dt,tol_factor,error,wall_s,cpu_s,steps,reference_steps,max_sum_rule_residual\n",
-    );
-    for c in &report.cases {
-        s.push_str(&format!(
-            "{},{:.6e},{},{:.6e},{:.4},{},{},{},{:.3e}\n",
-            c.steps_per_contact,
-            c.dt,
-            c.tol_factor,
-            c.error,
-            c.wall_s,
-            c.cpu_s.map_or("nan".into(), |t| format!("{t:.4}")),
-            c.steps,
-            c.reference_steps,
-            c.max_sum_rule_residual
-        ));
-    }
-    s
-}
-
-/// The figure: `log10 e` against `log10` wall time, one curve per tolerance factor (`s`
-/// ascending along it, so wall time grows to the right); the reference (`e = 0`) is left out.
-pub fn convergence_figure(
-    report: &ConvergenceReport,
-    stem: &std::path::Path,
-    label: &str,
-) -> Result<Option<[std::path::PathBuf; 2]>, crate::figures::FigureError> {
-    let mut factors: Vec<f64> = report.cases.iter().map(|c| c.tol_factor).collect();
-    factors.dedup();
-    let curves: Vec<crate::figures::Curve> = factors
-        .iter()
-        .filter_map(|&f| {
-            let pts: Vec<&CaseResult> =
-                report.cases.iter().filter(|c| c.tol_factor == f && c.error > 0.0 && c.wall_s > 0.0).collect();
-            let s: Vec<String> = pts.iter().map(|c| c.steps_per_contact.to_string()).collect();
-            (!pts.is_empty()).then(|| crate::figures::Curve {
-                label: format!("tolerances x {f}: t_c/dt = {}", s.join(", ")),
-                x: pts.iter().map(|c| c.wall_s.log10()).collect(),
-                y: pts.iter().map(|c| c.error.log10()).collect(),
-                err: None,
-            })
-        })
-        .collect();
-    if curves.is_empty() {
-        return Ok(None);
-    }
-    let title = format!("{label}: bottom response error against wall time");
-    crate::figures::profiles(stem, &title, "log10 wall time / s", "log10 ||R - R_ref|| / ||R_ref||", &curves).map(Some)
 }

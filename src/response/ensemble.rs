@@ -19,6 +19,21 @@ pub enum Component {
 }
 
 impl Component {
+    /// Every component, in the order of `ensemble.csv`.
+    pub const ALL: [Component; 6] = [
+        Component::SigmaZz,
+        Component::SigmaXz,
+        Component::SigmaXx,
+        Component::CgSigmaZz,
+        Component::CgSigmaXz,
+        Component::CgSigmaXx,
+    ];
+
+    /// The component whose [`Component::name`] is `name`.
+    pub fn from_name(name: &str) -> Option<Component> {
+        Component::ALL.into_iter().find(|c| c.name() == name)
+    }
+
     /// Column value in `ensemble.csv`.
     pub fn name(self) -> &'static str {
         match self {
@@ -105,23 +120,6 @@ pub fn ensemble(samples: &[Sample]) -> Vec<EnsembleRow> {
             }
         })
         .collect()
-}
-
-/// `ensemble.csv`: `component,depth_over_h,x_over_h,mean,stderr,count`.
-pub fn ensemble_csv(rows: &[EnsembleRow]) -> String {
-    let mut s = String::from("component,depth_over_h,x_over_h,mean,stderr,count\n");
-    for r in rows {
-        s.push_str(&format!(
-            "{},{},{},{:?},{:?},{}\n",
-            r.component.name(),
-            r.depth_over_h,
-            r.x_over_h,
-            r.mean,
-            r.stderr,
-            r.count
-        ));
-    }
-    s
 }
 
 /// Peak height and full width at half maximum (in `x/h`) of a profile on the grid `xs`,

@@ -5,7 +5,6 @@ pub mod convergence;
 pub mod ensemble;
 pub mod linear;
 pub mod overload;
-pub mod plots;
 pub mod report;
 pub mod study;
 pub mod surface;

@@ -25,8 +25,24 @@ pub struct ResponseSetup {
     pub f0: f64,
     /// Depths as fractions `z/h`; 1 is the bottom probe.
     pub depths_over_h: Vec<f64>,
-    /// Probe length rule `l = window_over_z * z` (the paper: 0.77).
+    /// Probe length rule `l = window_over_z * z` (the paper: [`PAPER_WINDOW_OVER_Z`]).
     pub window_over_z: f64,
+}
+
+/// The paper's probe length rule: a line probe at depth `z` is `l = 0.77 z` long.
+pub const PAPER_WINDOW_OVER_Z: f64 = 0.77;
+
+impl ResponseSetup {
+    /// The setup of an overload of `f0_weights` mean grain weights (`mean_weight` in force
+    /// units, see [`Scene::mean_weight`]), probed at `depths_over_h` with `l = window_over_z * z`.
+    pub fn from_weights(
+        f0_weights: f64,
+        mean_weight: f64,
+        depths_over_h: Vec<f64>,
+        window_over_z: f64,
+    ) -> ResponseSetup {
+        ResponseSetup { f0: f0_weights * mean_weight, depths_over_h, window_over_z }
+    }
 }
 
 /// The reference (unloaded) layer's probes and profiles, shared by every overload point.

@@ -34,6 +34,16 @@ pub enum Method {
     Linear,
 }
 
+impl Method {
+    /// The method's name in summaries and on the command line: `md` or `linear`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Md => "md",
+            Method::Linear => "linear",
+        }
+    }
+}
+
 /// A reference of either friction kind.
 pub enum AnyReference {
     Frictional(Reference<Frictional>, Scene),

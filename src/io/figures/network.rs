@@ -1,29 +1,20 @@
-//! Publication figures: force-chain networks, response networks and response profiles
-//! (paper Fig. 2, 3 and 4), each written as an SVG and a PNG of the same pixel size.
-//!
-//! Every figure is rendered to `<stem>.tmp.svg` / `<stem>.tmp.png` first and renamed to
-//! `<stem>.svg` / `<stem>.png` only when both renders succeeded, so a reader never sees a
-//! half-written file. The stem's own extension, if any, is kept (`fig.n400` gives
-//! `fig.n400.svg`).
-//!
-//! Inputs are validated before anything is drawn: NaN or infinite coordinates, values or error
-//! bars, mismatched lengths, non-positive radii or widths and empty inputs give a
-//! [`FigureError`], never a panic. As a last line of defence, a panic inside plotters is caught
-//! and reported as [`FigureError::Render`].
-//!
-//! Network figures use an equal aspect ratio: one data unit is the same number of pixels along
-//! x and y. The picture is [`NETWORK_WIDTH_PX`] wide and as tall as the layer's aspect ratio
-//! asks (at least [`NETWORK_MIN_HEIGHT_PX`], at most [`NETWORK_MAX_HEIGHT_PX`]; when a bound
-//! applies, the data range is padded, not stretched). Drawing is clipped to the periodic domain
-//! `[0, width]`: grains and contacts that cross the boundary are drawn at both sides.
+//! Grain and contact-network pictures (paper Fig. 2): the force-chain network of a layer and
+//! the response network of one overload, drawn with an equal aspect ratio and clipped to the
+//! periodic domain. Owns the network drawing and the conversion of a world's contacts into
+//! segments; may not plot profiles (that is [`super::profile`]).
 
-use std::ffi::OsString;
-use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::{Path, PathBuf};
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
+use rustc_hash::{FxHashMap, FxHashSet};
+
+use super::{Figure, FigureError, empty, invalid, nonfinite, write_both};
+use crate::contact::{Contact, Friction, pair_key};
+use crate::engine::World;
+use crate::grains::Grains;
+use crate::neighbors::wrap_delta;
 
 /// Width in pixels of the network figures ([`force_network`], [`response_network`]).
 pub const NETWORK_WIDTH_PX: u32 = 1200;
@@ -31,8 +22,6 @@ pub const NETWORK_WIDTH_PX: u32 = 1200;
 pub const NETWORK_MIN_HEIGHT_PX: u32 = 300;
 /// Largest height in pixels of a network figure (a very tall layer is shown narrower instead).
 pub const NETWORK_MAX_HEIGHT_PX: u32 = 4800;
-/// Pixel size `(width, height)` of the profile figures ([`profiles`]).
-pub const PROFILE_SIZE_PX: (u32, u32) = (900, 600);
 
 /// A segment between two grain centres carrying a value (a contact force, or its change).
 ///
@@ -50,68 +39,6 @@ pub struct Segment {
     pub y1: f64,
     /// The value carried: the line width is proportional to `|value|`.
     pub value: f64,
-}
-
-/// One curve of a profile plot; `err` gives a symmetric band (standard error) if Some.
-///
-/// `x`, `y` and `err` (if given) have the same length. Points are drawn in increasing `x`.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Curve {
-    /// Legend entry; an empty label leaves the curve out of the legend.
-    pub label: String,
-    /// Abscissae.
-    pub x: Vec<f64>,
-    /// Ordinates.
-    pub y: Vec<f64>,
-    /// Half-width of the band `y ± err` (finite, `>= 0`), or None for no band.
-    pub err: Option<Vec<f64>>,
-}
-
-/// Why a figure could not be written. Every message is one line naming the figure's files.
-#[derive(Debug, thiserror::Error)]
-pub enum FigureError {
-    /// Nothing to plot (no grains, no curves, a curve without points).
-    #[error("figure {}.svg/.png: nothing to plot: {what}", .stem.display())]
-    Empty {
-        /// The figure's stem as given.
-        stem: PathBuf,
-        /// What is missing.
-        what: String,
-    },
-    /// A coordinate, radius, value, error bar or width is NaN or infinite.
-    #[error("figure {}.svg/.png: non-finite input: {what}", .stem.display())]
-    NonFinite {
-        /// The figure's stem as given.
-        stem: PathBuf,
-        /// Which number, where.
-        what: String,
-    },
-    /// Inconsistent input: lengths differ, a width or radius is not positive, an error bar is
-    /// negative, or the data span is too large to map to pixels.
-    #[error("figure {}.svg/.png: invalid input: {what}", .stem.display())]
-    Invalid {
-        /// The figure's stem as given.
-        stem: PathBuf,
-        /// What is wrong.
-        what: String,
-    },
-    /// plotters failed to draw or encode the file (or panicked while doing so).
-    #[error("cannot render {}: {message}", .path.display())]
-    Render {
-        /// The temporary file being rendered.
-        path: PathBuf,
-        /// The backend's message, on one line.
-        message: String,
-    },
-    /// Renaming the rendered temporary file into place failed.
-    #[error("cannot write {}: {source}", .path.display())]
-    Io {
-        /// The final file.
-        path: PathBuf,
-        /// The underlying error.
-        #[source]
-        source: std::io::Error,
-    },
 }
 
 /// Force-chain network (paper Fig. 2 left): the grains as thin grey circles, each contact a black
@@ -151,114 +78,10 @@ pub fn response_network(
     write_both(stem, &plan)
 }
 
-/// Profiles with standard-error bands (paper Fig. 3, 4): x label, y label, several curves with legend.
-///
-/// Each curve is a coloured line with point markers (when it has at most 60 points) and, if
-/// `err` is given, a translucent band `y ± err` of the same colour. The legend goes in the upper
-/// corner with less data under it. The picture is [`PROFILE_SIZE_PX`]. An empty curve list, a
-/// curve without points, mismatched lengths or any non-finite number give an error.
-pub fn profiles(
-    stem: &Path,
-    title: &str,
-    x_label: &str,
-    y_label: &str,
-    curves: &[Curve],
-) -> Result<[PathBuf; 2], FigureError> {
-    let plan = ProfilePlan::new(stem, title, x_label, y_label, curves)?;
-    write_both(stem, &plan)
-}
-
 /// Pixel size `(width, height)` that [`force_network`] / [`response_network`] will use for this
 /// domain width, these grains and this overload mark, or None if the input would be refused.
 pub fn network_size(width: f64, grains: &[(f64, f64, f64)], mark: Option<(f64, f64)>) -> Option<(u32, u32)> {
     NetworkPlan::new(Path::new("network"), "", width, grains, &[], mark, true).ok().map(|p| p.size)
-}
-
-// ---------------------------------------------------------------------------------------------
-// Rendering to both files, atomically.
-
-/// A figure that knows its pixel size and can draw itself on any plotters backend.
-trait Figure {
-    fn size(&self) -> (u32, u32);
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String>;
-}
-
-/// `<stem><suffix>`, keeping whatever extension the stem already has.
-fn with_suffix(stem: &Path, suffix: &str) -> PathBuf {
-    let mut s: OsString = stem.as_os_str().to_owned();
-    s.push(suffix);
-    PathBuf::from(s)
-}
-
-fn one_line(s: &str) -> String {
-    s.split_whitespace().collect::<Vec<_>>().join(" ")
-}
-
-fn panic_message(p: &(dyn std::any::Any + Send)) -> String {
-    if let Some(s) = p.downcast_ref::<&str>() {
-        (*s).to_string()
-    } else if let Some(s) = p.downcast_ref::<String>() {
-        s.clone()
-    } else {
-        "unknown panic".to_string()
-    }
-}
-
-fn render_svg<F: Figure>(tmp: &Path, fig: &F) -> Result<(), FigureError> {
-    let run = || -> Result<(), String> {
-        let root = SVGBackend::new(tmp, fig.size()).into_drawing_area();
-        fig.draw(&root)?;
-        root.present().map_err(|e| e.to_string())
-    };
-    match catch_unwind(AssertUnwindSafe(run)) {
-        Ok(Ok(())) => Ok(()),
-        Ok(Err(m)) => Err(FigureError::Render { path: tmp.to_path_buf(), message: one_line(&m) }),
-        Err(p) => Err(FigureError::Render {
-            path: tmp.to_path_buf(),
-            message: format!("plotters panicked: {}", one_line(&panic_message(&*p))),
-        }),
-    }
-}
-
-fn render_png<F: Figure>(tmp: &Path, fig: &F) -> Result<(), FigureError> {
-    let run = || -> Result<(), String> {
-        let root = BitMapBackend::new(tmp, fig.size()).into_drawing_area();
-        fig.draw(&root)?;
-        root.present().map_err(|e| e.to_string())
-    };
-    match catch_unwind(AssertUnwindSafe(run)) {
-        Ok(Ok(())) => Ok(()),
-        Ok(Err(m)) => Err(FigureError::Render { path: tmp.to_path_buf(), message: one_line(&m) }),
-        Err(p) => Err(FigureError::Render {
-            path: tmp.to_path_buf(),
-            message: format!("plotters panicked: {}", one_line(&panic_message(&*p))),
-        }),
-    }
-}
-
-/// Render `<stem>.tmp.svg` and `<stem>.tmp.png`, then rename both into place.
-fn write_both<F: Figure>(stem: &Path, fig: &F) -> Result<[PathBuf; 2], FigureError> {
-    let svg = with_suffix(stem, ".svg");
-    let png = with_suffix(stem, ".png");
-    // The PNG temporary must end in `.png`: plotters picks the encoder from the extension.
-    let tmp_svg = with_suffix(stem, ".tmp.svg");
-    let tmp_png = with_suffix(stem, ".tmp.png");
-    let cleanup = || {
-        let _ = std::fs::remove_file(&tmp_svg);
-        let _ = std::fs::remove_file(&tmp_png);
-    };
-    let rendered = render_svg(&tmp_svg, fig).and_then(|()| render_png(&tmp_png, fig));
-    if let Err(e) = rendered {
-        cleanup();
-        return Err(e);
-    }
-    for (tmp, dst) in [(&tmp_svg, &svg), (&tmp_png, &png)] {
-        if let Err(source) = std::fs::rename(tmp, dst) {
-            cleanup();
-            return Err(FigureError::Io { path: dst.clone(), source });
-        }
-    }
-    Ok([svg, png])
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -337,18 +160,6 @@ fn clipped_circle(c: (f64, f64), r: f64, rect: (f64, f64, f64, f64)) -> Vec<Vec<
         runs.push(cur);
     }
     runs
-}
-
-fn nonfinite(stem: &Path, what: String) -> FigureError {
-    FigureError::NonFinite { stem: stem.to_path_buf(), what }
-}
-
-fn invalid(stem: &Path, what: String) -> FigureError {
-    FigureError::Invalid { stem: stem.to_path_buf(), what }
-}
-
-fn empty(stem: &Path, what: String) -> FigureError {
-    FigureError::Empty { stem: stem.to_path_buf(), what }
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -606,218 +417,52 @@ impl Figure for NetworkPlan<'_> {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Profiles.
+// Networks of a world.
 
-/// Colour-blind friendly qualitative palette (Tableau 10).
-const PALETTE: [RGBColor; 10] = [
-    RGBColor(31, 119, 180),
-    RGBColor(255, 127, 14),
-    RGBColor(44, 160, 44),
-    RGBColor(214, 39, 40),
-    RGBColor(148, 103, 189),
-    RGBColor(140, 86, 75),
-    RGBColor(227, 119, 194),
-    RGBColor(127, 127, 127),
-    RGBColor(188, 189, 34),
-    RGBColor(23, 190, 207),
-];
-/// Markers are drawn on curves with at most this many points.
-const MAX_MARKED_POINTS: usize = 60;
-
-struct ProfilePlan<'a> {
-    title: &'a str,
-    x_label: &'a str,
-    y_label: &'a str,
-    curves: &'a [Curve],
-    /// For each curve, its point indices in increasing x.
-    order: Vec<Vec<usize>>,
-    x_range: (f64, f64),
-    y_range: (f64, f64),
-    legend_left: bool,
+/// Grains as `(x, y, r)`.
+fn circles(g: &Grains) -> Vec<(f64, f64, f64)> {
+    (0..g.len()).map(|k| (g.x[k], g.y[k], g.r[k])).collect()
 }
 
-/// Widen a degenerate or tight range `[lo, hi]` and pad it by `frac` of its span.
-fn padded(lo: f64, hi: f64, frac: f64) -> (f64, f64) {
-    let span = hi - lo;
-    if span > 0.0 {
-        (lo - frac * span, hi + frac * span)
-    } else {
-        let w = if lo.abs() > 0.0 { 0.1 * lo.abs() } else { 1.0 };
-        (lo - w, hi + w)
-    }
+/// The segment between the centres of a contact's grains, unwrapped next to grain i.
+fn segment(g: &Grains, c: &Contact, width: f64, value: f64) -> Segment {
+    let dx = wrap_delta(g.x[c.i] - g.x[c.j], width);
+    Segment { x0: g.x[c.i], y0: g.y[c.i], x1: g.x[c.i] - dx, y1: g.y[c.j], value }
 }
 
-impl<'a> ProfilePlan<'a> {
-    fn new(
-        stem: &Path,
-        title: &'a str,
-        x_label: &'a str,
-        y_label: &'a str,
-        curves: &'a [Curve],
-    ) -> Result<Self, FigureError> {
-        if curves.is_empty() {
-            return Err(empty(stem, "no curves".into()));
-        }
-        let (mut xlo, mut xhi) = (f64::INFINITY, f64::NEG_INFINITY);
-        let (mut ylo, mut yhi) = (f64::INFINITY, f64::NEG_INFINITY);
-        let mut order = Vec::with_capacity(curves.len());
-        for (c, cv) in curves.iter().enumerate() {
-            let name = format!("curve {c} \"{}\"", cv.label);
-            if cv.x.is_empty() {
-                return Err(empty(stem, format!("{name} has no points")));
-            }
-            if cv.x.len() != cv.y.len() {
-                return Err(invalid(stem, format!("{name} has {} x but {} y", cv.x.len(), cv.y.len())));
-            }
-            if let Some(err) = &cv.err
-                && err.len() != cv.x.len()
-            {
-                return Err(invalid(stem, format!("{name} has {} x but {} err", cv.x.len(), err.len())));
-            }
-            for i in 0..cv.x.len() {
-                let (x, y) = (cv.x[i], cv.y[i]);
-                let s = cv.err.as_ref().map_or(0.0, |e| e[i]);
-                if !(x.is_finite() && y.is_finite() && s.is_finite()) {
-                    return Err(nonfinite(stem, format!("{name} point {i} is x = {x}, y = {y}, err = {s}")));
-                }
-                if s < 0.0 {
-                    return Err(invalid(stem, format!("{name} point {i} has err = {s} < 0")));
-                }
-                xlo = xlo.min(x);
-                xhi = xhi.max(x);
-                ylo = ylo.min(y - s);
-                yhi = yhi.max(y + s);
-            }
-            let mut idx: Vec<usize> = (0..cv.x.len()).collect();
-            idx.sort_by(|&a, &b| cv.x[a].total_cmp(&cv.x[b]));
-            order.push(idx);
-        }
-        let x_range = padded(xlo, xhi, 0.02);
-        let y_range = padded(ylo, yhi, 0.06);
-        // Room for the legend above the data.
-        let y_range = (y_range.0, y_range.1 + 0.12 * (y_range.1 - y_range.0));
-        for v in [x_range.0, x_range.1, y_range.0, y_range.1] {
-            if !v.is_finite() {
-                return Err(invalid(stem, format!("data range x {x_range:?}, y {y_range:?} is too large to draw")));
-            }
-        }
-        if !((x_range.1 - x_range.0).is_finite() && (y_range.1 - y_range.0).is_finite()) {
-            return Err(invalid(stem, format!("data range x {x_range:?}, y {y_range:?} is too large to draw")));
-        }
-        // Legend on the side whose upper part holds fewer points.
-        let (mut left, mut right) = (0usize, 0usize);
-        let y_cut = y_range.0 + 0.55 * (y_range.1 - y_range.0);
-        let x_left = x_range.0 + 0.35 * (x_range.1 - x_range.0);
-        let x_right = x_range.1 - 0.35 * (x_range.1 - x_range.0);
-        for cv in curves {
-            for i in 0..cv.x.len() {
-                let top = cv.y[i] + cv.err.as_ref().map_or(0.0, |e| e[i]);
-                if top >= y_cut {
-                    if cv.x[i] <= x_left {
-                        left += 1;
-                    }
-                    if cv.x[i] >= x_right {
-                        right += 1;
-                    }
-                }
-            }
-        }
-        Ok(Self { title, x_label, y_label, curves, order, x_range, y_range, legend_left: left < right })
-    }
+/// Force-chain network of a layer (paper Fig. 2 left): width proportional to `f_n`.
+pub fn layer_network<F: Friction>(w: &World<F>, stem: &Path, title: &str) -> Result<[PathBuf; 2], FigureError> {
+    let g = &w.grains;
+    let segs: Vec<Segment> = w.contacts().iter().map(|c| segment(g, c, w.dyn_.width, c.force.fn_)).collect();
+    force_network(stem, title, w.dyn_.width, &circles(g), &segs)
 }
 
-impl Figure for ProfilePlan<'_> {
-    fn size(&self) -> (u32, u32) {
-        PROFILE_SIZE_PX
+/// Response network (paper Fig. 2 right): the change of `f_n` of every contact between the
+/// reference and the loaded layer, drawn on the loaded geometry; black increased, grey decreased.
+pub fn response_network_of<F: Friction>(
+    reference: &World<F>,
+    loaded: &World<F>,
+    load_tag: u32,
+    stem: &Path,
+    title: &str,
+) -> Result<[PathBuf; 2], FigureError> {
+    let (gr, gl) = (&reference.grains, &loaded.grains);
+    let before: FxHashMap<u64, f64> =
+        reference.contacts().iter().map(|c| (pair_key(gr.tag[c.i], gr.tag[c.j]), c.force.fn_)).collect();
+    let mut segs: Vec<Segment> = Vec::new();
+    let mut seen = FxHashSet::default();
+    for c in loaded.contacts() {
+        let key = pair_key(gl.tag[c.i], gl.tag[c.j]);
+        seen.insert(key);
+        segs.push(segment(gl, &c, loaded.dyn_.width, c.force.fn_ - before.get(&key).copied().unwrap_or(0.0)));
     }
-
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
-        let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
-        root.fill(&WHITE).map_err(e)?;
-        let mut chart = ChartBuilder::on(root)
-            .caption(self.title, ("sans-serif", 26))
-            .margin(18)
-            .x_label_area_size(58)
-            .y_label_area_size(84)
-            .build_cartesian_2d(self.x_range.0..self.x_range.1, self.y_range.0..self.y_range.1)
-            .map_err(e)?;
-        chart
-            .configure_mesh()
-            .x_desc(self.x_label)
-            .y_desc(self.y_label)
-            .label_style(("sans-serif", 17))
-            .axis_desc_style(("sans-serif", 20))
-            .light_line_style(RGBColor(238, 238, 238))
-            .bold_line_style(RGBColor(215, 215, 215))
-            .draw()
-            .map_err(e)?;
-
-        // Zero line when the range spans zero.
-        if self.y_range.0 < 0.0 && self.y_range.1 > 0.0 {
-            chart
-                .draw_series(std::iter::once(PathElement::new(
-                    vec![(self.x_range.0, 0.0), (self.x_range.1, 0.0)],
-                    ShapeStyle::from(&RGBColor(120, 120, 120)).stroke_width(1),
-                )))
-                .map_err(e)?;
+    for c in reference.contacts() {
+        if !seen.contains(&pair_key(gr.tag[c.i], gr.tag[c.j])) {
+            segs.push(segment(gr, &c, reference.dyn_.width, -c.force.fn_));
         }
-
-        // Bands first, under every line.
-        for (c, cv) in self.curves.iter().enumerate() {
-            let Some(err) = &cv.err else { continue };
-            let color = PALETTE[c % PALETTE.len()];
-            let idx = &self.order[c];
-            let mut poly: Vec<(f64, f64)> = idx.iter().map(|&i| (cv.x[i], cv.y[i] + err[i])).collect();
-            poly.extend(idx.iter().rev().map(|&i| (cv.x[i], cv.y[i] - err[i])));
-            chart.draw_series(std::iter::once(Polygon::new(poly, color.mix(0.22).filled()))).map_err(e)?;
-        }
-
-        let mut labelled = false;
-        for (c, cv) in self.curves.iter().enumerate() {
-            let color = PALETTE[c % PALETTE.len()];
-            let idx = &self.order[c];
-            let line = ShapeStyle::from(&color).stroke_width(2);
-            let marked = cv.x.len() <= MAX_MARKED_POINTS;
-            let series = chart
-                .draw_series(std::iter::once(PathElement::new(
-                    idx.iter().map(|&i| (cv.x[i], cv.y[i])).collect::<Vec<_>>(),
-                    line,
-                )))
-                .map_err(e)?;
-            if !cv.label.is_empty() {
-                labelled = true;
-                let marker = if marked { color.filled() } else { color.mix(0.0).filled() };
-                series.label(cv.label.as_str()).legend(move |(x, y)| {
-                    EmptyElement::at((x, y))
-                        + PathElement::new(vec![(0, 0), (26, 0)], line)
-                        + Circle::new((13, 0), 4, marker)
-                });
-            }
-            if marked {
-                chart
-                    .draw_series(idx.iter().map(|&i| Circle::new((cv.x[i], cv.y[i]), 4, color.filled())))
-                    .map_err(e)?;
-            }
-        }
-
-        if labelled {
-            chart
-                .configure_series_labels()
-                .position(if self.legend_left {
-                    SeriesLabelPosition::UpperLeft
-                } else {
-                    SeriesLabelPosition::UpperRight
-                })
-                .margin(12)
-                .legend_area_size(34)
-                .label_font(("sans-serif", 17))
-                .background_style(WHITE.mix(0.9))
-                .border_style(RGBColor(150, 150, 150))
-                .draw()
-                .map_err(e)?;
-        }
-        Ok(())
     }
+    let row = gl.row_of[load_tag as usize] as usize;
+    response_network(stem, title, loaded.dyn_.width, &circles(gl), &segs, Some((gl.x[row], gl.y[row] + gl.r[row])))
 }
 
 #[cfg(test)]
@@ -835,10 +480,5 @@ mod tests {
         let runs = clipped_circle((0.2, 2.0), 0.5, r);
         assert!(!runs.is_empty());
         assert!(runs.iter().flatten().all(|p| p.0 >= 0.0 && p.0 <= 10.0));
-    }
-
-    #[test]
-    fn suffix_keeps_stem_extension() {
-        assert_eq!(with_suffix(Path::new("a/fig.n400"), ".tmp.png"), PathBuf::from("a/fig.n400.tmp.png"));
     }
 }

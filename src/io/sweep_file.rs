@@ -1,0 +1,118 @@
+//! The sweep file (TOML): which sizes, how many realizations of each, the first seed and an
+//! optional base scene; its parser, its checks (errors name the key) and the paper's preset.
+//! Owns the format only: running a sweep is [`crate::study::sweep`].
+
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// A sweep file (TOML).
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct SweepSpec {
+    /// Format version, 1.
+    pub version: u32,
+    /// Numbers of mobile grains; each must be `4 n_rows^2` (the paper's 1:4 grid).
+    pub sizes: Vec<usize>,
+    /// Realizations of each size (same length as `sizes`).
+    pub realizations: Vec<usize>,
+    /// Seeds `first_seed, first_seed + 1, ...` of each size.
+    #[serde(default = "one")]
+    pub first_seed: u64,
+    /// Optional base scene file (its grid size is replaced by each size).
+    #[serde(default)]
+    pub scene: Option<PathBuf>,
+}
+
+fn one() -> u64 {
+    1
+}
+
+/// Why a sweep file or a choice of its sizes is refused; every message names the file and key.
+#[derive(Debug, thiserror::Error)]
+pub enum SweepFileError {
+    #[error("{path}: cannot read: {source}")]
+    Read { path: String, source: std::io::Error },
+    #[error("{path}: {message}")]
+    Parse { path: String, message: String },
+    #[error("{path}: {key}: {message}")]
+    Key { path: String, key: &'static str, message: String },
+    #[error("--preset: unknown sweep preset '{0}' (known: paper)")]
+    UnknownPreset(String),
+    #[error("--sizes: {only:?} are not all in the sweep's sizes {sizes:?}")]
+    Sizes { only: Vec<usize>, sizes: Vec<usize> },
+}
+
+/// `n_rows` of a size `n = 4 n_rows^2`, or None when `n` is not of that form.
+pub fn rows_of(n: usize) -> Option<usize> {
+    let r = ((n / 4) as f64).sqrt().round() as usize;
+    (r > 0 && 4 * r * r == n).then_some(r)
+}
+
+impl SweepSpec {
+    /// The paper's sweep: N = 100 ... 6400 with 10, 5, 5, 4, 4 realizations.
+    pub fn paper() -> SweepSpec {
+        SweepSpec {
+            version: 1,
+            sizes: vec![100, 400, 1600, 3600, 6400],
+            realizations: vec![10, 5, 5, 4, 4],
+            first_seed: 1,
+            scene: None,
+        }
+    }
+
+    /// The sweep preset called `name` (only `paper`).
+    pub fn preset(name: &str) -> Result<SweepSpec, SweepFileError> {
+        match name {
+            "paper" => Ok(SweepSpec::paper()),
+            _ => Err(SweepFileError::UnknownPreset(name.to_string())),
+        }
+    }
+
+    /// Parses and checks the text of a sweep file (`src` names it in errors).
+    pub fn parse(text: &str, src: &str) -> Result<SweepSpec, SweepFileError> {
+        let s: SweepSpec = toml::from_str(text)
+            .map_err(|e| SweepFileError::Parse { path: src.to_string(), message: e.message().replace('\n', " ") })?;
+        s.check(src)?;
+        Ok(s)
+    }
+
+    /// Reads, parses and checks a sweep file.
+    pub fn read(path: &Path) -> Result<SweepSpec, SweepFileError> {
+        let src = path.display().to_string();
+        let text =
+            std::fs::read_to_string(path).map_err(|source| SweepFileError::Read { path: src.clone(), source })?;
+        SweepSpec::parse(&text, &src)
+    }
+
+    /// Checks the keys' values and their consistency.
+    pub fn check(&self, src: &str) -> Result<(), SweepFileError> {
+        let key = |key, message: String| Err(SweepFileError::Key { path: src.to_string(), key, message });
+        if self.version != 1 {
+            return key("version", format!("must be 1, got {}", self.version));
+        }
+        if self.sizes.is_empty() {
+            return key("sizes", "give at least one size".into());
+        }
+        if self.sizes.len() != self.realizations.len() {
+            return key("realizations", format!("{} values for {} sizes", self.realizations.len(), self.sizes.len()));
+        }
+        if let Some(n) = self.sizes.iter().find(|&&n| rows_of(n).is_none()) {
+            return key("sizes", format!("{n} is not 4 n_rows^2 (e.g. 100, 400, 1600)"));
+        }
+        if self.realizations.contains(&0) {
+            return key("realizations", "each must be at least 1".into());
+        }
+        Ok(())
+    }
+
+    /// Keeps only the sizes in `only` (each must be one of the sweep's), with their realizations.
+    pub fn select_sizes(&mut self, only: &[usize]) -> Result<(), SweepFileError> {
+        let keep: Vec<usize> = (0..self.sizes.len()).filter(|&i| only.contains(&self.sizes[i])).collect();
+        if keep.len() != only.len() {
+            return Err(SweepFileError::Sizes { only: only.to_vec(), sizes: self.sizes.clone() });
+        }
+        self.realizations = keep.iter().map(|&i| self.realizations[i]).collect();
+        self.sizes = keep.iter().map(|&i| self.sizes[i]).collect();
+        Ok(())
+    }
+}

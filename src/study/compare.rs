@@ -1,0 +1,138 @@
+//! MD against linear responses of the same points of the same layer, for several `F0` (the
+//! MD response contains slips, the linear one cannot): the relative L2 difference of
+//! `d sigma_zz` per depth, written as `compare.json` and the figure `compare.svg/.png`.
+
+use super::{make_out_dir, thread_pool, write_json};
+use crate::contact::Friction;
+use crate::io::checkpoint;
+use crate::io::figures::{Curve, profiles};
+use crate::response::linear::linear_responses;
+use crate::response::overload::{PAPER_WINDOW_OVER_Z, PointResponse, Reference, ResponseSetup, respond_point};
+use crate::response::study::{AnyReference, PointChoice, reference_of};
+use crate::response::validity::rel_l2;
+use crate::scene::Scene;
+use anyhow::{Context, Result};
+use rayon::prelude::*;
+use serde::Serialize;
+use std::path::Path;
+use std::time::Instant;
+
+/// What a comparison asks for (the options of `granresp compare`).
+#[derive(Clone, Debug)]
+pub struct CompareOptions {
+    /// Overloads in mean grain weights.
+    pub f0_list: Vec<f64>,
+    /// Overload points (tags); None: surface grains 6 `<D>` apart.
+    pub points: Option<Vec<u32>>,
+    /// Depths `z/h` of the probes (1 = bottom).
+    pub depths_over_h: Vec<f64>,
+}
+
+/// One `F0` of the comparison (a row of `compare.json`).
+#[derive(Clone, Debug, Serialize)]
+pub struct CompareRow {
+    pub f0_weights: f64,
+    pub depth_over_h: Vec<f64>,
+    /// Mean over points of `||d sigma_zz(MD) - d sigma_zz(linear)|| / ||d sigma_zz(linear)||`, per depth.
+    pub mean_rel_l2: Vec<f64>,
+    pub max_rel_l2: Vec<f64>,
+    pub md_wall_s: f64,
+    pub linear_wall_s: f64,
+}
+
+/// `d sigma_zz` of a point at depth index `d`.
+fn delta(p: &PointResponse, d: usize) -> Vec<f64> {
+    let dp = &p.depths[d];
+    dp.szz_loaded.iter().zip(&dp.szz_unloaded).map(|(l, u)| l - u).collect()
+}
+
+/// The rows of one reference, in the current rayon pool.
+fn compare_one<F: Friction>(
+    r: &Reference<F>,
+    rs: &Scene,
+    tags: &[u32],
+    opts: &CompareOptions,
+) -> Result<Vec<CompareRow>> {
+    let w = rs.mean_weight();
+    opts.f0_list
+        .iter()
+        .map(|&f| {
+            let setup = ResponseSetup::from_weights(f, w, opts.depths_over_h.clone(), PAPER_WINDOW_OVER_Z);
+            let t0 = Instant::now();
+            let md: Vec<PointResponse> = tags
+                .par_iter()
+                .map(|&t| respond_point(r, rs, &setup, t).map(|x| x.0))
+                .collect::<Result<_, _>>()
+                .context("MD response")?;
+            let md_wall_s = t0.elapsed().as_secs_f64();
+            let t1 = Instant::now();
+            let (lin, _) = linear_responses(r, &setup, tags).context("linear response")?;
+            let linear_wall_s = t1.elapsed().as_secs_f64();
+            let diffs: Vec<Vec<f64>> = (0..opts.depths_over_h.len())
+                .map(|d| md.iter().zip(&lin).map(|(m, l)| rel_l2(&delta(m, d), &delta(l, d))).collect())
+                .collect();
+            Ok(CompareRow {
+                f0_weights: f,
+                depth_over_h: opts.depths_over_h.clone(),
+                mean_rel_l2: diffs.iter().map(|v| v.iter().sum::<f64>() / v.len() as f64).collect(),
+                max_rel_l2: diffs.iter().map(|v| v.iter().cloned().fold(0.0, f64::max)).collect(),
+                md_wall_s,
+                linear_wall_s,
+            })
+        })
+        .collect()
+}
+
+/// Compares MD and linear responses of the layer checkpoint `layer` on `threads` workers and
+/// writes `compare.json` and `compare.svg/.png` into `out`.
+pub fn compare(layer: &Path, opts: &CompareOptions, out: &Path, threads: usize) -> Result<Vec<CompareRow>> {
+    anyhow::ensure!(!opts.f0_list.is_empty(), "--f0-list: give at least one overload");
+    for &f in &opts.f0_list {
+        anyhow::ensure!(f.is_finite() && f > 0.0, "--f0-list: overloads must be > 0, got {f}");
+    }
+    for &d in &opts.depths_over_h {
+        anyhow::ensure!(d > 0.0 && d <= 1.0, "--depths: each z/h must be in (0, 1], got {d}");
+    }
+    let layer = checkpoint::load(layer)?;
+    make_out_dir(out)?;
+    let smallest = opts.f0_list.iter().cloned().fold(f64::INFINITY, f64::min);
+    let setup = ResponseSetup::from_weights(
+        smallest,
+        layer.scene.mean_weight(),
+        opts.depths_over_h.clone(),
+        PAPER_WINDOW_OVER_Z,
+    );
+    let pool = thread_pool(threads)?;
+    let rows = pool.install(|| -> Result<Vec<CompareRow>> {
+        let reference = reference_of(&layer, &setup, &mut |_| {}).context("relaxing the unloaded layer")?;
+        let choice = match &opts.points {
+            Some(t) => PointChoice::Tags(t.clone()),
+            None => PointChoice::Spacing(6.0 * layer.scene.mean_diameter()),
+        };
+        let tags = reference.points(&choice);
+        match &reference {
+            AnyReference::Frictional(r, rs) => compare_one(r, rs, &tags, opts),
+            AnyReference::Frictionless(r, rs) => compare_one(r, rs, &tags, opts),
+        }
+    })?;
+    let curves: Vec<Curve> = opts
+        .depths_over_h
+        .iter()
+        .enumerate()
+        .map(|(d, &z)| Curve {
+            label: if z == 1.0 { "bottom".into() } else { format!("z = {z} h") },
+            x: rows.iter().map(|r| r.f0_weights.log10()).collect(),
+            y: rows.iter().map(|r| r.mean_rel_l2[d]).collect(),
+            err: None,
+        })
+        .collect();
+    profiles(
+        &out.join("compare"),
+        "MD against linear response: relative L2 difference of d sigma_zz (mean over points)",
+        "log10 F0 / <m>g",
+        "||MD - linear|| / ||linear||",
+        &curves,
+    )?;
+    write_json(&out.join("compare.json"), &rows)?;
+    Ok(rows)
+}

@@ -1,0 +1,70 @@
+//! Whole studies as library calls: respond layers and write their outputs, sweep sizes, and
+//! the comparison, validity and convergence studies, each writing its files into one output
+//! directory and returning what it measured.
+//!
+//! This folder drives `response`, `elastic` and `io`; it may not print, parse command-line
+//! arguments or draw progress bars. Progress goes to a [`StudyObserver`] (the command line
+//! shows it; [`Silent`] ignores it), and the caller prints the returned summaries.
+
+pub mod compare;
+pub mod convergence;
+pub mod elastic;
+pub mod respond;
+pub mod sweep;
+pub mod validate;
+
+use crate::protocol::Status;
+use crate::scene::Scene;
+use anyhow::{Context, Result};
+use std::path::Path;
+
+/// What a study reports while it runs. Every method has an empty default.
+pub trait StudyObserver: Sync {
+    /// The live status of a run to equilibrium of layer `layer` (of a study's layers);
+    /// `label` says which run.
+    fn relaxing(&self, _label: &str, _layer: usize, _status: &Status) {}
+    /// The runs reported through [`StudyObserver::relaxing`] have ended.
+    fn relaxed(&self) {}
+    /// `n` independent work items (overload points, or layers) start; `label` names the job.
+    fn items(&self, _label: &str, _n: u64) {}
+    /// One work item of the last [`StudyObserver::items`] is done.
+    fn item_done(&self) {}
+    /// Every work item of the last [`StudyObserver::items`] is done.
+    fn items_done(&self) {}
+    /// A line for the user (what was reused, a per-size summary).
+    fn note(&self, _line: &str) {}
+}
+
+/// An observer that ignores everything.
+pub struct Silent;
+
+impl StudyObserver for Silent {}
+
+/// A rayon pool of `threads` workers; a study runs inside it.
+pub fn thread_pool(threads: usize) -> Result<rayon::ThreadPool> {
+    anyhow::ensure!(threads >= 1, "--threads: must be at least 1, got {threads}");
+    rayon::ThreadPoolBuilder::new().num_threads(threads).build().context("cannot start the thread pool")
+}
+
+/// Creates the output directory.
+pub fn make_out_dir(out: &Path) -> Result<()> {
+    std::fs::create_dir_all(out).with_context(|| format!("{}: cannot create output directory", out.display()))
+}
+
+/// Reads and validates a scene file.
+pub fn read_scene(path: &Path) -> Result<Scene> {
+    let text = std::fs::read_to_string(path).with_context(|| format!("{}: cannot read scene", path.display()))?;
+    let scene = Scene::from_toml(&text).with_context(|| format!("{}", path.display()))?;
+    scene.validate().with_context(|| format!("{}", path.display()))?;
+    Ok(scene)
+}
+
+/// Writes `text` to `path` atomically.
+pub fn write_text(path: &Path, text: &str) -> Result<()> {
+    crate::io::atomic::write_atomic(path, text.as_bytes()).with_context(|| format!("{}: cannot write", path.display()))
+}
+
+/// Writes `value` as pretty JSON to `path` atomically.
+pub fn write_json<T: serde::Serialize>(path: &Path, value: &T) -> Result<()> {
+    crate::io::summary::write_json(path, value).with_context(|| format!("{}: cannot write", path.display()))
+}
