@@ -1,5 +1,5 @@
 //! Criterion benches of the kernels that `granresp bench` tracks, on the same dense static
-//! layers (`granresp::bench_layers`, cached under `target/bench-layers/`, deposited on first
+//! layers and the same operations (`granresp::bench::layers`, cached under `target/bench-layers/`, deposited on first
 //! use: about 3 minutes for paper-6400):
 //! - 20 full steps (`World::run`), 1 and 2 threads (particle-steps per second), paper-1600
 //!   and paper-6400;
@@ -11,7 +11,7 @@
 //! A World runs on as many threads as the rayon pool it is called in.
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
-use granresp::bench_layers;
+use granresp::bench::layers::{self, Kernel, LinearBench};
 use granresp::contact::Frictional;
 use granresp::engine::World;
 use granresp::stress::stiffness::LinearNetwork;
@@ -31,7 +31,7 @@ const THREADS: [usize; 2] = [1, 2];
 /// The static frictional bench layer of a preset (seed 1), deposited once and cached.
 fn static_layer(preset: &str) -> World<Frictional> {
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/bench-layers");
-    bench_layers::load_or_deposit(&dir, preset, &mut |_| {}).unwrap_or_else(|e| panic!("{e}"))
+    layers::load_or_deposit(&dir, preset, &mut |_| {}).unwrap_or_else(|e| panic!("{e}"))
 }
 
 fn pool(threads: usize) -> rayon::ThreadPool {
@@ -47,15 +47,14 @@ fn bench_step(c: &mut Criterion) {
             let pool = pool(t);
             let mut w = layer.clone();
             group.bench_function(BenchmarkId::new(format!("{t} thread"), preset), |b| {
-                pool.install(|| b.iter(|| black_box(&mut w).run(STEPS_PER_ITER)))
+                pool.install(|| b.iter(|| Kernel::Run(STEPS_PER_ITER).apply(black_box(&mut w))))
             });
         }
     }
     group.finish();
 }
 
-/// The force evaluation alone ([`World::evaluate_forces`]: pair forces and their sum onto
-/// the grains).
+/// The force evaluation alone ([`Kernel::Forces`]: pair forces and their sum onto the grains).
 fn bench_force(c: &mut Criterion) {
     let mut group = c.benchmark_group("force_dense_static");
     for preset in PRESETS {
@@ -65,7 +64,7 @@ fn bench_force(c: &mut Criterion) {
             let pool = pool(t);
             let mut w = layer.clone();
             group.bench_function(BenchmarkId::new(format!("{t} thread"), preset), |b| {
-                pool.install(|| b.iter(|| black_box(&mut w).evaluate_forces()))
+                pool.install(|| b.iter(|| Kernel::Forces.apply(black_box(&mut w))))
             });
         }
     }
@@ -79,10 +78,10 @@ fn bench_rebuild(c: &mut Criterion) {
         let mut w = static_layer(preset);
         group.throughput(Throughput::Elements(w.grains.len() as u64));
         group.bench_function(BenchmarkId::new("rebuild", preset), |b| {
-            pool.install(|| b.iter(|| black_box(&mut w).rebuild(false)))
+            pool.install(|| b.iter(|| Kernel::Rebuild { sort: false }.apply(black_box(&mut w))))
         });
         group.bench_function(BenchmarkId::new("sort+rebuild", preset), |b| {
-            pool.install(|| b.iter(|| black_box(&mut w).rebuild(true)))
+            pool.install(|| b.iter(|| Kernel::Rebuild { sort: true }.apply(black_box(&mut w))))
         });
     }
     group.finish();
@@ -110,11 +109,9 @@ fn bench_linear(c: &mut Criterion) {
     group.bench_function(BenchmarkId::new("cholesky", LINEAR_PRESET), |b| {
         pool.install(|| b.iter_custom(|iters| inner(iters, LinearNetwork::factor_seconds)))
     });
-    let net = LinearNetwork::assemble(&w).unwrap();
-    let (tags, _) = bench_layers::loadable_surface_grains(&w, &net);
-    let f = net.unit_loads(&tags).unwrap();
+    let lb = LinearBench::new(&w).unwrap();
     group.bench_function(BenchmarkId::new("solve all surface grains", LINEAR_PRESET), |b| {
-        pool.install(|| b.iter(|| net.solve(black_box(&f)).unwrap()))
+        pool.install(|| b.iter(|| black_box(&lb).solve().unwrap()))
     });
     group.finish();
 }

@@ -4,7 +4,7 @@
 //! Data flow: [`scene`] -> [`protocol::prepare`] -> [`engine::World`] stepped to equilibrium
 //! ([`protocol::run_to_equilibrium`]) -> checkpoint ([`io::checkpoint`]).
 
-pub mod bench_layers;
+pub mod bench;
 pub mod contact;
 pub mod elastic;
 pub mod engine;

@@ -2,7 +2,7 @@
 
 use std::path::{Path, PathBuf};
 
-use granresp::figures::{
+use granresp::io::figures::{
     Curve, FigureError, NETWORK_MIN_HEIGHT_PX, NETWORK_WIDTH_PX, PROFILE_SIZE_PX, Segment, force_network, network_size,
     profiles, response_network,
 };

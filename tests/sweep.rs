@@ -54,7 +54,7 @@ fn sweep_is_identical_on_one_and_two_threads_and_writes_the_collapse() {
         let (w, h) = png_size(&png);
         assert!(svg.contains(&format!("width=\"{w}\"")) && svg.contains(&format!("height=\"{h}\"")), "{stem}");
     }
-    assert_eq!(png_size(&s2.join("collapse_bottom.png")), granresp::figures::PROFILE_SIZE_PX);
+    assert_eq!(png_size(&s2.join("collapse_bottom.png")), granresp::io::figures::PROFILE_SIZE_PX);
     let csv = std::fs::read_to_string(s2.join("sweep.csv")).unwrap();
     assert_eq!(csv.lines().count(), 3, "{csv}");
     // A second run reuses the deposited layers (and refuses none of them).

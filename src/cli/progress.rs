@@ -1,6 +1,7 @@
 //! Live progress on a terminal: an indicatif spinner with the five criteria of a run to
 //! equilibrium (shown once a run has lasted more than two seconds), a counter of finished work
-//! items, and [`Observer`], which shows a study's progress through both and prints its notes.
+//! items, and [`Observer`], which shows a study's progress through both, prints its notes to
+//! stdout and its asides to stderr.
 
 use granresp::protocol::Status;
 use granresp::study::StudyObserver;
@@ -117,5 +118,9 @@ impl StudyObserver for Observer {
 
     fn note(&self, line: &str) {
         println!("{line}");
+    }
+
+    fn aside(&self, line: &str) {
+        eprintln!("{line}");
     }
 }

@@ -31,8 +31,11 @@ pub trait StudyObserver: Sync {
     fn item_done(&self) {}
     /// Every work item of the last [`StudyObserver::items`] is done.
     fn items_done(&self) {}
-    /// A line for the user (what was reused, a per-size summary).
+    /// A line for the user about the results (what was reused, a per-size summary).
     fn note(&self, _line: &str) {}
+    /// A line for the user about the run itself, apart from its results (e.g. that a missing
+    /// input is being made first).
+    fn aside(&self, _line: &str) {}
 }
 
 /// An observer that ignores everything.

@@ -1,9 +1,11 @@
 //! The dense static layers that the benchmarks measure (`granresp bench` and the criterion
 //! benches in `benches/`): the frictional `paper-N` preset, seed 1, deposited to equilibrium
-//! once and cached as `<dir>/paper-N.ckpt`.
+//! once and cached as `<dir>/paper-N.ckpt`; and the operations timed on them ([`Kernel`],
+//! [`LinearBench`]).
 //!
 //! One place for both users, so that the CLI and the criterion benches always time the same
-//! state.
+//! state and the same calls. Nothing here times anything: that is [`super::harness`] or
+//! criterion.
 
 use crate::contact::Frictional;
 use crate::engine::{AnyWorld, World};
@@ -13,7 +15,8 @@ use crate::layer::Layer;
 use crate::protocol::{RunError, Status, run_to_equilibrium};
 use crate::response::surface::surface_grains;
 use crate::scene::{Scene, SceneError};
-use crate::stress::stiffness::{Dof, LinearNetwork};
+use crate::stress::stiffness::{Dof, LinearNetwork, StiffnessError};
+use faer::Mat;
 use std::path::{Path, PathBuf};
 
 /// Seed of every bench layer.
@@ -83,8 +86,60 @@ pub fn load_or_deposit(
 /// The right-hand sides of the all-surface-grain solve: the surface grains of `w` that are
 /// unknowns of `net` (a surface grain excluded from the linear system, e.g. held by one
 /// contact, cannot carry a load), and the number of surface grains.
-pub fn loadable_surface_grains(w: &World<Frictional>, net: &LinearNetwork) -> (Vec<Tag>, usize) {
+fn loadable_surface_grains(w: &World<Frictional>, net: &LinearNetwork) -> (Vec<Tag>, usize) {
     let surface = surface_grains(&w.grains, w.dyn_.width);
     let n = surface.len();
     (surface.into_iter().filter(|&t| net.dof_index(t, Dof::Uy).is_some()).collect(), n)
+}
+
+/// An operation on a bench world that the benchmarks time.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kernel {
+    /// `n` full steps ([`World::run`], as production runs step).
+    Run(u64),
+    /// One full step.
+    Step,
+    /// One force evaluation alone (pair forces and their sum onto the grains).
+    Forces,
+    /// One neighbour rebuild, after a Morton sort when `sort`.
+    Rebuild { sort: bool },
+}
+
+impl Kernel {
+    /// Runs the operation once on `w` (in the caller's rayon pool).
+    pub fn apply(self, w: &mut World<Frictional>) {
+        match self {
+            Kernel::Run(n) => w.run(n),
+            Kernel::Step => w.step(),
+            Kernel::Forces => w.evaluate_forces(),
+            Kernel::Rebuild { sort } => w.rebuild(sort),
+        }
+    }
+}
+
+/// The linear-response benchmark of a bench world: its network, and the unit loads on every
+/// loadable surface grain as right-hand sides of one solve.
+pub struct LinearBench {
+    pub net: LinearNetwork,
+    /// One column per loaded surface grain.
+    pub loads: Mat<f64>,
+    /// Surface grains loaded (those that are unknowns of the network).
+    pub loaded: usize,
+    /// Surface grains in all.
+    pub surface: usize,
+}
+
+impl LinearBench {
+    /// Assembles and factors the network of `w` and sets up the all-surface-grain loads.
+    pub fn new(w: &World<Frictional>) -> Result<LinearBench, StiffnessError> {
+        let net = LinearNetwork::assemble(w)?;
+        let (tags, surface) = loadable_surface_grains(w, &net);
+        let loads = net.unit_loads(&tags)?;
+        Ok(LinearBench { net, loads, loaded: tags.len(), surface })
+    }
+
+    /// The solve of every load at once (residual check included).
+    pub fn solve(&self) -> Result<Mat<f64>, StiffnessError> {
+        self.net.solve(&self.loads)
+    }
 }

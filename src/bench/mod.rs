@@ -1,0 +1,7 @@
+//! Benchmarks as library code, shared by `granresp bench` and the criterion benches in
+//! `benches/`: [`layers`] holds the dense static layers and the operations timed on them,
+//! [`harness`] the timing loops, statistics, table rows and report of `granresp bench`.
+//! Nothing here prints; nothing outside benchmarks uses it.
+
+pub mod harness;
+pub mod layers;
