@@ -10,13 +10,22 @@ pub struct OutDir {
     pub out: PathBuf,
 }
 
-/// `--threads`, with the subcommand's default `D`.
-#[derive(clap::Args, Clone)]
-pub struct Threads<const D: usize> {
-    /// Worker threads (results do not depend on it).
-    #[arg(long, default_value_t = D)]
-    pub threads: usize,
+/// Defines a `--threads` group with its default (one type per default: clap keeps one default
+/// per type, so a const-generic group would share the first instance's default).
+macro_rules! threads_group {
+    ($name:ident, $default:literal) => {
+        #[doc = concat!("`--threads`, default ", stringify!($default), ".")]
+        #[derive(clap::Args, Clone)]
+        pub struct $name {
+            /// Worker threads (results do not depend on it).
+            #[arg(long, default_value_t = $default)]
+            pub threads: usize,
+        }
+    };
 }
+
+threads_group!(OneThread, 1);
+threads_group!(TwoThreads, 2);
 
 /// `--quiet`.
 #[derive(clap::Args, Clone)]

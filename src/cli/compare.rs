@@ -1,7 +1,7 @@
 //! `granresp compare`: MD and linear responses of the same points of the same layer (the
 //! study is [`granresp::study::compare`]); prints one line per `F0`.
 
-use super::args::{OutDir, Threads};
+use super::args::{OutDir, TwoThreads};
 use anyhow::Result;
 use granresp::study::compare::{CompareOptions, compare as run_compare};
 use std::path::PathBuf;
@@ -24,7 +24,7 @@ pub struct CompareArgs {
     #[arg(long, value_delimiter = ',', default_value = "0.5,1")]
     depths: Vec<f64>,
     #[command(flatten)]
-    threads: Threads<2>,
+    threads: TwoThreads,
 }
 
 /// Runs `granresp compare`.

@@ -1,7 +1,7 @@
 //! `granresp convergence`: error of the bottom response against wall time over time steps and
 //! equilibrium tolerances (the study is [`granresp::study::convergence`]); prints the table.
 
-use super::args::{Quiet, Threads};
+use super::args::{Quiet, TwoThreads};
 use super::progress::Observer;
 use anyhow::Result;
 use granresp::study::convergence::{ConvergenceOptions, run_convergence};
@@ -30,7 +30,7 @@ pub struct ConvergenceArgs {
     #[arg(long)]
     f0: Option<f64>,
     #[command(flatten)]
-    threads: Threads<2>,
+    threads: TwoThreads,
     #[command(flatten)]
     display: Quiet,
 }

@@ -1,18 +1,12 @@
-//! `granresp deposit` (and `demo`): rain a layer until static and write it.
+//! `granresp deposit` (and the first half of `demo`): rain a layer until static and write it
+//! (the run is [`granresp::study::deposit`]).
 
-use super::progress::Progress;
-use super::{make_out_dir, read_scene, thread_pool, write_run_outputs};
-use anyhow::{Context, Result, bail};
-use granresp::io::checkpoint;
-use granresp::io::contact_table::contact_table_string;
-use granresp::io::grain_table::grain_table_string;
-use granresp::io::summary::{RunFacts, cpu_seconds, summarize};
-use granresp::layer::Layer;
-use granresp::protocol::{RunError, run_to_equilibrium};
-use granresp::scene::Scene;
-use granresp::with_world;
-use std::path::PathBuf;
-use std::time::Instant;
+use super::args::{OneThread, OutDir, Quiet};
+use super::print_run;
+use super::progress::Observer;
+use anyhow::{Result, bail};
+use granresp::study::deposit::{DepositSource, deposit as run_deposit};
+use std::path::{Path, PathBuf};
 
 #[derive(clap::Args)]
 pub struct DepositArgs {
@@ -28,92 +22,42 @@ pub struct DepositArgs {
     /// Seed of the realization.
     #[arg(long, default_value_t = 1)]
     seed: u64,
-    /// Output directory.
-    #[arg(long)]
-    out: PathBuf,
-    /// Worker threads (results do not depend on it).
-    #[arg(long, default_value_t = 1)]
-    threads: usize,
+    #[command(flatten)]
+    out: OutDir,
+    #[command(flatten)]
+    threads: OneThread,
     /// Override equilibrium.max_steps for this run.
     #[arg(long)]
     max_steps: Option<u64>,
-    /// No progress display.
-    #[arg(long)]
-    quiet: bool,
+    #[command(flatten)]
+    display: Quiet,
 }
 
-impl DepositArgs {
-    /// The built-in default job of `granresp demo`.
-    pub fn demo(out: PathBuf, threads: usize) -> DepositArgs {
-        DepositArgs {
-            preset: Some("paper-400".into()),
-            scene: None,
-            resume: None,
-            seed: 1,
-            out,
-            threads,
-            max_steps: None,
-            quiet: false,
-        }
-    }
-}
-
+/// Runs `granresp deposit`.
 pub fn deposit(a: DepositArgs) -> Result<()> {
-    let (mut layer, label) = match (&a.preset, &a.scene, &a.resume) {
-        (Some(p), None, None) => (Layer::prepare(&Scene::preset(p)?, a.seed)?, format!("deposit {p} seed {}", a.seed)),
-        (None, Some(f), None) => {
-            (Layer::prepare(&read_scene(f)?, a.seed)?, format!("deposit {} seed {}", f.display(), a.seed))
-        }
-        (None, None, Some(c)) => {
-            let l = checkpoint::load(c)?;
-            let label = format!("deposit --resume {} (seed {})", c.display(), l.seed);
-            (l, label)
-        }
+    let source = match (a.preset, a.scene, a.resume) {
+        (Some(p), None, None) => DepositSource::Preset(p, a.seed),
+        (None, Some(f), None) => DepositSource::Scene(f, a.seed),
+        (None, None, Some(c)) => DepositSource::Resume(c),
         _ => bail!("deposit: give exactly one of --preset, --scene or --resume"),
     };
-    if let Some(m) = a.max_steps {
-        anyhow::ensure!(m > 0, "--max-steps: must be at least 1");
-        layer.scene.equilibrium.max_steps = m;
-    }
-    make_out_dir(&a.out)?;
-    let pool = thread_pool(a.threads)?;
-    let mut progress = Progress::new(&label, a.quiet);
-    let start = Instant::now();
-    let scene = layer.scene.clone();
-    let result = pool.install(
-        || with_world!(&mut layer.world, w => run_to_equilibrium(w, &scene, 0.0, &mut |s| progress.update(s))),
-    );
-    progress.finish();
-    let outcome = match result {
-        Ok(o) => o,
-        Err(e @ RunError::NotStatic { .. }) => {
-            let path = a.out.join("unfinished.ckpt");
-            checkpoint::save(&layer, &path).with_context(|| format!("{}: cannot write", path.display()))?;
-            bail!(
-                "{e}; state saved, continue with: granresp deposit --resume {} --out {}",
-                path.display(),
-                a.out.display()
-            );
-        }
-        Err(e) => return Err(e.into()),
-    };
-    let summary = summarize(
-        &layer,
-        RunFacts {
-            command: &label,
-            steps: outcome.steps,
-            wall_s: start.elapsed().as_secs_f64(),
-            cpu_s: cpu_seconds(),
-            threads: a.threads,
-            criteria: Some(outcome.criteria),
-        },
-    );
-    let ckpt = a.out.join("layer.ckpt");
-    checkpoint::save(&layer, &ckpt).with_context(|| format!("{}: cannot write", ckpt.display()))?;
-    let (grains, contacts) = with_world!(&layer.world, w => (
-        grain_table_string(&w.grains.records_by_tag()),
-        contact_table_string(&w.grains, &w.contacts()),
-    ));
-    println!("  wrote {}", ckpt.display());
-    write_run_outputs(&a.out, &[("grains.csv", grains), ("contacts.csv", contacts)], &summary)
+    deposit_and_print(&source, a.max_steps, &a.out.out, a.threads.threads, a.display.quiet)
+}
+
+/// The deposition of `granresp demo`: paper-400, seed 1, into `out`.
+pub fn demo(out: &Path, threads: usize) -> Result<()> {
+    deposit_and_print(&DepositSource::Preset("paper-400".into(), 1), None, out, threads, false)
+}
+
+fn deposit_and_print(
+    source: &DepositSource,
+    max_steps: Option<u64>,
+    out: &Path,
+    threads: usize,
+    quiet: bool,
+) -> Result<()> {
+    let run = run_deposit(source, max_steps, out, threads, &Observer::new(quiet))?;
+    println!("  wrote {}", out.join("layer.ckpt").display());
+    print_run(out, &run);
+    Ok(())
 }

@@ -12,10 +12,10 @@ mod run;
 mod sweep;
 mod validate;
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use clap::{Parser, Subcommand};
 use granresp::scene::Scene;
-use granresp::study::{make_out_dir, read_scene, thread_pool};
+use granresp::study::deposit::RunOutputs;
 use std::path::{Path, PathBuf};
 
 /// Stress response functions of static 2D granular layers (Atman & Claudin) by DEM.
@@ -68,9 +68,8 @@ enum Command {
         /// Output directory.
         #[arg(long, default_value = "demo-out")]
         out: PathBuf,
-        /// Worker threads (results do not depend on it).
-        #[arg(long, default_value_t = 2)]
-        threads: usize,
+        #[command(flatten)]
+        threads: args::TwoThreads,
     },
 }
 
@@ -96,25 +95,16 @@ pub fn run() -> Result<()> {
             Ok(())
         }
         Command::Demo { out, threads } => {
-            deposit::deposit(deposit::DepositArgs::demo(out.join("layer"), threads))?;
-            respond::demo(&out, threads)
+            deposit::demo(&out.join("layer"), threads.threads)?;
+            respond::demo(&out, threads.threads)
         }
     }
 }
 
-/// Writes the text files of a run atomically into `out`, then its summary, and prints it.
-fn write_run_outputs(out: &Path, files: &[(&str, String)], summary: &granresp::io::summary::RunSummary) -> Result<()> {
-    for (name, text) in files {
-        let p = out.join(name);
-        granresp::io::atomic::write_atomic(&p, text.as_bytes())
-            .with_context(|| format!("{}: cannot write", p.display()))?;
-    }
-    let sp = out.join("summary.json");
-    granresp::io::summary::write_json(&sp, summary).with_context(|| format!("{}: cannot write", sp.display()))?;
-    for line in summary.terminal_lines() {
+/// Prints a finished run's summary and the files it wrote into `out`.
+fn print_run(out: &Path, run: &RunOutputs) {
+    for line in run.summary.terminal_lines() {
         println!("{line}");
     }
-    let names: Vec<&str> = files.iter().map(|f| f.0).chain(["summary.json"]).collect();
-    println!("  wrote {}/{{{}}}", out.display(), names.join(", "));
-    Ok(())
+    println!("  wrote {}/{{{}}}", out.display(), run.files.join(", "));
 }

@@ -1,6 +1,6 @@
 //! `granresp respond`: overload responses of a deposited layer, measured with line probes.
 
-use super::args::{OutDir, OutputOpts, Threads};
+use super::args::{OutDir, OutputOpts, TwoThreads};
 use super::progress::Observer;
 use anyhow::Result;
 use granresp::response::overload::PAPER_WINDOW_OVER_Z;
@@ -73,7 +73,7 @@ pub struct RespondArgs {
     #[command(flatten)]
     out: OutDir,
     #[command(flatten)]
-    threads: Threads<2>,
+    threads: TwoThreads,
     #[command(flatten)]
     opts: ResponseArgs,
 }

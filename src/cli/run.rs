@@ -1,15 +1,11 @@
-//! `granresp run`: plain dynamics of explicit grains (a grain table), for a fixed number of steps.
+//! `granresp run`: plain dynamics of explicit grains (a grain table) for a fixed number of
+//! steps (the run is [`granresp::study::deposit::run_grains`]).
 
-use super::{make_out_dir, read_scene, thread_pool, write_run_outputs};
-use anyhow::{Context, Result};
-use granresp::io::grain_table::{grain_table_string, read_grain_table};
-use granresp::io::summary::{RunFacts, cpu_seconds, summarize};
-use granresp::layer::Layer;
-use granresp::protocol::realization_rng;
-use granresp::with_world;
-use std::fmt::Write as _;
+use super::args::{OneThread, OutDir};
+use super::print_run;
+use anyhow::Result;
+use granresp::study::deposit::run_grains;
 use std::path::PathBuf;
-use std::time::Instant;
 
 #[derive(clap::Args)]
 pub struct RunArgs {
@@ -22,59 +18,18 @@ pub struct RunArgs {
     /// Steps to run.
     #[arg(long)]
     steps: u64,
-    /// Output directory.
-    #[arg(long)]
-    out: PathBuf,
+    #[command(flatten)]
+    out: OutDir,
     /// Write a line of energy.csv every this many steps.
     #[arg(long, default_value_t = 100)]
     energy_every: u64,
-    /// Worker threads (results do not depend on it).
-    #[arg(long, default_value_t = 1)]
-    threads: usize,
+    #[command(flatten)]
+    threads: OneThread,
 }
 
+/// Runs `granresp run`.
 pub fn run(a: RunArgs) -> Result<()> {
-    let scene = read_scene(&a.scene)?;
-    anyhow::ensure!(
-        scene.layer.width > 0.0,
-        "{}: layer.width: must be set (> 0) for a run of explicit grains",
-        a.scene.display()
-    );
-    anyhow::ensure!(a.energy_every > 0, "--energy-every: must be at least 1");
-    let records = read_grain_table(&a.grains)?;
-    let mut layer = Layer::from_records(&scene, 0, realization_rng(0), &records)
-        .with_context(|| format!("{}", a.scene.display()))?;
-    make_out_dir(&a.out)?;
-    let pool = thread_pool(a.threads)?;
-    let start = Instant::now();
-    let mut energy = String::from("step,time,kinetic,elastic,potential\n");
-    pool.install(|| {
-        with_world!(&mut layer.world, w => {
-            let mut line = |w: &granresp::engine::World<_>| {
-                let _ = writeln!(energy, "{},{:?},{:?},{:?},{:?}", w.step, w.step as f64 * w.dt(),
-                    w.kinetic_energy(), w.elastic_energy(), w.potential_energy());
-            };
-            line(w);
-            let mut done = 0;
-            while done < a.steps {
-                let n = a.energy_every.min(a.steps - done);
-                w.run(n);
-                done += n;
-                line(w);
-            }
-        })
-    });
-    let summary = summarize(
-        &layer,
-        RunFacts {
-            command: &format!("run {} --grains {}", a.scene.display(), a.grains.display()),
-            steps: a.steps,
-            wall_s: start.elapsed().as_secs_f64(),
-            cpu_s: cpu_seconds(),
-            threads: a.threads,
-            criteria: None,
-        },
-    );
-    let final_table = with_world!(&layer.world, w => grain_table_string(&w.grains.records_by_tag()));
-    write_run_outputs(&a.out, &[("final.csv", final_table), ("energy.csv", energy)], &summary)
+    let run = run_grains(&a.scene, &a.grains, a.steps, a.energy_every, &a.out.out, a.threads.threads)?;
+    print_run(&a.out.out, &run);
+    Ok(())
 }

@@ -1,7 +1,7 @@
 //! `granresp sweep`: the paper's study as one command (the driver is
 //! [`granresp::study::sweep`]); prints the per-size table.
 
-use super::args::{OutDir, Threads};
+use super::args::{OutDir, TwoThreads};
 use super::progress::Observer;
 use super::respond::ResponseArgs;
 use anyhow::{Result, bail};
@@ -24,7 +24,7 @@ pub struct SweepArgs {
     #[command(flatten)]
     out: OutDir,
     #[command(flatten)]
-    threads: Threads<2>,
+    threads: TwoThreads,
     #[command(flatten)]
     opts: ResponseArgs,
 }

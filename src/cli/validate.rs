@@ -1,7 +1,7 @@
 //! `granresp validate`: the paper's linearity, reversibility and additivity tests (the study
 //! is [`granresp::study::validate`]); prints one line per test.
 
-use super::args::{OutDir, Threads};
+use super::args::{OutDir, TwoThreads};
 use anyhow::Result;
 use granresp::response::overload::PAPER_WINDOW_OVER_Z;
 use granresp::study::validate::{ValidateOptions, validate as run_validate};
@@ -32,7 +32,7 @@ pub struct ValidateArgs {
     #[arg(long, default_value_t = PAPER_WINDOW_OVER_Z)]
     window_over_z: f64,
     #[command(flatten)]
-    threads: Threads<2>,
+    threads: TwoThreads,
 }
 
 /// Runs `granresp validate`.

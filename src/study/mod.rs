@@ -8,6 +8,7 @@
 
 pub mod compare;
 pub mod convergence;
+pub mod deposit;
 pub mod elastic;
 pub mod respond;
 pub mod sweep;
