@@ -84,3 +84,38 @@ pub fn read_ensemble_csv(path: &Path) -> Result<Vec<EnsembleRow>, EnsembleTableE
         std::fs::read_to_string(path).map_err(|source| EnsembleTableError::Read { path: src.clone(), source })?;
     parse_ensemble_csv(&text, &src)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_component_reads_back_as_written() {
+        let rows: Vec<EnsembleRow> = Component::ALL
+            .iter()
+            .enumerate()
+            .map(|(i, &component)| EnsembleRow {
+                component,
+                depth_over_h: 0.25 * (i % 4 + 1) as f64,
+                x_over_h: -0.05 * i as f64,
+                mean: 0.1 + i as f64 / 3.0,
+                stderr: if i == 0 { f64::NAN } else { 1e-3 * i as f64 },
+                count: i + 1,
+            })
+            .collect();
+        let text = ensemble_csv(&rows);
+        let back = parse_ensemble_csv(&text, "e.csv").unwrap();
+        assert_eq!(ensemble_csv(&back), text);
+        assert!(back[0].stderr.is_nan());
+        assert_eq!(&back[1..], &rows[1..]);
+    }
+
+    #[test]
+    fn bad_rows_name_the_line_and_column() {
+        let e = parse_ensemble_csv("component,depth_over_h,x_over_h,mean,stderr,count\nsigma_yy,1,0,1,1,1\n", "e.csv");
+        assert!(e.unwrap_err().to_string().starts_with("e.csv:2: unknown component 'sigma_yy'"));
+        let e = parse_ensemble_csv("component,depth_over_h,x_over_h,mean,stderr,count\nsigma_zz,1,x,1,1,1\n", "e.csv");
+        assert_eq!(e.unwrap_err().to_string(), "e.csv:2: bad x_over_h 'x'");
+        assert!(matches!(parse_ensemble_csv("a,b\n", "e.csv"), Err(EnsembleTableError::Header { .. })));
+    }
+}

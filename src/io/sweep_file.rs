@@ -116,3 +116,26 @@ impl SweepSpec {
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn errors_name_the_file_and_key() {
+        let e = SweepSpec::parse("version = 1\nsizes = [100, 123]\nrealizations = [1, 1]\n", "s.toml").unwrap_err();
+        assert_eq!(e.to_string(), "s.toml: sizes: 123 is not 4 n_rows^2 (e.g. 100, 400, 1600)");
+        let e = SweepSpec::parse("version = 1\nsizes = [100]\nrealizations = [1, 2]\n", "s.toml").unwrap_err();
+        assert_eq!(e.to_string(), "s.toml: realizations: 2 values for 1 sizes");
+        let s = SweepSpec::parse("version = 1\nsizes = [100, 400]\nrealizations = [3, 2]\n", "s.toml").unwrap();
+        assert_eq!(s.first_seed, 1);
+    }
+
+    #[test]
+    fn selecting_sizes_keeps_their_realizations() {
+        let mut s = SweepSpec::paper();
+        s.select_sizes(&[400, 3600]).unwrap();
+        assert_eq!((s.sizes, s.realizations), (vec![400, 3600], vec![5, 4]));
+        assert!(SweepSpec::paper().select_sizes(&[123]).is_err());
+    }
+}
