@@ -1,6 +1,6 @@
 //! Criterion benches of the kernels that `granresp bench` tracks, on the same dense static
-//! layers and the same operations (`granresp::bench::layers`, cached under `target/bench-layers/`, deposited on first
-//! use: about 3 minutes for paper-6400):
+//! layers and with the same operations (`granresp::bench::layers`; layers cached under
+//! `target/bench-layers/`, deposited on first use, minutes for paper-6400):
 //! - 20 full steps (`World::run`), 1 and 2 threads (particle-steps per second), paper-1600
 //!   and paper-6400;
 //! - one force evaluation alone, 1 and 2 threads;

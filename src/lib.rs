@@ -2,7 +2,9 @@
 //! (Atman & Claudin), by discrete-element dynamics.
 //!
 //! Data flow: [`scene`] -> [`protocol::prepare`] -> [`engine::World`] stepped to equilibrium
-//! ([`protocol::run_to_equilibrium`]) -> checkpoint ([`io::checkpoint`]).
+//! ([`protocol::run_to_equilibrium`]) -> checkpoint ([`io::checkpoint`]) -> responses
+//! ([`response`]) -> files ([`io`]). [`study`] runs whole jobs (deposit, respond, sweep, ...)
+//! as one call each; `examples/study.rs` shows one without the binary.
 
 pub mod bench;
 pub mod contact;

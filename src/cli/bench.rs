@@ -9,7 +9,7 @@ use std::path::PathBuf;
 #[derive(clap::Args)]
 pub struct BenchArgs {
     /// Directory of the cached dense static layers (`paper-N.ckpt`, seed 1). A missing layer
-    /// is deposited there first (about 3 minutes for paper-6400).
+    /// is deposited there first (minutes for the large presets).
     #[arg(long, default_value = "target/bench-layers")]
     layers: PathBuf,
     /// Layer sizes: `N` of the `paper-N` presets (100, 400, 1600, 3600, 6400), comma separated.

@@ -1,4 +1,5 @@
-//! Subcommands of `granresp` (SPEC section 9).
+//! Subcommands of `granresp` (SPEC section 9): each parses its arguments, calls one library
+//! function (mostly in [`granresp::study`]) and prints what it returns. No study logic here.
 
 mod args;
 mod bench;
