@@ -1,7 +1,7 @@
-//! Live progress on a terminal: an indicatif spinner with the five criteria of a run to
-//! equilibrium (shown once a run has lasted more than two seconds), a counter of finished work
-//! items, and [`Observer`], which shows a study's progress through both, prints its notes to
-//! stdout and its asides to stderr.
+//! Live progress on a terminal for the library's [`StudyObserver`]: an indicatif spinner with
+//! the five criteria of a run to equilibrium (shown once it has lasted more than two seconds;
+//! the first layer's run stands for all), and a counter of finished work items. Notes go to
+//! stdout, asides to stderr. Nothing is drawn when quiet or when stderr is no terminal.
 
 use granresp::protocol::Status;
 use granresp::study::StudyObserver;
@@ -9,38 +9,45 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
 use std::sync::Mutex;
 
-/// Seconds before the display appears.
+/// Seconds before the spinner appears.
 const DELAY_S: f64 = 2.0;
 
-/// True when progress may be drawn: not `quiet` and stderr is a terminal.
-fn shown(quiet: bool) -> bool {
-    !quiet && std::io::stderr().is_terminal()
+/// A study's progress on the terminal.
+pub struct Observer {
+    shown: bool,
+    spinner: Mutex<Option<ProgressBar>>,
+    items: Mutex<Option<ProgressBar>>,
 }
 
-/// A lazily shown progress line.
-pub struct Progress {
-    label: String,
-    bar: Option<ProgressBar>,
-    enabled: bool,
-}
-
-impl Progress {
-    /// A display for a run called `label`; silent when `quiet` or stderr is no terminal.
-    pub fn new(label: &str, quiet: bool) -> Progress {
-        Progress { label: label.to_string(), bar: None, enabled: shown(quiet) }
+impl Observer {
+    /// An observer that draws nothing when `quiet` (notes are still printed).
+    pub fn new(quiet: bool) -> Observer {
+        Observer {
+            shown: !quiet && std::io::stderr().is_terminal(),
+            spinner: Mutex::new(None),
+            items: Mutex::new(None),
+        }
     }
+}
 
-    /// Shows the latest status.
-    pub fn update(&mut self, s: &Status) {
-        if !self.enabled || s.elapsed_s < DELAY_S {
+/// Clears and drops the bar in `slot`, if any.
+fn clear(slot: &Mutex<Option<ProgressBar>>) {
+    if let Some(b) = slot.lock().expect("progress lock").take() {
+        b.finish_and_clear();
+    }
+}
+
+impl StudyObserver for Observer {
+    fn relaxing(&self, label: &str, layer: usize, s: &Status) {
+        if !self.shown || layer != 0 || s.elapsed_s < DELAY_S {
             return;
         }
-        let bar = self.bar.get_or_insert_with(|| {
+        let mut slot = self.spinner.lock().expect("progress lock");
+        let bar = slot.get_or_insert_with(|| {
             let b = ProgressBar::with_draw_target(None, ProgressDrawTarget::stderr());
-            b.set_style(
-                ProgressStyle::with_template("{spinner} [{elapsed_precise}] {prefix} {msg}").expect("valid template"),
-            );
-            b.set_prefix(self.label.clone());
+            let style = ProgressStyle::with_template("{spinner} [{elapsed_precise}] {prefix} {msg}");
+            b.set_style(style.expect("valid template"));
+            b.set_prefix(label.to_string());
             b
         });
         let c = &s.criteria;
@@ -56,50 +63,15 @@ impl Progress {
         bar.tick();
     }
 
-    /// Removes the display.
-    pub fn finish(&mut self) {
-        if let Some(b) = self.bar.take() {
-            b.finish_and_clear();
-        }
-    }
-}
-
-/// A study's progress on the terminal; notes go to stdout.
-pub struct Observer {
-    quiet: bool,
-    /// The relaxation of the first layer stands for all of them.
-    relax: Mutex<Option<Progress>>,
-    items: Mutex<Option<ProgressBar>>,
-}
-
-impl Observer {
-    /// An observer that draws nothing when `quiet` (notes are still printed).
-    pub fn new(quiet: bool) -> Observer {
-        Observer { quiet, relax: Mutex::new(None), items: Mutex::new(None) }
-    }
-}
-
-impl StudyObserver for Observer {
-    fn relaxing(&self, label: &str, layer: usize, status: &Status) {
-        if layer == 0 {
-            let mut p = self.relax.lock().expect("progress lock");
-            p.get_or_insert_with(|| Progress::new(label, self.quiet)).update(status);
-        }
-    }
-
     fn relaxed(&self) {
-        if let Some(mut p) = self.relax.lock().expect("progress lock").take() {
-            p.finish();
-        }
+        clear(&self.spinner);
     }
 
     fn items(&self, label: &str, n: u64) {
-        let target = if shown(self.quiet) { ProgressDrawTarget::stderr() } else { ProgressDrawTarget::hidden() };
+        let target = if self.shown { ProgressDrawTarget::stderr() } else { ProgressDrawTarget::hidden() };
         let bar = ProgressBar::with_draw_target(Some(n), target);
-        bar.set_style(
-            ProgressStyle::with_template("{prefix} [{elapsed_precise}] {bar:30} {pos}/{len} points, eta {eta}")
-                .expect("valid template"),
-        );
+        let style = ProgressStyle::with_template("{prefix} [{elapsed_precise}] {bar:30} {pos}/{len} points, eta {eta}");
+        bar.set_style(style.expect("valid template"));
         bar.set_prefix(label.to_string());
         *self.items.lock().expect("progress lock") = Some(bar);
     }
@@ -111,9 +83,7 @@ impl StudyObserver for Observer {
     }
 
     fn items_done(&self) {
-        if let Some(b) = self.items.lock().expect("progress lock").take() {
-            b.finish_and_clear();
-        }
+        clear(&self.items);
     }
 
     fn note(&self, line: &str) {
