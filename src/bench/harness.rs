@@ -60,15 +60,20 @@ pub struct BenchOptions {
 /// One line of the table.
 #[derive(Clone, Debug, Serialize)]
 pub struct Row {
+    /// Preset of the bench layer, `paper-N`.
     pub layer: String,
+    /// Grains of the layer, the fixed bottom included.
     pub grains: usize,
+    /// What was timed.
     pub measurement: String,
     /// Threads of the pool it ran in (None: not a timing).
     pub threads: Option<usize>,
+    /// Median, min and max over the runs, in `unit`.
     pub median: f64,
     pub min: f64,
     pub max: f64,
     pub unit: String,
+    /// Sizes and counts behind the measurement.
     pub notes: String,
     /// Every run, in the table's unit.
     pub samples: Vec<f64>,
@@ -79,15 +84,22 @@ pub struct Row {
 pub struct Report {
     /// UTC date, `YYYY-MM-DD`.
     pub date: String,
+    /// `git rev-parse --short HEAD`, `+dirty` with modified tracked files.
     pub commit: String,
+    /// CPU model and logical CPUs.
     pub cpu: String,
     pub logical_cpus: usize,
     /// SIMD target features this binary was compiled with.
     pub target_features: Vec<String>,
+    /// `/proc/loadavg` at the start (1, 5, 15 minutes).
     pub load_average: String,
+    /// The command line.
     pub command: String,
+    /// Runs per measurement.
     pub repeat: usize,
+    /// A smoke run, not for comparison.
     pub quick: bool,
+    /// The table.
     pub rows: Vec<Row>,
 }
 

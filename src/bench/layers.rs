@@ -102,7 +102,10 @@ pub enum Kernel {
     /// One force evaluation alone (pair forces and their sum onto the grains).
     Forces,
     /// One neighbour rebuild, after a Morton sort when `sort`.
-    Rebuild { sort: bool },
+    Rebuild {
+        /// Morton-sort the grains first.
+        sort: bool,
+    },
 }
 
 impl Kernel {
@@ -120,6 +123,7 @@ impl Kernel {
 /// The linear-response benchmark of a bench world: its network, and the unit loads on every
 /// loadable surface grain as right-hand sides of one solve.
 pub struct LinearBench {
+    /// The assembled and factored network.
     pub net: LinearNetwork,
     /// One column per loaded surface grain.
     pub loads: Mat<f64>,

@@ -31,11 +31,15 @@ pub struct CompareOptions {
 /// One `F0` of the comparison (a row of `compare.json`).
 #[derive(Clone, Debug, Serialize)]
 pub struct CompareRow {
+    /// Overload in mean grain weights.
     pub f0_weights: f64,
+    /// The probe depths `z/h` of the per-depth columns.
     pub depth_over_h: Vec<f64>,
     /// Mean over points of `||d sigma_zz(MD) - d sigma_zz(linear)|| / ||d sigma_zz(linear)||`, per depth.
     pub mean_rel_l2: Vec<f64>,
+    /// The largest of the same over points, per depth.
     pub max_rel_l2: Vec<f64>,
+    /// Wall seconds of the MD responses and of the linear solve.
     pub md_wall_s: f64,
     pub linear_wall_s: f64,
 }

@@ -42,17 +42,23 @@ pub struct ConvergenceOptions {
 /// `convergence.json`.
 #[derive(Serialize)]
 pub struct ConvergenceSummary {
+    /// The command as recorded, and the crate version.
     pub command: String,
     pub version: &'static str,
+    /// The layer (a checkpoint, or the default deposited one), its seed and mobile grains.
     pub layer: String,
     pub seed: u64,
     pub n_grains: usize,
+    /// Overload in mean grain weights.
     pub f0_weights: f64,
+    /// Workers, wall and CPU seconds of the whole study.
     pub threads: usize,
     pub wall_s: f64,
     pub cpu_s: Option<f64>,
+    /// The cases, their errors and the orders in `dt`.
     #[serde(flatten)]
     pub report: ConvergenceReport,
+    /// The layer's scene.
     pub scene: Scene,
     /// Whether `convergence.svg/.png` were written (not when every error is zero).
     #[serde(skip)]

@@ -31,6 +31,7 @@ pub enum DepositSource {
 
 /// What a finished run wrote.
 pub struct RunOutputs {
+    /// The run's `summary.json`.
     pub summary: RunSummary,
     /// The file names written into the output directory, `summary.json` last.
     pub files: Vec<&'static str>,

@@ -39,16 +39,20 @@ pub struct ElasticOptions {
 /// `fit.json`.
 #[derive(Debug, Serialize)]
 pub struct FitReport {
+    /// The fitted `ensemble.csv`, and the component and depth of its profile.
     pub ensemble: String,
     pub component: &'static str,
     pub depth_over_h: f64,
+    /// Probe length over h of the model (the measurement's).
     pub window_over_h: f64,
     /// Measured points left out because their standard error was not finite and positive
     /// (e.g. a single sample).
     pub dropped_points: usize,
     /// Peak height and full width at half maximum of the best model (this depth and window).
     pub model_peak: Peak,
+    /// The fit itself.
     pub fit: Fit,
+    /// Wall seconds of the whole command.
     pub wall_s: f64,
 }
 

@@ -24,15 +24,20 @@ use std::time::Instant;
 /// One size in `sweep.json`.
 #[derive(Clone, Debug, Serialize)]
 pub struct SizeReport {
+    /// Mobile grains of the size.
     pub n_grains: usize,
+    /// Realizations (layers) of the size, and their seeds.
     pub realizations: usize,
     pub seeds: Vec<u64>,
     /// Overload points over all realizations.
     pub points: usize,
     /// Mean thickness over the realizations, in mean diameters.
     pub h_over_mean_d: f64,
+    /// Peak and width of the mean bottom response.
     pub bottom_peak: Option<PeakStats>,
+    /// Largest sum-rule residual of any point and depth.
     pub max_sum_rule_residual: f64,
+    /// Wall seconds of the depositions (or their reading) and of the responses.
     pub deposit_wall_s: f64,
     pub respond_wall_s: f64,
 }
@@ -54,6 +59,7 @@ impl SizeReport {
 pub struct SweepReport {
     /// One report per size, in the order of the spec.
     pub sizes: Vec<SizeReport>,
+    /// Wall seconds of the whole sweep, on `threads` workers.
     pub wall_s: f64,
     pub threads: usize,
 }
@@ -96,6 +102,7 @@ pub fn sweep(
     observer: &dyn StudyObserver,
 ) -> Result<SweepReport> {
     let start = Instant::now();
+    spec.check("sweep")?;
     let base = match &spec.scene {
         Some(p) => read_scene(p)?,
         None => Scene::default(),
@@ -106,7 +113,7 @@ pub fn sweep(
     let mut bottoms: Vec<(usize, Vec<EnsembleRow>)> = Vec::new();
     for (&n, &reals) in spec.sizes.iter().zip(&spec.realizations) {
         let mut scene = base.clone();
-        let rows = rows_of(n).context("sizes: not 4 n_rows^2")?;
+        let rows = rows_of(n).expect("checked");
         scene.layer.n_rows = rows;
         scene.layer.n_cols = 4 * rows;
         scene.layer.width = 0.0;

@@ -33,14 +33,18 @@ pub struct ValidateOptions {
 /// `validate.json`.
 #[derive(Debug, Serialize)]
 pub struct ValidateReport {
+    /// The layer checkpoint.
     pub layer: String,
+    /// The two overload points (tags); the first is used by linearity and reversibility.
     pub points: (u32, u32),
+    /// One row per F0 of the linearity test, and the threshold it is judged by.
     pub linearity: Vec<LinearityRow>,
     pub linearity_threshold: f64,
     /// Smallest F0 (mean weights) whose bottom response differs by more than the threshold.
     pub linearity_breaks_at: Option<f64>,
     pub reversibility: Reversibility,
     pub additivity: Additivity,
+    /// Wall seconds of the whole validation.
     pub wall_s: f64,
 }
 

@@ -12,12 +12,6 @@
 //! bars, mismatched lengths, non-positive radii or widths and empty inputs give a
 //! [`FigureError`], never a panic. As a last line of defence, a panic inside plotters is caught
 //! and reported as [`FigureError::Render`].
-//!
-//! Network figures use an equal aspect ratio: one data unit is the same number of pixels along
-//! x and y. The picture is [`NETWORK_WIDTH_PX`] wide and as tall as the layer's aspect ratio
-//! asks (at least [`NETWORK_MIN_HEIGHT_PX`], at most [`NETWORK_MAX_HEIGHT_PX`]; when a bound
-//! applies, the data range is padded, not stretched). Drawing is clipped to the periodic domain
-//! `[0, width]`: grains and contacts that cross the boundary are drawn at both sides.
 
 pub mod network;
 pub mod profile;

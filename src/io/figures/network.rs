@@ -2,6 +2,12 @@
 //! the response network of one overload, drawn with an equal aspect ratio and clipped to the
 //! periodic domain. Owns the network drawing and the conversion of a world's contacts into
 //! segments; may not plot profiles (that is [`super::profile`]).
+//!
+//! Network figures use an equal aspect ratio: one data unit is the same number of pixels along
+//! x and y. The picture is [`NETWORK_WIDTH_PX`] wide and as tall as the layer's aspect ratio
+//! asks (at least [`NETWORK_MIN_HEIGHT_PX`], at most [`NETWORK_MAX_HEIGHT_PX`]; when a bound
+//! applies, the data range is padded, not stretched). Drawing is clipped to the periodic domain
+//! `[0, width]`: grains and contacts that cross the boundary are drawn at both sides.
 
 use std::path::{Path, PathBuf};
 
