@@ -1,4 +1,4 @@
-//! Files: checkpoints, grain, contact and ensemble tables, the sweep file, run summaries and
+//! Files: checkpoints, grain, contact, points and ensemble tables, the sweep file, run summaries and
 //! figures; every write is atomic. Nothing here computes physics.
 
 pub mod atomic;
@@ -7,5 +7,6 @@ pub mod contact_table;
 pub mod ensemble_table;
 pub mod figures;
 pub mod grain_table;
+pub mod points_table;
 pub mod summary;
 pub mod sweep_file;

@@ -8,10 +8,11 @@ use crate::engine::{AnyWorld, World};
 use crate::io::checkpoint;
 use crate::io::ensemble_table::ensemble_csv;
 use crate::io::figures::{ensemble_profiles, layer_network, response_network_of};
+use crate::io::points_table::points_csv;
 use crate::io::summary::cpu_seconds;
 use crate::layer::Layer;
 use crate::response::overload::{PAPER_WINDOW_OVER_Z, ResponseSetup};
-use crate::response::report::{POINTS_HEADER, PointSummary, ResponseSummary, append_point_rows};
+use crate::response::report::{PointSummary, ResponseSummary};
 use crate::response::study::{AnyReference, Method, PointChoice, reference_of, run_study};
 use crate::scene::Scene;
 use anyhow::{Context, Result, bail};
@@ -205,12 +206,7 @@ pub fn respond_layers(
     observer.items_done();
     let (study, linear_costs) = study?;
 
-    let mut points_csv = String::from(POINTS_HEADER);
-    points_csv.push('\n');
-    for (n, (l, p)) in study.points.iter().enumerate() {
-        append_point_rows(&mut points_csv, *l, n, references[*l].h(), p);
-    }
-    write_text(&out.join("points.csv"), &points_csv)?;
+    write_text(&out.join("points.csv"), &points_csv(&study.points, |l| references[l].h()))?;
     write_text(&out.join("ensemble.csv"), &ensemble_csv(&study.ensemble))?;
 
     if opts.figures {
