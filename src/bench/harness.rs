@@ -330,12 +330,15 @@ fn samples(
 fn linear_rows(w: &World<Frictional>, preset: &str, repeat: usize) -> Result<Vec<Row>> {
     let grains = w.grains.len();
     let (mut asm, mut fac) = (Vec::new(), Vec::new());
+    let mut last = None;
     for _ in 0..repeat {
         let net = LinearNetwork::assemble(w).with_context(|| format!("{preset}: linear network"))?;
         asm.push(1e3 * net.assembly_seconds());
         fac.push(1e3 * net.factor_seconds());
+        last = Some(net);
     }
-    let lb = LinearBench::new(w).with_context(|| format!("{preset}: linear network"))?;
+    let lb =
+        LinearBench::with_network(w, last.expect("repeat >= 1")).with_context(|| format!("{preset}: unit loads"))?;
     let mut solve = Vec::new();
     for _ in 0..repeat {
         let t = Instant::now();

@@ -136,7 +136,11 @@ pub struct LinearBench {
 impl LinearBench {
     /// Assembles and factors the network of `w` and sets up the all-surface-grain loads.
     pub fn new(w: &World<Frictional>) -> Result<LinearBench, StiffnessError> {
-        let net = LinearNetwork::assemble(w)?;
+        LinearBench::with_network(w, LinearNetwork::assemble(w)?)
+    }
+
+    /// The same with the network of `w` already assembled.
+    pub fn with_network(w: &World<Frictional>, net: LinearNetwork) -> Result<LinearBench, StiffnessError> {
         let (tags, surface) = loadable_surface_grains(w, &net);
         let loads = net.unit_loads(&tags)?;
         Ok(LinearBench { net, loads, loaded: tags.len(), surface })

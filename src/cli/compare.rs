@@ -11,7 +11,7 @@ pub struct CompareArgs {
     /// A layer checkpoint written by `granresp deposit`.
     #[arg(long)]
     layer: PathBuf,
-    /// Output directory (compare.json, compare.svg/.png).
+    // --out receives compare.json, compare.svg/.png.
     #[command(flatten)]
     out: OutDir,
     /// Overloads in mean grain weights, ascending.

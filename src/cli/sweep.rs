@@ -20,7 +20,7 @@ pub struct SweepArgs {
     /// Only these sizes of the preset or file.
     #[arg(long, value_delimiter = ',')]
     sizes: Option<Vec<usize>>,
-    /// Output directory: N<size>/seed-<s>/ layers, N<size>/ responses, collapse figures.
+    // --out receives N<size>/seed-<s>/ layers, N<size>/ responses, the collapse figures.
     #[command(flatten)]
     out: OutDir,
     #[command(flatten)]

@@ -12,7 +12,7 @@ pub struct ValidateArgs {
     /// A layer checkpoint written by `granresp deposit`.
     #[arg(long)]
     layer: PathBuf,
-    /// Output directory (validate.json, linearity.svg/.png).
+    // --out receives validate.json, linearity.svg/.png.
     #[command(flatten)]
     out: OutDir,
     /// Overloads of the linearity test, in mean grain weights, ascending.

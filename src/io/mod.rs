@@ -1,5 +1,5 @@
-//! Files: checkpoints, grain, contact, points and ensemble tables, the sweep file, run summaries and
-//! figures; every write is atomic. Nothing here computes physics.
+//! Files: checkpoints, grain, contact, points and ensemble tables, the sweep file, run
+//! summaries and figures; every write is atomic. Nothing here computes physics.
 
 pub mod atomic;
 pub mod checkpoint;
