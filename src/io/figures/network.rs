@@ -49,7 +49,7 @@ pub struct Segment {
 
 /// Force-chain network (paper Fig. 2 left): the grains as thin grey circles, each contact a black
 /// segment between centres with line width proportional to |value| (max width ~ 0.8 of the mean
-/// diameter in pixels at the figure scale); domain [0,width] x [ymin,ymax], equal aspect ratio.
+/// diameter in pixels at the figure scale); domain `[0, width] x [ymin, ymax]`, equal aspect ratio.
 /// Writes `<stem>.svg` and `<stem>.png`, returns both paths.
 ///
 /// `grains` are `(x, y, r)`; `ymin`/`ymax` are the lowest and highest grain edges. Segments
