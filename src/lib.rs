@@ -6,17 +6,18 @@
 //! deposits a [`protocol::Layer`] until static; [`stress`] measures line probes, coarse-grained
 //! fields and the stiffness matrix of a static state; [`response`] runs overloads, the linear
 //! method, validity tests and ensembles; [`elastic`] solves elastic layers; [`io`] writes and
-//! reads every file.
+//! reads every file; [`study`] runs whole jobs (deposit, respond, sweep, ...) as one call
+//! each (`examples/study.rs` shows one without the binary); [`bench`] times the kernels.
 
 #![warn(missing_docs)]
 
-pub mod bench_layers;
+pub mod bench;
 pub mod elastic;
 pub mod engine;
-pub mod figures;
 pub mod io;
 pub mod process;
 pub mod protocol;
 pub mod response;
 pub mod scene;
 pub mod stress;
+pub mod study;

@@ -1,5 +1,7 @@
-//! Subcommands of `granresp` (SPEC section 9).
+//! Subcommands of `granresp` (SPEC section 9): each parses its arguments, calls one library
+//! function (mostly in [`granresp::study`]) and prints what it returns. No study logic here.
 
+mod args;
 mod bench;
 mod compare;
 mod convergence;
@@ -11,9 +13,10 @@ mod run;
 mod sweep;
 mod validate;
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use clap::{Parser, Subcommand};
 use granresp::scene::Scene;
+use granresp::study::deposit::RunOutputs;
 use std::path::{Path, PathBuf};
 
 /// Stress response functions of static 2D granular layers (Atman & Claudin) by DEM.
@@ -66,9 +69,8 @@ enum Command {
         /// Output directory.
         #[arg(long, default_value = "demo-out")]
         out: PathBuf,
-        /// Worker threads (results do not depend on it).
-        #[arg(long, default_value_t = 2)]
-        threads: usize,
+        #[command(flatten)]
+        threads: args::TwoThreads,
     },
 }
 
@@ -86,7 +88,7 @@ pub fn run() -> Result<()> {
         Command::Sweep(a) => sweep::sweep(a),
         Command::Compare(a) => compare::compare(a),
         Command::Elastic(a) => elastic::elastic(a),
-        Command::Convergence(a) => convergence::convergence_cmd(a),
+        Command::Convergence(a) => convergence::convergence(a),
         Command::Bench(a) => bench::bench(a),
         Command::Scene { preset } => {
             let scene = Scene::preset(&preset)?;
@@ -94,43 +96,16 @@ pub fn run() -> Result<()> {
             Ok(())
         }
         Command::Demo { out, threads } => {
-            deposit::deposit(deposit::DepositArgs::demo(out.join("layer"), threads))?;
-            respond::respond(respond::RespondArgs::demo(&out, threads))
+            deposit::demo(&out.join("layer"), threads.threads)?;
+            respond::demo(&out, threads.threads)
         }
     }
 }
 
-/// Reads and validates a scene file.
-fn read_scene(path: &Path) -> Result<Scene> {
-    let text = std::fs::read_to_string(path).with_context(|| format!("{}: cannot read scene", path.display()))?;
-    let params = Scene::from_toml(&text).with_context(|| format!("{}", path.display()))?;
-    Ok(params.scene)
-}
-
-/// Creates the output directory.
-fn make_out_dir(out: &Path) -> Result<()> {
-    std::fs::create_dir_all(out).with_context(|| format!("{}: cannot create output directory", out.display()))
-}
-
-/// A rayon pool of `threads` workers; the whole run executes inside it.
-fn thread_pool(threads: usize) -> Result<rayon::ThreadPool> {
-    anyhow::ensure!(threads >= 1, "--threads: must be at least 1, got {threads}");
-    rayon::ThreadPoolBuilder::new().num_threads(threads).build().context("cannot start the thread pool")
-}
-
-/// Writes the text files of a run atomically into `out`, then its summary, and prints it.
-fn write_run_outputs(out: &Path, files: &[(&str, String)], summary: &granresp::io::summary::RunSummary) -> Result<()> {
-    for (name, text) in files {
-        let p = out.join(name);
-        granresp::io::atomic::write_atomic(&p, text.as_bytes())
-            .with_context(|| format!("{}: cannot write", p.display()))?;
-    }
-    let sp = out.join("summary.json");
-    granresp::io::summary::write_json(&sp, summary).with_context(|| format!("{}: cannot write", sp.display()))?;
-    for line in summary.terminal_lines() {
+/// Prints a finished run's summary and the files it wrote into `out`.
+fn print_run(out: &Path, run: &RunOutputs) {
+    for line in run.summary.terminal_lines() {
         println!("{line}");
     }
-    let names: Vec<&str> = files.iter().map(|f| f.0).chain(["summary.json"]).collect();
-    println!("  wrote {}/{{{}}}", out.display(), names.join(", "));
-    Ok(())
+    println!("  wrote {}/{{{}}}", out.display(), run.files.join(", "));
 }

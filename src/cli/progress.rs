@@ -1,37 +1,53 @@
-//! Live progress of runs to equilibrium: an indicatif spinner with the five criteria, shown
-//! only on a terminal and only once a run has lasted more than two seconds.
+//! Live progress on a terminal for the library's [`StudyObserver`]: an indicatif spinner with
+//! the five criteria of a run to equilibrium (shown once it has lasted more than two seconds;
+//! the first layer's run stands for all), and a counter of finished work items. Notes go to
+//! stdout, asides to stderr. Nothing is drawn when quiet or when stderr is no terminal.
 
 use granresp::protocol::Status;
+use granresp::study::StudyObserver;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
+use std::sync::Mutex;
 
-/// Seconds before the display appears.
+/// Seconds before the spinner appears.
 const DELAY_S: f64 = 2.0;
 
-/// A lazily shown progress line.
-pub struct Progress {
-    label: String,
-    bar: Option<ProgressBar>,
-    enabled: bool,
+/// A study's progress on the terminal.
+pub struct Observer {
+    shown: bool,
+    spinner: Mutex<Option<ProgressBar>>,
+    items: Mutex<Option<ProgressBar>>,
 }
 
-impl Progress {
-    /// A display for a run called `label`; silent when `quiet` or stderr is no terminal.
-    pub fn new(label: &str, quiet: bool) -> Progress {
-        Progress { label: label.to_string(), bar: None, enabled: !quiet && std::io::stderr().is_terminal() }
+impl Observer {
+    /// An observer that draws nothing when `quiet` (notes are still printed).
+    pub fn new(quiet: bool) -> Observer {
+        Observer {
+            shown: !quiet && std::io::stderr().is_terminal(),
+            spinner: Mutex::new(None),
+            items: Mutex::new(None),
+        }
     }
+}
 
-    /// Shows the latest status.
-    pub fn update(&mut self, s: &Status) {
-        if !self.enabled || s.elapsed_s < DELAY_S {
+/// Clears and drops the bar in `slot`, if any.
+fn clear(slot: &Mutex<Option<ProgressBar>>) {
+    if let Some(b) = slot.lock().expect("progress lock").take() {
+        b.finish_and_clear();
+    }
+}
+
+impl StudyObserver for Observer {
+    fn relaxing(&self, label: &str, layer: usize, s: &Status) {
+        if !self.shown || layer != 0 || s.elapsed_s < DELAY_S {
             return;
         }
-        let bar = self.bar.get_or_insert_with(|| {
+        let mut slot = self.spinner.lock().expect("progress lock");
+        let bar = slot.get_or_insert_with(|| {
             let b = ProgressBar::with_draw_target(None, ProgressDrawTarget::stderr());
-            b.set_style(
-                ProgressStyle::with_template("{spinner} [{elapsed_precise}] {prefix} {msg}").expect("valid template"),
-            );
-            b.set_prefix(self.label.clone());
+            let style = ProgressStyle::with_template("{spinner} [{elapsed_precise}] {prefix} {msg}");
+            b.set_style(style.expect("valid template"));
+            b.set_prefix(label.to_string());
             b
         });
         let c = &s.criteria;
@@ -47,10 +63,34 @@ impl Progress {
         bar.tick();
     }
 
-    /// Removes the display.
-    pub fn finish(&mut self) {
-        if let Some(b) = self.bar.take() {
-            b.finish_and_clear();
+    fn relaxed(&self) {
+        clear(&self.spinner);
+    }
+
+    fn items(&self, label: &str, n: u64) {
+        let target = if self.shown { ProgressDrawTarget::stderr() } else { ProgressDrawTarget::hidden() };
+        let bar = ProgressBar::with_draw_target(Some(n), target);
+        let style = ProgressStyle::with_template("{prefix} [{elapsed_precise}] {bar:30} {pos}/{len} points, eta {eta}");
+        bar.set_style(style.expect("valid template"));
+        bar.set_prefix(label.to_string());
+        *self.items.lock().expect("progress lock") = Some(bar);
+    }
+
+    fn item_done(&self) {
+        if let Some(b) = self.items.lock().expect("progress lock").as_ref() {
+            b.inc(1);
         }
+    }
+
+    fn items_done(&self) {
+        clear(&self.items);
+    }
+
+    fn note(&self, line: &str) {
+        println!("{line}");
+    }
+
+    fn aside(&self, line: &str) {
+        eprintln!("{line}");
     }
 }

@@ -1,0 +1,46 @@
+//! Argument groups shared by the subcommands, flattened into each (`#[command(flatten)]`).
+
+use std::path::PathBuf;
+
+/// `--out`.
+#[derive(clap::Args, Clone)]
+pub struct OutDir {
+    /// Output directory.
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+/// Defines a `--threads` group with its default (one type per default: clap keeps one default
+/// per type, so a const-generic group would share the first instance's default).
+macro_rules! threads_group {
+    ($name:ident, $default:literal) => {
+        #[doc = concat!("`--threads`, default ", stringify!($default), ".")]
+        #[derive(clap::Args, Clone)]
+        pub struct $name {
+            /// Worker threads (results do not depend on it).
+            #[arg(long, default_value_t = $default)]
+            pub threads: usize,
+        }
+    };
+}
+
+threads_group!(OneThread, 1);
+threads_group!(TwoThreads, 2);
+
+/// `--quiet`.
+#[derive(clap::Args, Clone)]
+pub struct Quiet {
+    /// No progress display.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// `--no-figures` and `--quiet`.
+#[derive(clap::Args, Clone)]
+pub struct OutputOpts {
+    /// Skip the figures.
+    #[arg(long)]
+    pub no_figures: bool,
+    #[command(flatten)]
+    pub display: Quiet,
+}
