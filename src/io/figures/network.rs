@@ -16,7 +16,7 @@ use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 use rustc_hash::{FxHashMap, FxHashSet};
 
-use super::{Figure, FigureError, empty, invalid, nonfinite, write_both};
+use crate::io::figures::render::{Figure, FigureError, empty, invalid, nonfinite, write_both};
 use crate::engine::{Contact, Friction, pair_key};
 use crate::engine::World;
 use crate::engine::Grains;

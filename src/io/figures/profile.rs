@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::{Figure, FigureError, empty, invalid, nonfinite, write_both};
+use crate::io::figures::render::{Figure, FigureError, empty, invalid, nonfinite, write_both};
 use crate::response::ensemble::{Component, EnsembleRow};
 
 /// Pixel size `(width, height)` of the profile figures ([`profiles`]).

@@ -1,0 +1,166 @@
+//! The shared rendering of every figure: SVG and PNG of one pixel size written atomically
+//! (temporary names, then renamed), the input checks' errors, and a panic inside plotters
+//! caught as [`FigureError::Render`].
+
+use std::ffi::OsString;
+use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::path::{Path, PathBuf};
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+/// Why a figure could not be written. Every message is one line naming the figure's files.
+#[derive(Debug, thiserror::Error)]
+pub enum FigureError {
+    /// Nothing to plot (no grains, no curves, a curve without points).
+    #[error("figure {}.svg/.png: nothing to plot: {what}", .stem.display())]
+    Empty {
+        /// The figure's stem as given.
+        stem: PathBuf,
+        /// What is missing.
+        what: String,
+    },
+    /// A coordinate, radius, value, error bar or width is NaN or infinite.
+    #[error("figure {}.svg/.png: non-finite input: {what}", .stem.display())]
+    NonFinite {
+        /// The figure's stem as given.
+        stem: PathBuf,
+        /// Which number, where.
+        what: String,
+    },
+    /// Inconsistent input: lengths differ, a width or radius is not positive, an error bar is
+    /// negative, or the data span is too large to map to pixels.
+    #[error("figure {}.svg/.png: invalid input: {what}", .stem.display())]
+    Invalid {
+        /// The figure's stem as given.
+        stem: PathBuf,
+        /// What is wrong.
+        what: String,
+    },
+    /// plotters failed to draw or encode the file (or panicked while doing so).
+    #[error("cannot render {}: {message}", .path.display())]
+    Render {
+        /// The temporary file being rendered.
+        path: PathBuf,
+        /// The backend's message, on one line.
+        message: String,
+    },
+    /// Renaming the rendered temporary file into place failed.
+    #[error("cannot write {}: {source}", .path.display())]
+    Io {
+        /// The final file.
+        path: PathBuf,
+        /// The underlying error.
+        #[source]
+        source: std::io::Error,
+    },
+}
+
+// ---------------------------------------------------------------------------------------------
+// Rendering to both files, atomically.
+
+/// A figure that knows its pixel size and can draw itself on any plotters backend.
+pub(super) trait Figure {
+    fn size(&self) -> (u32, u32);
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String>;
+}
+
+/// `<stem><suffix>`, keeping whatever extension the stem already has.
+fn with_suffix(stem: &Path, suffix: &str) -> PathBuf {
+    let mut s: OsString = stem.as_os_str().to_owned();
+    s.push(suffix);
+    PathBuf::from(s)
+}
+
+fn one_line(s: &str) -> String {
+    s.split_whitespace().collect::<Vec<_>>().join(" ")
+}
+
+fn panic_message(p: &(dyn std::any::Any + Send)) -> String {
+    if let Some(s) = p.downcast_ref::<&str>() {
+        (*s).to_string()
+    } else if let Some(s) = p.downcast_ref::<String>() {
+        s.clone()
+    } else {
+        "unknown panic".to_string()
+    }
+}
+
+fn render_svg<F: Figure>(tmp: &Path, fig: &F) -> Result<(), FigureError> {
+    let run = || -> Result<(), String> {
+        let root = SVGBackend::new(tmp, fig.size()).into_drawing_area();
+        fig.draw(&root)?;
+        root.present().map_err(|e| e.to_string())
+    };
+    match catch_unwind(AssertUnwindSafe(run)) {
+        Ok(Ok(())) => Ok(()),
+        Ok(Err(m)) => Err(FigureError::Render { path: tmp.to_path_buf(), message: one_line(&m) }),
+        Err(p) => Err(FigureError::Render {
+            path: tmp.to_path_buf(),
+            message: format!("plotters panicked: {}", one_line(&panic_message(&*p))),
+        }),
+    }
+}
+
+fn render_png<F: Figure>(tmp: &Path, fig: &F) -> Result<(), FigureError> {
+    let run = || -> Result<(), String> {
+        let root = BitMapBackend::new(tmp, fig.size()).into_drawing_area();
+        fig.draw(&root)?;
+        root.present().map_err(|e| e.to_string())
+    };
+    match catch_unwind(AssertUnwindSafe(run)) {
+        Ok(Ok(())) => Ok(()),
+        Ok(Err(m)) => Err(FigureError::Render { path: tmp.to_path_buf(), message: one_line(&m) }),
+        Err(p) => Err(FigureError::Render {
+            path: tmp.to_path_buf(),
+            message: format!("plotters panicked: {}", one_line(&panic_message(&*p))),
+        }),
+    }
+}
+
+/// Render `<stem>.tmp.svg` and `<stem>.tmp.png`, then rename both into place.
+pub(super) fn write_both<F: Figure>(stem: &Path, fig: &F) -> Result<[PathBuf; 2], FigureError> {
+    let svg = with_suffix(stem, ".svg");
+    let png = with_suffix(stem, ".png");
+    // The PNG temporary must end in `.png`: plotters picks the encoder from the extension.
+    let tmp_svg = with_suffix(stem, ".tmp.svg");
+    let tmp_png = with_suffix(stem, ".tmp.png");
+    let cleanup = || {
+        let _ = std::fs::remove_file(&tmp_svg);
+        let _ = std::fs::remove_file(&tmp_png);
+    };
+    let rendered = render_svg(&tmp_svg, fig).and_then(|()| render_png(&tmp_png, fig));
+    if let Err(e) = rendered {
+        cleanup();
+        return Err(e);
+    }
+    for (tmp, dst) in [(&tmp_svg, &svg), (&tmp_png, &png)] {
+        if let Err(source) = std::fs::rename(tmp, dst) {
+            cleanup();
+            return Err(FigureError::Io { path: dst.clone(), source });
+        }
+    }
+    Ok([svg, png])
+}
+
+pub(super) fn nonfinite(stem: &Path, what: String) -> FigureError {
+    FigureError::NonFinite { stem: stem.to_path_buf(), what }
+}
+
+pub(super) fn invalid(stem: &Path, what: String) -> FigureError {
+    FigureError::Invalid { stem: stem.to_path_buf(), what }
+}
+
+pub(super) fn empty(stem: &Path, what: String) -> FigureError {
+    FigureError::Empty { stem: stem.to_path_buf(), what }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn suffix_keeps_stem_extension() {
+        assert_eq!(with_suffix(Path::new("a/fig.n400"), ".tmp.png"), PathBuf::from("a/fig.n400.tmp.png"));
+    }
+}
