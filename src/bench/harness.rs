@@ -70,8 +70,11 @@ pub struct Row {
     pub threads: Option<usize>,
     /// Median, min and max over the runs, in `unit`.
     pub median: f64,
+    /// Smallest value over the runs, in `unit`.
     pub min: f64,
+    /// Largest value over the runs, in `unit`.
     pub max: f64,
+    /// Unit of `median`, `min`, `max` and `samples`.
     pub unit: String,
     /// Sizes and counts behind the measurement.
     pub notes: String,
@@ -88,6 +91,7 @@ pub struct Report {
     pub commit: String,
     /// CPU model and logical CPUs.
     pub cpu: String,
+    /// Logical CPUs of the machine.
     pub logical_cpus: usize,
     /// SIMD target features this binary was compiled with.
     pub target_features: Vec<String>,

@@ -25,16 +25,42 @@ pub const SEED: u64 = 1;
 /// Why a bench layer could not be loaded or deposited.
 #[derive(Debug, thiserror::Error)]
 pub enum BenchLayerError {
+    /// The preset's scene is unknown or refused.
     #[error("bench layer {preset}: {source}")]
-    Scene { preset: String, source: SceneError },
+    Scene {
+        /// The preset's name, `paper-N`.
+        preset: String,
+        /// Why the scene is refused.
+        source: SceneError,
+    },
+    /// The cached checkpoint exists but cannot be read.
     #[error("{source} (delete it to deposit the bench layer again)")]
-    Checkpoint { source: CheckpointError },
+    Checkpoint {
+        /// Why the checkpoint cannot be read.
+        source: CheckpointError,
+    },
+    /// The deposition to equilibrium failed.
     #[error("bench layer {preset}: deposition failed: {source}")]
-    Deposit { preset: String, source: RunError },
+    Deposit {
+        /// The preset's name, `paper-N`.
+        preset: String,
+        /// Why the deposition failed.
+        source: RunError,
+    },
+    /// The deposited layer could not be saved.
     #[error("{path}: cannot write the bench layer: {source}")]
-    Write { path: String, source: std::io::Error },
+    Write {
+        /// The checkpoint's file name.
+        path: String,
+        /// The underlying write error.
+        source: std::io::Error,
+    },
+    /// The cached checkpoint holds a frictionless layer.
     #[error("{path}: a bench layer must be frictional")]
-    Frictionless { path: String },
+    Frictionless {
+        /// The checkpoint's file name.
+        path: String,
+    },
 }
 
 /// Name of the preset of `n` grains, `paper-N`.

@@ -21,18 +21,52 @@ const HEADER: usize = 16 + 4 + 8 + 4;
 /// Why a checkpoint could not be read.
 #[derive(Debug, thiserror::Error)]
 pub enum CheckpointError {
+    /// The file could not be read.
     #[error("{path}: cannot read: {source}")]
-    Io { path: String, source: std::io::Error },
+    Io {
+        /// The checkpoint's file name.
+        path: String,
+        /// The underlying read error.
+        source: std::io::Error,
+    },
+    /// The file does not start with the checkpoint magic bytes.
     #[error("{path}: not a granresp checkpoint (wrong magic bytes)")]
-    Foreign { path: String },
+    Foreign {
+        /// The checkpoint's file name.
+        path: String,
+    },
+    /// The format version is not the one this build reads.
     #[error("{path}: checkpoint format version {found} is not supported (this build reads {CHECKPOINT_VERSION})")]
-    Version { path: String, found: u32 },
+    Version {
+        /// The checkpoint's file name.
+        path: String,
+        /// The format version found in the header.
+        found: u32,
+    },
+    /// The file is shorter or longer than its header says.
     #[error("{path}: truncated checkpoint: {found} bytes, expected {expected}")]
-    Truncated { path: String, found: usize, expected: usize },
+    Truncated {
+        /// The checkpoint's file name.
+        path: String,
+        /// The file's length in bytes.
+        found: usize,
+        /// The length in bytes the header asks for.
+        expected: usize,
+    },
+    /// The payload's CRC-32 does not match the header's.
     #[error("{path}: corrupted checkpoint: checksum mismatch")]
-    Corrupted { path: String },
+    Corrupted {
+        /// The checkpoint's file name.
+        path: String,
+    },
+    /// The payload decodes to an impossible layer.
     #[error("{path}: inconsistent checkpoint: {what}")]
-    Inconsistent { path: String, what: String },
+    Inconsistent {
+        /// The checkpoint's file name.
+        path: String,
+        /// Which part of the payload is wrong.
+        what: String,
+    },
 }
 
 /// Serialises a layer to checkpoint bytes.

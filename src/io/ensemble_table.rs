@@ -12,12 +12,32 @@ pub const ENSEMBLE_HEADER: &str = "component,depth_over_h,x_over_h,mean,stderr,c
 /// Why an `ensemble.csv` could not be read.
 #[derive(Debug, thiserror::Error)]
 pub enum EnsembleTableError {
+    /// The file could not be read.
     #[error("{path}: cannot read: {source}")]
-    Read { path: String, source: std::io::Error },
+    Read {
+        /// The table's file name.
+        path: String,
+        /// The underlying read error.
+        source: std::io::Error,
+    },
+    /// The first line is not [`ENSEMBLE_HEADER`].
     #[error("{path}:1: expected the header {ENSEMBLE_HEADER}, got '{got}'")]
-    Header { path: String, got: String },
+    Header {
+        /// The table's file name.
+        path: String,
+        /// The header line found.
+        got: String,
+    },
+    /// A row with a missing or unreadable column.
     #[error("{path}:{line}: {what}")]
-    Row { path: String, line: usize, what: String },
+    Row {
+        /// The table's file name.
+        path: String,
+        /// The 1-based line number of the row.
+        line: usize,
+        /// What is wrong with the row.
+        what: String,
+    },
 }
 
 /// `ensemble.csv` of `rows`: means and standard errors in full precision (`{:?}`).

@@ -31,27 +31,78 @@ const MAX_QUOTED: usize = 40;
 pub enum GrainTableError {
     /// The file could not be read (or is not UTF-8).
     #[error("{file}: cannot read grain table: {reason}")]
-    Read { file: String, reason: String },
+    Read {
+        /// The table's file name.
+        file: String,
+        /// Why it could not be read.
+        reason: String,
+    },
     /// No header line at all.
     #[error("{file}: empty grain table (expected the header `id,x,y,r,vx,vy,omega,fixed`)")]
-    Empty { file: String },
+    Empty {
+        /// The table's file name.
+        file: String,
+    },
     /// A header without any grain line.
     #[error("{file}: line {line}: the grain table has a header but no grains")]
-    NoGrains { file: String, line: usize },
+    NoGrains {
+        /// The table's file name.
+        file: String,
+        /// The 1-based line number of the header.
+        line: usize,
+    },
     /// The header does not start with the required columns.
     #[error(
         "{file}: line {line}: header column {column} is {found}, expected `{expected}` (the header must start with `id,x,y,r,vx,vy,omega,fixed`)"
     )]
-    Header { file: String, line: usize, column: usize, found: String, expected: &'static str },
+    Header {
+        /// The table's file name.
+        file: String,
+        /// The 1-based line number of the header.
+        line: usize,
+        /// The 1-based position of the wrong column.
+        column: usize,
+        /// The column name found (quoted), or `missing`.
+        found: String,
+        /// The column name required at that position.
+        expected: &'static str,
+    },
     /// A row with a different number of fields than the header.
     #[error("{file}: line {line}: {found} fields, expected {expected} as in the header")]
-    FieldCount { file: String, line: usize, found: usize, expected: usize },
+    FieldCount {
+        /// The table's file name.
+        file: String,
+        /// The 1-based line number of the row.
+        line: usize,
+        /// The number of fields in the row.
+        found: usize,
+        /// The number of columns in the header.
+        expected: usize,
+    },
     /// An impossible value in one column.
     #[error("{file}: line {line}: column `{column}`: value {value} {reason}")]
-    Value { file: String, line: usize, column: &'static str, value: String, reason: String },
+    Value {
+        /// The table's file name.
+        file: String,
+        /// The 1-based line number of the row.
+        line: usize,
+        /// The column's name.
+        column: &'static str,
+        /// The offending value (an excerpt, quoted).
+        value: String,
+        /// Why the value is refused.
+        reason: String,
+    },
     /// Ids that are not exactly `0..n-1`.
     #[error("{file}: line {line}: column `id`: {reason}")]
-    Ids { file: String, line: usize, reason: String },
+    Ids {
+        /// The table's file name.
+        file: String,
+        /// The 1-based line number of the offending row.
+        line: usize,
+        /// What is wrong with the ids.
+        reason: String,
+    },
 }
 
 /// Reads and checks the grain table at `path` (see the module documentation).

@@ -10,10 +10,13 @@ use std::path::Path;
 /// Neighbour-list statistics of a run.
 #[derive(Clone, Debug, Serialize)]
 pub struct NeighborReport {
+    /// Neighbour-list rebuilds since the layer was prepared.
     pub rebuilds: u64,
     /// Steps per rebuild on average.
     pub mean_rebuild_interval_steps: f64,
+    /// Morton re-orderings of the grains since the layer was prepared.
     pub morton_sorts: u64,
+    /// Verlet skin of the neighbour list (length units of the scene).
     pub skin: f64,
     /// Listed pairs at the end.
     pub listed_pairs: usize,
@@ -22,16 +25,22 @@ pub struct NeighborReport {
 /// Seconds spent in each stage of the step.
 #[derive(Clone, Debug, Serialize)]
 pub struct StageSeconds {
+    /// Wall seconds in the contact-force computation.
     pub force: f64,
+    /// Wall seconds in neighbour-list rebuilds and Morton sorts.
     pub neighbor: f64,
+    /// Wall seconds in the time integration.
     pub integrate: f64,
 }
 
 /// `summary.json` of a deposition, a plain run, or any run to equilibrium.
 #[derive(Clone, Debug, Serialize)]
 pub struct RunSummary {
+    /// The command that ran: the subcommand and its main arguments.
     pub command: String,
+    /// The granresp version that wrote the summary.
     pub version: String,
+    /// Seed of the layer's random stream.
     pub seed: u64,
     /// Mobile grains.
     pub n_grains: usize,
@@ -41,26 +50,45 @@ pub struct RunSummary {
     pub steps: u64,
     /// Steps since the layer was prepared.
     pub total_steps: u64,
+    /// Simulated time since the layer was prepared, `total_steps * dt` (time units of the scene).
     pub simulated_time: f64,
+    /// Time step (time units of the scene).
     pub dt: f64,
+    /// Why this time step: automatic as a fraction of `t_c`, or given in the scene.
     pub dt_reason: String,
+    /// Stability limit of the time step (time units of the scene).
     pub dt_stability_limit: f64,
+    /// Wall-clock seconds of this run.
     pub wall_s: f64,
+    /// CPU seconds of the process (user + system, all threads), where the platform reports them.
     pub cpu_s: Option<f64>,
     /// (mobile + fixed grains) x steps / wall time.
     pub particle_steps_per_s: f64,
+    /// Worker threads of the run.
     pub threads: usize,
+    /// Which parts of the physics are active (frictional or frictionless contacts).
     pub physics: String,
+    /// Layer thickness `h` from the top of the bottom line to the mean top surface (length units).
     pub h: f64,
+    /// Thickness in mean diameters, `h / <D>`.
     pub h_over_mean_d: f64,
+    /// Thickness in largest diameters, `h / Dmax`.
     pub h_over_max_d: f64,
+    /// Periodic width `W` of the layer (length units).
     pub width: f64,
+    /// Aspect ratio `W / h`.
     pub width_over_h: f64,
+    /// Vertical force on the fixed bottom grains at the end, downward positive (force units).
     pub bottom_force: f64,
+    /// Total weight `sum m g` of the mobile grains (force units).
     pub total_weight: f64,
+    /// The equilibrium criteria at the last test, for runs to equilibrium.
     pub criteria: Option<Criteria>,
+    /// Neighbour-list statistics.
     pub neighbor: NeighborReport,
+    /// Wall seconds per stage of the step.
     pub stage_seconds: StageSeconds,
+    /// The full scene of the layer.
     pub scene: Scene,
 }
 
@@ -134,11 +162,17 @@ pub fn write_json<T: Serialize>(path: &Path, value: &T) -> std::io::Result<()> {
 
 /// What a finished run was, for [`summarize`].
 pub struct RunFacts<'a> {
+    /// The command that ran: the subcommand and its main arguments.
     pub command: &'a str,
+    /// Steps of this run.
     pub steps: u64,
+    /// Wall-clock seconds of this run.
     pub wall_s: f64,
+    /// CPU seconds of the process (user + system, all threads), where known.
     pub cpu_s: Option<f64>,
+    /// Worker threads of the run.
     pub threads: usize,
+    /// The equilibrium criteria at the last test, for runs to equilibrium.
     pub criteria: Option<Criteria>,
 }
 

@@ -30,16 +30,43 @@ fn one() -> u64 {
 /// Why a sweep file or a choice of its sizes is refused; every message names the file and key.
 #[derive(Debug, thiserror::Error)]
 pub enum SweepFileError {
+    /// The file could not be read.
     #[error("{path}: cannot read: {source}")]
-    Read { path: String, source: std::io::Error },
+    Read {
+        /// The sweep file's name.
+        path: String,
+        /// The underlying read error.
+        source: std::io::Error,
+    },
+    /// The text is not valid TOML or does not match [`SweepSpec`].
     #[error("{path}: {message}")]
-    Parse { path: String, message: String },
+    Parse {
+        /// The sweep file's name.
+        path: String,
+        /// The parser's message, on one line.
+        message: String,
+    },
+    /// A key's value is refused by the checks.
     #[error("{path}: {key}: {message}")]
-    Key { path: String, key: &'static str, message: String },
+    Key {
+        /// The sweep file's name.
+        path: String,
+        /// The refused key.
+        key: &'static str,
+        /// Why its value is refused.
+        message: String,
+    },
+    /// No sweep preset has this name.
     #[error("--preset: unknown sweep preset '{0}' (known: paper)")]
     UnknownPreset(String),
+    /// Sizes asked for that are not among the sweep's.
     #[error("--sizes: {only:?} are not all in the sweep's sizes {sizes:?}")]
-    Sizes { only: Vec<usize>, sizes: Vec<usize> },
+    Sizes {
+        /// The sizes asked for (numbers of mobile grains).
+        only: Vec<usize>,
+        /// The sweep's sizes (numbers of mobile grains).
+        sizes: Vec<usize>,
+    },
 }
 
 /// `n_rows` of a size `n = 4 n_rows^2`, or None when `n` is not of that form.

@@ -36,10 +36,22 @@ use std::time::Instant;
 pub enum ConvergenceError {
     /// The rescaled scene is refused (e.g. `dt` above the stability limit).
     #[error("steps per contact {steps_per_contact}: {cause}")]
-    Scene { steps_per_contact: f64, cause: SceneError },
+    Scene {
+        /// The case's `s = t_c / dt`.
+        steps_per_contact: f64,
+        /// Why the rescaled scene is refused.
+        cause: SceneError,
+    },
     /// A run of a case failed (blow-up, no equilibrium).
     #[error("steps per contact {steps_per_contact}, tolerance factor {tol_factor}: {cause}")]
-    Run { steps_per_contact: f64, tol_factor: f64, cause: StudyError },
+    Run {
+        /// The case's `s = t_c / dt`.
+        steps_per_contact: f64,
+        /// The case's factor on the response tolerances.
+        tol_factor: f64,
+        /// Why the run failed.
+        cause: StudyError,
+    },
     /// Inconsistent input or results.
     #[error("{0}")]
     Invalid(String),
@@ -75,9 +87,11 @@ pub struct CaseResult {
 /// The observed order `p` between two cases of one tolerance: `e1 / e2 = (s2 / s1)^p`.
 #[derive(Clone, Debug, Serialize)]
 pub struct Order {
+    /// Factor on the response tolerances shared by the two cases.
     pub tol_factor: f64,
     /// Coarser and finer `s = t_c / dt`.
     pub from_steps_per_contact: f64,
+    /// `s = t_c / dt` of the finer case.
     pub to_steps_per_contact: f64,
     /// From the errors against the reference: `ln(e1 / e2) / ln(s2 / s1)`.
     pub against_reference: Option<f64>,
@@ -94,9 +108,11 @@ pub struct ConvergenceReport {
     pub points: Vec<Tag>,
     /// `s` and tolerance factor of the reference case.
     pub reference_steps_per_contact: f64,
+    /// Factor on the response tolerances of the reference case (the smallest).
     pub reference_tol_factor: f64,
     /// Cases, tolerance factors descending (loosest first), then `s` ascending.
     pub cases: Vec<CaseResult>,
+    /// Observed orders in `dt` between successive cases of each tolerance factor.
     pub orders: Vec<Order>,
 }
 

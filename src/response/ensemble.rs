@@ -10,12 +10,17 @@ use std::collections::BTreeMap;
 /// The stress components of the line probes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Serialize)]
 pub enum Component {
+    /// Windowed vertical normal stress `sigma_zz` of the horizontal line probes (compression positive).
     SigmaZz,
+    /// Windowed shear stress `sigma_xz` of the horizontal line probes.
     SigmaXz,
+    /// Horizontal normal stress `sigma_xx` from vertical probes at the line's height (compression positive).
     SigmaXx,
     /// The coarse-grained fields at the probe heights.
     CgSigmaZz,
+    /// Coarse-grained `sigma_xz` at the probe heights.
     CgSigmaXz,
+    /// Coarse-grained `sigma_xx` at the probe heights (compression positive).
     CgSigmaXx,
 }
 
@@ -51,19 +56,27 @@ impl Component {
 /// One averaged value.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct EnsembleRow {
+    /// The stress component averaged.
     pub component: Component,
+    /// Probe depth `z/h`, `z` down from the top surface (1 is the bottom probe).
     pub depth_over_h: f64,
+    /// Horizontal position `x/h` from the overload point, on the grid `k * DX_OVER_H`.
     pub x_over_h: f64,
+    /// Mean response `h delta_sigma / F0` over the points (dimensionless).
     pub mean: f64,
     /// Standard error of the mean, `sd / sqrt(count)` (NaN for a single value).
     pub stderr: f64,
+    /// Number of values averaged (overload points of every layer).
     pub count: usize,
 }
 
 /// A measured point with the thickness `h` of its layer and the overload `F0`.
 pub struct Sample<'a> {
+    /// Thickness `h` of the point's layer (length units).
     pub h: f64,
+    /// Overload `F0` of the point (force units).
     pub f0: f64,
+    /// The measured profiles of the point.
     pub point: &'a PointResponse,
 }
 
@@ -150,10 +163,13 @@ pub fn peak_and_fwhm(xs: &[f64], ys: &[f64]) -> (f64, f64) {
 pub struct PeakStats {
     /// Peak of the mean `h delta sigma_zz / F0` at the bottom.
     pub peak: f64,
+    /// Jackknife standard error of the peak over the points (dimensionless).
     pub peak_stderr: f64,
     /// Full width at half maximum over `h`.
     pub fwhm_over_h: f64,
+    /// Jackknife standard error of the width over the points (in `h`).
     pub fwhm_stderr: f64,
+    /// Number of overload points.
     pub points: usize,
 }
 

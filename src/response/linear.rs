@@ -17,15 +17,21 @@ use std::time::Instant;
 /// Timings and sizes of one linear solve, for reports.
 #[derive(Clone, Copy, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct LinearCost {
+    /// Number of unknowns of the stiffness matrix `K` (grain displacements and rotations).
     pub dofs: usize,
+    /// Stored entries of `K` (both triangles).
     pub nnz: usize,
+    /// Memory of the Cholesky factor in bytes (0 for the LU path).
     pub factor_bytes: usize,
+    /// Wall time of the assembly of `K` (seconds).
     pub assembly_s: f64,
+    /// Wall time of the factorization of `K`, symbolic and numeric (seconds).
     pub factor_s: f64,
     /// Solve of every right-hand side and the force increments.
     pub solve_s: f64,
     /// Probing every point (operators built and applied).
     pub probe_s: f64,
+    /// Mobile grains removed from the linear system (rattlers, single contacts, pruned).
     pub excluded_grains: usize,
 }
 

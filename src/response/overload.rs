@@ -62,16 +62,21 @@ impl<F: Friction> Reference<F> {
 /// The result of one overload point.
 #[derive(Clone, Debug, Serialize)]
 pub struct PointResponse {
+    /// Permanent tag of the overloaded surface grain.
     pub tag: Tag,
     /// x of the overloaded grain in the reference layer.
     pub x0: f64,
+    /// Steps of the load and relaxation, ramp included (0 for the linear method).
     pub steps: u64,
+    /// Wall time of the point (seconds; 0 for the linear method).
     pub wall_s: f64,
+    /// The equilibrium criteria at the end of the relaxation.
     pub criteria: Criteria,
     /// The static solve that finished the relaxation (None: MD to the end).
     pub static_solve: Option<StaticSolve>,
     /// Static solves refused before, as `"step N: why"`.
     pub static_refusals: Vec<String>,
+    /// Unloaded and loaded profiles at every probe depth, x from the overload point.
     pub depths: Vec<DepthProfile>,
 }
 

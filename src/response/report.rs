@@ -10,11 +10,17 @@ use serde::{Deserialize, Serialize};
 /// Per-point facts in the response summary.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct PointSummary {
+    /// Index of the point's layer in `layers`.
     pub layer: usize,
+    /// Permanent tag of the overloaded surface grain.
     pub tag: u32,
+    /// x of the overloaded grain in the reference layer (length units).
     pub x0: f64,
+    /// Steps of the load and relaxation, ramp included (0 for the linear method).
     pub steps: u64,
+    /// Wall time of the point (seconds; 0 for the linear method).
     pub wall_s: f64,
+    /// The equilibrium criteria at the end of the relaxation.
     pub criteria: Criteria,
     /// The static solve that finished the relaxation (absent: MD to the end, or linear).
     #[serde(default)]
@@ -49,40 +55,62 @@ impl PointSummary {
 /// `summary.json` of a response run (read back by `sweep` to reuse a finished size).
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct ResponseSummary {
+    /// The command that ran: the subcommand and its main arguments.
     pub command: String,
+    /// The granresp version that wrote the summary.
     pub version: String,
+    /// How the responses were computed: `md` (dynamics to equilibrium) or `linear` (stiffness solve).
     pub method: String,
     /// Sizes and timings of the linear solves (one per layer; empty for MD).
     #[serde(default)]
     pub linear: Vec<crate::response::linear::LinearCost>,
+    /// Names of the responded layers (their checkpoint files).
     pub layers: Vec<String>,
+    /// Seed of each layer.
     pub seeds: Vec<u64>,
+    /// Mobile grains per layer.
     pub n_grains: usize,
+    /// Thickness `h` of each unloaded layer (length units).
     pub h: Vec<f64>,
+    /// Thickness of each layer in mean diameters, `h / <D>`.
     pub h_over_mean_d: Vec<f64>,
+    /// Periodic width `W` of the layers (length units).
     pub width: f64,
     /// `F0` in mean grain weights and in force units.
     pub f0_weights: f64,
+    /// Overload `F0` in force units.
     pub f0: f64,
+    /// Probe depths `z/h`, `z` down from the top surface (1 is the bottom).
     pub depths_over_h: Vec<f64>,
+    /// Probe length rule `l = window_over_z * z` (dimensionless).
     pub window_over_z: f64,
     /// Overload points: surface grains this many mean diameters apart, unless `requested_points`.
     #[serde(default = "default_spacing")]
     pub spacing_over_mean_d: f64,
+    /// Tags of the overloaded grains when given explicitly (absent: chosen by spacing).
     #[serde(default)]
     pub requested_points: Option<Vec<u32>>,
     /// Steps that relaxed each unloaded layer to the response criteria.
     pub reference_steps: Vec<u64>,
+    /// Per-point facts, layer by layer.
     pub points: Vec<PointSummary>,
+    /// Largest `|integral delta sigma_zz dx - F0| / F0` over points and depths (dimensionless).
     pub max_sum_rule_residual: f64,
+    /// Largest `|integral delta sigma_xz dx| / F0` over points and depths (dimensionless).
     pub max_horizontal_residual: f64,
+    /// Tolerance on both residuals, `overload.sum_rule_tol` of the scene (dimensionless).
     pub sum_rule_tol: f64,
     /// False when any residual exceeds `sum_rule_tol`: an error of the run.
     pub sum_rule_ok: bool,
+    /// Peak and width of the mean bottom response `h delta sigma_zz / F0` (absent without a bottom profile).
     pub bottom_peak: Option<PeakStats>,
+    /// Wall-clock seconds of the whole response run.
     pub wall_s: f64,
+    /// CPU seconds of the process (user + system, all threads), where known.
     pub cpu_s: Option<f64>,
+    /// Worker threads of the run.
     pub threads: usize,
+    /// The scene of the layers, with the response options applied.
     pub scene: Scene,
 }
 

@@ -102,7 +102,9 @@ pub fn reference_of(
 pub struct StudyResult {
     /// `(layer index, point)` in the order of layers, then points.
     pub points: Vec<(usize, PointResponse)>,
+    /// Ensemble averages `h delta_sigma / F0` over every point of every layer.
     pub ensemble: Vec<EnsembleRow>,
+    /// Peak and width of the mean bottom response (None without a bottom profile).
     pub bottom_peak: Option<PeakStats>,
     /// The loaded layer of the first point (for the response-network figure).
     pub first_loaded: Option<AnyWorld>,
@@ -111,8 +113,10 @@ pub struct StudyResult {
 /// Why a study failed.
 #[derive(Debug, thiserror::Error)]
 pub enum StudyError {
+    /// A relaxation failed (blow-up, no equilibrium within the step limit).
     #[error(transparent)]
     Run(#[from] RunError),
+    /// The linear system could not be assembled or solved.
     #[error("linear response: {0}")]
     Linear(#[from] crate::stress::stiffness::StiffnessError),
 }

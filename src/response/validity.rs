@@ -60,13 +60,17 @@ pub struct ContactEvents {
     pub opened: usize,
     /// Contacts at the end that the reference did not have.
     pub closed: usize,
+    /// Steps of the run, ramps included.
     pub steps: u64,
 }
 
 /// One loaded (or loaded-then-unloaded) state with what happened on the way.
 pub struct Loaded<F: Friction> {
+    /// The static world at the end of the last stage.
     pub world: World<F>,
+    /// Its contact forces `(f_n, f_t)` by pair of tags (force units, compression positive).
     pub forces: ForceMap,
+    /// Contacts that slid, opened or closed over all stages.
     pub events: ContactEvents,
 }
 
@@ -97,14 +101,17 @@ fn bottom_response(depths: &[DepthProfile]) -> Vec<f64> {
 /// One `F0` of the linearity test.
 #[derive(Clone, Debug, Serialize)]
 pub struct LinearityRow {
+    /// Overload `F0` in mean grain weights `<m> g`.
     pub f0_weights: f64,
     /// Relative L2 difference of `delta sigma_zz(bottom) / F0` to the smallest `F0`'s.
     pub bottom_rel_l2: f64,
     /// Relative L2 difference of the contact-force changes divided by `F0`.
     pub forces_rel_l2: f64,
+    /// Contacts that slid, opened or closed during the loaded run.
     pub events: ContactEvents,
     /// `x/h` grid and `h delta sigma_zz / F0` at the bottom (for the figure).
     pub x_over_h: Vec<f64>,
+    /// Bottom response `h delta sigma_zz / F0` on the `x_over_h` grid, x from the overload point.
     pub bottom_response: Vec<f64>,
 }
 
@@ -151,6 +158,7 @@ pub fn linearity<F: Friction>(
 /// Reversibility and additivity numbers.
 #[derive(Clone, Debug, Serialize)]
 pub struct Reversibility {
+    /// Overload `F0` in mean grain weights `<m> g`.
     pub f0_weights: f64,
     /// `|| f_after - f_before || / || f_before ||` over all contacts.
     pub forces_rel_to_original: f64,
@@ -158,7 +166,9 @@ pub struct Reversibility {
     pub forces_rel_to_response: f64,
     /// Bottom profile after unloading against the response: `|| s_after - s_before || / || ds ||`.
     pub bottom_rel_to_response: f64,
+    /// Contacts that slid, opened or closed while loading.
     pub load: ContactEvents,
+    /// Contacts that slid, opened or closed over loading and unloading, against the reference.
     pub load_and_unload: ContactEvents,
 }
 
@@ -202,12 +212,15 @@ fn norm(m: &ForceMap) -> f64 {
 /// Additivity numbers.
 #[derive(Clone, Debug, Serialize)]
 pub struct Additivity {
+    /// Tags of the two overloaded surface grains.
     pub tags: (Tag, Tag),
+    /// Overload `F0` on each grain, in mean grain weights `<m> g`.
     pub f0_weights: f64,
     /// `|| d_both - (d_1 + d_2) || / || d_1 + d_2 ||` of the bottom `delta sigma_zz`.
     pub bottom_rel_l2: f64,
     /// The same for the contact-force changes.
     pub forces_rel_l2: f64,
+    /// Contacts that slid, opened or closed under the two simultaneous overloads.
     pub events_both: ContactEvents,
 }
 

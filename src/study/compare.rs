@@ -42,6 +42,7 @@ pub struct CompareRow {
     pub max_rel_l2: Vec<f64>,
     /// Wall seconds of the MD responses and of the linear solve.
     pub md_wall_s: f64,
+    /// Wall seconds of the linear solve of every point.
     pub linear_wall_s: f64,
 }
 

@@ -43,16 +43,21 @@ pub struct ConvergenceOptions {
 pub struct ConvergenceSummary {
     /// The command as recorded, and the crate version.
     pub command: String,
+    /// The granresp version that wrote the summary.
     pub version: &'static str,
     /// The layer (a checkpoint, or the default deposited one), its seed and mobile grains.
     pub layer: String,
+    /// Seed of the layer.
     pub seed: u64,
+    /// Mobile grains of the layer.
     pub n_grains: usize,
     /// Overload in mean grain weights.
     pub f0_weights: f64,
     /// Workers, wall and CPU seconds of the whole study.
     pub threads: usize,
+    /// Wall-clock seconds of the whole study.
     pub wall_s: f64,
+    /// CPU seconds of the process (user + system, all threads), where known.
     pub cpu_s: Option<f64>,
     /// The cases, their errors and the orders in `dt`.
     #[serde(flatten)]

@@ -41,7 +41,9 @@ pub struct ElasticOptions {
 pub struct FitReport {
     /// The fitted `ensemble.csv`, and the component and depth of its profile.
     pub ensemble: String,
+    /// The fitted stress component (`sigma_zz`).
     pub component: &'static str,
+    /// Depth `z/h` of the fitted profile, `z` down from the top surface.
     pub depth_over_h: f64,
     /// Probe length over h of the model (the measurement's).
     pub window_over_h: f64,

@@ -26,6 +26,7 @@ pub struct SizeReport {
     pub n_grains: usize,
     /// Realizations (layers) of the size, and their seeds.
     pub realizations: usize,
+    /// Seeds of the realizations.
     pub seeds: Vec<u64>,
     /// Overload points over all realizations.
     pub points: usize,
@@ -37,6 +38,7 @@ pub struct SizeReport {
     pub max_sum_rule_residual: f64,
     /// Wall seconds of the depositions (or their reading) and of the responses.
     pub deposit_wall_s: f64,
+    /// Wall seconds of the responses of the size.
     pub respond_wall_s: f64,
 }
 
@@ -59,6 +61,7 @@ pub struct SweepReport {
     pub sizes: Vec<SizeReport>,
     /// Wall seconds of the whole sweep, on `threads` workers.
     pub wall_s: f64,
+    /// Worker threads of the sweep.
     pub threads: usize,
 }
 

@@ -39,10 +39,13 @@ pub struct ValidateReport {
     pub points: (u32, u32),
     /// One row per F0 of the linearity test, and the threshold it is judged by.
     pub linearity: Vec<LinearityRow>,
+    /// Largest accepted `bottom_rel_l2` of a linearity row (dimensionless).
     pub linearity_threshold: f64,
     /// Smallest F0 (mean weights) whose bottom response differs by more than the threshold.
     pub linearity_breaks_at: Option<f64>,
+    /// Load then unload `F0` on the first point, against the original state.
     pub reversibility: Reversibility,
+    /// Both points loaded at once, against the sum of the single responses.
     pub additivity: Additivity,
     /// Wall seconds of the whole validation.
     pub wall_s: f64,
