@@ -1,4 +1,5 @@
 //! Atomic file writes: a file is either the old one or the complete new one, never half.
+//! Owns the write only; the formats are the other `io` modules'.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};

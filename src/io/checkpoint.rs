@@ -4,6 +4,8 @@
 //!
 //! Layout (little endian): magic `GRANRESP-CKPT\0\0\0` (16 bytes), format version (u32),
 //! payload length (u64), CRC-32 of the payload (u32), payload.
+//!
+//! Owns the byte format only: the state it stores is the engine's and the protocol's.
 
 use crate::engine::{AnyWorld, Friction, World, WorldState};
 use crate::io::atomic::write_atomic;

@@ -1,6 +1,7 @@
 //! The contact table `contacts.csv` (SPEC section 9): `i,j,xc,yc,nx,ny,fn,ft,sliding` with
 //! the tags of the two grains, the contact point, the unit normal from j to i, the normal
 //! force (compression positive) and the tangential force on i along `t = (-n_y, n_x)`.
+//! Owns the file format only: the contacts and their forces are the engine's.
 
 use crate::engine::Contact;
 use crate::engine::Grains;

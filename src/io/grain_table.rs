@@ -12,6 +12,8 @@
 //!
 //! Writing uses the shortest round-trip float formatting (`{:?}`), so write -> read is bit-exact
 //! (including `-0.0`), and is atomic (`<path>.tmp`, sync, rename).
+//!
+//! Owns the file format only; nothing here computes physics.
 
 use crate::engine::{GrainRecord, Tag};
 use std::fmt::Write as _;

@@ -1,5 +1,6 @@
 //! Run summaries (SPEC section 8): one JSON document per run with the field names scripts
-//! rely on, and the same facts as human-readable terminal lines.
+//! rely on, and the same facts as human-readable terminal lines. Owns the document only: the
+//! facts come from the layer, its world and [`LayerGeometry`]; nothing here computes physics.
 
 use crate::protocol::Criteria;
 use crate::scene::Scene;

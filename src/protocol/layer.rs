@@ -4,7 +4,7 @@
 use crate::engine::{AnyWorld, GrainRecord, Grains};
 use crate::protocol::criteria::Tolerances;
 use crate::protocol::equilibrate::{Outcome, RunError, Status, run_to_equilibrium};
-use crate::protocol::prepare::{prepare, realization_rng};
+use crate::protocol::prepare::{check_preparable, prepare, realization_rng};
 use crate::scene::{Params, Scene, SceneError};
 use rand_chacha::ChaCha8Rng;
 
@@ -25,6 +25,7 @@ impl Layer {
     /// The prepared (grid) layer of a scene and seed, at step 0.
     pub fn prepare(scene: &Scene, seed: u64) -> Result<Layer, SceneError> {
         let params = scene.validate()?;
+        check_preparable(scene)?;
         let mut rng = realization_rng(seed);
         let records = prepare(scene, &mut rng);
         Ok(Layer::of_records(params, seed, rng, &records))

@@ -2,13 +2,39 @@
 //! grains with random radii and velocities, drawn from one ChaCha8 stream per realization.
 
 use crate::engine::GrainRecord;
-use crate::scene::Scene;
+use crate::scene::{Scene, SceneError};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 /// The random stream of a realization: ChaCha8 seeded from the realization's seed.
 pub fn realization_rng(seed: u64) -> ChaCha8Rng {
     ChaCha8Rng::seed_from_u64(seed)
+}
+
+/// Refuses a valid scene that cannot be rained as SPEC section 4 prepares it: without
+/// gravity nothing falls and criterion 5 (in units of `<m> g <D>`) can never hold; an
+/// explicit width narrower than the grid `n_cols * 2 Rmax` starts with overlapping grains.
+pub fn check_preparable(scene: &Scene) -> Result<(), SceneError> {
+    if scene.gravity.g <= 0.0 {
+        return Err(SceneError {
+            key: "gravity.g".into(),
+            reason: format!(
+                "must be > 0 for a deposition (got {}): the grains must fall and criterion 5 is in units of <m> g <D>",
+                scene.gravity.g
+            ),
+        });
+    }
+    let grid = scene.layer.n_cols as f64 * 2.0 * scene.grains.r_max;
+    if scene.layer.width > 0.0 && scene.layer.width < grid {
+        return Err(SceneError {
+            key: "layer.width".into(),
+            reason: format!(
+                "{} is narrower than the grid of the preparation, n_cols * 2 Rmax = {grid} (the grains would start overlapping)",
+                scene.layer.width
+            ),
+        });
+    }
+    Ok(())
 }
 
 /// The prepared layer of SPEC section 4, as grain records in tag order.

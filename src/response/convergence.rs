@@ -18,6 +18,8 @@
 //! `delta sigma_zz(x) = sigma_zz(loaded) - sigma_zz(unloaded)` at `z = h`, concatenated over the
 //! points, against the reference case (largest `s`, smallest `f`):
 //! `e = || R - R_ref || / || R_ref ||` (dimensionless).
+//!
+//! Prints nothing and writes no files: the outputs are [`crate::study::convergence`]'s.
 
 use crate::engine::Tag;
 use crate::process::cpu_seconds;

@@ -1,6 +1,7 @@
 //! Ensemble averages (SPEC section 7): `h delta_sigma / F0` over overload points and layers
 //! on the common grid `x/h = k * DX_OVER_H`, each value with its standard error and count;
 //! peak height and full width at half maximum of the bottom response with jackknife errors.
+//! Prints nothing and writes no files: `ensemble.csv` is [`crate::io::ensemble_table`]'s.
 
 use crate::response::overload::PointResponse;
 use crate::stress::profiles::DX_OVER_H;

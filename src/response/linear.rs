@@ -1,7 +1,8 @@
 //! The exact linear response of a static layer: the contact network's stiffness
 //! matrix is factored once, the unit vertical load on every chosen surface grain is solved in
 //! one call, and the loaded force vectors `F_ref + F0 dF` are fed to the probe operator.
-//! The outputs are those of the MD method (`PointResponse`), with no steps.
+//! The outputs are those of the MD method (`PointResponse`), with no steps. Prints nothing and
+//! writes no files.
 
 use crate::engine::Friction;
 use crate::engine::Tag;

@@ -1,7 +1,8 @@
 //! One overload: from the unloaded reference equilibrium, a vertical downward force `F0` on
 //! one surface grain, ramped linearly over `ramp_steps`, then held until the equilibrium
 //! criteria hold with the bottom carrying weight + `F0`; line-probe profiles of the unloaded
-//! and loaded layers at every depth, and the sum-rule residual of each.
+//! and loaded layers at every depth, and the sum-rule residual of each. Prints nothing and
+//! writes no files.
 
 use crate::engine::{Friction, Tag, World};
 use crate::protocol::statics::StaticSolve;

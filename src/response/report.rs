@@ -1,5 +1,6 @@
 //! The response summary (`summary.json` of `respond` and of each size of `sweep`): per-point
-//! facts, the sum-rule verdict and the terminal lines.
+//! facts, the sum-rule verdict and the terminal lines. Builds them only: printing the lines and
+//! writing `summary.json` are the caller's.
 
 use crate::protocol::Criteria;
 use crate::response::ensemble::PeakStats;

@@ -1,6 +1,6 @@
 //! A response study: references of one or more layers, every chosen overload point of each,
 //! run in parallel (independent work items, so the results do not depend on the thread
-//! count), and their ensemble.
+//! count), and their ensemble. Prints nothing and writes no files; progress goes to a callback.
 
 use crate::engine::AnyWorld;
 use crate::engine::Tag;

@@ -1,4 +1,4 @@
-//! Surface grains and overload points.
+//! Surface grains and overload points. Prints nothing and writes no files.
 
 use crate::engine::wrap_delta;
 use crate::engine::{Grains, Tag};

@@ -3,7 +3,8 @@
 //! smallest), reversibility (load then unload: contact forces against the original ones),
 //! additivity (two simultaneous overloads against the sum of the two single responses).
 //! Differences are given for the bottom response profile and for the contact forces, and
-//! every loaded run counts the contacts that slid, opened or closed.
+//! every loaded run counts the contacts that slid, opened or closed. Prints nothing and writes
+//! no files: `validate.json` is [`crate::study::validate`]'s.
 
 use crate::engine::{Friction, Tag, World, pair_key};
 use crate::protocol::RunError;

@@ -68,40 +68,36 @@ impl Scene {
     /// Checks every parameter and chooses the time step; the first impossible value is
     /// refused naming its key.
     pub fn validate(&self) -> Result<Params, SceneError> {
-        let positive = |key: &str, v: f64| {
-            if v.is_finite() && v > 0.0 {
-                Ok(())
-            } else {
-                Err(refuse(key, format!("must be a finite number > 0, got {v}")))
-            }
-        };
-        let non_negative = |key: &str, v: f64| {
-            if v.is_finite() && v >= 0.0 {
-                Ok(())
-            } else {
-                Err(refuse(key, format!("must be a finite number >= 0, got {v}")))
-            }
-        };
         let g = &self.grains;
-        positive("grains.r_min", g.r_min)?;
-        positive("grains.r_max", g.r_max)?;
+        finite_in("grains.r_min", g.r_min, Range::Positive)?;
+        finite_in("grains.r_max", g.r_max, Range::Positive)?;
         if g.r_max < g.r_min {
             return Err(refuse("grains.r_max", format!("Rmax = {} is smaller than Rmin = {}", g.r_max, g.r_min)));
         }
-        positive("grains.density", g.density)?;
+        if g.r_max > MAX_RADIUS_RATIO * g.r_min {
+            return Err(refuse(
+                "grains.r_min",
+                format!(
+                    "{:?} is below Rmax/{MAX_RADIUS_RATIO} = {} (Rmax/Rmin must be in [1, {MAX_RADIUS_RATIO}]: the cells are set by the largest grain, the time step by the smallest)",
+                    g.r_min,
+                    g.r_max / MAX_RADIUS_RATIO
+                ),
+            ));
+        }
+        finite_in("grains.density", g.density, Range::Positive)?;
         let c = &self.contact;
-        positive("contact.kn", c.kn)?;
-        non_negative("contact.kt", c.kt)?;
-        non_negative("contact.mu", c.mu)?;
+        finite_in("contact.kn", c.kn, Range::Positive)?;
+        finite_in("contact.kt", c.kt, Range::NonNegative)?;
+        finite_in("contact.mu", c.mu, Range::Between(0.0, MAX_MU))?;
         if c.mu > 0.0 && c.kt <= 0.0 {
             return Err(refuse(
                 "contact.kt",
                 "must be > 0 when contact.mu > 0 (a frictional contact needs a tangential spring)",
             ));
         }
-        non_negative("contact.zeta", c.zeta)?;
-        non_negative("contact.gt", c.gt)?;
-        non_negative("gravity.g", self.gravity.g)?;
+        finite_in("contact.zeta", c.zeta, Range::Between(0.0, MAX_ZETA))?;
+        finite_in("contact.gt", c.gt, Range::NonNegative)?;
+        finite_in("gravity.g", self.gravity.g, Range::NonNegative)?;
         let l = &self.layer;
         if l.n_rows == 0 {
             return Err(refuse("layer.n_rows", "must be at least 1 (N = 0 grains)"));
@@ -109,13 +105,23 @@ impl Scene {
         if l.n_cols == 0 {
             return Err(refuse("layer.n_cols", "must be at least 1 (N = 0 grains)"));
         }
-        non_negative("layer.v0", l.v0)?;
-        non_negative("layer.width", l.width)?;
+        finite_in("layer.v0", l.v0, Range::NonNegative)?;
+        finite_in("layer.width", l.width, Range::NonNegative)?;
         let n = &self.numerics;
-        non_negative("numerics.dt", n.dt)?;
-        positive("numerics.steps_per_contact", n.steps_per_contact)?;
-        positive("numerics.skin", n.skin)?;
-        positive("numerics.max_overlap_fraction", n.max_overlap_fraction)?;
+        finite_in("numerics.dt", n.dt, Range::NonNegative)?;
+        finite_in("numerics.steps_per_contact", n.steps_per_contact, Range::Between(1.0, MAX_STEPS_PER_CONTACT))?;
+        finite_in("numerics.skin", n.skin, Range::Positive)?;
+        if n.skin > 2.0 * g.r_max {
+            return Err(refuse(
+                "numerics.skin",
+                format!(
+                    "{} is above the largest diameter 2 Rmax = {} (the list would hold far more pairs than touch)",
+                    n.skin,
+                    2.0 * g.r_max
+                ),
+            ));
+        }
+        finite_in("numerics.max_overlap_fraction", n.max_overlap_fraction, Range::Between(f64::MIN_POSITIVE, 1.0))?;
         let min_width = 2.0 * 2.0 * g.r_max + n.skin;
         let w = self.width();
         if w.is_nan() || w < min_width {
@@ -126,19 +132,115 @@ impl Scene {
                 format!("{which} is smaller than two largest grains plus the skin, 4 Rmax + skin = {min_width}"),
             ));
         }
+        self.check_resources()?;
         let e = &self.equilibrium;
-        if e.check_interval == 0 {
-            return Err(refuse("equilibrium.check_interval", "must be at least 1 step"));
-        }
-        positive("equilibrium.bottom_force_tol", e.bottom_force_tol)?;
-        positive("equilibrium.kinetic_energy_tol", e.kinetic_energy_tol)?;
-        positive("equilibrium.static_solve_kinetic_energy", e.static_solve_kinetic_energy)?;
         if e.max_steps == 0 {
             return Err(refuse("equilibrium.max_steps", "must be at least 1"));
         }
-        non_negative("overload.f0", self.overload.f0)?;
-        positive("overload.sum_rule_tol", self.overload.sum_rule_tol)?;
-        positive("overload.kinetic_energy_tol", self.overload.kinetic_energy_tol)?;
-        Params::of(self)
+        if e.check_interval == 0 || e.check_interval > e.max_steps {
+            return Err(refuse(
+                "equilibrium.check_interval",
+                format!("{} must be in [1, equilibrium.max_steps = {}]", e.check_interval, e.max_steps),
+            ));
+        }
+        finite_in("equilibrium.bottom_force_tol", e.bottom_force_tol, Range::Positive)?;
+        finite_in("equilibrium.kinetic_energy_tol", e.kinetic_energy_tol, Range::Positive)?;
+        finite_in("equilibrium.static_solve_kinetic_energy", e.static_solve_kinetic_energy, Range::Positive)?;
+        let o = &self.overload;
+        finite_in("overload.f0", o.f0, Range::Positive)?;
+        finite_in("overload.sum_rule_tol", o.sum_rule_tol, Range::Between(f64::MIN_POSITIVE, 1.0))?;
+        finite_in("overload.kinetic_energy_tol", o.kinetic_energy_tol, Range::Positive)?;
+        let params = Params::of(self)?;
+        // A grain at the initial speed must not cross half the skin in one step, or the list
+        // is rebuilt every step (each velocity component is at most v0).
+        let drift = std::f64::consts::SQRT_2 * l.v0 * params.dynamics.dt();
+        if drift > 0.5 * n.skin {
+            return Err(refuse(
+                "layer.v0",
+                format!(
+                    "{:?} moves a grain {drift:.3e} per step (dt = {:.3e}), more than half the skin numerics.skin/2 = {}",
+                    l.v0,
+                    params.dynamics.dt(),
+                    0.5 * n.skin
+                ),
+            ));
+        }
+        Ok(params)
     }
+
+    /// Refuses a layer whose grains, neighbour cells and list would need more memory than
+    /// [`memory_limit`] allows, naming the key that makes it so and the bytes it would need.
+    fn check_resources(&self) -> Result<(), SceneError> {
+        let (l, g) = (&self.layer, &self.grains);
+        let Some(mobile) = l.n_rows.checked_mul(l.n_cols) else {
+            return Err(refuse("layer.n_rows", format!("n_rows x n_cols = {} x {} overflows", l.n_rows, l.n_cols)));
+        };
+        let w = self.width();
+        // The fixed bottom line: at most W / (2 Rmin) grains; cells of at least 2 Rmax.
+        let bottom = w / (2.0 * g.r_min) + 1.0;
+        let cell = 2.0 * g.r_max;
+        let height = (l.n_rows as f64 + 2.0) * cell;
+        let cells = (w / cell + 1.0) * (height / cell + 1.0);
+        let need = (mobile as f64 + bottom) * BYTES_PER_GRAIN + cells * BYTES_PER_CELL;
+        let limit = memory_limit() as f64;
+        if need > limit {
+            let key = if bottom * BYTES_PER_GRAIN > 0.5 * limit || cells * BYTES_PER_CELL > 0.5 * limit {
+                "layer.width"
+            } else {
+                "layer.n_rows"
+            };
+            return Err(refuse(
+                key,
+                format!(
+                    "a layer of {mobile} mobile grains, {bottom:.3e} bottom grains and {cells:.3e} cells needs about {need:.3e} bytes, above the limit {limit:.3e} (half the machine's memory, or GRANRESP_MAX_MEMORY)"
+                ),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Largest `Rmax / Rmin` accepted.
+pub const MAX_RADIUS_RATIO: f64 = 100.0;
+/// Largest Coulomb coefficient accepted (beyond it a contact never slides in practice).
+pub const MAX_MU: f64 = 1e3;
+/// Largest normal damping ratio accepted (the damped mode's stability limit falls like `1/zeta`).
+pub const MAX_ZETA: f64 = 100.0;
+/// Largest number of steps per contact duration accepted.
+pub const MAX_STEPS_PER_CONTACT: f64 = 1e6;
+/// Upper bound of the bytes a grain costs (state, list, pair states, step scratch, tables).
+const BYTES_PER_GRAIN: f64 = 1024.0;
+/// Bytes a neighbour cell costs (start index, fill cursor, key).
+const BYTES_PER_CELL: f64 = 16.0;
+
+/// What a value must be, besides finite.
+#[derive(Clone, Copy)]
+enum Range {
+    Positive,
+    NonNegative,
+    /// In `[lo, hi]`.
+    Between(f64, f64),
+}
+
+/// Refuses a non-finite value, or one outside `range`, naming `key`.
+fn finite_in(key: &str, v: f64, range: Range) -> Result<(), SceneError> {
+    let (ok, want) = match range {
+        Range::Positive => (v > 0.0, "a finite number > 0".to_string()),
+        Range::NonNegative => (v >= 0.0, "a finite number >= 0".to_string()),
+        Range::Between(lo, hi) if lo == f64::MIN_POSITIVE => (v > 0.0 && v <= hi, format!("a number in (0, {hi}]")),
+        Range::Between(lo, hi) => (v >= lo && v <= hi, format!("a number in [{lo}, {hi}]")),
+    };
+    if v.is_finite() && ok { Ok(()) } else { Err(refuse(key, format!("must be {want}, got {v:?}"))) }
+}
+
+/// Bytes a run may plan to hold: `GRANRESP_MAX_MEMORY` (bytes) if set, else half of the
+/// machine's memory (`MemTotal` of `/proc/meminfo`), else 8 GiB.
+pub fn memory_limit() -> u64 {
+    if let Some(v) = std::env::var("GRANRESP_MAX_MEMORY").ok().and_then(|v| v.trim().parse::<u64>().ok()) {
+        return v;
+    }
+    let total_kib = std::fs::read_to_string("/proc/meminfo").ok().and_then(|m| {
+        m.lines().find(|l| l.starts_with("MemTotal:")).and_then(|l| l.split_whitespace().nth(1)?.parse::<u64>().ok())
+    });
+    total_kib.map(|k| k * 1024 / 2).unwrap_or(8 << 30)
 }

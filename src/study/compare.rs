@@ -1,6 +1,7 @@
 //! MD against linear responses of the same points of the same layer, for several `F0` (the
 //! MD response contains slips, the linear one cannot): the relative L2 difference of
-//! `d sigma_zz` per depth, written as `compare.json` and the figure `compare.svg/.png`.
+//! `d sigma_zz` per depth, written as `compare.json` and the figure `compare.svg/.png`. The
+//! responses are [`crate::response`]'s; this module only runs them, compares and writes files.
 
 use super::{make_out_dir, thread_pool, write_json};
 use crate::engine::Friction;
@@ -8,10 +9,10 @@ use crate::io::checkpoint;
 use crate::io::figures::{Curve, profiles};
 use crate::response::linear::linear_responses;
 use crate::response::overload::{PointResponse, Reference, ResponseSetup, respond_point};
-use crate::stress::profiles::PAPER_WINDOW_OVER_Z;
 use crate::response::study::{AnyReference, PointChoice, reference_of};
 use crate::response::validity::rel_l2;
 use crate::scene::Scene;
+use crate::stress::profiles::PAPER_WINDOW_OVER_Z;
 use anyhow::{Context, Result};
 use rayon::prelude::*;
 use serde::Serialize;
