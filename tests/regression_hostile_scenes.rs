@@ -82,7 +82,7 @@ fn grid_sizes_that_overflow_or_exhaust_memory_are_refused() {
 
 #[test]
 fn runs_that_could_never_end_are_refused() {
-    refused("equilibrium", "check_interval", "1000", "equilibrium.check_interval");
+    refused("equilibrium", "check_interval", "30000000", "equilibrium.check_interval");
     refused("equilibrium", "max_steps", "1", "equilibrium.check_interval");
     refused("layer", "v0", "1e300", "layer.v0");
     refused("gravity", "g", "0.0", "gravity.g");
