@@ -2,9 +2,9 @@
 //! PERF.md (the measurements are [`granresp::bench::harness`]).
 
 use super::progress::Observer;
-use anyhow::{Context, Result};
+use anyhow::{Context, Result, ensure};
 use granresp::bench::harness::{BenchOptions, markdown, run_bench};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 #[derive(clap::Args)]
 pub struct BenchArgs {
@@ -45,6 +45,12 @@ pub fn bench(a: BenchArgs) -> Result<()> {
         quick: a.quick,
         command: command_line(),
     };
+    if let Some(path) = &a.json {
+        // Refused before the measurements, not after them.
+        let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+        ensure!(!path.is_dir(), "--json {}: is a directory; give a file name", path.display());
+        ensure!(dir.is_dir(), "--json {}: the folder {} does not exist", path.display(), dir.display());
+    }
     let report = run_bench(&opts, &Observer::new(false))?;
     print!("{}", markdown(&report));
     if let Some(path) = &a.json {

@@ -13,16 +13,16 @@ use std::path::{Path, PathBuf};
 #[derive(clap::Args, Clone)]
 pub struct ResponseArgs {
     /// Overload F0 in mean grain weights (default: the scene's overload.f0, 5).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     f0: Option<f64>,
     /// Depths z/h of the line probes (1 = the bottom).
-    #[arg(long, value_delimiter = ',', default_value = "0.25,0.5,0.75,1")]
+    #[arg(long, value_delimiter = ',', default_value = "0.25,0.5,0.75,1", allow_negative_numbers = true)]
     depths: Vec<f64>,
     /// Probe length rule l = window_over_z * z (the paper: 0.77).
-    #[arg(long, default_value_t = PAPER_WINDOW_OVER_Z)]
+    #[arg(long, default_value_t = PAPER_WINDOW_OVER_Z, allow_negative_numbers = true)]
     window_over_z: f64,
     /// Overload points: surface grains about this many mean diameters apart.
-    #[arg(long, default_value_t = 6.0)]
+    #[arg(long, default_value_t = 6.0, allow_negative_numbers = true)]
     spacing: f64,
     /// Overload exactly these grain tags instead (comma separated).
     #[arg(long, value_delimiter = ',')]

@@ -38,6 +38,9 @@ impl PartialEq for NeighborList {
     }
 }
 
+/// Most neighbour cells per grain a binning makes (rows of cells merge beyond it).
+const MAX_CELLS_PER_GRAIN: usize = 4;
+
 /// Parts of the pair search of a build: halves of the rows.
 pub const SEARCH_PARTS: usize = 2;
 
@@ -140,8 +143,15 @@ impl CellGrid {
             lo = 0.0;
             hi = 0.0;
         }
-        let ny = (((hi - lo) / min_cell).floor() as u32).saturating_add(1).min(1 << 20);
-        CellGrid { nx, ny, cell_w: width / nx as f64, cell_h: min_cell, y0: lo }
+        // At most a few cells per grain: a layer blown apart (grains thrown far up) would
+        // otherwise ask for more cells than memory holds, and binning would take minutes.
+        // Taller cells stay correct (every pair within the cutoff is still in adjacent cells).
+        let max_rows = ((MAX_CELLS_PER_GRAIN * g.len().max(1)) as u64 / nx as u64).clamp(1, 1 << 20) as u32;
+        let span = hi - lo;
+        let wanted = ((span / min_cell).floor() as u64).saturating_add(1);
+        let ny = wanted.min(max_rows as u64) as u32;
+        let cell_h = if (ny as u64) < wanted { (span / ny as f64).max(min_cell) * (1.0 + 1e-12) } else { min_cell };
+        CellGrid { nx, ny, cell_w: width / nx as f64, cell_h, y0: lo }
     }
 
     /// Cell coordinates of a point.

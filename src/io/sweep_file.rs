@@ -129,6 +129,10 @@ impl SweepSpec {
         if self.realizations.contains(&0) {
             return key("realizations", "each must be at least 1".into());
         }
+        let most = self.realizations.iter().copied().max().unwrap_or(1) as u64;
+        if self.first_seed.checked_add(most - 1).is_none() {
+            return key("first_seed", format!("{} + {most} realizations overflows the 64-bit seeds", self.first_seed));
+        }
         Ok(())
     }
 

@@ -69,7 +69,7 @@ impl ResponseOptions {
     }
 
     /// The checked measurement setup on layers of `scene`, and `F0` in mean weights.
-    fn setup(&self, scene: &Scene) -> Result<(ResponseSetup, f64)> {
+    pub fn setup(&self, scene: &Scene) -> Result<(ResponseSetup, f64)> {
         let f0_weights = self.f0_weights.unwrap_or(scene.overload.f0);
         anyhow::ensure!(f0_weights.is_finite() && f0_weights > 0.0, "--f0: must be a number > 0, got {f0_weights}");
         anyhow::ensure!(
@@ -77,8 +77,12 @@ impl ResponseOptions {
             "--window-over-z: must be > 0, got {}",
             self.window_over_z
         );
-        for &d in &self.depths_over_h {
+        for (k, &d) in self.depths_over_h.iter().enumerate() {
             anyhow::ensure!(d > 0.0 && d <= 1.0, "--depths: each z/h must be in (0, 1], got {d}");
+            anyhow::ensure!(
+                !self.depths_over_h[..k].contains(&d),
+                "--depths: {d} is given twice (a point would count twice in the ensemble)"
+            );
         }
         anyhow::ensure!(self.spacing_over_mean_d > 0.0, "--spacing: must be > 0, got {}", self.spacing_over_mean_d);
         let setup = ResponseSetup::from_weights(
@@ -99,11 +103,15 @@ pub fn respond_checkpoint(
     threads: usize,
     observer: &dyn StudyObserver,
 ) -> Result<ResponseSummary> {
-    let loaded = checkpoint::load(layer)?;
+    let layers = [(layer.display().to_string(), checkpoint::load(layer)?)];
+    // Every option is checked before anything is created.
+    let scene = &layers[0].1.scene;
+    opts.setup(scene)?;
+    point_choice(&layers, opts, scene.mean_diameter())?;
     make_out_dir(out)?;
     let pool = thread_pool(threads)?;
     let cmd = format!("respond --layer {}", layer.display());
-    pool.install(|| respond_layers(&[(layer.display().to_string(), loaded)], opts, out, &cmd, threads, observer))
+    pool.install(|| respond_layers(&layers, opts, out, &cmd, threads, observer))
 }
 
 /// Fails when the summary's sum rule was violated (the run's error, after its files are written).
@@ -149,6 +157,9 @@ fn networks<F: crate::engine::Friction>(
 fn point_choice(layers: &[(String, Layer)], opts: &ResponseOptions, mean_d: f64) -> Result<PointChoice> {
     Ok(match &opts.points {
         Some(t) => {
+            if let Some(k) = (1..t.len()).find(|&k| t[..k].contains(&t[k])) {
+                bail!("--points: tag {} is given twice (the point would count twice in the ensemble)", t[k]);
+            }
             for (name, l) in layers {
                 let n = crate::with_world!(&l.world, w => w.grains().len());
                 let mobile = l.scene.n_mobile();

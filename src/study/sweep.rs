@@ -108,17 +108,26 @@ pub fn sweep(
         Some(p) => read_scene(p)?,
         None => Scene::default(),
     };
+    // Every size's scene and the response options are checked before any work.
+    let scenes = spec
+        .sizes
+        .iter()
+        .map(|&n| {
+            let mut scene = base.clone();
+            let rows = rows_of(n).expect("checked");
+            scene.layer.n_rows = rows;
+            scene.layer.n_cols = 4 * rows;
+            scene.layer.width = 0.0;
+            scene.validate().with_context(|| format!("size {n}"))?;
+            opts.setup(&scene)?;
+            Ok(scene)
+        })
+        .collect::<Result<Vec<Scene>>>()?;
     make_out_dir(out)?;
     let pool = thread_pool(threads)?;
     let mut reports = Vec::new();
     let mut bottoms: Vec<(usize, Vec<EnsembleRow>)> = Vec::new();
-    for (&n, &reals) in spec.sizes.iter().zip(&spec.realizations) {
-        let mut scene = base.clone();
-        let rows = rows_of(n).expect("checked");
-        scene.layer.n_rows = rows;
-        scene.layer.n_cols = 4 * rows;
-        scene.layer.width = 0.0;
-        scene.validate().with_context(|| format!("size {n}"))?;
+    for ((&n, &reals), scene) in spec.sizes.iter().zip(&spec.realizations).zip(&scenes) {
         let dir = out.join(format!("N{n}"));
         make_out_dir(&dir)?;
         let seeds: Vec<u64> = (0..reals as u64).map(|k| spec.first_seed + k).collect();
@@ -126,7 +135,7 @@ pub fn sweep(
         let layers = pool.install(|| {
             seeds
                 .par_iter()
-                .map(|&seed| layer_of(&scene, seed, &dir.join(format!("seed-{seed}"))))
+                .map(|&seed| layer_of(scene, seed, &dir.join(format!("seed-{seed}"))))
                 .collect::<Result<Vec<_>>>()
         })?;
         let deposit_wall_s = t0.elapsed().as_secs_f64();
