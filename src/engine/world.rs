@@ -638,6 +638,16 @@ impl<F: Friction> World<F> {
         self.neighbors.slot_rows().map(|(_, i, j)| (i, j))
     }
 
+    /// The first grain (by tag) whose position, velocity, angular velocity or last force is
+    /// NaN or infinite, if any: the sign of a blown-up run.
+    pub fn first_non_finite(&self) -> Option<Tag> {
+        let g = &self.grains;
+        let bad = |k: usize| {
+            ![g.x[k], g.y[k], g.vx[k], g.vy[k], g.omega[k], g.fx[k], g.fy[k], g.torque[k]].iter().all(|v| v.is_finite())
+        };
+        g.row_of.iter().position(|&row| bad(row as usize)).map(|t| t as Tag)
+    }
+
     /// Pair keys (`pair_key` of the two tags) of the listed pairs that slid at the last force
     /// evaluation.
     pub fn sliding_pairs(&self) -> impl Iterator<Item = u64> + '_ {

@@ -4,6 +4,7 @@
 
 pub mod criteria;
 pub mod equilibrate;
+pub mod grain_check;
 pub mod layer;
 pub mod prepare;
 pub mod statics;

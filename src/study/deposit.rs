@@ -10,6 +10,7 @@ use crate::io::contact_table::contact_table_string;
 use crate::io::grain_table::{grain_table_string, read_grain_table};
 use crate::io::summary::{RunFacts, RunSummary, summarize};
 use crate::process::cpu_seconds;
+use crate::protocol::grain_check::{check_overlaps, fit_to_scene};
 use crate::protocol::layer::Layer;
 use crate::protocol::{RunError, Tolerances, realization_rng};
 use crate::scene::Scene;
@@ -134,8 +135,10 @@ pub fn run_grains(
     );
     anyhow::ensure!(energy_every > 0, "--energy-every: must be at least 1");
     let records = read_grain_table(grains)?;
+    let records = fit_to_scene(&scene, &records).with_context(|| format!("{}", grains.display()))?;
     let mut layer = Layer::from_records(&scene, 0, realization_rng(0), &records)
         .with_context(|| format!("{}", scene_path.display()))?;
+    with_world!(&layer.world, w => check_overlaps(w, &scene)).with_context(|| format!("{}", grains.display()))?;
     make_out_dir(out)?;
     let pool = thread_pool(threads)?;
     let start = Instant::now();
@@ -153,9 +156,18 @@ pub fn run_grains(
                 w.run(n);
                 done += n;
                 line(w);
+                if let Some(tag) = w.first_non_finite() {
+                    let row = w.grains().row_of[tag as usize] as usize;
+                    let (x, y) = (w.grains().x[row], w.grains().y[row]);
+                    anyhow::bail!(
+                        "blew up by step {}: grain {tag} (at x = {x:?}, y = {y:?}) has a non-finite position, velocity or force; likely cause: the time step is too large for the stiffness (try a larger numerics.steps_per_contact)",
+                        w.step_count()
+                    );
+                }
             }
+            Ok(())
         })
-    });
+    })?;
     let summary = summarize(
         &layer,
         RunFacts {
