@@ -44,7 +44,9 @@ impl StudyObserver for Observer {
         }
         let mut slot = self.spinner.lock().expect("progress lock");
         let bar = slot.get_or_insert_with(|| {
-            let b = ProgressBar::with_draw_target(None, ProgressDrawTarget::stderr());
+            // The clock counts from the start of the run, not from when the spinner appears.
+            let b = ProgressBar::with_draw_target(None, ProgressDrawTarget::stderr())
+                .with_elapsed(std::time::Duration::from_secs_f64(s.elapsed_s));
             let style = ProgressStyle::with_template("{spinner} [{elapsed_precise}] {prefix} {msg}");
             b.set_style(style.expect("valid template"));
             b.set_prefix(label.to_string());
