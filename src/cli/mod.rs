@@ -10,6 +10,7 @@ mod elastic;
 mod progress;
 mod respond;
 mod run;
+mod study;
 mod sweep;
 mod validate;
 
@@ -41,6 +42,10 @@ enum Command {
     /// The paper's study as one command: deposit every realization of every size (reusing
     /// checkpoints), respond, average per size, and plot the collapse (Fig. 4).
     Sweep(sweep::SweepArgs),
+    /// Production studies from a study file with parameter grids: plan, run (per task,
+    /// resumable), status, merge, and SLURM job arrays.
+    #[command(subcommand)]
+    Study(study::StudyCommand),
     /// Response of a 2D elastic layer on a rigid bottom to a point load (Fourier solution),
     /// and its fit to a measured ensemble: elastic.csv, figures and fit.json into --out.
     Elastic(elastic::ElasticArgs),
@@ -86,6 +91,7 @@ pub fn run() -> Result<()> {
         Command::Respond(a) => respond::respond(a),
         Command::Validate(a) => validate::validate(a),
         Command::Sweep(a) => sweep::sweep(a),
+        Command::Study(c) => study::study(c),
         Command::Compare(a) => compare::compare(a),
         Command::Elastic(a) => elastic::elastic(a),
         Command::Convergence(a) => convergence::convergence(a),

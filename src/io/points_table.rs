@@ -54,3 +54,78 @@ pub fn points_csv(points: &[(usize, PointResponse)], h: impl Fn(usize) -> f64) -
     }
     s
 }
+
+/// Parses a `points.csv` back into its points `(layer index, point)` in file order (`src`
+/// names it in errors). Only what the file holds comes back: the profiles of each depth (the
+/// coarse-grained fields as their differences, with a zero reference), the tag and `x0`; the
+/// steps, timings, criteria and residuals of the points are in `summary.json`.
+pub fn parse_points_csv(text: &str, src: &str) -> Result<Vec<(usize, PointResponse)>, String> {
+    use crate::stress::profiles::DepthProfile;
+    let mut lines = text.lines().enumerate();
+    let header = lines.next().map(|(_, h)| h.trim()).unwrap_or("");
+    if header != POINTS_HEADER {
+        return Err(format!("{src}:1: expected the points.csv header, got '{header}'"));
+    }
+    let mut points: Vec<(usize, usize, PointResponse)> = Vec::new();
+    for (i, line) in lines {
+        if line.trim().is_empty() {
+            continue;
+        }
+        let f: Vec<&str> = line.split(',').collect();
+        if f.len() != 21 {
+            return Err(format!("{src}:{}: expected 21 columns, got {}", i + 1, f.len()));
+        }
+        let num = |c: usize| f[c].trim().parse::<f64>().map_err(|_| format!("{src}:{}: bad number '{}'", i + 1, f[c]));
+        let int = |c: usize| f[c].trim().parse::<usize>().map_err(|_| format!("{src}:{}: bad integer '{}'", i + 1, f[c]));
+        let (layer, index, tag) = (int(0)?, int(1)?, int(2)? as u32);
+        if points.last().is_none_or(|p| (p.0, p.1) != (layer, index)) {
+            points.push((
+                layer,
+                index,
+                PointResponse {
+                    tag,
+                    x0: num(3)?,
+                    steps: 0,
+                    wall_s: 0.0,
+                    criteria: Default::default(),
+                    static_solve: None,
+                    static_refusals: Vec::new(),
+                    depths: Vec::new(),
+                },
+            ));
+        }
+        let p = &mut points.last_mut().expect("pushed").2;
+        let depth_over_h = num(4)?;
+        if p.depths.last().is_none_or(|d| d.depth_over_h != depth_over_h) {
+            p.depths.push(DepthProfile {
+                depth_over_h,
+                depth: num(5)?,
+                window: num(6)?,
+                grid: Vec::new(),
+                szz_unloaded: Vec::new(),
+                szz_loaded: Vec::new(),
+                sxz_unloaded: Vec::new(),
+                sxz_loaded: Vec::new(),
+                sxx_unloaded: Vec::new(),
+                sxx_loaded: Vec::new(),
+                cg_unloaded: Default::default(),
+                cg_loaded: Default::default(),
+                sum_rule_residual: f64::NAN,
+                horizontal_residual: f64::NAN,
+            });
+        }
+        let d = p.depths.last_mut().expect("pushed");
+        d.grid.push((num(7)? / DX_OVER_H).round() as i32);
+        d.szz_unloaded.push(num(9)?);
+        d.szz_loaded.push(num(10)?);
+        d.sxz_unloaded.push(num(12)?);
+        d.sxz_loaded.push(num(13)?);
+        d.sxx_unloaded.push(num(15)?);
+        d.sxx_loaded.push(num(16)?);
+        for c in 0..3 {
+            d.cg_unloaded[c].push(0.0);
+            d.cg_loaded[c].push(num(18 + c)?);
+        }
+    }
+    Ok(points.into_iter().map(|(l, _, p)| (l, p)).collect())
+}

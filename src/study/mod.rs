@@ -10,7 +10,11 @@ pub mod compare;
 pub mod convergence;
 pub mod deposit;
 pub mod elastic;
+pub mod merge;
+pub mod plan;
 pub mod respond;
+pub mod run;
+pub mod slurm;
 pub mod sweep;
 pub mod validate;
 

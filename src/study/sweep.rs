@@ -177,7 +177,7 @@ pub fn sweep(
 
 /// The static layer of one realization: the checkpoint in `dir` if present, else deposited
 /// and written there.
-fn layer_of(scene: &Scene, seed: u64, dir: &Path) -> Result<(String, Layer)> {
+pub(super) fn layer_of(scene: &Scene, seed: u64, dir: &Path) -> Result<(String, Layer)> {
     let path = dir.join("layer.ckpt");
     let name = path.display().to_string();
     if path.exists() {
