@@ -71,7 +71,9 @@ impl StudyObserver for Observer {
         let target = if self.shown { ProgressDrawTarget::stderr() } else { ProgressDrawTarget::hidden() };
         let bar = ProgressBar::with_draw_target(Some(n), target);
         let unit = if label.starts_with("study") { "" } else { " points" };
-        let style = ProgressStyle::with_template(&format!("{{prefix}} [{{elapsed_precise}}] {{bar:30}} {{pos}}/{{len}}{unit}, eta {{eta}}"));
+        let style = ProgressStyle::with_template(&format!(
+            "{{prefix}} [{{elapsed_precise}}] {{bar:30}} {{pos}}/{{len}}{unit}, eta {{eta}}"
+        ));
         bar.set_style(style.expect("valid template"));
         bar.set_prefix(label.to_string());
         *self.items.lock().expect("progress lock") = Some(bar);

@@ -76,7 +76,8 @@ pub fn parse_points_csv(text: &str, src: &str) -> Result<Vec<(usize, PointRespon
             return Err(format!("{src}:{}: expected 21 columns, got {}", i + 1, f.len()));
         }
         let num = |c: usize| f[c].trim().parse::<f64>().map_err(|_| format!("{src}:{}: bad number '{}'", i + 1, f[c]));
-        let int = |c: usize| f[c].trim().parse::<usize>().map_err(|_| format!("{src}:{}: bad integer '{}'", i + 1, f[c]));
+        let int =
+            |c: usize| f[c].trim().parse::<usize>().map_err(|_| format!("{src}:{}: bad integer '{}'", i + 1, f[c]));
         let (layer, index, tag) = (int(0)?, int(1)?, int(2)? as u32);
         if points.last().is_none_or(|p| (p.0, p.1) != (layer, index)) {
             points.push((

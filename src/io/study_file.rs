@@ -171,7 +171,9 @@ impl StudyFile {
         }
         match (&self.scene, &self.preset) {
             (Some(_), Some(_)) => return err("preset", "give either scene or preset, not both".into()),
-            (None, None) => return err("scene", "give a base scene: scene = \"file.toml\" or preset = \"paper-100\"".into()),
+            (None, None) => {
+                return err("scene", "give a base scene: scene = \"file.toml\" or preset = \"paper-100\"".into());
+            }
             (None, Some(p)) => {
                 if let Err(e) = Scene::preset(p) {
                     return err("preset", e.reason);
@@ -224,7 +226,10 @@ impl StudyFile {
                         Some((ref first, n)) if n != values.len() => {
                             return err(
                                 &name,
-                                format!("{} values, but zip.{first} has {n}: zipped lists need equal lengths", values.len()),
+                                format!(
+                                    "{} values, but zip.{first} has {n}: zipped lists need equal lengths",
+                                    values.len()
+                                ),
                             );
                         }
                         _ => {}
@@ -262,14 +267,16 @@ mod tests {
         assert_eq!(e.key, "colour", "{e}");
         let e = StudyFile::parse(&format!("{BASE}[grid]\n\"contact.mux\" = [0.1]\n"), "s.toml").unwrap_err();
         assert_eq!(e.key, "grid.contact.mux");
-        assert!(e.message.contains("known keys in [contact]: kn, kt, mu"), "{e}");
-        let e = StudyFile::parse(&format!("{BASE}[zip]\n\"contact.mu\" = [0.1, 0.2]\n\"overload.f0\" = [1.0]\n"), "s.toml")
-            .unwrap_err();
+        assert!(e.message.contains("known keys in [contact]: gt, kn, kt, limit_damping, mu, zeta"), "{e}");
+        let e =
+            StudyFile::parse(&format!("{BASE}[zip]\n\"contact.mu\" = [0.1, 0.2]\n\"overload.f0\" = [1.0]\n"), "s.toml")
+                .unwrap_err();
         assert_eq!(e.key, "zip.overload.f0", "{e}");
         let e = StudyFile::parse(&format!("{BASE}[grid]\n\"response.colour\" = [1]\n"), "s.toml").unwrap_err();
         assert_eq!(e.key, "grid.response.colour");
-        let ok = StudyFile::parse(&format!("{BASE}[grid]\n\"contact.mu\" = [0.1, 0.3]\n\"response.f0\" = [2.0]\n"), "s")
-            .unwrap();
+        let ok =
+            StudyFile::parse(&format!("{BASE}[grid]\n\"contact.mu\" = [0.1, 0.3]\n\"response.f0\" = [2.0]\n"), "s")
+                .unwrap();
         assert_eq!(ok.grid.len(), 2);
     }
 }

@@ -74,7 +74,8 @@ pub fn merge(plan: &Plan, out: &Path) -> Result<MergeReport> {
             for t in &done {
                 let s = read_summary(out, t)?;
                 let path = task_dir(out, t).join("points.csv");
-                let text = std::fs::read_to_string(&path).with_context(|| format!("{}: cannot read", path.display()))?;
+                let text =
+                    std::fs::read_to_string(&path).with_context(|| format!("{}: cannot read", path.display()))?;
                 let points = parse_points_csv(&text, &path.display().to_string()).map_err(anyhow::Error::msg)?;
                 h_over_d += s.h_over_mean_d.iter().sum::<f64>() / s.h_over_mean_d.len() as f64;
                 residual = residual.max(s.max_sum_rule_residual);
@@ -91,7 +92,8 @@ pub fn merge(plan: &Plan, out: &Path) -> Result<MergeReport> {
             let rows_e = ensemble(&samples);
             let peak = bottom_peak(&samples);
             let nan = f64::NAN;
-            let (pk, pe, fw, fe) = peak.map_or((nan, nan, nan, nan), |p| (p.peak, p.peak_stderr, p.fwhm_over_h, p.fwhm_stderr));
+            let (pk, pe, fw, fe) =
+                peak.map_or((nan, nan, nan, nan), |p| (p.peak, p.peak_stderr, p.fwhm_over_h, p.fwhm_stderr));
             let h_mean = if done.is_empty() { nan } else { h_over_d / done.len() as f64 };
             for v in values {
                 csv.push_str(&cell(v));
@@ -110,7 +112,9 @@ pub fn merge(plan: &Plan, out: &Path) -> Result<MergeReport> {
             }
             let bottom: Vec<&EnsembleRow> = rows_e
                 .iter()
-                .filter(|r| r.component == Component::SigmaZz && (r.depth_over_h - 1.0).abs() < 1e-9 && r.mean.is_finite())
+                .filter(|r| {
+                    r.component == Component::SigmaZz && (r.depth_over_h - 1.0).abs() < 1e-9 && r.mean.is_finite()
+                })
                 .collect();
             if !bottom.is_empty() {
                 curves.push(Curve {

@@ -188,7 +188,13 @@ pub fn write_plan(plan: &Plan, out: &Path) -> Result<()> {
     let tasks = plan
         .tasks
         .iter()
-        .map(|t| Entry { index: t.index, id: &t.id, n_grains: t.n_grains, seed: t.seed, params: plan.params(t).collect() })
+        .map(|t| Entry {
+            index: t.index,
+            id: &t.id,
+            n_grains: t.n_grains,
+            seed: t.seed,
+            params: plan.params(t).collect(),
+        })
         .collect();
     write_json(&out.join("plan.json"), &PlanFile { study: plan.path.display().to_string(), keys: &plan.keys, tasks })
 }
