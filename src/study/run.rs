@@ -131,7 +131,7 @@ struct Inner;
 impl StudyObserver for Inner {}
 
 /// Runs the task `select` names (id or index), or every task not done, on `threads` workers
-/// into `out`; writes `out/plan.json` too. Failures are recorded and reported, not returned.
+/// into `out`; a run of every task writes `out/plan.json` too. Failures are recorded and reported, not returned.
 pub fn run_plan(
     plan: &Plan,
     out: &Path,
@@ -144,7 +144,10 @@ pub fn run_plan(
         None => plan.tasks.iter().collect(),
     };
     make_out_dir(out)?;
-    write_plan(plan, out)?;
+    // Array elements running one task each write nothing outside their task's folder.
+    if select.is_none() {
+        write_plan(plan, out)?;
+    }
     let pool = thread_pool(threads)?;
     let mut report = StudyRunReport::default();
     observer.items("study tasks", tasks.len() as u64);
