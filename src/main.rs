@@ -4,6 +4,15 @@ mod cli;
 
 fn main() {
     if let Err(e) = cli::run() {
+        if let Some(i) = e.downcast_ref::<granresp::study::Interrupted>() {
+            // One line that says how to go on.
+            let resume = i.resume.clone().unwrap_or_else(|| {
+                let args: Vec<String> = std::env::args().skip(1).collect();
+                format!("granresp {}", args.join(" "))
+            });
+            eprintln!("granresp: interrupted; state saved in {}; resume with: {resume}", i.saved.display());
+            std::process::exit(130);
+        }
         // One line naming what is wrong; the chain is folded into it.
         let msg = format!("{e:#}").replace('\n', " ");
         eprintln!("granresp: error: {msg}");

@@ -44,3 +44,19 @@ pub struct OutputOpts {
     #[command(flatten)]
     pub display: Quiet,
 }
+
+/// `--checkpoint-every`.
+#[derive(clap::Args, Clone)]
+pub struct CheckpointEvery {
+    /// Write a partial checkpoint every this many seconds of wall time (at the next test of
+    /// the equilibrium criteria), so that a killed run loses at most that much.
+    #[arg(long, default_value_t = 300.0)]
+    pub checkpoint_every: f64,
+}
+
+impl CheckpointEvery {
+    /// The library's policy (checked).
+    pub fn policy(&self) -> anyhow::Result<granresp::study::CheckpointPolicy> {
+        granresp::study::CheckpointPolicy::every(self.checkpoint_every)
+    }
+}

@@ -1,10 +1,11 @@
 //! `granresp deposit` (and the first half of `demo`): rain a layer until static and write it
 //! (the run is [`granresp::study::deposit`]).
 
-use super::args::{OneThread, OutDir, Quiet};
+use super::args::{CheckpointEvery, OneThread, OutDir, Quiet};
 use super::print_run;
 use super::progress::Observer;
 use anyhow::{Result, bail};
+use granresp::study::CheckpointPolicy;
 use granresp::study::deposit::{DepositSource, deposit as run_deposit};
 use std::path::{Path, PathBuf};
 
@@ -16,7 +17,8 @@ pub struct DepositArgs {
     /// A scene TOML file (see `granresp scene --preset paper-400`).
     #[arg(long, conflicts_with = "resume")]
     scene: Option<PathBuf>,
-    /// Continue an unfinished deposition from its checkpoint (its scene and seed are used).
+    /// Continue an unfinished deposition from its partial checkpoint (DIR/partial.ckpt; its
+    /// scene, seed and run state are used). A finished layer is refused.
     #[arg(long)]
     resume: Option<PathBuf>,
     /// Seed of the realization.
@@ -30,6 +32,8 @@ pub struct DepositArgs {
     #[arg(long)]
     max_steps: Option<u64>,
     #[command(flatten)]
+    checkpoints: CheckpointEvery,
+    #[command(flatten)]
     display: Quiet,
 }
 
@@ -41,22 +45,31 @@ pub fn deposit(a: DepositArgs) -> Result<()> {
         (None, None, Some(c)) => DepositSource::Resume(c),
         _ => bail!("deposit: give exactly one of --preset, --scene or --resume"),
     };
-    deposit_and_print(&source, a.max_steps, &a.out.out, a.threads.threads, a.display.quiet)
+    let policy = a.checkpoints.policy()?;
+    deposit_and_print(&source, a.max_steps, policy, &a.out.out, a.threads.threads, a.display.quiet)
 }
 
 /// The deposition of `granresp demo`: paper-400, seed 1, into `out`.
 pub fn demo(out: &Path, threads: usize) -> Result<()> {
-    deposit_and_print(&DepositSource::Preset("paper-400".into(), 1), None, out, threads, false)
+    deposit_and_print(
+        &DepositSource::Preset("paper-400".into(), 1),
+        None,
+        CheckpointPolicy::default(),
+        out,
+        threads,
+        false,
+    )
 }
 
 fn deposit_and_print(
     source: &DepositSource,
     max_steps: Option<u64>,
+    policy: CheckpointPolicy,
     out: &Path,
     threads: usize,
     quiet: bool,
 ) -> Result<()> {
-    let run = run_deposit(source, max_steps, out, threads, &Observer::new(quiet))?;
+    let run = run_deposit(source, max_steps, policy, out, threads, &Observer::new(quiet))?;
     println!("  wrote {}", out.join("layer.ckpt").display());
     print_run(out, &run);
     Ok(())

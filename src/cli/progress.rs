@@ -7,7 +7,23 @@ use granresp::protocol::Status;
 use granresp::study::StudyObserver;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
-use std::sync::Mutex;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex, OnceLock};
+
+/// Set by SIGINT or SIGTERM: the running study writes a checkpoint at its next test
+/// boundary and stops.
+static STOP: OnceLock<Arc<AtomicBool>> = OnceLock::new();
+
+/// Installs the SIGINT and SIGTERM handlers that set [`STOP`]. A second signal while the
+/// first is pending ends the process at once (exit 130).
+pub fn catch_signals() {
+    let flag = STOP.get_or_init(|| Arc::new(AtomicBool::new(false)));
+    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        // Registered first, so it sees the flag as the previous signal left it.
+        let _ = signal_hook::flag::register_conditional_shutdown(sig, 130, Arc::clone(flag));
+        let _ = signal_hook::flag::register(sig, Arc::clone(flag));
+    }
+}
 
 /// Seconds before the spinner appears.
 const DELAY_S: f64 = 2.0;
@@ -92,5 +108,9 @@ impl StudyObserver for Observer {
 
     fn aside(&self, line: &str) {
         eprintln!("{line}");
+    }
+
+    fn stop_requested(&self) -> bool {
+        STOP.get().is_some_and(|f| f.load(Ordering::Relaxed))
     }
 }

@@ -25,8 +25,8 @@ pub enum CheckpointError {
     Io { path: String, source: std::io::Error },
     #[error("{path}: not a granresp checkpoint (wrong magic bytes)")]
     Foreign { path: String },
-    #[error("{path}: checkpoint format version {found} is not supported (this build reads {CHECKPOINT_VERSION})")]
-    Version { path: String, found: u32 },
+    #[error("{path}: checkpoint format version {found} is not supported (this build reads {supported})")]
+    Version { path: String, found: u32, supported: u32 },
     #[error("{path}: truncated checkpoint: {found} bytes, expected {expected}")]
     Truncated { path: String, found: usize, expected: usize },
     #[error("{path}: corrupted checkpoint: checksum mismatch")]
@@ -48,13 +48,7 @@ pub fn to_bytes(layer: &Layer) -> Vec<u8> {
         p.push(u8::from(matches!(layer.world, AnyWorld::Frictional(_))));
         put_world(&mut p, w);
     });
-    let mut out = Vec::with_capacity(HEADER + p.len());
-    out.extend_from_slice(MAGIC);
-    out.extend_from_slice(&CHECKPOINT_VERSION.to_le_bytes());
-    out.extend_from_slice(&(p.len() as u64).to_le_bytes());
-    out.extend_from_slice(&crc32fast::hash(&p).to_le_bytes());
-    out.extend_from_slice(&p);
-    out
+    container(MAGIC, CHECKPOINT_VERSION, &p)
 }
 
 fn put_world<F: Friction>(p: &mut Vec<u8>, w: &World<F>) {
@@ -97,26 +91,7 @@ pub fn load(path: &Path) -> Result<Layer, CheckpointError> {
 /// Parses checkpoint bytes; `name` is used in error messages.
 pub fn from_bytes(bytes: &[u8], name: &str) -> Result<Layer, CheckpointError> {
     let path = name.to_string();
-    if bytes.len() < 16 || &bytes[..16] != MAGIC {
-        return Err(CheckpointError::Foreign { path });
-    }
-    if bytes.len() < HEADER {
-        return Err(CheckpointError::Truncated { path, found: bytes.len(), expected: HEADER });
-    }
-    let version = u32::from_le_bytes(bytes[16..20].try_into().unwrap());
-    if version != CHECKPOINT_VERSION {
-        return Err(CheckpointError::Version { path, found: version });
-    }
-    let len = u64::from_le_bytes(bytes[20..28].try_into().unwrap()) as usize;
-    let crc = u32::from_le_bytes(bytes[28..32].try_into().unwrap());
-    let expected = HEADER.saturating_add(len);
-    if bytes.len() != expected {
-        return Err(CheckpointError::Truncated { path, found: bytes.len(), expected });
-    }
-    let payload = &bytes[HEADER..];
-    if crc32fast::hash(payload) != crc {
-        return Err(CheckpointError::Corrupted { path });
-    }
+    let payload = checked_payload(bytes, name, MAGIC, CHECKPOINT_VERSION)?;
     let bad = |what: &str| CheckpointError::Inconsistent { path: path.clone(), what: what.to_string() };
     let mut r = Reader { b: payload, at: 0 };
     let scene_text =
@@ -151,6 +126,54 @@ pub fn from_bytes(bytes: &[u8], name: &str) -> Result<Layer, CheckpointError> {
     Ok(Layer { scene, seed, rng, world })
 }
 
+/// The payload of a container `magic, version, length, CRC-32, payload` after checking its
+/// magic bytes, version, length and checksum; `name` is used in error messages.
+pub(crate) fn checked_payload<'a>(
+    bytes: &'a [u8],
+    name: &str,
+    magic: &[u8; 16],
+    supported: u32,
+) -> Result<&'a [u8], CheckpointError> {
+    let path = name.to_string();
+    if bytes.len() < 16 || &bytes[..16] != magic {
+        return Err(CheckpointError::Foreign { path });
+    }
+    if bytes.len() < HEADER {
+        return Err(CheckpointError::Truncated { path, found: bytes.len(), expected: HEADER });
+    }
+    let version = u32::from_le_bytes(bytes[16..20].try_into().unwrap());
+    if version != supported {
+        return Err(CheckpointError::Version { path, found: version, supported });
+    }
+    let len = u64::from_le_bytes(bytes[20..28].try_into().unwrap()) as usize;
+    let crc = u32::from_le_bytes(bytes[28..32].try_into().unwrap());
+    let expected = HEADER.saturating_add(len);
+    if bytes.len() != expected {
+        return Err(CheckpointError::Truncated { path, found: bytes.len(), expected });
+    }
+    let payload = &bytes[HEADER..];
+    if crc32fast::hash(payload) != crc {
+        return Err(CheckpointError::Corrupted { path });
+    }
+    Ok(payload)
+}
+
+/// A container of `payload`: `magic`, `version`, length, CRC-32, payload.
+pub(crate) fn container(magic: &[u8; 16], version: u32, payload: &[u8]) -> Vec<u8> {
+    let mut out = Vec::with_capacity(HEADER + payload.len());
+    out.extend_from_slice(magic);
+    out.extend_from_slice(&version.to_le_bytes());
+    out.extend_from_slice(&(payload.len() as u64).to_le_bytes());
+    out.extend_from_slice(&crc32fast::hash(payload).to_le_bytes());
+    out.extend_from_slice(payload);
+    out
+}
+
+/// True when `bytes` start like a layer checkpoint (its magic bytes).
+pub fn is_layer_checkpoint(bytes: &[u8]) -> bool {
+    bytes.len() >= 16 && &bytes[..16] == MAGIC
+}
+
 /// The world state as [`put_world`] wrote it; `None` when the bytes end early.
 fn read_state(r: &mut Reader) -> Option<WorldState> {
     let step = r.u64()?;
@@ -180,13 +203,13 @@ fn read_state(r: &mut Reader) -> Option<WorldState> {
     })
 }
 
-fn put_u64(p: &mut Vec<u8>, v: u64) {
+pub(crate) fn put_u64(p: &mut Vec<u8>, v: u64) {
     p.extend_from_slice(&v.to_le_bytes());
 }
-fn put_f64(p: &mut Vec<u8>, v: f64) {
+pub(crate) fn put_f64(p: &mut Vec<u8>, v: f64) {
     p.extend_from_slice(&v.to_le_bytes());
 }
-fn put_bytes(p: &mut Vec<u8>, b: &[u8]) {
+pub(crate) fn put_bytes(p: &mut Vec<u8>, b: &[u8]) {
     put_u64(p, b.len() as u64);
     p.extend_from_slice(b);
 }
@@ -197,25 +220,26 @@ fn put_u32s(p: &mut Vec<u8>, v: &[u32]) {
     }
 }
 
-struct Reader<'a> {
-    b: &'a [u8],
-    at: usize,
+/// Reads the little-endian fields that the `put_*` helpers wrote; `None` past the end.
+pub(crate) struct Reader<'a> {
+    pub(crate) b: &'a [u8],
+    pub(crate) at: usize,
 }
 
 impl<'a> Reader<'a> {
-    fn take(&mut self, n: usize) -> Option<&'a [u8]> {
+    pub(crate) fn take(&mut self, n: usize) -> Option<&'a [u8]> {
         let end = self.at.checked_add(n)?;
         let s = self.b.get(self.at..end)?;
         self.at = end;
         Some(s)
     }
-    fn u64(&mut self) -> Option<u64> {
+    pub(crate) fn u64(&mut self) -> Option<u64> {
         Some(u64::from_le_bytes(self.take(8)?.try_into().ok()?))
     }
-    fn f64(&mut self) -> Option<f64> {
+    pub(crate) fn f64(&mut self) -> Option<f64> {
         Some(f64::from_le_bytes(self.take(8)?.try_into().ok()?))
     }
-    fn bytes(&mut self) -> Option<&'a [u8]> {
+    pub(crate) fn bytes(&mut self) -> Option<&'a [u8]> {
         let n = usize::try_from(self.u64()?).ok()?;
         self.take(n)
     }

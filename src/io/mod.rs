@@ -7,6 +7,8 @@ pub mod contact_table;
 pub mod ensemble_table;
 pub mod figures;
 pub mod grain_table;
+pub mod partial;
 pub mod points_table;
+pub mod run_log;
 pub mod summary;
 pub mod sweep_file;

@@ -74,6 +74,17 @@ pub struct EquilibriumMonitor {
 }
 
 impl EquilibriumMonitor {
+    /// A monitor whose previous test saw the contacts `previous` (sorted pair keys), as
+    /// [`EquilibriumMonitor::into_previous`] returned them.
+    pub fn with_previous(previous: Option<Vec<u64>>) -> EquilibriumMonitor {
+        EquilibriumMonitor { previous }
+    }
+
+    /// The sorted pair keys of the contacts at the last test (None before the first).
+    pub fn into_previous(self) -> Option<Vec<u64>> {
+        self.previous
+    }
+
     /// Evaluates the criteria on the current state. `load` is the total external vertical
     /// load (downward positive) the bottom must carry besides the weight.
     pub fn test<F: Friction>(&mut self, w: &World<F>, p: &EquilibriumParams, energy_unit: f64, load: f64) -> Criteria {

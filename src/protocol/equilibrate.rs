@@ -4,7 +4,7 @@
 
 use crate::engine::{Friction, World};
 use crate::protocol::criteria::{Criteria, EquilibriumMonitor, Tolerances};
-use crate::protocol::statics::{Refusal, StaticSolve, solve_static};
+use crate::protocol::statics::{StaticSolve, solve_static};
 use crate::scene::EquilibriumParams;
 use std::time::Instant;
 
@@ -54,8 +54,9 @@ pub struct Outcome {
     pub wall_s: f64,
     /// The static solve that finished the relaxation, if one was accepted.
     pub static_solve: Option<StaticSolve>,
-    /// Why each static solve tried before was refused, with the step of the try.
-    pub static_refusals: Vec<(u64, Refusal)>,
+    /// Why each static solve tried before was refused (the refusal's message), with the step
+    /// of the try.
+    pub static_refusals: Vec<(u64, String)>,
 }
 
 /// When a relaxation tries a static solve ([`crate::protocol::statics`]): after
@@ -103,6 +104,166 @@ impl StaticSolvePolicy {
     }
 }
 
+/// What a call of [`RunState::advance`] ended with, short of an error.
+#[derive(Clone, Debug)]
+pub enum Advance {
+    /// The criteria all held at a test.
+    Done(Outcome),
+    /// The caller asked for a pause at a test boundary; calling [`RunState::advance`] again
+    /// continues exactly where the run stopped.
+    Paused,
+}
+
+/// The whole state of a run to equilibrium besides the world, so that a run stopped at a
+/// test boundary (and saved) continues bit-identically: the contact set of the previous
+/// test, the static-solve policy's counters, the run's first step (its step budget and the
+/// steps it reports count from there), the accepted solve and the refusals so far, and the
+/// blow-up energy bound computed at the start.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RunState {
+    /// World step at which the run started.
+    pub first_step: u64,
+    /// Kinetic energy above which the run has blown up (energy units), fixed at the start.
+    pub energy_bound: f64,
+    /// Sorted pair keys of the contacts at the previous test (None before the first test).
+    pub previous_contacts: Option<Vec<u64>>,
+    /// Consecutive quiet tests asked for before the next static solve.
+    pub quiet_needed: u32,
+    /// Consecutive quiet tests so far.
+    pub quiet: u32,
+    /// Static solves tried and refused so far.
+    pub tries: u32,
+    /// Largest net force on a grain the static solve must reach (force units).
+    pub force_tol: f64,
+    /// The static solve that was accepted, if any.
+    pub accepted: Option<StaticSolve>,
+    /// Refused static solves: the step of the try and why.
+    pub refusals: Vec<(u64, String)>,
+    /// Wall-clock time spent in earlier sessions of this run (s).
+    pub wall_before_s: f64,
+}
+
+impl RunState {
+    /// The state of a run starting now on `w`, the bottom carrying the weight plus `load`.
+    pub fn start<F: Friction>(w: &World<F>, tol: &Tolerances, load: f64) -> RunState {
+        let p = &tol.equilibrium;
+        // Energy available: kinetic + potential above the bottom + work of the loads over the height.
+        let g = w.grains();
+        let height = g.y.iter().cloned().fold(0.0, f64::max) + 1.0;
+        let ext: f64 = g.ext_fx.iter().chain(&g.ext_fy).map(|f| f.abs()).sum();
+        let energy_bound =
+            2.0 * (w.kinetic_energy() + w.potential_energy().max(0.0) + ext * height) + 1e-6 * tol.energy_unit;
+        let mobile = (0..g.len()).filter(|&k| !g.is_fixed(k)).count();
+        let policy = StaticSolvePolicy::new(p, w.mobile_weight() + load, mobile);
+        RunState {
+            first_step: w.step_count(),
+            energy_bound,
+            previous_contacts: None,
+            quiet_needed: policy.quiet_needed,
+            quiet: policy.quiet,
+            tries: policy.tries,
+            force_tol: policy.force_tol,
+            accepted: None,
+            refusals: Vec::new(),
+            wall_before_s: 0.0,
+        }
+    }
+
+    /// Steps `w` by `check_interval` steps at a time and tests the criteria, until they all
+    /// hold ([`Advance::Done`]) or `pause` (asked at every test boundary, after the test and
+    /// the static solve it may trigger) returns true ([`Advance::Paused`]). `advance(w, n)`
+    /// runs `n` steps.
+    pub fn advance<F: Friction, A: FnMut(&mut World<F>, u64)>(
+        &mut self,
+        w: &mut World<F>,
+        tol: &Tolerances,
+        load: f64,
+        progress: &mut dyn FnMut(&Status),
+        pause: &mut dyn FnMut(&Status) -> bool,
+        mut advance: A,
+    ) -> Result<Advance, RunError> {
+        let p = &tol.equilibrium;
+        let unit = tol.energy_unit;
+        let start = Instant::now();
+        let mut monitor = EquilibriumMonitor::with_previous(self.previous_contacts.take());
+        let mut policy = StaticSolvePolicy {
+            quiet_needed: self.quiet_needed,
+            quiet: self.quiet,
+            tries: self.tries,
+            force_tol: self.force_tol,
+        };
+        let result = loop {
+            advance(w, p.check_interval);
+            let steps = w.step_count() - self.first_step;
+            let g = w.grains();
+            if g.x.iter().chain(&g.y).chain(&g.vx).chain(&g.vy).any(|v| !v.is_finite()) {
+                break Err(blow_up(w.step_count(), "a grain position or velocity is NaN or infinite".into(), tol.kn));
+            }
+            let overlap = w.max_overlap_fraction();
+            if overlap > tol.max_overlap_fraction {
+                let what = format!(
+                    "an overlap reached {overlap:.3} of a radius (numerics.max_overlap_fraction = {})",
+                    tol.max_overlap_fraction
+                );
+                break Err(blow_up(w.step_count(), what, tol.kn));
+            }
+            let ke = w.kinetic_energy();
+            if ke > self.energy_bound {
+                let what = format!("kinetic energy {ke:.4e} exceeds the energy available {:.4e}", self.energy_bound);
+                break Err(blow_up(w.step_count(), what, tol.kn));
+            }
+            let criteria = monitor.test(w, p, unit, load);
+            let elapsed_s = self.wall_before_s + start.elapsed().as_secs_f64();
+            let status = Status { step: w.step_count(), criteria, elapsed_s };
+            progress(&status);
+            if criteria.all_hold {
+                let outcome = Outcome {
+                    criteria,
+                    steps,
+                    wall_s: elapsed_s,
+                    static_solve: self.accepted,
+                    static_refusals: self.refusals.clone(),
+                };
+                break Ok(Advance::Done(outcome));
+            }
+            if self.accepted.is_none() && policy.due(&criteria, p) {
+                match solve_static(w, policy.force_tol, STATIC_SOLVE_ITERATIONS) {
+                    Ok(solve) => self.accepted = Some(solve),
+                    Err(why) => {
+                        self.refusals.push((w.step_count(), why.to_string()));
+                        policy.refused();
+                    }
+                }
+            }
+            if steps >= p.max_steps {
+                break Err(RunError::NotStatic { steps, criteria: format!("{criteria:?}") });
+            }
+            if pause(&status) {
+                break Ok(Advance::Paused);
+            }
+        };
+        self.previous_contacts = monitor.into_previous();
+        (self.quiet_needed, self.quiet, self.tries) = (policy.quiet_needed, policy.quiet, policy.tries);
+        self.wall_before_s += start.elapsed().as_secs_f64();
+        result
+    }
+
+    /// Runs to the end without pausing.
+    fn finish<F: Friction, A: FnMut(&mut World<F>, u64)>(
+        mut self,
+        w: &mut World<F>,
+        tol: &Tolerances,
+        load: f64,
+        progress: &mut dyn FnMut(&Status),
+        advance: A,
+    ) -> Result<Outcome, RunError> {
+        match self.advance(w, tol, load, progress, &mut |_| false, advance)? {
+            Advance::Done(o) => Ok(o),
+            Advance::Paused => unreachable!("a run that is never asked to pause does not pause"),
+        }
+    }
+}
+
 /// Steps `w` until the five criteria of `tol` hold at a test (every `check_interval` steps),
 /// with the bottom carrying the weight plus `load`. Stops with [`RunError::BlowUp`] on NaN, an overlap
 /// above `max_overlap_fraction` of a radius, or kinetic energy above the energy available.
@@ -112,7 +273,7 @@ pub fn run_to_equilibrium<F: Friction>(
     load: f64,
     progress: &mut dyn FnMut(&Status),
 ) -> Result<Outcome, RunError> {
-    equilibrate(w, tol, load, progress, |w, n| w.run(n))
+    RunState::start(w, tol, load).finish(w, tol, load, progress, |w, n| w.run(n))
 }
 
 /// [`run_to_equilibrium`] calling `each_step` after every step (e.g. to record which
@@ -124,75 +285,12 @@ pub fn run_to_equilibrium_observed<F: Friction, O: FnMut(&World<F>)>(
     progress: &mut dyn FnMut(&Status),
     mut each_step: O,
 ) -> Result<Outcome, RunError> {
-    equilibrate(w, tol, load, progress, |w, n| {
+    RunState::start(w, tol, load).finish(w, tol, load, progress, |w, n| {
         for _ in 0..n {
             w.step();
             each_step(w);
         }
     })
-}
-
-/// The equilibration loop, advancing `n` steps at a time with `advance(w, n)`.
-fn equilibrate<F: Friction, A: FnMut(&mut World<F>, u64)>(
-    w: &mut World<F>,
-    tol: &Tolerances,
-    load: f64,
-    progress: &mut dyn FnMut(&Status),
-    mut advance: A,
-) -> Result<Outcome, RunError> {
-    let p = &tol.equilibrium;
-    let unit = tol.energy_unit;
-    let start = Instant::now();
-    let step0 = w.step_count();
-    let mut monitor = EquilibriumMonitor::default();
-    // Energy available: kinetic + potential above the bottom + work of the loads over the height.
-    let g = w.grains();
-    let height = g.y.iter().cloned().fold(0.0, f64::max) + 1.0;
-    let ext: f64 = g.ext_fx.iter().chain(&g.ext_fy).map(|f| f.abs()).sum();
-    let energy_bound = 2.0 * (w.kinetic_energy() + w.potential_energy().max(0.0) + ext * height) + 1e-6 * unit;
-    let mobile = (0..g.len()).filter(|&k| !g.is_fixed(k)).count();
-    let mut policy = StaticSolvePolicy::new(p, w.mobile_weight() + load, mobile);
-    let mut accepted = None;
-    let mut refusals = Vec::new();
-    loop {
-        advance(w, p.check_interval);
-        let steps = w.step_count() - step0;
-        let g = w.grains();
-        if g.x.iter().chain(&g.y).chain(&g.vx).chain(&g.vy).any(|v| !v.is_finite()) {
-            return Err(blow_up(w.step_count(), "a grain position or velocity is NaN or infinite".into(), tol.kn));
-        }
-        let overlap = w.max_overlap_fraction();
-        if overlap > tol.max_overlap_fraction {
-            let what = format!(
-                "an overlap reached {overlap:.3} of a radius (numerics.max_overlap_fraction = {})",
-                tol.max_overlap_fraction
-            );
-            return Err(blow_up(w.step_count(), what, tol.kn));
-        }
-        let ke = w.kinetic_energy();
-        if ke > energy_bound {
-            let what = format!("kinetic energy {ke:.4e} exceeds the energy available {energy_bound:.4e}");
-            return Err(blow_up(w.step_count(), what, tol.kn));
-        }
-        let criteria = monitor.test(w, p, unit, load);
-        progress(&Status { step: w.step_count(), criteria, elapsed_s: start.elapsed().as_secs_f64() });
-        if criteria.all_hold {
-            let wall_s = start.elapsed().as_secs_f64();
-            return Ok(Outcome { criteria, steps, wall_s, static_solve: accepted, static_refusals: refusals });
-        }
-        if accepted.is_none() && policy.due(&criteria, p) {
-            match solve_static(w, policy.force_tol, STATIC_SOLVE_ITERATIONS) {
-                Ok(solve) => accepted = Some(solve),
-                Err(why) => {
-                    refusals.push((w.step_count(), why));
-                    policy.refused();
-                }
-            }
-        }
-        if steps >= p.max_steps {
-            return Err(RunError::NotStatic { steps, criteria: format!("{criteria:?}") });
-        }
-    }
 }
 
 fn blow_up(step: u64, what: String, kn: f64) -> RunError {

@@ -9,6 +9,6 @@ pub mod prepare;
 pub mod statics;
 
 pub use criteria::{Criteria, EquilibriumMonitor, Tolerances};
-pub use equilibrate::{Outcome, RunError, Status, run_to_equilibrium, run_to_equilibrium_observed};
+pub use equilibrate::{Advance, Outcome, RunError, RunState, Status, run_to_equilibrium, run_to_equilibrium_observed};
 pub use layer::Layer;
 pub use prepare::{prepare, realization_rng};

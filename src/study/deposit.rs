@@ -1,23 +1,28 @@
 //! Depositing a layer and running plain dynamics as library calls, each writing its files
 //! into one output directory: a deposition writes `layer.ckpt`, `grains.csv`, `contacts.csv`
-//! and `summary.json` (or `unfinished.ckpt` when it runs out of steps); a plain run of
+//! `log.csv` and `summary.json` (and `partial.ckpt` while it runs, or when it runs out of
+//! steps or is stopped); a plain run of
 //! explicit grains writes `final.csv`, `energy.csv` and `summary.json`. The dynamics is
 //! [`crate::protocol`] and [`crate::engine`]; this module only sequences it and writes files.
 
-use super::{StudyObserver, make_out_dir, read_scene, thread_pool, write_json, write_text};
+use super::{
+    CheckpointPolicy, Interrupted, StudyObserver, make_out_dir, read_scene, thread_pool, write_json, write_text,
+};
 use crate::io::checkpoint;
 use crate::io::contact_table::contact_table_string;
 use crate::io::grain_table::{grain_table_string, read_grain_table};
+use crate::io::partial;
+use crate::io::run_log::RunLog;
 use crate::io::summary::{RunFacts, RunSummary, summarize};
 use crate::process::cpu_seconds;
 use crate::protocol::layer::Layer;
-use crate::protocol::{RunError, Tolerances, realization_rng};
+use crate::protocol::{Advance, EquilibriumMonitor, RunError, RunState, Tolerances, realization_rng};
 use crate::scene::Scene;
 use crate::with_world;
 use anyhow::{Context, Result, bail};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 /// Where a deposition starts.
 #[derive(Clone, Debug)]
@@ -48,27 +53,57 @@ fn write_run_outputs(out: &Path, files: Vec<(&'static str, String)>, summary: Ru
     Ok(RunOutputs { summary, files })
 }
 
+/// The layer and the run state a `--resume` continues: a partial checkpoint's, or a layer
+/// checkpoint that is not static yet (an older build's `unfinished.ckpt`), which starts a
+/// new run. A finished layer is refused.
+fn resumed(path: &Path) -> Result<(Layer, Option<(RunState, u64)>)> {
+    let bytes = std::fs::read(path).with_context(|| format!("{}: cannot read", path.display()))?;
+    let name = path.display().to_string();
+    if partial::is_partial(&bytes) || !checkpoint::is_layer_checkpoint(&bytes) {
+        let p = partial::run_from_bytes(&bytes, &name)?;
+        anyhow::ensure!(p.kind == "deposit", "{name}: a partial checkpoint of a {} run, not of a deposition", p.kind);
+        return Ok((p.layer, Some((p.run, p.log_len))));
+    }
+    let layer = checkpoint::from_bytes(&bytes, &name)?;
+    let tol = Tolerances::deposition(&layer.scene);
+    let p = &tol.equilibrium;
+    let c = with_world!(&layer.world, w => EquilibriumMonitor::default().test(w, p, tol.energy_unit, 0.0));
+    let at_rest = c.sliding_contacts == 0
+        && c.bottom_force_rel_error <= p.bottom_force_tol
+        && c.min_contacts >= p.min_contacts
+        && c.kinetic_energy_per_grain <= p.kinetic_energy_tol;
+    anyhow::ensure!(
+        !at_rest,
+        "{name}: a finished layer (its criteria hold), not a partial checkpoint: nothing to resume (respond it with granresp respond --layer {name})"
+    );
+    Ok((layer, None))
+}
+
 /// Rains the layer of `source` until static on `threads` workers (`max_steps` overrides
-/// `equilibrium.max_steps`) and writes `layer.ckpt` and the run's files into `out`. A run that ends before the
-/// criteria hold saves `out/unfinished.ckpt` and fails with the command that resumes it.
+/// `equilibrium.max_steps` for this invocation only) and writes `layer.ckpt`, `log.csv` and
+/// the run's files into `out`. Every `ckpt.every_s` seconds, at a test boundary, the run's
+/// state goes to `out/partial.ckpt`; a run that ends before the criteria hold, or that the
+/// observer asks to stop, saves it too and fails with the command that resumes it. A
+/// finished run removes `partial.ckpt` (and an older build's `unfinished.ckpt`).
 pub fn deposit(
     source: &DepositSource,
     max_steps: Option<u64>,
+    ckpt: CheckpointPolicy,
     out: &Path,
     threads: usize,
     observer: &dyn StudyObserver,
 ) -> Result<RunOutputs> {
-    let (mut layer, label) = match source {
+    let (mut layer, label, state) = match source {
         DepositSource::Preset(p, seed) => {
-            (Layer::prepare(&Scene::preset(p)?, *seed)?, format!("deposit {p} seed {seed}"))
+            (Layer::prepare(&Scene::preset(p)?, *seed)?, format!("deposit {p} seed {seed}"), None)
         }
         DepositSource::Scene(f, seed) => {
-            (Layer::prepare(&read_scene(f)?, *seed)?, format!("deposit {} seed {seed}", f.display()))
+            (Layer::prepare(&read_scene(f)?, *seed)?, format!("deposit {} seed {seed}", f.display()), None)
         }
         DepositSource::Resume(c) => {
-            let l = checkpoint::load(c)?;
+            let (l, state) = resumed(c)?;
             let label = format!("deposit --resume {} (seed {})", c.display(), l.seed);
-            (l, label)
+            (l, label, state)
         }
     };
     // An override of this invocation only: the saved scene keeps its own step budget.
@@ -80,21 +115,77 @@ pub fn deposit(
     make_out_dir(out)?;
     let pool = thread_pool(threads)?;
     let start = Instant::now();
-    let result = pool.install(|| layer.settle(&tol, &mut |s| observer.relaxing(&label, 0, s)));
-    observer.relaxed();
-    let outcome = match result {
-        Ok(o) => o,
-        Err(e @ RunError::NotStatic { .. }) => {
-            let path = out.join("unfinished.ckpt");
-            checkpoint::save(&layer, &path).with_context(|| format!("{}: cannot write", path.display()))?;
-            bail!(
-                "{e}; state saved, continue with: granresp deposit --resume {} --out {}",
-                path.display(),
-                out.display()
-            );
+    let dt = with_world!(&layer.world, w => w.dt());
+    let log_path = out.join("log.csv");
+    let cannot = |p: &Path| format!("{}: cannot write", p.display());
+    let (mut log, mut run) = match state {
+        Some((run, log_len)) => {
+            let (log, kept) = RunLog::resume(&log_path, log_len, dt).with_context(|| cannot(&log_path))?;
+            if !kept {
+                observer.aside(&format!(
+                    "{}: not the log of this run (missing or shorter); it restarts at step {}",
+                    log_path.display(),
+                    with_world!(&layer.world, w => w.step_count())
+                ));
+            }
+            (log, run)
         }
-        Err(e) => return Err(e.into()),
+        None => (
+            RunLog::create(&log_path, dt).with_context(|| cannot(&log_path))?,
+            with_world!(&layer.world, w => RunState::start(w, &tol, 0.0)),
+        ),
     };
+    let partial_path = out.join("partial.ckpt");
+    let resume_cmd = format!("granresp deposit --resume {} --out {}", partial_path.display(), out.display());
+    let every = Duration::from_secs_f64(ckpt.every_s);
+    let mut log_error = None;
+    let outcome = loop {
+        let since = Instant::now();
+        let result = pool.install(|| {
+            with_world!(&mut layer.world, w => run.advance(
+                w,
+                &tol,
+                0.0,
+                &mut |s| {
+                    observer.relaxing(&label, 0, s);
+                    if let Err(e) = log.line(s) {
+                        log_error.get_or_insert(e);
+                    }
+                },
+                &mut |_| since.elapsed() >= every || observer.stop_requested(),
+                |w, n| w.run(n),
+            ))
+        });
+        if let Some(e) = log_error.take() {
+            return Err(e).with_context(|| cannot(&log_path));
+        }
+        let save = |layer: &Layer, run: &RunState, log: &mut RunLog| -> Result<()> {
+            let len = log.sync().with_context(|| cannot(&log_path))?;
+            partial::save_run(&partial_path, "deposit", layer, run, len).with_context(|| cannot(&partial_path))
+        };
+        match result {
+            Ok(Advance::Done(o)) => break o,
+            Ok(Advance::Paused) => {
+                save(&layer, &run, &mut log)?;
+                if observer.stop_requested() {
+                    observer.relaxed();
+                    return Err(Interrupted { saved: partial_path.clone(), resume: Some(resume_cmd) }.into());
+                }
+            }
+            Err(e @ RunError::NotStatic { .. }) => {
+                observer.relaxed();
+                save(&layer, &run, &mut log)?;
+                let more = match max_steps {
+                    Some(_) => String::new(),
+                    None => format!(" --max-steps {}", 2 * tol.equilibrium.max_steps),
+                };
+                bail!("{e}; state saved, continue with: {resume_cmd}{more}");
+            }
+            Err(e) => return Err(e.into()),
+        }
+    };
+    observer.relaxed();
+    log.sync().with_context(|| cannot(&log_path))?;
     let summary = summarize(
         &layer,
         RunFacts {
@@ -112,7 +203,15 @@ pub fn deposit(
         grain_table_string(&w.grains().records_by_tag()),
         contact_table_string(w.grains(), &w.contacts()),
     ));
-    write_run_outputs(out, vec![("grains.csv", grains), ("contacts.csv", contacts)], summary)
+    let mut outputs = write_run_outputs(out, vec![("grains.csv", grains), ("contacts.csv", contacts)], summary)?;
+    outputs.files.insert(0, "log.csv");
+    for stale in ["partial.ckpt", "unfinished.ckpt"] {
+        let p = out.join(stale);
+        if p.exists() {
+            std::fs::remove_file(&p).with_context(|| format!("{}: cannot remove", p.display()))?;
+        }
+    }
+    Ok(outputs)
 }
 
 /// Runs the explicit grains of the table `grains` in the scene file `scene` (which must set

@@ -37,6 +37,47 @@ pub trait StudyObserver: Sync {
     /// A line for the user about the run itself, apart from its results (e.g. that a missing
     /// input is being made first).
     fn aside(&self, _line: &str) {}
+    /// True once the user asked the run to stop (a signal): the run then writes a partial
+    /// checkpoint at its next test boundary and fails with [`Interrupted`].
+    fn stop_requested(&self) -> bool {
+        false
+    }
+}
+
+/// A run stopped on request at a test boundary, after writing its partial checkpoint.
+#[derive(Debug, thiserror::Error)]
+#[error("interrupted: state saved in {}; continue with: {}", saved.display(), resume.as_deref().unwrap_or("the same command"))]
+pub struct Interrupted {
+    /// The partial checkpoint (or folder of them) written.
+    pub saved: std::path::PathBuf,
+    /// The command that continues the run (None: the same command again).
+    pub resume: Option<String>,
+}
+
+/// When long runs write partial checkpoints: after `every_s` seconds of wall time since the
+/// last one, at a test boundary.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CheckpointPolicy {
+    /// Wall seconds between checkpoints.
+    pub every_s: f64,
+}
+
+impl Default for CheckpointPolicy {
+    /// Every 300 s.
+    fn default() -> CheckpointPolicy {
+        CheckpointPolicy { every_s: 300.0 }
+    }
+}
+
+impl CheckpointPolicy {
+    /// A policy of `every_s` seconds, checked (`--checkpoint-every`).
+    pub fn every(every_s: f64) -> Result<CheckpointPolicy> {
+        anyhow::ensure!(
+            every_s.is_finite() && every_s > 0.0,
+            "--checkpoint-every: must be a number of seconds > 0, got {every_s}"
+        );
+        Ok(CheckpointPolicy { every_s })
+    }
 }
 
 /// An observer that ignores everything.
