@@ -8,8 +8,8 @@
 //! criterion.
 
 use crate::engine::Frictional;
-use crate::engine::Tag;
 use crate::engine::{AnyWorld, World};
+use crate::engine::Tag;
 use crate::io::checkpoint::{self, CheckpointError};
 use crate::protocol::layer::Layer;
 use crate::protocol::{RunError, Status};

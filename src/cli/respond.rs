@@ -3,9 +3,9 @@
 use super::args::{OutDir, OutputOpts, TwoThreads};
 use super::progress::Observer;
 use anyhow::Result;
+use granresp::stress::profiles::PAPER_WINDOW_OVER_Z;
 use granresp::response::report::ResponseSummary;
 use granresp::response::study::Method;
-use granresp::stress::profiles::PAPER_WINDOW_OVER_Z;
 use granresp::study::respond::{ResponseOptions, check_sum_rule, respond_checkpoint};
 use std::path::{Path, PathBuf};
 

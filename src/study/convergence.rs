@@ -11,9 +11,9 @@ use crate::protocol::layer::Layer;
 use crate::response::convergence::{
     CaseResult, ConvergenceError, ConvergenceReport, convergence, sorted_unique, spread_points,
 };
-use crate::response::overload::ResponseSetup;
-use crate::scene::Scene;
+use crate::response::overload::{ResponseSetup};
 use crate::stress::profiles::PAPER_WINDOW_OVER_Z;
+use crate::scene::Scene;
 use anyhow::{Context, Result, ensure};
 use serde::Serialize;
 use std::path::{Path, PathBuf};

@@ -189,7 +189,8 @@ fn layer_of(scene: &Scene, seed: u64, dir: &Path) -> Result<(String, Layer)> {
         return Ok((name, layer));
     }
     let mut layer = Layer::prepare(scene, seed)?;
-    layer.deposit(&mut |_| {}).with_context(|| format!("depositing {name}"))?;
+    layer.deposit(&mut |_| {})
+        .with_context(|| format!("depositing {name}"))?;
     make_out_dir(dir)?;
     checkpoint::save(&layer, &path).with_context(|| format!("{name}: cannot write"))?;
     Ok((name, layer))

@@ -16,11 +16,11 @@ use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 use rustc_hash::{FxHashMap, FxHashSet};
 
-use crate::engine::Grains;
-use crate::engine::World;
-use crate::engine::wrap_delta;
-use crate::engine::{Contact, Friction, pair_key};
 use crate::io::figures::render::{Figure, FigureError, empty, invalid, nonfinite, write_both};
+use crate::engine::{Contact, Friction, pair_key};
+use crate::engine::World;
+use crate::engine::Grains;
+use crate::engine::wrap_delta;
 
 /// Width in pixels of the network figures ([`force_network`], [`response_network`]).
 pub const NETWORK_WIDTH_PX: u32 = 1200;
