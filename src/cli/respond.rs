@@ -1,11 +1,12 @@
 //! `granresp respond`: overload responses of a deposited layer, measured with line probes.
 
-use super::args::{OutDir, OutputOpts, TwoThreads};
+use super::args::{CheckpointEvery, OutDir, OutputOpts, TwoThreads};
 use super::progress::Observer;
 use anyhow::Result;
 use granresp::stress::profiles::PAPER_WINDOW_OVER_Z;
 use granresp::response::report::ResponseSummary;
 use granresp::response::study::Method;
+use granresp::study::CheckpointPolicy;
 use granresp::study::respond::{ResponseOptions, check_sum_rule, respond_checkpoint};
 use std::path::{Path, PathBuf};
 
@@ -75,13 +76,16 @@ pub struct RespondArgs {
     #[command(flatten)]
     threads: TwoThreads,
     #[command(flatten)]
+    checkpoints: CheckpointEvery,
+    #[command(flatten)]
     opts: ResponseArgs,
 }
 
 /// Runs `granresp respond`.
 pub fn respond(a: RespondArgs) -> Result<()> {
     let observer = Observer::new(a.opts.output.display.quiet);
-    finish(&respond_checkpoint(&a.layer, &a.opts.options(), &a.out.out, a.threads.threads, &observer)?)
+    let policy = a.checkpoints.policy()?;
+    finish(&respond_checkpoint(&a.layer, &a.opts.options(), policy, &a.out.out, a.threads.threads, &observer)?)
 }
 
 /// The response part of `granresp demo`: the paper's options on the layer in `out/layer`.
@@ -90,6 +94,7 @@ pub fn demo(out: &Path, threads: usize) -> Result<()> {
     finish(&respond_checkpoint(
         &layer,
         &ResponseOptions::default(),
+        CheckpointPolicy::default(),
         &out.join("response"),
         threads,
         &Observer::new(false),

@@ -22,6 +22,12 @@ pub enum RunError {
         /// The likely cause and the scene keys to change.
         cause: String,
     },
+    /// The caller asked the run to stop (a signal) before its end.
+    #[error("stopped on request at step {step}")]
+    Stopped {
+        /// World step at which the run stopped.
+        step: u64,
+    },
     /// The criteria did not all hold within `equilibrium.max_steps`.
     #[error("no equilibrium after {steps} steps (equilibrium.max_steps); last criteria: {criteria}")]
     NotStatic {

@@ -6,7 +6,8 @@
 use crate::engine::{Friction, Tag, World};
 use crate::protocol::statics::StaticSolve;
 use crate::protocol::{
-    Criteria, Outcome, RunError, Status, Tolerances, run_to_equilibrium, run_to_equilibrium_observed,
+    Advance, Criteria, Outcome, RunError, RunState, Status, Tolerances, run_to_equilibrium,
+    run_to_equilibrium_observed,
 };
 use crate::scene::Scene;
 use crate::stress::profiles::{DepthProfile, ProbeFrame, measure};
@@ -88,7 +89,21 @@ pub fn load_and_relax<F: Friction>(
     tol: &Tolerances,
     ramp_steps: u64,
     loads: &[(Tag, f64)],
+    each_step: Option<&mut StepObserver<F>>,
+) -> Result<Outcome, RunError> {
+    load_and_relax_with(world, tol, ramp_steps, loads, each_step, &mut |_| {}, &|| false)
+}
+
+/// [`load_and_relax`] reporting each test of the criteria to `progress`, and stopping with
+/// [`RunError::Stopped`] at the first test boundary after `stop` returns true.
+pub fn load_and_relax_with<F: Friction>(
+    world: &mut World<F>,
+    tol: &Tolerances,
+    ramp_steps: u64,
+    loads: &[(Tag, f64)],
     mut each_step: Option<&mut StepObserver<F>>,
+    progress: &mut dyn FnMut(&Status),
+    stop: &dyn Fn() -> bool,
 ) -> Result<Outcome, RunError> {
     let ramp = ramp_steps.max(1);
     let start = world.step_count();
@@ -105,8 +120,14 @@ pub fn load_and_relax<F: Friction>(
     }
     let total = world.vertical_load();
     let out = match each_step {
-        Some(observe) => run_to_equilibrium_observed(world, tol, total, &mut |_| {}, observe)?,
-        None => run_to_equilibrium(world, tol, total, &mut |_| {})?,
+        Some(observe) => run_to_equilibrium_observed(world, tol, total, progress, observe)?,
+        None => {
+            let mut run = RunState::start(world, tol, total);
+            match run.advance(world, tol, total, progress, &mut |_| stop(), |w, n| w.run(n))? {
+                Advance::Done(o) => o,
+                Advance::Paused => return Err(RunError::Stopped { step: world.step_count() }),
+            }
+        }
     };
     Ok(Outcome { steps: world.step_count() - start, ..out })
 }
@@ -118,15 +139,41 @@ pub fn respond_point<F: Friction>(
     tag: Tag,
 ) -> Result<(PointResponse, World<F>), RunError> {
     let t0 = Instant::now();
+    let (out, w) = relax_point(reference, setup, tag, &mut |_| {}, &|| false)?;
+    let out = Outcome { wall_s: t0.elapsed().as_secs_f64(), ..out };
+    Ok((measure_point(reference, setup, tag, &out, &w), w))
+}
+
+/// The loaded run of [`respond_point`] without the measurement: the outcome (its `wall_s`
+/// the run's) and the loaded world; `progress` and `stop` as in [`load_and_relax_with`].
+pub fn relax_point<F: Friction>(
+    reference: &Reference<F>,
+    setup: &ResponseSetup,
+    tag: Tag,
+    progress: &mut dyn FnMut(&Status),
+    stop: &dyn Fn() -> bool,
+) -> Result<(Outcome, World<F>), RunError> {
     let mut w = reference.world.clone();
-    let out = load_and_relax(&mut w, &reference.tolerances, reference.ramp_steps, &[(tag, setup.f0)], None)?;
+    let out =
+        load_and_relax_with(&mut w, &reference.tolerances, reference.ramp_steps, &[(tag, setup.f0)], None, progress, stop)?;
+    Ok((out, w))
+}
+
+/// The point response of the loaded world `w` (grain `tag` overloaded, its run's `outcome`),
+/// measured against the reference; its `wall_s` is the outcome's.
+pub fn measure_point<F: Friction>(
+    reference: &Reference<F>,
+    setup: &ResponseSetup,
+    tag: Tag,
+    out: &Outcome,
+    w: &World<F>,
+) -> PointResponse {
     let g_ref = reference.world.grains();
     let x0 = g_ref.x[g_ref.row_of[tag as usize] as usize];
     let depths = measure(&reference.frame, w.grains(), &w.contacts(), &[tag], x0, setup.f0, setup.window_over_z);
-    let wall_s = t0.elapsed().as_secs_f64();
     let static_refusals = out.static_refusals.iter().map(|(step, why)| format!("step {step}: {why}")).collect();
-    let (steps, criteria, static_solve) = (out.steps, out.criteria, out.static_solve);
-    Ok((PointResponse { tag, x0, steps, wall_s, criteria, static_solve, static_refusals, depths }, w))
+    let (steps, criteria, static_solve, wall_s) = (out.steps, out.criteria, out.static_solve, out.wall_s);
+    PointResponse { tag, x0, steps, wall_s, criteria, static_solve, static_refusals, depths }
 }
 
 /// Relaxes a deposited layer of `scene` without load to the response tolerances

@@ -9,7 +9,12 @@ use crate::protocol::layer::Layer;
 use crate::protocol::{RunError, Status};
 use crate::response::ensemble::{EnsembleRow, PeakStats, Sample, bottom_peak, ensemble};
 use crate::response::linear::{LinearCost, linear_responses};
-use crate::response::overload::{PointResponse, Reference, ResponseSetup, prepare_reference_observed, respond_point};
+use crate::engine::{Friction, World};
+use crate::protocol::Outcome;
+use crate::response::overload::{
+    PointResponse, Reference, ResponseSetup, measure_point, prepare_reference_observed, relax_point,
+};
+use std::time::Instant;
 use crate::response::surface::overload_points;
 use rayon::prelude::*;
 
@@ -117,15 +122,42 @@ pub enum StudyError {
     Linear(#[from] crate::stress::stiffness::StiffnessError),
 }
 
+/// Where an MD study keeps its finished points, so that a stopped study continues without
+/// running them again; item `n` is the `n`-th point in the order of layers, then points.
+pub trait PointStore: Sync {
+    /// The outcome and loaded world of item `n`, if it finished before.
+    fn finished(&self, _n: usize) -> Option<(Outcome, AnyWorld)> {
+        None
+    }
+    /// Keeps finished item `n` (overloaded grain `tag`); a store that fails to keep it
+    /// reports that itself, after the study.
+    fn keep(&self, _n: usize, _tag: Tag, _outcome: &Outcome, _loaded: &AnyWorld) {}
+    /// Item `n`'s run starts: a fresh status sink for each of its tests.
+    fn progress(&self, _n: usize) -> Box<dyn FnMut(&Status) + '_> {
+        Box::new(|_| {})
+    }
+    /// True once the study should stop (its runs end with [`RunError::Stopped`]).
+    fn stop_requested(&self) -> bool {
+        false
+    }
+}
+
+/// A store that keeps nothing.
+pub struct NoStore;
+
+impl PointStore for NoStore {}
+
 /// Responds every chosen point of every reference by `method`, in parallel on the current
 /// rayon pool (MD: one work item per point; linear: one per layer). `tick` is called once
-/// per finished point (MD) or layer (linear), for progress displays.
+/// per finished point (MD) or layer (linear), for progress displays; MD points go through
+/// `store`.
 pub fn run_study(
     references: &[AnyReference],
     setup: &ResponseSetup,
     choice: &PointChoice,
     method: Method,
     tick: &(dyn Fn() + Sync),
+    store: &dyn PointStore,
 ) -> Result<(StudyResult, Vec<LinearCost>), StudyError> {
     if method == Method::Linear {
         let per_layer = references
@@ -148,7 +180,7 @@ pub fn run_study(
         }
         return Ok((summarize_points(references, setup, points, None), costs));
     }
-    Ok((run_md(references, setup, choice, tick)?, Vec::new()))
+    Ok((run_md(references, setup, choice, tick, store)?, Vec::new()))
 }
 
 /// Ensemble and peak statistics of measured points.
@@ -165,12 +197,41 @@ fn summarize_points(
     StudyResult { points, ensemble, bottom_peak, first_loaded }
 }
 
+/// One MD point: restored from `store` or run and kept there; the response and the loaded
+/// world.
+fn md_point<F: Friction>(
+    r: &Reference<F>,
+    setup: &ResponseSetup,
+    n: usize,
+    tag: Tag,
+    store: &dyn PointStore,
+    restored: Option<(Outcome, World<F>)>,
+    wrap: fn(World<F>) -> AnyWorld,
+) -> Result<(PointResponse, World<F>), RunError> {
+    let (out, w) = match restored {
+        Some(x) => x,
+        None => {
+            if store.stop_requested() {
+                return Err(RunError::Stopped { step: r.world.step_count() });
+            }
+            let t0 = Instant::now();
+            let mut progress = store.progress(n);
+            let (out, w) = relax_point(r, setup, tag, &mut *progress, &|| store.stop_requested())?;
+            let out = Outcome { wall_s: t0.elapsed().as_secs_f64(), ..out };
+            store.keep(n, tag, &out, &wrap(w.clone()));
+            (out, w)
+        }
+    };
+    Ok((measure_point(r, setup, tag, &out, &w), w))
+}
+
 /// The MD study: one work item per point.
 fn run_md(
     references: &[AnyReference],
     setup: &ResponseSetup,
     choice: &PointChoice,
     tick: &(dyn Fn() + Sync),
+    store: &dyn PointStore,
 ) -> Result<StudyResult, RunError> {
     let items: Vec<(usize, Tag)> =
         references.iter().enumerate().flat_map(|(l, r)| r.points(choice).into_iter().map(move |t| (l, t))).collect();
@@ -179,12 +240,24 @@ fn run_md(
         .enumerate()
         .map(|(n, &(l, tag))| {
             let keep = |w| if n == 0 { Some(w) } else { None };
-            let p = match &references[l] {
-                AnyReference::Frictional(r) => {
-                    respond_point(r, setup, tag).map(|(p, w)| (p, keep(AnyWorld::Frictional(w))))
+            let restored = store.finished(n);
+            // A stored point of the other friction kind cannot be this study's: it runs again.
+            let p = match (&references[l], restored) {
+                (AnyReference::Frictional(r), restored) => {
+                    let restored = match restored {
+                        Some((o, AnyWorld::Frictional(w))) => Some((o, w)),
+                        _ => None,
+                    };
+                    md_point(r, setup, n, tag, store, restored, AnyWorld::Frictional)
+                        .map(|(p, w)| (p, keep(AnyWorld::Frictional(w))))
                 }
-                AnyReference::Frictionless(r) => {
-                    respond_point(r, setup, tag).map(|(p, w)| (p, keep(AnyWorld::Frictionless(w))))
+                (AnyReference::Frictionless(r), restored) => {
+                    let restored = match restored {
+                        Some((o, AnyWorld::Frictionless(w))) => Some((o, w)),
+                        _ => None,
+                    };
+                    md_point(r, setup, n, tag, store, restored, AnyWorld::Frictionless)
+                        .map(|(p, w)| (p, keep(AnyWorld::Frictionless(w))))
                 }
             };
             tick();

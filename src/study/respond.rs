@@ -3,7 +3,7 @@
 //! `summary.json` into one directory. The physics is [`crate::response`]; this module only
 //! sequences it and writes the files.
 
-use super::{StudyObserver, make_out_dir, thread_pool, write_json, write_text};
+use super::{CheckpointPolicy, Interrupted, StudyObserver, make_out_dir, thread_pool, write_json, write_text};
 use crate::engine::{AnyWorld, World};
 use crate::io::checkpoint;
 use crate::io::ensemble_table::ensemble_csv;
@@ -14,7 +14,15 @@ use crate::protocol::layer::Layer;
 use crate::response::overload::{ResponseSetup};
 use crate::stress::profiles::PAPER_WINDOW_OVER_Z;
 use crate::response::report::{PointSummary, ResponseSummary};
-use crate::response::study::{AnyReference, Method, PointChoice, reference_of, run_study};
+use crate::response::overload::Reference;
+use crate::response::study::{AnyReference, Method, PointChoice, PointStore, StudyError, run_study};
+use crate::engine::Tag;
+use crate::io::partial;
+use crate::io::run_log::RunLog;
+use crate::protocol::{Advance, Outcome, RunError, RunState, Status, Tolerances};
+use std::path::PathBuf;
+use std::sync::Mutex;
+use std::time::Duration;
 use crate::scene::Scene;
 use anyhow::{Context, Result, bail};
 use rayon::prelude::*;
@@ -95,6 +103,7 @@ impl ResponseOptions {
 pub fn respond_checkpoint(
     layer: &Path,
     opts: &ResponseOptions,
+    ckpt: CheckpointPolicy,
     out: &Path,
     threads: usize,
     observer: &dyn StudyObserver,
@@ -103,7 +112,175 @@ pub fn respond_checkpoint(
     make_out_dir(out)?;
     let pool = thread_pool(threads)?;
     let cmd = format!("respond --layer {}", layer.display());
-    pool.install(|| respond_layers(&[(layer.display().to_string(), loaded)], opts, out, &cmd, threads, observer))
+    pool.install(|| respond_layers(&[(layer.display().to_string(), loaded)], opts, ckpt, out, &cmd, threads, observer))
+}
+
+/// The partial state of a response study in `out/partial/`: each relaxed reference
+/// (`reference-K.ckpt`, a layer checkpoint), a reference run's partial checkpoint while it
+/// relaxes (`reference-K.partial.ckpt`), each finished point (`point-N.ckpt`), and `key.txt`
+/// naming the study it belongs to (options and input layers); the logs go to `out/logs/`.
+struct Store<'a> {
+    dir: PathBuf,
+    logs: PathBuf,
+    /// Scene, seed and stream of the saved layer images (the world is the point's).
+    template: &'a Layer,
+    dt: f64,
+    observer: &'a dyn StudyObserver,
+    error: Mutex<Option<String>>,
+}
+
+impl Store<'_> {
+    fn failed(&self, what: String) {
+        self.error.lock().unwrap_or_else(|e| e.into_inner()).get_or_insert(what);
+    }
+
+    /// The first write that failed, as an error.
+    fn check(&self) -> Result<()> {
+        match self.error.lock().unwrap_or_else(|e| e.into_inner()).take() {
+            Some(e) => bail!("{e}"),
+            None => Ok(()),
+        }
+    }
+}
+
+impl PointStore for Store<'_> {
+    fn finished(&self, n: usize) -> Option<(Outcome, AnyWorld)> {
+        let path = self.dir.join(format!("point-{n}.ckpt"));
+        if !path.exists() {
+            return None;
+        }
+        match partial::load_point(&path) {
+            Ok((layer, _, outcome)) => Some((outcome, layer.world)),
+            Err(e) => {
+                self.observer.aside(&format!("{e}; the point runs again"));
+                None
+            }
+        }
+    }
+
+    fn keep(&self, n: usize, tag: Tag, outcome: &Outcome, loaded: &AnyWorld) {
+        let path = self.dir.join(format!("point-{n}.ckpt"));
+        let layer = Layer { world: loaded.clone(), ..self.template.clone() };
+        if let Err(e) = partial::save_point(&path, &layer, tag, outcome) {
+            self.failed(format!("{}: cannot write: {e}", path.display()));
+        }
+    }
+
+    fn progress(&self, n: usize) -> Box<dyn FnMut(&Status) + '_> {
+        let path = self.logs.join(format!("point-{n}.log.csv"));
+        let mut log = match RunLog::create(&path, self.dt) {
+            Ok(l) => Some(l),
+            Err(e) => {
+                self.failed(format!("{}: cannot write: {e}", path.display()));
+                None
+            }
+        };
+        Box::new(move |s| {
+            if let Some(l) = log.as_mut() {
+                if let Err(e) = l.line(s) {
+                    self.failed(format!("{}: cannot write: {e}", path.display()));
+                    log = None;
+                }
+            }
+        })
+    }
+
+    fn stop_requested(&self) -> bool {
+        self.observer.stop_requested()
+    }
+}
+
+/// The key of a study's partial state: its options and the bytes of its layers.
+fn study_key(layers: &[(String, Layer)], opts: &ResponseOptions) -> String {
+    let crcs: Vec<u32> = layers.iter().map(|(_, l)| crc32fast::hash(&checkpoint::to_bytes(l))).collect();
+    format!("granresp respond partial state 1\n{opts:?}\nlayers {crcs:?}\n")
+}
+
+/// Opens `out/partial/` for the study of `key`: kept when it holds this study's state,
+/// emptied otherwise.
+fn open_partial(dir: &Path, key: &str, observer: &dyn StudyObserver) -> Result<()> {
+    let key_path = dir.join("key.txt");
+    if dir.exists() {
+        if std::fs::read_to_string(&key_path).ok().as_deref() == Some(key) {
+            observer.note(&format!("{}: continuing the stopped study", dir.display()));
+            return Ok(());
+        }
+        std::fs::remove_dir_all(dir).with_context(|| format!("{}: cannot remove", dir.display()))?;
+    }
+    std::fs::create_dir_all(dir).with_context(|| format!("{}: cannot create", dir.display()))?;
+    write_text(&key_path, key)
+}
+
+/// Relaxes layer `k` into its reference, continuing from `store`'s partial state and
+/// checkpointing every `ckpt.every_s` seconds.
+fn relax_reference(
+    k: usize,
+    layer: &Layer,
+    setup: &ResponseSetup,
+    ckpt: CheckpointPolicy,
+    store: &Store,
+    progress: &mut dyn FnMut(&Status),
+) -> Result<AnyReference> {
+    let fin = store.dir.join(format!("reference-{k}.ckpt"));
+    let part = store.dir.join(format!("reference-{k}.partial.ckpt"));
+    let log_path = store.logs.join(format!("reference-{k}.log.csv"));
+    let cannot = |p: &Path| format!("{}: cannot write", p.display());
+    let weight = crate::with_world!(&layer.world, w => w.mobile_weight());
+    let tol = Tolerances::response(&layer.scene, setup.f0, weight);
+    let relaxed = match checkpoint::load(&fin) {
+        Ok(l) => l.world,
+        Err(_) => {
+            let (mut l, mut run, mut log) = match partial::load_run(&part) {
+                Ok(p) if p.kind == "reference" => {
+                    let (log, _) = RunLog::resume(&log_path, p.log_len, store.dt).with_context(|| cannot(&log_path))?;
+                    (p.layer, p.run, log)
+                }
+                _ => {
+                    let run = crate::with_world!(&layer.world, w => RunState::start(w, &tol, 0.0));
+                    (layer.clone(), run, RunLog::create(&log_path, store.dt).with_context(|| cannot(&log_path))?)
+                }
+            };
+            let every = Duration::from_secs_f64(ckpt.every_s);
+            loop {
+                let since = Instant::now();
+                let mut log_error = None;
+                let r = crate::with_world!(&mut l.world, w => run.advance(
+                    w,
+                    &tol,
+                    0.0,
+                    &mut |s| {
+                        progress(s);
+                        if let Err(e) = log.line(s) {
+                            log_error.get_or_insert(e);
+                        }
+                    },
+                    &mut |_| since.elapsed() >= every || store.stop_requested(),
+                    |w, n| w.run(n),
+                ));
+                if let Some(e) = log_error {
+                    return Err(e).with_context(|| cannot(&log_path));
+                }
+                match r? {
+                    Advance::Done(_) => break,
+                    Advance::Paused => {
+                        let len = log.sync().with_context(|| cannot(&log_path))?;
+                        partial::save_run(&part, "reference", &l, &run, len).with_context(|| cannot(&part))?;
+                        if store.stop_requested() {
+                            return Err(Interrupted { saved: store.dir.clone(), resume: None }.into());
+                        }
+                    }
+                }
+            }
+            log.sync().with_context(|| cannot(&log_path))?;
+            checkpoint::save(&l, &fin).with_context(|| cannot(&fin))?;
+            let _ = std::fs::remove_file(&part);
+            l.world
+        }
+    };
+    Ok(match relaxed {
+        AnyWorld::Frictional(w) => AnyReference::Frictional(Reference::new(w, &layer.scene, setup, tol)),
+        AnyWorld::Frictionless(w) => AnyReference::Frictionless(Reference::new(w, &layer.scene, setup, tol)),
+    })
 }
 
 /// Fails when the summary's sum rule was violated (the run's error, after its files are written).
@@ -166,9 +343,14 @@ fn point_choice(layers: &[(String, Layer)], opts: &ResponseOptions, mean_d: f64)
 /// Responds every layer (same scene) in the current rayon pool, writes `points.csv`,
 /// `ensemble.csv`, `summary.json` and the figures into `out`, and returns the summary.
 /// `command` is recorded in the summary and labels the progress; `threads` is recorded.
+/// The relaxed references and the finished points are kept in `out/partial/` (and the
+/// reference runs checkpointed every `ckpt.every_s` seconds), so that the same call after a
+/// kill or a stop continues where it was and writes the same bytes; a finished study
+/// removes `out/partial/`. Each run to equilibrium logs its criteria in `out/logs/`.
 pub fn respond_layers(
     layers: &[(String, Layer)],
     opts: &ResponseOptions,
+    ckpt: CheckpointPolicy,
     out: &Path,
     command: &str,
     threads: usize,
@@ -187,25 +369,46 @@ pub fn respond_layers(
     let first = &layers.first().context("no layer to respond")?.1;
     let (setup, f0_weights) = opts.setup(&first.scene)?;
     let label = format!("relaxing the unloaded layer{}", if layers.len() > 1 { "s" } else { "" });
+    let store = Store {
+        dir: out.join("partial"),
+        logs: out.join("logs"),
+        template: first,
+        dt: crate::with_world!(&first.world, w => w.dt()),
+        observer,
+        error: Mutex::new(None),
+    };
+    open_partial(&store.dir, &study_key(layers, opts), observer)?;
+    std::fs::create_dir_all(&store.logs).with_context(|| format!("{}: cannot create", store.logs.display()))?;
     let references: Result<Vec<AnyReference>> = layers
         .par_iter()
         .enumerate()
         .map(|(k, (name, l))| {
-            let r = reference_of(l, &setup, &mut |s| observer.relaxing(&label, k, s));
+            let r = relax_reference(k, l, &setup, ckpt, &store, &mut |s| observer.relaxing(&label, k, s));
             r.with_context(|| format!("{name}: relaxing the unloaded layer"))
         })
         .collect::<Result<_>>();
     observer.relaxed();
-    let references = references?;
+    let references = match references {
+        Err(e) if e.downcast_ref::<Interrupted>().is_some() => {
+            return Err(Interrupted { saved: store.dir.clone(), resume: None }.into());
+        }
+        r => r?,
+    };
     let choice = point_choice(layers, opts, first.scene.mean_diameter())?;
     let n_items = match opts.method {
         Method::Md => references.iter().map(|r| r.points(&choice).len()).sum::<usize>(),
         Method::Linear => references.len(),
     };
     observer.items(command, n_items as u64);
-    let study = run_study(&references, &setup, &choice, opts.method, &|| observer.item_done());
+    let study = run_study(&references, &setup, &choice, opts.method, &|| observer.item_done(), &store);
     observer.items_done();
-    let (study, linear_costs) = study?;
+    store.check()?;
+    let (study, linear_costs) = match study {
+        Err(StudyError::Run(RunError::Stopped { .. })) => {
+            return Err(Interrupted { saved: store.dir.clone(), resume: None }.into());
+        }
+        s => s?,
+    };
 
     write_text(&out.join("points.csv"), &points_csv(&study.points, |l| references[l].h()))?;
     write_text(&out.join("ensemble.csv"), &ensemble_csv(&study.ensemble))?;
@@ -257,5 +460,6 @@ pub fn respond_layers(
     };
     summary.judge();
     write_json(&out.join("summary.json"), &summary)?;
+    std::fs::remove_dir_all(&store.dir).with_context(|| format!("{}: cannot remove", store.dir.display()))?;
     Ok(summary)
 }
