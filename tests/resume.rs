@@ -1,0 +1,234 @@
+//! Kill and resume: a `deposit` and a `respond` killed with SIGKILL at seeded random moments
+//! and resumed until done write the same bytes as uninterrupted runs; SIGINT stops a run at a
+//! test boundary with exit 130 and one line naming the resume command; damaged partial
+//! checkpoints and finished layers are refused with one line.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::time::Duration;
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_granresp"))
+}
+
+fn run(args: &[&str]) -> Output {
+    bin().args(args).output().expect("binary runs")
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("granresp-resume-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+/// Delays in seconds from a fixed-seed LCG, uniform in `[lo, hi)`.
+fn delays(seed: u64, n: usize, lo: f64, hi: f64) -> Vec<f64> {
+    let mut x = seed;
+    (0..n)
+        .map(|_| {
+            x = x.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            lo + (hi - lo) * ((x >> 11) as f64 / (1u64 << 53) as f64)
+        })
+        .collect()
+}
+
+/// Starts `args`, kills it with SIGKILL after `delay` seconds (if still running); true when
+/// it had already finished successfully.
+fn kill_after(args: &[String], delay: f64) -> bool {
+    let mut child = bin().args(args).stdout(Stdio::null()).stderr(Stdio::null()).spawn().expect("spawn");
+    let deadline = std::time::Instant::now() + Duration::from_secs_f64(delay);
+    while std::time::Instant::now() < deadline {
+        if let Some(status) = child.try_wait().unwrap() {
+            return status.success();
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    false
+}
+
+fn same(a: &Path, b: &Path, files: &[&str]) {
+    for f in files {
+        let x = std::fs::read(a.join(f)).unwrap_or_else(|e| panic!("{}: {e}", a.join(f).display()));
+        let y = std::fs::read(b.join(f)).unwrap_or_else(|e| panic!("{}: {e}", b.join(f).display()));
+        assert!(x == y, "{f} differs between {} and {}", a.display(), b.display());
+    }
+}
+
+fn one_line(out: &Output) -> String {
+    let err = String::from_utf8_lossy(&out.stderr).to_string();
+    assert_eq!(err.trim_end().lines().count(), 1, "one stderr line expected, got: {err}");
+    err
+}
+
+const DEPOSIT_FILES: [&str; 4] = ["layer.ckpt", "grains.csv", "contacts.csv", "log.csv"];
+
+#[test]
+fn killed_deposition_resumes_bit_identically() {
+    let d = tmp("deposit");
+    let reference = d.join("reference");
+    let out = run(&["deposit", "--preset", "paper-400", "--seed", "1", "--out", s(&reference), "--quiet"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(!reference.join("partial.ckpt").exists(), "a finished run removes its partial checkpoint");
+
+    let k = d.join("killed");
+    let fresh: Vec<String> = ["deposit", "--preset", "paper-400", "--seed", "1", "--checkpoint-every", "0.2"]
+        .iter()
+        .map(|a| a.to_string())
+        .chain(["--out".into(), s(&k).into(), "--quiet".into()])
+        .collect();
+    let partial = k.join("partial.ckpt");
+    let resume: Vec<String> = ["deposit", "--resume", s(&partial), "--out", s(&k), "--quiet", "--checkpoint-every", "0.2"]
+        .iter()
+        .map(|a| a.to_string())
+        .collect();
+    // The run takes about 1.3 s here: kills inside it, at seeded moments.
+    let mut kills = 0;
+    for delay in delays(11, 3, 0.3, 1.0) {
+        let args = if partial.exists() { &resume } else { &fresh };
+        if kill_after(args, delay) && !partial.exists() {
+            break;
+        }
+        kills += 1;
+    }
+    assert!(kills > 0);
+    loop {
+        let args = if partial.exists() { &resume } else { &fresh };
+        let out = bin().args(args).output().unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        if !partial.exists() {
+            break;
+        }
+    }
+    same(&reference, &k, &DEPOSIT_FILES);
+    assert!(!partial.exists());
+
+    // A step budget given on the command line is this invocation's only.
+    let m = d.join("max-steps");
+    let out = run(&["deposit", "--preset", "paper-400", "--seed", "1", "--out", s(&m), "--max-steps", "20000", "--quiet"]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = one_line(&out);
+    assert!(err.contains("granresp deposit --resume"), "{err}");
+    let mp = m.join("partial.ckpt");
+    let out = run(&["deposit", "--resume", s(&mp), "--out", s(&m), "--quiet"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    same(&reference, &m, &DEPOSIT_FILES);
+
+    // A finished layer is not resumed.
+    let again = d.join("again");
+    let out = run(&["deposit", "--resume", s(&reference.join("layer.ckpt")), "--out", s(&again), "--quiet"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(one_line(&out).contains("finished layer"));
+    assert!(!again.join("layer.ckpt").exists());
+}
+
+#[test]
+fn sigint_stops_at_a_test_boundary_and_resumes() {
+    let d = tmp("sigint");
+    let reference = d.join("reference");
+    let out = run(&["deposit", "--preset", "paper-400", "--seed", "1", "--out", s(&reference), "--quiet"]);
+    assert!(out.status.success());
+    let k = d.join("interrupted");
+    let child = bin()
+        .args(["deposit", "--preset", "paper-400", "--seed", "1", "--out", s(&k), "--quiet"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(400));
+    let sent = Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
+    assert!(sent.success());
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(out.status.code(), Some(130), "{}", String::from_utf8_lossy(&out.stderr));
+    let err = one_line(&out);
+    let cmd = err.trim_end().split("resume with: ").nth(1).unwrap_or_else(|| panic!("no resume command in: {err}"));
+    let words: Vec<&str> = cmd.split(' ').collect();
+    assert_eq!(words[0], "granresp");
+    assert!(k.join("partial.ckpt").exists());
+    let out = run(&words[1..]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    same(&reference, &k, &DEPOSIT_FILES);
+}
+
+#[test]
+fn damaged_partial_checkpoints_are_refused() {
+    let d = tmp("damaged");
+    let out = run(&["deposit", "--preset", "paper-100", "--seed", "2", "--out", s(&d), "--max-steps", "3000", "--quiet"]);
+    assert_eq!(out.status.code(), Some(2));
+    let bytes = std::fs::read(d.join("partial.ckpt")).unwrap();
+    let cases = [
+        ("truncated.ckpt", bytes[..bytes.len() - 100].to_vec(), "truncated"),
+        ("corrupted.ckpt", {
+            let mut b = bytes.clone();
+            let k = b.len() / 2;
+            b[k] ^= 0x40;
+            b
+        }, "corrupted"),
+        ("foreign.ckpt", b"step,time\n1,2\n".to_vec(), "not a granresp checkpoint"),
+    ];
+    for (name, b, what) in cases {
+        let p = d.join(name);
+        std::fs::write(&p, b).unwrap();
+        let o = d.join(format!("out-{name}"));
+        let out = run(&["deposit", "--resume", s(&p), "--out", s(&o), "--quiet"]);
+        assert_eq!(out.status.code(), Some(2), "{name}");
+        let err = one_line(&out);
+        assert!(err.contains(what) && err.contains(name), "{name}: {err}");
+        assert!(!o.exists(), "a refused resume writes nothing");
+    }
+}
+
+#[test]
+fn killed_respond_resumes_bit_identically() {
+    let d = tmp("respond");
+    let layer = d.join("layer");
+    let out = run(&["deposit", "--preset", "paper-100", "--seed", "1", "--out", s(&layer), "--quiet"]);
+    assert!(out.status.success());
+    let ckpt = layer.join("layer.ckpt");
+    // MD to rest on 1 thread: 11 points in about 2.4 s, long enough to be killed inside.
+    let args = |out: &Path, threads: &str| -> Vec<String> {
+        let a = ["respond", "--layer", s(&ckpt), "--md-to-rest", "--spacing", "2", "--no-figures", "--quiet"];
+        a.iter()
+            .map(|x| x.to_string())
+            .chain(["--threads".into(), threads.into(), "--checkpoint-every".into(), "0.2".into()])
+            .chain(["--out".into(), s(out).into()])
+            .collect()
+    };
+    let reference = d.join("reference");
+    let out = bin().args(args(&reference, "1")).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(!reference.join("partial").exists());
+
+    let k = d.join("killed");
+    let a = args(&k, "2");
+    for delay in delays(5, 3, 0.3, 1.2) {
+        if kill_after(&a, delay) {
+            break;
+        }
+    }
+    // SIGINT: exit 130 and one line naming the command, which is the same command.
+    let child = bin().args(&a).stdout(Stdio::null()).stderr(Stdio::piped()).spawn().unwrap();
+    std::thread::sleep(Duration::from_millis(300));
+    Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
+    let out = child.wait_with_output().unwrap();
+    if out.status.code() == Some(130) {
+        let err = one_line(&out);
+        assert!(err.contains("resume with: granresp respond --layer"), "{err}");
+    } else {
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    }
+    loop {
+        let out = bin().args(&a).output().unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        if !k.join("partial").exists() {
+            break;
+        }
+    }
+    same(&reference, &k, &["points.csv", "ensemble.csv", "logs/reference-0.log.csv", "logs/point-0.log.csv"]);
+}
