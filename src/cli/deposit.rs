@@ -46,6 +46,7 @@ pub fn deposit(a: DepositArgs) -> Result<()> {
         _ => bail!("deposit: give exactly one of --preset, --scene or --resume"),
     };
     let policy = a.checkpoints.policy()?;
+    super::progress::catch_signals();
     deposit_and_print(&source, a.max_steps, policy, &a.out.out, a.threads.threads, a.display.quiet)
 }
 

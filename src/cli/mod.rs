@@ -80,7 +80,6 @@ pub fn run() -> Result<()> {
     // Parallelism is across work items (points, realizations) and force chunks; faer stays
     // sequential inside so that the two cores are not oversubscribed.
     faer::set_global_parallelism(faer::Par::Seq);
-    progress::catch_signals();
     match cli.command {
         Command::Deposit(a) => deposit::deposit(a),
         Command::Run(a) => run::run(a),

@@ -14,8 +14,9 @@ use std::sync::{Arc, Mutex, OnceLock};
 /// boundary and stops.
 static STOP: OnceLock<Arc<AtomicBool>> = OnceLock::new();
 
-/// Installs the SIGINT and SIGTERM handlers that set [`STOP`]. A second signal while the
-/// first is pending ends the process at once (exit 130).
+/// Installs the SIGINT and SIGTERM handlers that set [`STOP`] (for the commands whose runs
+/// check it: the others keep the default, immediate end). A second signal while the first
+/// is pending ends the process at once (exit 130).
 pub fn catch_signals() {
     let flag = STOP.get_or_init(|| Arc::new(AtomicBool::new(false)));
     for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {

@@ -85,6 +85,7 @@ pub struct RespondArgs {
 pub fn respond(a: RespondArgs) -> Result<()> {
     let observer = Observer::new(a.opts.output.display.quiet);
     let policy = a.checkpoints.policy()?;
+    super::progress::catch_signals();
     finish(&respond_checkpoint(&a.layer, &a.opts.options(), policy, &a.out.out, a.threads.threads, &observer)?)
 }
 
