@@ -5,16 +5,23 @@
 //! `OUT_DIR/layer/` (the deposition) and `OUT_DIR/response/` (points.csv, ensemble.csv,
 //! summary.json, figures).
 
-use granresp::study::{CheckpointPolicy, Silent};
 use granresp::study::deposit::{DepositSource, deposit};
 use granresp::study::respond::{ResponseOptions, check_sum_rule, respond_checkpoint};
+use granresp::study::{CheckpointPolicy, Silent};
 use std::path::PathBuf;
 
 fn main() -> anyhow::Result<()> {
     let out = PathBuf::from(std::env::args().nth(1).unwrap_or_else(|| "study-out".into()));
     let threads = 2;
     let layer = out.join("layer");
-    deposit(&DepositSource::Preset("paper-100".into(), 1), None, CheckpointPolicy::default(), &layer, threads, &Silent)?;
+    deposit(
+        &DepositSource::Preset("paper-100".into(), 1),
+        None,
+        CheckpointPolicy::default(),
+        &layer,
+        threads,
+        &Silent,
+    )?;
     let summary = respond_checkpoint(
         &layer.join("layer.ckpt"),
         &ResponseOptions::default(),

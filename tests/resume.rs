@@ -84,10 +84,11 @@ fn killed_deposition_resumes_bit_identically() {
         .chain(["--out".into(), s(&k).into(), "--quiet".into()])
         .collect();
     let partial = k.join("partial.ckpt");
-    let resume: Vec<String> = ["deposit", "--resume", s(&partial), "--out", s(&k), "--quiet", "--checkpoint-every", "0.2"]
-        .iter()
-        .map(|a| a.to_string())
-        .collect();
+    let resume: Vec<String> =
+        ["deposit", "--resume", s(&partial), "--out", s(&k), "--quiet", "--checkpoint-every", "0.2"]
+            .iter()
+            .map(|a| a.to_string())
+            .collect();
     // The run takes about 1.3 s here: kills inside it, at seeded moments.
     let mut kills = 0;
     for delay in delays(11, 3, 0.3, 1.0) {
@@ -111,7 +112,8 @@ fn killed_deposition_resumes_bit_identically() {
 
     // A step budget given on the command line is this invocation's only.
     let m = d.join("max-steps");
-    let out = run(&["deposit", "--preset", "paper-400", "--seed", "1", "--out", s(&m), "--max-steps", "20000", "--quiet"]);
+    let out =
+        run(&["deposit", "--preset", "paper-400", "--seed", "1", "--out", s(&m), "--max-steps", "20000", "--quiet"]);
     assert_eq!(out.status.code(), Some(2));
     let err = one_line(&out);
     assert!(err.contains("granresp deposit --resume"), "{err}");
@@ -159,17 +161,22 @@ fn sigint_stops_at_a_test_boundary_and_resumes() {
 #[test]
 fn damaged_partial_checkpoints_are_refused() {
     let d = tmp("damaged");
-    let out = run(&["deposit", "--preset", "paper-100", "--seed", "2", "--out", s(&d), "--max-steps", "3000", "--quiet"]);
+    let out =
+        run(&["deposit", "--preset", "paper-100", "--seed", "2", "--out", s(&d), "--max-steps", "3000", "--quiet"]);
     assert_eq!(out.status.code(), Some(2));
     let bytes = std::fs::read(d.join("partial.ckpt")).unwrap();
     let cases = [
         ("truncated.ckpt", bytes[..bytes.len() - 100].to_vec(), "truncated"),
-        ("corrupted.ckpt", {
-            let mut b = bytes.clone();
-            let k = b.len() / 2;
-            b[k] ^= 0x40;
-            b
-        }, "corrupted"),
+        (
+            "corrupted.ckpt",
+            {
+                let mut b = bytes.clone();
+                let k = b.len() / 2;
+                b[k] ^= 0x40;
+                b
+            },
+            "corrupted",
+        ),
         ("foreign.ckpt", b"step,time\n1,2\n".to_vec(), "not a granresp checkpoint"),
     ];
     for (name, b, what) in cases {

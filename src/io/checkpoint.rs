@@ -26,7 +26,12 @@ pub enum CheckpointError {
     #[error("{path}: not a granresp checkpoint (wrong magic bytes)")]
     Foreign { path: String },
     #[error("{path}: checkpoint format version {found} is not supported (this build reads {supported})")]
-    Version { path: String, found: u32, supported: u32 },
+    Version {
+        path: String,
+        found: u32,
+        /// The version this build reads.
+        supported: u32,
+    },
     #[error("{path}: truncated checkpoint: {found} bytes, expected {expected}")]
     Truncated { path: String, found: usize, expected: usize },
     #[error("{path}: corrupted checkpoint: checksum mismatch")]

@@ -150,8 +150,15 @@ fn run_case(
     let cpu0 = cpu_seconds();
     let reference = reference_of(&l, setup, &mut |_| {}).map_err(|e| run_error(e.into()))?;
     let reference_steps = reference.steps() - with_world!(&l.world, w => w.step_count());
-    let (study, _) =
-        run_study(&[reference], setup, &PointChoice::Tags(tags.to_vec()), Method::Md, tick, &crate::response::study::NoStore).map_err(run_error)?;
+    let (study, _) = run_study(
+        &[reference],
+        setup,
+        &PointChoice::Tags(tags.to_vec()),
+        Method::Md,
+        tick,
+        &crate::response::study::NoStore,
+    )
+    .map_err(run_error)?;
     let wall_s = start.elapsed().as_secs_f64();
     let depth = |p: &crate::response::overload::PointResponse| p.depths[bottom].clone();
     let profiles: Vec<_> = study.points.iter().map(|(_, p)| depth(p)).collect();

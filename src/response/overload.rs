@@ -6,8 +6,7 @@
 use crate::engine::{Friction, Tag, World};
 use crate::protocol::statics::StaticSolve;
 use crate::protocol::{
-    Advance, Criteria, Outcome, RunError, RunState, Status, Tolerances, run_to_equilibrium,
-    run_to_equilibrium_observed,
+    Advance, Criteria, Outcome, RunError, RunState, Status, Tolerances, run_to_equilibrium, run_to_equilibrium_observed,
 };
 use crate::scene::Scene;
 use crate::stress::profiles::{DepthProfile, ProbeFrame, measure};
@@ -154,8 +153,15 @@ pub fn relax_point<F: Friction>(
     stop: &dyn Fn() -> bool,
 ) -> Result<(Outcome, World<F>), RunError> {
     let mut w = reference.world.clone();
-    let out =
-        load_and_relax_with(&mut w, &reference.tolerances, reference.ramp_steps, &[(tag, setup.f0)], None, progress, stop)?;
+    let out = load_and_relax_with(
+        &mut w,
+        &reference.tolerances,
+        reference.ramp_steps,
+        &[(tag, setup.f0)],
+        None,
+        progress,
+        stop,
+    )?;
     Ok((out, w))
 }
 

@@ -4,19 +4,19 @@
 
 use crate::engine::AnyWorld;
 use crate::engine::Tag;
+use crate::engine::{Friction, World};
 use crate::engine::{Frictional, Frictionless};
+use crate::protocol::Outcome;
 use crate::protocol::layer::Layer;
 use crate::protocol::{RunError, Status};
 use crate::response::ensemble::{EnsembleRow, PeakStats, Sample, bottom_peak, ensemble};
 use crate::response::linear::{LinearCost, linear_responses};
-use crate::engine::{Friction, World};
-use crate::protocol::Outcome;
 use crate::response::overload::{
     PointResponse, Reference, ResponseSetup, measure_point, prepare_reference_observed, relax_point,
 };
-use std::time::Instant;
 use crate::response::surface::overload_points;
 use rayon::prelude::*;
+use std::time::Instant;
 
 /// How overload points are chosen.
 #[derive(Clone, Debug, PartialEq)]

@@ -4,29 +4,29 @@
 //! sequences it and writes the files.
 
 use super::{CheckpointPolicy, Interrupted, StudyObserver, make_out_dir, thread_pool, write_json, write_text};
+use crate::engine::Tag;
 use crate::engine::{AnyWorld, World};
 use crate::io::checkpoint;
 use crate::io::ensemble_table::ensemble_csv;
 use crate::io::figures::{ensemble_profiles, layer_network, response_network_of};
+use crate::io::partial;
 use crate::io::points_table::points_csv;
+use crate::io::run_log::RunLog;
 use crate::process::cpu_seconds;
 use crate::protocol::layer::Layer;
-use crate::response::overload::{ResponseSetup};
-use crate::stress::profiles::PAPER_WINDOW_OVER_Z;
-use crate::response::report::{PointSummary, ResponseSummary};
-use crate::response::overload::Reference;
-use crate::response::study::{AnyReference, Method, PointChoice, PointStore, StudyError, run_study};
-use crate::engine::Tag;
-use crate::io::partial;
-use crate::io::run_log::RunLog;
 use crate::protocol::{Advance, Outcome, RunError, RunState, Status, Tolerances};
-use std::path::PathBuf;
-use std::sync::Mutex;
-use std::time::Duration;
+use crate::response::overload::Reference;
+use crate::response::overload::ResponseSetup;
+use crate::response::report::{PointSummary, ResponseSummary};
+use crate::response::study::{AnyReference, Method, PointChoice, PointStore, StudyError, run_study};
 use crate::scene::Scene;
+use crate::stress::profiles::PAPER_WINDOW_OVER_Z;
 use anyhow::{Context, Result, bail};
 use rayon::prelude::*;
 use std::path::Path;
+use std::path::PathBuf;
+use std::sync::Mutex;
+use std::time::Duration;
 use std::time::Instant;
 
 /// What a response study asks for (the options of `granresp respond` and `sweep`).
@@ -176,11 +176,9 @@ impl PointStore for Store<'_> {
             }
         };
         Box::new(move |s| {
-            if let Some(l) = log.as_mut() {
-                if let Err(e) = l.line(s) {
-                    self.failed(format!("{}: cannot write: {e}", path.display()));
-                    log = None;
-                }
+            if let Some(Err(e)) = log.as_mut().map(|l| l.line(s)) {
+                self.failed(format!("{}: cannot write: {e}", path.display()));
+                log = None;
             }
         })
     }

@@ -142,7 +142,9 @@ pub fn sweep(
                 (s, wall)
             }
             None => {
-                let s = pool.install(|| respond_layers(&layers, opts, super::CheckpointPolicy::default(), &dir, &cmd, threads, observer))?;
+                let s = pool.install(|| {
+                    respond_layers(&layers, opts, super::CheckpointPolicy::default(), &dir, &cmd, threads, observer)
+                })?;
                 (s, t1.elapsed().as_secs_f64())
             }
         };
