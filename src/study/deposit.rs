@@ -31,7 +31,7 @@ pub enum DepositSource {
     Preset(String, u64),
     /// A scene file, with a seed.
     Scene(PathBuf, u64),
-    /// An unfinished deposition's checkpoint (its scene and seed are used).
+    /// An unfinished deposition's partial checkpoint (its scene, seed and run state are used).
     Resume(PathBuf),
 }
 
