@@ -8,7 +8,7 @@
 use super::plan::{Plan, Task};
 use super::respond::{check_sum_rule, respond_layers};
 use super::sweep::layer_of;
-use super::{StudyObserver, make_out_dir, thread_pool, write_json};
+use super::{CheckpointPolicy, StudyObserver, make_out_dir, thread_pool, write_json};
 use crate::process::cpu_seconds;
 use crate::response::report::ResponseSummary;
 use crate::with_world;
@@ -228,7 +228,7 @@ fn run_task(plan: &Plan, task: &Task, out: &Path, threads: usize) -> Result<()> 
     let layer = layer_of(&scene, task.seed, &dir)?;
     record.deposit_steps = with_world!(&layer.1.world, w => w.step_count());
     let cmd = format!("study run {} --task {}", plan.path.display(), task.id);
-    let summary = respond_layers(&[layer], &opts, &dir, &cmd, threads, &Inner)?;
+    let summary = respond_layers(&[layer], &opts, CheckpointPolicy::default(), &dir, &cmd, threads, &Inner)?;
     check_sum_rule(&summary)?;
     record.response_steps =
         summary.reference_steps.iter().sum::<u64>() + summary.points.iter().map(|p| p.steps).sum::<u64>();
