@@ -5,6 +5,7 @@
 //! `OUT_DIR/layer/` (the deposition) and `OUT_DIR/response/` (points.csv, ensemble.csv,
 //! summary.json, figures).
 
+use granresp::io::provenance::Provenance;
 use granresp::study::Silent;
 use granresp::study::deposit::{DepositSource, deposit};
 use granresp::study::respond::{ResponseOptions, check_sum_rule, respond_checkpoint};
@@ -14,12 +15,20 @@ fn main() -> anyhow::Result<()> {
     let out = PathBuf::from(std::env::args().nth(1).unwrap_or_else(|| "study-out".into()));
     let threads = 2;
     let layer = out.join("layer");
-    deposit(&DepositSource::Preset("paper-100".into(), 1), None, &layer, threads, &Silent)?;
+    deposit(
+        &DepositSource::Preset("paper-100".into(), 1),
+        None,
+        &layer,
+        threads,
+        &Provenance::start(threads),
+        &Silent,
+    )?;
     let summary = respond_checkpoint(
         &layer.join("layer.ckpt"),
         &ResponseOptions::default(),
         &out.join("response"),
         threads,
+        &Provenance::start(threads).with_input("checkpoint", &layer.join("layer.ckpt")),
         &Silent,
     )?;
     check_sum_rule(&summary)?;

@@ -12,6 +12,7 @@
 #![warn(missing_docs)]
 
 pub mod bench;
+pub mod cpu;
 pub mod elastic;
 pub mod engine;
 pub mod io;

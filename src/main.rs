@@ -3,6 +3,13 @@
 mod cli;
 
 fn main() {
+    // First of all: a binary built for CPU features this CPU lacks would die of an illegal
+    // instruction somewhere later; refuse with the list instead.
+    let missing = granresp::cpu::missing_features();
+    if !missing.is_empty() {
+        eprintln!("granresp: error: {}", granresp::cpu::refusal(&missing));
+        std::process::exit(2);
+    }
     if let Err(e) = cli::run() {
         // One line naming what is wrong; the chain is folded into it.
         let msg = format!("{e:#}").replace('\n', " ");

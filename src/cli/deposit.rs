@@ -5,6 +5,7 @@ use super::args::{OneThread, OutDir, Quiet};
 use super::print_run;
 use super::progress::Observer;
 use anyhow::{Result, bail};
+use granresp::io::provenance::Provenance;
 use granresp::study::deposit::{DepositSource, deposit as run_deposit};
 use std::path::{Path, PathBuf};
 
@@ -56,7 +57,12 @@ fn deposit_and_print(
     threads: usize,
     quiet: bool,
 ) -> Result<()> {
-    let run = run_deposit(source, max_steps, out, threads, &Observer::new(quiet))?;
+    let provenance = match source {
+        DepositSource::Preset(..) => Provenance::start(threads),
+        DepositSource::Scene(f, _) => Provenance::start(threads).with_input("scene", f),
+        DepositSource::Resume(c) => Provenance::start(threads).with_input("checkpoint", c),
+    };
+    let run = run_deposit(source, max_steps, out, threads, &provenance, &Observer::new(quiet))?;
     println!("  wrote {}", out.join("layer.ckpt").display());
     print_run(out, &run);
     Ok(())

@@ -3,9 +3,10 @@
 use super::args::{OutDir, OutputOpts, TwoThreads};
 use super::progress::Observer;
 use anyhow::Result;
-use granresp::stress::profiles::PAPER_WINDOW_OVER_Z;
+use granresp::io::provenance::Provenance;
 use granresp::response::report::ResponseSummary;
 use granresp::response::study::Method;
+use granresp::stress::profiles::PAPER_WINDOW_OVER_Z;
 use granresp::study::respond::{ResponseOptions, check_sum_rule, respond_checkpoint};
 use std::path::{Path, PathBuf};
 
@@ -81,7 +82,8 @@ pub struct RespondArgs {
 /// Runs `granresp respond`.
 pub fn respond(a: RespondArgs) -> Result<()> {
     let observer = Observer::new(a.opts.output.display.quiet);
-    finish(&respond_checkpoint(&a.layer, &a.opts.options(), &a.out.out, a.threads.threads, &observer)?)
+    let provenance = Provenance::start(a.threads.threads).with_input("checkpoint", &a.layer);
+    finish(&respond_checkpoint(&a.layer, &a.opts.options(), &a.out.out, a.threads.threads, &provenance, &observer)?)
 }
 
 /// The response part of `granresp demo`: the paper's options on the layer in `out/layer`.
@@ -92,6 +94,7 @@ pub fn demo(out: &Path, threads: usize) -> Result<()> {
         &ResponseOptions::default(),
         &out.join("response"),
         threads,
+        &Provenance::start(threads).with_input("checkpoint", &layer),
         &Observer::new(false),
     )?)
 }

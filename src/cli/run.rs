@@ -4,6 +4,7 @@
 use super::args::{OneThread, OutDir};
 use super::print_run;
 use anyhow::Result;
+use granresp::io::provenance::Provenance;
 use granresp::study::deposit::run_grains;
 use std::path::PathBuf;
 
@@ -29,7 +30,8 @@ pub struct RunArgs {
 
 /// Runs `granresp run`.
 pub fn run(a: RunArgs) -> Result<()> {
-    let run = run_grains(&a.scene, &a.grains, a.steps, a.energy_every, &a.out.out, a.threads.threads)?;
+    let provenance = Provenance::start(a.threads.threads).with_input("scene", &a.scene).with_input("grains", &a.grains);
+    let run = run_grains(&a.scene, &a.grains, a.steps, a.energy_every, &a.out.out, a.threads.threads, &provenance)?;
     print_run(&a.out.out, &run);
     Ok(())
 }

@@ -5,6 +5,7 @@ use super::args::{OutDir, TwoThreads};
 use super::progress::Observer;
 use super::respond::ResponseArgs;
 use anyhow::{Result, bail};
+use granresp::io::provenance::Provenance;
 use granresp::io::sweep_file::SweepSpec;
 use granresp::study::sweep::sweep as run_sweep;
 use std::path::PathBuf;
@@ -40,7 +41,14 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
         spec.select_sizes(only)?;
     }
     let observer = Observer::new(a.opts.output.display.quiet);
-    let report = run_sweep(&spec, &a.opts.options(), &a.out.out, a.threads.threads, &observer)?;
+    let mut provenance = Provenance::start(a.threads.threads);
+    if let Some(f) = &a.sweep {
+        provenance = provenance.with_input("sweep", f);
+    }
+    if let Some(f) = &spec.scene {
+        provenance = provenance.with_input("scene", f);
+    }
+    let report = run_sweep(&spec, &a.opts.options(), &a.out.out, a.threads.threads, &provenance, &observer)?;
     println!("sweep: {:.1} s wall on {} threads", report.wall_s, report.threads);
     println!(
         "  {:>6} {:>5} {:>6} {:>8} {:>16} {:>16} {:>9} {:>9}",

@@ -8,5 +8,6 @@ pub mod ensemble_table;
 pub mod figures;
 pub mod grain_table;
 pub mod points_table;
+pub mod provenance;
 pub mod summary;
 pub mod sweep_file;

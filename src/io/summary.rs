@@ -1,6 +1,7 @@
 //! Run summaries (SPEC section 8): one JSON document per run with the field names scripts
 //! rely on, and the same facts as human-readable terminal lines.
 
+use crate::io::provenance::Provenance;
 use crate::protocol::Criteria;
 use crate::scene::Scene;
 use crate::stress::geometry::LayerGeometry;
@@ -32,6 +33,8 @@ pub struct StageSeconds {
 pub struct RunSummary {
     pub command: String,
     pub version: String,
+    /// The build and the invocation that produced this summary.
+    pub provenance: Provenance,
     pub seed: u64,
     /// Mobile grains.
     pub n_grains: usize,
@@ -140,6 +143,8 @@ pub struct RunFacts<'a> {
     pub cpu_s: Option<f64>,
     pub threads: usize,
     pub criteria: Option<Criteria>,
+    /// The build and invocation, recorded as is.
+    pub provenance: &'a Provenance,
 }
 
 /// The summary of a layer after a run.
@@ -154,6 +159,7 @@ pub fn summarize(layer: &crate::protocol::Layer, facts: RunFacts) -> RunSummary 
         let mut s = RunSummary {
             command: facts.command.to_string(),
             version: env!("CARGO_PKG_VERSION").to_string(),
+            provenance: facts.provenance.clone(),
             seed: layer.seed,
             n_grains: g.len() - n_fixed,
             n_fixed,

@@ -8,6 +8,7 @@ use super::{StudyObserver, make_out_dir, read_scene, thread_pool, write_json, wr
 use crate::io::checkpoint;
 use crate::io::contact_table::contact_table_string;
 use crate::io::grain_table::{grain_table_string, read_grain_table};
+use crate::io::provenance::Provenance;
 use crate::io::summary::{RunFacts, RunSummary, summarize};
 use crate::process::cpu_seconds;
 use crate::protocol::layer::Layer;
@@ -49,13 +50,14 @@ fn write_run_outputs(out: &Path, files: Vec<(&'static str, String)>, summary: Ru
 }
 
 /// Rains the layer of `source` until static on `threads` workers (`max_steps` overrides
-/// `equilibrium.max_steps`) and writes `layer.ckpt` and the run's files into `out`. A run that ends before the
+/// `equilibrium.max_steps`), recording `provenance`, and writes `layer.ckpt` and the run's files into `out`. A run that ends before the
 /// criteria hold saves `out/unfinished.ckpt` and fails with the command that resumes it.
 pub fn deposit(
     source: &DepositSource,
     max_steps: Option<u64>,
     out: &Path,
     threads: usize,
+    provenance: &Provenance,
     observer: &dyn StudyObserver,
 ) -> Result<RunOutputs> {
     let (mut layer, label) = match source {
@@ -104,6 +106,7 @@ pub fn deposit(
             cpu_s: cpu_seconds(),
             threads,
             criteria: Some(outcome.criteria),
+            provenance,
         },
     );
     let ckpt = out.join("layer.ckpt");
@@ -117,7 +120,7 @@ pub fn deposit(
 
 /// Runs the explicit grains of the table `grains` in the scene file `scene` (which must set
 /// `layer.width`) for `steps` steps on `threads` workers, with a line of `energy.csv` every
-/// `energy_every` steps, and writes `final.csv`, `energy.csv` and `summary.json` into `out`.
+/// `energy_every` steps, recording `provenance`, and writes `final.csv`, `energy.csv` and `summary.json` into `out`.
 pub fn run_grains(
     scene_path: &Path,
     grains: &Path,
@@ -125,6 +128,7 @@ pub fn run_grains(
     energy_every: u64,
     out: &Path,
     threads: usize,
+    provenance: &Provenance,
 ) -> Result<RunOutputs> {
     let scene = read_scene(scene_path)?;
     anyhow::ensure!(
@@ -165,6 +169,7 @@ pub fn run_grains(
             cpu_s: cpu_seconds(),
             threads,
             criteria: None,
+            provenance,
         },
     );
     let final_table = with_world!(&layer.world, w => grain_table_string(&w.grains().records_by_tag()));

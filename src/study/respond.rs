@@ -9,13 +9,14 @@ use crate::io::checkpoint;
 use crate::io::ensemble_table::ensemble_csv;
 use crate::io::figures::{ensemble_profiles, layer_network, response_network_of};
 use crate::io::points_table::points_csv;
+use crate::io::provenance::{Provenance, WithProvenance};
 use crate::process::cpu_seconds;
 use crate::protocol::layer::Layer;
-use crate::response::overload::{ResponseSetup};
-use crate::stress::profiles::PAPER_WINDOW_OVER_Z;
+use crate::response::overload::ResponseSetup;
 use crate::response::report::{PointSummary, ResponseSummary};
 use crate::response::study::{AnyReference, Method, PointChoice, reference_of, run_study};
 use crate::scene::Scene;
+use crate::stress::profiles::PAPER_WINDOW_OVER_Z;
 use anyhow::{Context, Result, bail};
 use rayon::prelude::*;
 use std::path::Path;
@@ -97,13 +98,16 @@ pub fn respond_checkpoint(
     opts: &ResponseOptions,
     out: &Path,
     threads: usize,
+    provenance: &Provenance,
     observer: &dyn StudyObserver,
 ) -> Result<ResponseSummary> {
     let loaded = checkpoint::load(layer)?;
     make_out_dir(out)?;
     let pool = thread_pool(threads)?;
     let cmd = format!("respond --layer {}", layer.display());
-    pool.install(|| respond_layers(&[(layer.display().to_string(), loaded)], opts, out, &cmd, threads, observer))
+    pool.install(|| {
+        respond_layers(&[(layer.display().to_string(), loaded)], opts, out, &cmd, threads, provenance, observer)
+    })
 }
 
 /// Fails when the summary's sum rule was violated (the run's error, after its files are written).
@@ -165,13 +169,15 @@ fn point_choice(layers: &[(String, Layer)], opts: &ResponseOptions, mean_d: f64)
 
 /// Responds every layer (same scene) in the current rayon pool, writes `points.csv`,
 /// `ensemble.csv`, `summary.json` and the figures into `out`, and returns the summary.
-/// `command` is recorded in the summary and labels the progress; `threads` is recorded.
+/// `command` is recorded in the summary and labels the progress; `threads` and `provenance`
+/// are recorded.
 pub fn respond_layers(
     layers: &[(String, Layer)],
     opts: &ResponseOptions,
     out: &Path,
     command: &str,
     threads: usize,
+    provenance: &Provenance,
     observer: &dyn StudyObserver,
 ) -> Result<ResponseSummary> {
     let start = Instant::now();
@@ -256,6 +262,6 @@ pub fn respond_layers(
         scene: first.scene.clone(),
     };
     summary.judge();
-    write_json(&out.join("summary.json"), &summary)?;
+    write_json(&out.join("summary.json"), &WithProvenance { body: &summary, provenance })?;
     Ok(summary)
 }

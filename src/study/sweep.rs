@@ -8,6 +8,7 @@ use super::{StudyObserver, make_out_dir, read_scene, thread_pool, write_json, wr
 use crate::io::checkpoint;
 use crate::io::ensemble_table::read_ensemble_csv;
 use crate::io::figures::{Curve, profiles};
+use crate::io::provenance::Provenance;
 use crate::io::sweep_file::{SweepSpec, rows_of};
 use crate::protocol::layer::Layer;
 use crate::response::ensemble::{Component, EnsembleRow, PeakStats};
@@ -53,6 +54,13 @@ impl SizeReport {
     }
 }
 
+/// `sweep.json`: the build and invocation, and one report per size.
+#[derive(Serialize)]
+struct SweepJson<'a> {
+    provenance: &'a Provenance,
+    sizes: &'a [SizeReport],
+}
+
 /// What a sweep did.
 pub struct SweepReport {
     /// One report per size, in the order of the spec.
@@ -90,13 +98,14 @@ fn sweep_csv(reports: &[SizeReport]) -> String {
 
 /// Runs the sweep `spec` with the response options `opts` on `threads` workers into `out`:
 /// `out/N<size>/seed-<s>/` layers, `out/N<size>/` responses, `sweep.csv`, `sweep.json` and
-/// the collapse figures. Each size's summary lines go to `observer` as notes; a size whose
+/// the collapse figures, recording `provenance` in every summary. Each size's summary lines go to `observer` as notes; a size whose
 /// sum rule is violated stops the sweep with an error.
 pub fn sweep(
     spec: &SweepSpec,
     opts: &ResponseOptions,
     out: &Path,
     threads: usize,
+    provenance: &Provenance,
     observer: &dyn StudyObserver,
 ) -> Result<SweepReport> {
     let start = Instant::now();
@@ -142,7 +151,7 @@ pub fn sweep(
                 (s, wall)
             }
             None => {
-                let s = pool.install(|| respond_layers(&layers, opts, &dir, &cmd, threads, observer))?;
+                let s = pool.install(|| respond_layers(&layers, opts, &dir, &cmd, threads, provenance, observer))?;
                 (s, t1.elapsed().as_secs_f64())
             }
         };
@@ -171,7 +180,7 @@ pub fn sweep(
         collapse_figures(out, &bottoms)?;
     }
     write_text(&out.join("sweep.csv"), &sweep_csv(&reports))?;
-    write_json(&out.join("sweep.json"), &reports)?;
+    write_json(&out.join("sweep.json"), &SweepJson { provenance, sizes: &reports })?;
     Ok(SweepReport { sizes: reports, wall_s: start.elapsed().as_secs_f64(), threads })
 }
 
@@ -189,8 +198,7 @@ fn layer_of(scene: &Scene, seed: u64, dir: &Path) -> Result<(String, Layer)> {
         return Ok((name, layer));
     }
     let mut layer = Layer::prepare(scene, seed)?;
-    layer.deposit(&mut |_| {})
-        .with_context(|| format!("depositing {name}"))?;
+    layer.deposit(&mut |_| {}).with_context(|| format!("depositing {name}"))?;
     make_out_dir(dir)?;
     checkpoint::save(&layer, &path).with_context(|| format!("{name}: cannot write"))?;
     Ok((name, layer))
