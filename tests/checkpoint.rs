@@ -22,7 +22,8 @@ fn save_load_continue_is_bit_identical() {
         let path = dir.path().join("layer.ckpt");
         let mut stopped = layer_after(6_000, mu);
         checkpoint::save(&stopped, &path).unwrap();
-        assert!(!dir.path().join("layer.ckpt.tmp").exists(), "temporary file left behind");
+        let names: Vec<_> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
+        assert_eq!(names, ["layer.ckpt"], "temporary file left behind");
         let mut resumed = checkpoint::load(&path).unwrap();
         assert_eq!(to_bytes(&resumed), to_bytes(&stopped), "round trip changes the state");
         with_world!(&mut resumed.world, w => w.run(6_000));

@@ -98,9 +98,9 @@ fn check_pair(paths: &[PathBuf; 2], stem: &Path, size: (u32, u32), title: &str) 
     check_svg(&paths[0], size, title);
     assert_eq!(png_size(&paths[1]), size, "PNG size of {}", paths[1].display());
     // No temporaries left behind.
-    for tmp in [".tmp.svg", ".tmp.png"] {
-        let t = PathBuf::from(format!("{}{tmp}", stem.display()));
-        assert!(!t.exists(), "{} left behind", t.display());
+    for e in std::fs::read_dir(stem.parent().unwrap()).unwrap() {
+        let name = e.unwrap().file_name().to_string_lossy().into_owned();
+        assert!(!name.contains(".tmp"), "{name} left behind");
     }
 }
 
@@ -265,6 +265,8 @@ fn unwritable_directory_is_an_error() {
     let dir = tempfile::tempdir().unwrap();
     let stem = dir.path().join("no/such/dir/fig");
     let e = profiles(&stem, "t", "x", "y", &gaussian_curves()).unwrap_err();
-    assert!(matches!(e, FigureError::Render { .. }), "{e}");
+    // The temporary beside the figure cannot be created: an I/O error naming the file.
+    assert!(matches!(e, FigureError::Io { .. }), "{e}");
+    assert!(e.to_string().contains("no/such/dir/fig.svg"), "{e}");
     assert!(!e.to_string().contains('\n'));
 }

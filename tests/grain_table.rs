@@ -73,7 +73,6 @@ fn file_round_trip_is_bit_exact_and_atomic() {
     let path = dir.path().join("grains.csv");
     let recs = awkward_records();
     write_grain_table(&path, &recs).unwrap();
-    assert!(!dir.path().join("grains.csv.tmp").exists(), "temporary file left behind");
     let back = read_grain_table(&path).unwrap();
     assert_bit_equal(&recs, &back);
     // Overwriting replaces the whole file.
@@ -84,14 +83,21 @@ fn file_round_trip_is_bit_exact_and_atomic() {
 }
 
 #[test]
-fn write_atomic_leaves_the_old_file_when_the_write_fails() {
+fn write_atomic_leaves_the_old_contents_when_the_write_fails() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("grains.csv");
     write_atomic(&path, b"old").unwrap();
-    // A directory in the way of the temporary file makes the write fail before the rename.
-    std::fs::create_dir(dir.path().join("grains.csv.tmp")).unwrap();
-    assert!(write_atomic(&path, b"new").is_err());
+    // A folder in the way of the target makes the final rename fail: what is there stays,
+    // and the temporary is removed.
+    let blocked = dir.path().join("blocked.csv");
+    std::fs::create_dir(&blocked).unwrap();
+    std::fs::write(blocked.join("inside"), b"kept").unwrap();
+    assert!(write_atomic(&blocked, b"new").is_err());
+    assert_eq!(std::fs::read(blocked.join("inside")).unwrap(), b"kept");
     assert_eq!(std::fs::read(&path).unwrap(), b"old");
+    let mut names: Vec<_> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
+    names.sort();
+    assert_eq!(names, ["blocked.csv", "grains.csv"], "temporary left behind");
 }
 
 #[test]

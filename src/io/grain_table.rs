@@ -11,7 +11,7 @@
 //! `0..n-1`, and an empty table. Records come back sorted by id, with `tag = id`.
 //!
 //! Writing uses the shortest round-trip float formatting (`{:?}`), so write -> read is bit-exact
-//! (including `-0.0`), and is atomic (`<path>.tmp`, sync, rename).
+//! (including `-0.0`), and is atomic (a unique temporary, sync, rename).
 
 use crate::engine::{GrainRecord, Tag};
 use std::fmt::Write as _;

@@ -3,7 +3,8 @@
 //! contact-network pictures (paper Fig. 2), [`profile`] the profile curves (paper Fig. 3, 4).
 //! Nothing here computes physics: the callers hand over grains, segments and curves.
 //!
-//! Every figure is rendered to `<stem>.tmp.svg` / `<stem>.tmp.png` first and renamed to
+//! Every figure is rendered to temporaries unique to the process (`.<name>.<random>.tmp.svg`,
+//! `.tmp.png`) first and renamed to
 //! `<stem>.svg` / `<stem>.png` only when both renders succeeded, so a reader never sees a
 //! half-written file. The stem's own extension, if any, is kept (`fig.n400` gives
 //! `fig.n400.svg`).

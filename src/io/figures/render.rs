@@ -2,6 +2,7 @@
 //! (temporary names, then renamed), the input checks' errors, and a panic inside plotters
 //! caught as [`FigureError::Render`].
 
+use crate::io::atomic::{persist, temporary_beside};
 use std::ffi::OsString;
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::{Path, PathBuf};
@@ -45,7 +46,7 @@ pub enum FigureError {
         /// The backend's message, on one line.
         message: String,
     },
-    /// Renaming the rendered temporary file into place failed.
+    /// Creating the temporary file beside the figure, or renaming it into place, failed.
     #[error("cannot write {}: {source}", .path.display())]
     Io {
         /// The final file.
@@ -118,28 +119,22 @@ fn render_png<F: Figure>(tmp: &Path, fig: &F) -> Result<(), FigureError> {
     }
 }
 
-/// Render `<stem>.tmp.svg` and `<stem>.tmp.png`, then rename both into place.
+/// Render both to temporaries unique to this process (`.<stem>.svg.<random>.tmp.svg`, and
+/// the same for the PNG), then rename both into place; the temporaries are removed on failure.
 pub(super) fn write_both<F: Figure>(stem: &Path, fig: &F) -> Result<[PathBuf; 2], FigureError> {
     let svg = with_suffix(stem, ".svg");
     let png = with_suffix(stem, ".png");
     // The PNG temporary must end in `.png`: plotters picks the encoder from the extension.
-    let tmp_svg = with_suffix(stem, ".tmp.svg");
-    let tmp_png = with_suffix(stem, ".tmp.png");
-    let cleanup = || {
-        let _ = std::fs::remove_file(&tmp_svg);
-        let _ = std::fs::remove_file(&tmp_png);
+    let io = |path: &PathBuf| {
+        let path = path.clone();
+        move |source| FigureError::Io { path, source }
     };
-    let rendered = render_svg(&tmp_svg, fig).and_then(|()| render_png(&tmp_png, fig));
-    if let Err(e) = rendered {
-        cleanup();
-        return Err(e);
-    }
-    for (tmp, dst) in [(&tmp_svg, &svg), (&tmp_png, &png)] {
-        if let Err(source) = std::fs::rename(tmp, dst) {
-            cleanup();
-            return Err(FigureError::Io { path: dst.clone(), source });
-        }
-    }
+    let tmp_svg = temporary_beside(&svg, ".svg").map_err(io(&svg))?;
+    let tmp_png = temporary_beside(&png, ".png").map_err(io(&png))?;
+    render_svg(tmp_svg.path(), fig)?;
+    render_png(tmp_png.path(), fig)?;
+    persist(tmp_svg, &svg).map_err(io(&svg))?;
+    persist(tmp_png, &png).map_err(io(&png))?;
     Ok([svg, png])
 }
 
