@@ -7,6 +7,7 @@ pub mod contact_table;
 pub mod ensemble_table;
 pub mod figures;
 pub mod grain_table;
+pub mod out_lock;
 pub mod points_table;
 pub mod provenance;
 pub mod summary;

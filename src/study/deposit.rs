@@ -4,7 +4,7 @@
 //! explicit grains writes `final.csv`, `energy.csv` and `summary.json`. The dynamics is
 //! [`crate::protocol`] and [`crate::engine`]; this module only sequences it and writes files.
 
-use super::{StudyObserver, make_out_dir, read_scene, thread_pool, write_json, write_text};
+use super::{StudyObserver, claim_out_dir, read_scene, thread_pool, write_json, write_text};
 use crate::io::checkpoint;
 use crate::io::contact_table::contact_table_string;
 use crate::io::grain_table::{grain_table_string, read_grain_table};
@@ -79,7 +79,7 @@ pub fn deposit(
         anyhow::ensure!(m > 0, "--max-steps: must be at least 1");
         tol.equilibrium.max_steps = m;
     }
-    make_out_dir(out)?;
+    let _lock = claim_out_dir(out)?;
     let pool = thread_pool(threads)?;
     let start = Instant::now();
     let result = pool.install(|| layer.settle(&tol, &mut |s| observer.relaxing(&label, 0, s)));
@@ -140,7 +140,7 @@ pub fn run_grains(
     let records = read_grain_table(grains)?;
     let mut layer = Layer::from_records(&scene, 0, realization_rng(0), &records)
         .with_context(|| format!("{}", scene_path.display()))?;
-    make_out_dir(out)?;
+    let _lock = claim_out_dir(out)?;
     let pool = thread_pool(threads)?;
     let start = Instant::now();
     let mut energy = String::from("step,time,kinetic,elastic,potential\n");

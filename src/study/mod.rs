@@ -55,6 +55,13 @@ pub fn make_out_dir(out: &Path) -> Result<()> {
     std::fs::create_dir_all(out).with_context(|| format!("{}: cannot create output directory", out.display()))
 }
 
+/// Creates the output directory and locks it for this run (see [`crate::io::out_lock`]);
+/// keep the returned lock alive while writing.
+pub fn claim_out_dir(out: &Path) -> Result<crate::io::out_lock::OutLock> {
+    make_out_dir(out)?;
+    Ok(crate::io::out_lock::OutLock::acquire(out)?)
+}
+
 /// Reads and validates a scene file.
 pub fn read_scene(path: &Path) -> Result<Scene> {
     let text = std::fs::read_to_string(path).with_context(|| format!("{}: cannot read scene", path.display()))?;

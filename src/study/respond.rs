@@ -3,7 +3,7 @@
 //! `summary.json` into one directory. The physics is [`crate::response`]; this module only
 //! sequences it and writes the files.
 
-use super::{StudyObserver, make_out_dir, thread_pool, write_json, write_text};
+use super::{StudyObserver, claim_out_dir, thread_pool, write_json, write_text};
 use crate::engine::{AnyWorld, World};
 use crate::io::checkpoint;
 use crate::io::ensemble_table::ensemble_csv;
@@ -102,7 +102,7 @@ pub fn respond_checkpoint(
     observer: &dyn StudyObserver,
 ) -> Result<ResponseSummary> {
     let loaded = checkpoint::load(layer)?;
-    make_out_dir(out)?;
+    let _lock = claim_out_dir(out)?;
     let pool = thread_pool(threads)?;
     let cmd = format!("respond --layer {}", layer.display());
     pool.install(|| {

@@ -4,7 +4,7 @@
 //! `sweep.json`. The sweep file is [`crate::io::sweep_file`]; responding is [`super::respond`].
 
 use super::respond::{ResponseOptions, check_sum_rule, respond_layers, summary_matches};
-use super::{StudyObserver, make_out_dir, read_scene, thread_pool, write_json, write_text};
+use super::{StudyObserver, claim_out_dir, make_out_dir, read_scene, thread_pool, write_json, write_text};
 use crate::io::checkpoint;
 use crate::io::ensemble_table::read_ensemble_csv;
 use crate::io::figures::{Curve, profiles};
@@ -114,7 +114,7 @@ pub fn sweep(
         Some(p) => read_scene(p)?,
         None => Scene::default(),
     };
-    make_out_dir(out)?;
+    let _lock = claim_out_dir(out)?;
     let pool = thread_pool(threads)?;
     let mut reports = Vec::new();
     let mut bottoms: Vec<(usize, Vec<EnsembleRow>)> = Vec::new();
