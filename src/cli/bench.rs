@@ -46,7 +46,7 @@ pub fn bench(a: BenchArgs) -> Result<()> {
         command: command_line(),
     };
     let report = run_bench(&opts, &Observer::new(false))?;
-    print!("{}", markdown(&report));
+    out!("{}", markdown(&report));
     if let Some(path) = &a.json {
         granresp::io::summary::write_json(path, &report)
             .with_context(|| format!("{}: cannot write", path.display()))?;

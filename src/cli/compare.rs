@@ -31,7 +31,7 @@ pub struct CompareArgs {
 pub fn compare(a: CompareArgs) -> Result<()> {
     let opts = CompareOptions { f0_list: a.f0_list, points: a.points, depths_over_h: a.depths };
     let rows = run_compare(&a.layer, &opts, &a.out.out, a.threads.threads)?;
-    println!("compare {}: MD against linear response of the same points", a.layer.display());
+    outln!("compare {}: MD against linear response of the same points", a.layer.display());
     for r in &rows {
         let per: Vec<String> = r
             .depth_over_h
@@ -39,7 +39,7 @@ pub fn compare(a: CompareArgs) -> Result<()> {
             .zip(r.mean_rel_l2.iter().zip(&r.max_rel_l2))
             .map(|(z, (m, x))| format!("z/h = {z}: mean {m:.3e}, max {x:.3e}"))
             .collect();
-        println!(
+        outln!(
             "  F0 = {:>6} <m>g: {} (MD {:.1} s, linear {:.3} s)",
             r.f0_weights,
             per.join("; "),
@@ -47,6 +47,6 @@ pub fn compare(a: CompareArgs) -> Result<()> {
             r.linear_wall_s
         );
     }
-    println!("  wrote {}/{{compare.json, compare.svg, compare.png}}", a.out.out.display());
+    outln!("  wrote {}/{{compare.json, compare.svg, compare.png}}", a.out.out.display());
     Ok(())
 }

@@ -46,7 +46,7 @@ pub fn convergence(a: ConvergenceArgs) -> Result<()> {
     };
     let summary = run_convergence(&opts, &a.out, a.threads.threads, &Observer::new(a.display.quiet))?;
     let report = &summary.report;
-    println!(
+    outln!(
         "convergence {}: N = {}, {} points {:?}, F0 = {} <m>g, reference t_c/dt = {} at tolerances x {}",
         summary.layer,
         summary.n_grains,
@@ -56,12 +56,18 @@ pub fn convergence(a: ConvergenceArgs) -> Result<()> {
         report.reference_steps_per_contact,
         report.reference_tol_factor
     );
-    println!(
+    outln!(
         "  {:>8} {:>11} {:>6} {:>10} {:>8} {:>8} {:>10}",
-        "t_c/dt", "dt", "tol x", "error", "wall s", "cpu s", "steps"
+        "t_c/dt",
+        "dt",
+        "tol x",
+        "error",
+        "wall s",
+        "cpu s",
+        "steps"
     );
     for c in &report.cases {
-        println!(
+        outln!(
             "  {:>8} {:>11.4e} {:>6} {:>10.3e} {:>8.2} {:>8} {:>10}",
             c.steps_per_contact,
             c.dt,
@@ -74,7 +80,7 @@ pub fn convergence(a: ConvergenceArgs) -> Result<()> {
     }
     let show = |p: Option<f64>| p.map_or("-".to_string(), |p| format!("{p:.2}"));
     for o in &report.orders {
-        println!(
+        outln!(
             "  order in dt, tolerances x {}, t_c/dt {} -> {}: {} against the reference, {} from successive differences",
             o.tol_factor,
             o.from_steps_per_contact,
@@ -84,6 +90,6 @@ pub fn convergence(a: ConvergenceArgs) -> Result<()> {
         );
     }
     let fig = if summary.figure { ", convergence.svg, convergence.png" } else { "" };
-    println!("  wrote {}/{{convergence.csv, convergence.json{fig}}}", a.out.display());
+    outln!("  wrote {}/{{convergence.csv, convergence.json{fig}}}", a.out.display());
     Ok(())
 }

@@ -63,7 +63,7 @@ fn deposit_and_print(
         DepositSource::Resume(c) => Provenance::start(threads).with_input("checkpoint", c),
     };
     let run = run_deposit(source, max_steps, out, threads, &provenance, &Observer::new(quiet))?;
-    println!("  wrote {}", out.join("layer.ckpt").display());
+    outln!("  wrote {}", out.join("layer.ckpt").display());
     print_run(out, &run);
     Ok(())
 }

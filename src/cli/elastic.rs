@@ -100,12 +100,14 @@ pub fn elastic(a: ElasticArgs) -> Result<()> {
         fit: a.fit.clone(),
     };
     let e = elastic_response(&opts, &a.out.out)?;
-    println!("elastic layer: {}", e.title);
-    println!(
+    outln!("elastic layer: {}", e.title);
+    outln!(
         "  h sigma_zz / F0: peak {:.4} at x = {:.3} h, full width at half maximum {:.4} h",
-        e.peak.height, e.peak.x_over_h, e.peak.fwhm_over_h
+        e.peak.height,
+        e.peak.x_over_h,
+        e.peak.fwhm_over_h
     );
-    println!("  wrote {} and elastic.svg/.png", e.csv.display());
+    outln!("  wrote {} and elastic.svg/.png", e.csv.display());
     if let Some((r, json)) = &e.fit {
         let f = &r.fit;
         let params: Vec<String> = f
@@ -116,12 +118,15 @@ pub fn elastic(a: ElasticArgs) -> Result<()> {
                 None => format!("{} = {:.4} (no error bar: chi2 flat, or at a search bound)", q.name, q.value),
             })
             .collect();
-        println!(
+        outln!(
             "fit of {} (sigma_zz at z = {} h, {} points, {} dropped):",
-            r.ensemble, r.depth_over_h, f.n_points, r.dropped_points
+            r.ensemble,
+            r.depth_over_h,
+            f.n_points,
+            r.dropped_points
         );
-        println!("  {}", params.join(", "));
-        println!(
+        outln!("  {}", params.join(", "));
+        outln!(
             "  chi2 {:.4} ({}), reduced chi2 {:.4}, weighted RMS {:.4}, RMS {:.5} (h sigma / F0), {} evaluations",
             f.chi2,
             if f.weighted { "weighted by the standard errors" } else { "unweighted" },
@@ -130,7 +135,7 @@ pub fn elastic(a: ElasticArgs) -> Result<()> {
             f.rms,
             f.evaluations
         );
-        println!("  wrote {} and fit.svg/.png", json.display());
+        outln!("  wrote {} and fit.svg/.png", json.display());
     }
     Ok(())
 }

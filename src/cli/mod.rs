@@ -1,6 +1,24 @@
 //! Subcommands of `granresp` (SPEC section 9): each parses its arguments, calls one library
 //! function (mostly in [`granresp::study`]) and prints what it returns. No study logic here.
 
+/// `print!` to stdout that returns quietly when stdout is closed (`granresp ... | head`, or a
+/// reader that has gone): the run's files are written either way, and a closed pipe is no
+/// reason to panic.
+macro_rules! out {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = write!(std::io::stdout(), $($t)*);
+    }};
+}
+
+/// `println!` to stdout that returns quietly when stdout is closed (see `out!`).
+macro_rules! outln {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stdout(), $($t)*);
+    }};
+}
+
 mod args;
 mod bench;
 mod compare;
@@ -92,7 +110,7 @@ pub fn run() -> Result<()> {
         Command::Bench(a) => bench::bench(a),
         Command::Scene { preset } => {
             let scene = Scene::preset(&preset)?;
-            print!("{}", scene.to_commented_toml(&preset));
+            out!("{}", scene.to_commented_toml(&preset));
             Ok(())
         }
         Command::Demo { out, threads } => {
@@ -105,7 +123,7 @@ pub fn run() -> Result<()> {
 /// Prints a finished run's summary and the files it wrote into `out`.
 fn print_run(out: &Path, run: &RunOutputs) {
     for line in run.summary.terminal_lines() {
-        println!("{line}");
+        outln!("{line}");
     }
-    println!("  wrote {}/{{{}}}", out.display(), run.files.join(", "));
+    outln!("  wrote {}/{{{}}}", out.display(), run.files.join(", "));
 }

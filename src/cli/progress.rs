@@ -87,7 +87,7 @@ impl StudyObserver for Observer {
     }
 
     fn note(&self, line: &str) {
-        println!("{line}");
+        outln!("{line}");
     }
 
     fn aside(&self, line: &str) {

@@ -102,7 +102,7 @@ pub fn demo(out: &Path, threads: usize) -> Result<()> {
 /// Prints the summary and fails the command when the sum rule was violated.
 fn finish(summary: &ResponseSummary) -> Result<()> {
     for line in summary.terminal_lines() {
-        println!("{line}");
+        outln!("{line}");
     }
     check_sum_rule(summary)
 }

@@ -49,14 +49,21 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
         provenance = provenance.with_input("scene", f);
     }
     let report = run_sweep(&spec, &a.opts.options(), &a.out.out, a.threads.threads, &provenance, &observer)?;
-    println!("sweep: {:.1} s wall on {} threads", report.wall_s, report.threads);
-    println!(
+    outln!("sweep: {:.1} s wall on {} threads", report.wall_s, report.threads);
+    outln!(
         "  {:>6} {:>5} {:>6} {:>8} {:>16} {:>16} {:>9} {:>9}",
-        "N", "real.", "points", "h/<D>", "peak h ds/F0", "FWHM/h", "dep. s", "resp. s"
+        "N",
+        "real.",
+        "points",
+        "h/<D>",
+        "peak h ds/F0",
+        "FWHM/h",
+        "dep. s",
+        "resp. s"
     );
     for r in &report.sizes {
         let p = r.peak_or_nan();
-        println!(
+        outln!(
             "  {:>6} {:>5} {:>6} {:>8.2} {:>7.3} +- {:<6.3} {:>7.3} +- {:<6.3} {:>9.1} {:>9.1}",
             r.n_grains,
             r.realizations,

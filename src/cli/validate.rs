@@ -45,12 +45,9 @@ pub fn validate(a: ValidateArgs) -> Result<()> {
         window_over_z: a.window_over_z,
     };
     let report = run_validate(&a.layer, &opts, &a.out.out, a.threads.threads)?;
-    println!(
-        "validate {} on grains {} and {} ({:.1} s):",
-        report.layer, report.points.0, report.points.1, report.wall_s
-    );
+    outln!("validate {} on grains {} and {} ({:.1} s):", report.layer, report.points.0, report.points.1, report.wall_s);
     for r in &report.linearity {
-        println!(
+        outln!(
             "  linearity F0 = {:>5} <m>g: bottom rel. L2 {:.3e}, contact forces rel. L2 {:.3e}; slid {}, opened {}, closed {} ({} steps)",
             r.f0_weights,
             r.bottom_rel_l2,
@@ -62,11 +59,11 @@ pub fn validate(a: ValidateArgs) -> Result<()> {
         );
     }
     match report.linearity_breaks_at {
-        Some(f) => println!("  linearity breaks (bottom rel. L2 > {}) at F0 = {f} <m>g", report.linearity_threshold),
-        None => println!("  linearity holds (bottom rel. L2 <= {}) over the whole list", report.linearity_threshold),
+        Some(f) => outln!("  linearity breaks (bottom rel. L2 > {}) at F0 = {f} <m>g", report.linearity_threshold),
+        None => outln!("  linearity holds (bottom rel. L2 <= {}) over the whole list", report.linearity_threshold),
     }
     let r = &report.reversibility;
-    println!(
+    outln!(
         "  reversibility F0 = {} <m>g: contact forces after unloading rel. L2 {:.3e} of the original, {:.3e} of the response; bottom {:.3e} of the response; slid {} while loading, {} in all",
         r.f0_weights,
         r.forces_rel_to_original,
@@ -76,10 +73,13 @@ pub fn validate(a: ValidateArgs) -> Result<()> {
         r.load_and_unload.slid
     );
     let d = &report.additivity;
-    println!(
+    outln!(
         "  additivity F0 = {} <m>g on both: bottom rel. L2 {:.3e}, contact forces rel. L2 {:.3e}; slid {}",
-        d.f0_weights, d.bottom_rel_l2, d.forces_rel_l2, d.events_both.slid
+        d.f0_weights,
+        d.bottom_rel_l2,
+        d.forces_rel_l2,
+        d.events_both.slid
     );
-    println!("  wrote {}/{{validate.json, linearity.svg, linearity.png}}", a.out.out.display());
+    outln!("  wrote {}/{{validate.json, linearity.svg, linearity.png}}", a.out.out.display());
     Ok(())
 }
