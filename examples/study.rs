@@ -5,6 +5,7 @@
 //! `OUT_DIR/layer/` (the deposition) and `OUT_DIR/response/` (points.csv, ensemble.csv,
 //! summary.json, figures).
 
+use granresp::io::provenance::Provenance;
 use granresp::study::deposit::{DepositSource, deposit};
 use granresp::study::respond::{ResponseOptions, check_sum_rule, respond_checkpoint};
 use granresp::study::{CheckpointPolicy, Silent};
@@ -20,6 +21,7 @@ fn main() -> anyhow::Result<()> {
         CheckpointPolicy::default(),
         &layer,
         threads,
+        &Provenance::start(threads),
         &Silent,
     )?;
     let summary = respond_checkpoint(
@@ -28,6 +30,7 @@ fn main() -> anyhow::Result<()> {
         CheckpointPolicy::default(),
         &out.join("response"),
         threads,
+        &Provenance::start(threads).with_input("checkpoint", &layer.join("layer.ckpt")),
         &Silent,
     )?;
     check_sum_rule(&summary)?;

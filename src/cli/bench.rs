@@ -52,7 +52,7 @@ pub fn bench(a: BenchArgs) -> Result<()> {
         ensure!(dir.is_dir(), "--json {}: the folder {} does not exist", path.display(), dir.display());
     }
     let report = run_bench(&opts, &Observer::new(false))?;
-    print!("{}", markdown(&report));
+    out!("{}", markdown(&report));
     if let Some(path) = &a.json {
         granresp::io::summary::write_json(path, &report)
             .with_context(|| format!("{}: cannot write", path.display()))?;

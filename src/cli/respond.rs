@@ -3,6 +3,7 @@
 use super::args::{CheckpointEvery, OutDir, OutputOpts, TwoThreads};
 use super::progress::Observer;
 use anyhow::Result;
+use granresp::io::provenance::Provenance;
 use granresp::response::report::ResponseSummary;
 use granresp::response::study::Method;
 use granresp::stress::profiles::PAPER_WINDOW_OVER_Z;
@@ -86,7 +87,16 @@ pub fn respond(a: RespondArgs) -> Result<()> {
     let observer = Observer::new(a.opts.output.display.quiet);
     let policy = a.checkpoints.policy()?;
     super::progress::catch_signals();
-    finish(&respond_checkpoint(&a.layer, &a.opts.options(), policy, &a.out.out, a.threads.threads, &observer)?)
+    let provenance = Provenance::start(a.threads.threads).with_input("checkpoint", &a.layer);
+    finish(&respond_checkpoint(
+        &a.layer,
+        &a.opts.options(),
+        policy,
+        &a.out.out,
+        a.threads.threads,
+        &provenance,
+        &observer,
+    )?)
 }
 
 /// The response part of `granresp demo`: the paper's options on the layer in `out/layer`.
@@ -98,6 +108,7 @@ pub fn demo(out: &Path, threads: usize) -> Result<()> {
         CheckpointPolicy::default(),
         &out.join("response"),
         threads,
+        &Provenance::start(threads).with_input("checkpoint", &layer),
         &Observer::new(false),
     )?)
 }
@@ -105,7 +116,7 @@ pub fn demo(out: &Path, threads: usize) -> Result<()> {
 /// Prints the summary and fails the command when the sum rule was violated.
 fn finish(summary: &ResponseSummary) -> Result<()> {
     for line in summary.terminal_lines() {
-        println!("{line}");
+        outln!("{line}");
     }
     check_sum_rule(summary)
 }

@@ -67,15 +67,15 @@ pub fn study(c: StudyCommand) -> Result<()> {
             std::fs::create_dir_all(&a.out.out)?;
             write_plan(&plan, &a.out.out)?;
             for line in plan.lines() {
-                println!("{line}");
+                outln!("{line}");
             }
-            println!("{} tasks; wrote {}", plan.tasks.len(), a.out.out.join("plan.json").display());
+            outln!("{} tasks; wrote {}", plan.tasks.len(), a.out.out.join("plan.json").display());
         }
         StudyCommand::Run { study, task, threads, quiet } => {
             let plan = study.plan()?;
             let observer = Observer::new(quiet.quiet);
             let r = run_plan(&plan, &study.out.out, task.as_deref(), threads.threads, &observer)?;
-            println!("study run: {} ran, {} already done, {} failed", r.ran.len(), r.skipped.len(), r.failed.len());
+            outln!("study run: {} ran, {} already done, {} failed", r.ran.len(), r.skipped.len(), r.failed.len());
             if !r.failed.is_empty() {
                 let list: Vec<String> = r.failed.iter().map(|(id, why)| format!("{id} ({why})")).collect();
                 bail!("{} task(s) failed: {}", r.failed.len(), list.join("; "));
@@ -93,11 +93,11 @@ pub fn study(c: StudyCommand) -> Result<()> {
                     TaskState::Failed(_) => 3,
                 }] += 1;
                 match &s {
-                    TaskState::Failed(why) => println!("{:>4} {} failed: {why}", t.index, t.id),
-                    other => println!("{:>4} {} {}", t.index, t.id, other.name()),
+                    TaskState::Failed(why) => outln!("{:>4} {} failed: {why}", t.index, t.id),
+                    other => outln!("{:>4} {} {}", t.index, t.id, other.name()),
                 }
             }
-            println!(
+            outln!(
                 "{} tasks: {} done, {} partial, {} missing, {} failed",
                 plan.tasks.len(),
                 counts[0],
@@ -109,7 +109,7 @@ pub fn study(c: StudyCommand) -> Result<()> {
         StudyCommand::Merge(a) => {
             let plan = a.plan()?;
             let m = merge(&plan, &a.out.out)?;
-            println!(
+            outln!(
                 "study merge: {} rows into {}, {} collapse figures, {} tasks not done left out",
                 m.rows,
                 m.results.display(),
@@ -122,11 +122,11 @@ pub fn study(c: StudyCommand) -> Result<()> {
             let exe = std::env::current_exe()?;
             let s = slurm_scripts(&plan, &study.out.out, &exe, partition.as_deref(), time_per_task)?;
             let how = if s.measured { "twice the longest done task" } else { "--time-per-task" };
-            println!("study slurm: {} array elements, --time={} min ({how})", s.tasks, s.minutes);
+            outln!("study slurm: {} array elements, --time={} min ({how})", s.tasks, s.minutes);
             for f in &s.files {
-                println!("  wrote {}", f.display());
+                outln!("  wrote {}", f.display());
             }
-            println!("submit with: sh {}", s.files[2].display());
+            outln!("submit with: sh {}", s.files[2].display());
         }
     }
     Ok(())

@@ -2,6 +2,7 @@
 //! rely on, and the same facts as human-readable terminal lines. Owns the document only: the
 //! facts come from the layer, its world and [`LayerGeometry`]; nothing here computes physics.
 
+use crate::io::provenance::Provenance;
 use crate::protocol::Criteria;
 use crate::scene::Scene;
 use crate::stress::geometry::LayerGeometry;
@@ -41,6 +42,8 @@ pub struct RunSummary {
     pub command: String,
     /// The granresp version that wrote the summary.
     pub version: String,
+    /// The build and the invocation that produced this summary.
+    pub provenance: Provenance,
     /// Seed of the layer's random stream.
     pub seed: u64,
     /// Mobile grains.
@@ -175,6 +178,8 @@ pub struct RunFacts<'a> {
     pub threads: usize,
     /// The equilibrium criteria at the last test, for runs to equilibrium.
     pub criteria: Option<Criteria>,
+    /// The build and invocation, recorded as is.
+    pub provenance: &'a Provenance,
 }
 
 /// The summary of a layer after a run.
@@ -189,6 +194,7 @@ pub fn summarize(layer: &crate::protocol::Layer, facts: RunFacts) -> RunSummary 
         let mut s = RunSummary {
             command: facts.command.to_string(),
             version: env!("CARGO_PKG_VERSION").to_string(),
+            provenance: facts.provenance.clone(),
             seed: layer.seed,
             n_grains: g.len() - n_fixed,
             n_fixed,

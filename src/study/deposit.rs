@@ -6,12 +6,13 @@
 //! [`crate::protocol`] and [`crate::engine`]; this module only sequences it and writes files.
 
 use super::{
-    CheckpointPolicy, Interrupted, StudyObserver, make_out_dir, read_scene, thread_pool, write_json, write_text,
+    CheckpointPolicy, Interrupted, StudyObserver, claim_out_dir, read_scene, thread_pool, write_json, write_text,
 };
 use crate::io::checkpoint;
 use crate::io::contact_table::contact_table_string;
 use crate::io::grain_table::{grain_table_string, read_grain_table};
 use crate::io::partial;
+use crate::io::provenance::Provenance;
 use crate::io::run_log::RunLog;
 use crate::io::summary::{RunFacts, RunSummary, summarize};
 use crate::process::cpu_seconds;
@@ -85,13 +86,15 @@ fn resumed(path: &Path) -> Result<(Layer, Option<(RunState, u64)>)> {
 /// the run's files into `out`. Every `ckpt.every_s` seconds, at a test boundary, the run's
 /// state goes to `out/partial.ckpt`; a run that ends before the criteria hold, or that the
 /// observer asks to stop, saves it too and fails with the command that resumes it. A
-/// finished run removes `partial.ckpt` (and an older build's `unfinished.ckpt`).
+/// finished run removes `partial.ckpt` (and an older build's `unfinished.ckpt`). The summary
+/// records `provenance`.
 pub fn deposit(
     source: &DepositSource,
     max_steps: Option<u64>,
     ckpt: CheckpointPolicy,
     out: &Path,
     threads: usize,
+    provenance: &Provenance,
     observer: &dyn StudyObserver,
 ) -> Result<RunOutputs> {
     let (mut layer, label, state) = match source {
@@ -113,7 +116,7 @@ pub fn deposit(
         anyhow::ensure!(m > 0, "--max-steps: must be at least 1");
         tol.equilibrium.max_steps = m;
     }
-    make_out_dir(out)?;
+    let _lock = claim_out_dir(out)?;
     let pool = thread_pool(threads)?;
     let start = Instant::now();
     let dt = with_world!(&layer.world, w => w.dt());
@@ -196,6 +199,7 @@ pub fn deposit(
             cpu_s: cpu_seconds(),
             threads,
             criteria: Some(outcome.criteria),
+            provenance,
         },
     );
     let ckpt = out.join("layer.ckpt");
@@ -217,7 +221,7 @@ pub fn deposit(
 
 /// Runs the explicit grains of the table `grains` in the scene file `scene` (which must set
 /// `layer.width`) for `steps` steps on `threads` workers, with a line of `energy.csv` every
-/// `energy_every` steps, and writes `final.csv`, `energy.csv` and `summary.json` into `out`.
+/// `energy_every` steps, recording `provenance`, and writes `final.csv`, `energy.csv` and `summary.json` into `out`.
 pub fn run_grains(
     scene_path: &Path,
     grains: &Path,
@@ -225,6 +229,7 @@ pub fn run_grains(
     energy_every: u64,
     out: &Path,
     threads: usize,
+    provenance: &Provenance,
 ) -> Result<RunOutputs> {
     let scene = read_scene(scene_path)?;
     anyhow::ensure!(
@@ -238,7 +243,7 @@ pub fn run_grains(
     let mut layer = Layer::from_records(&scene, 0, realization_rng(0), &records)
         .with_context(|| format!("{}", scene_path.display()))?;
     with_world!(&layer.world, w => check_overlaps(w, &scene)).with_context(|| format!("{}", grains.display()))?;
-    make_out_dir(out)?;
+    let _lock = claim_out_dir(out)?;
     let pool = thread_pool(threads)?;
     let start = Instant::now();
     let mut energy = String::from("step,time,kinetic,elastic,potential\n");
@@ -276,6 +281,7 @@ pub fn run_grains(
             cpu_s: cpu_seconds(),
             threads,
             criteria: None,
+            provenance,
         },
     );
     let final_table = with_world!(&layer.world, w => grain_table_string(&w.grains().records_by_tag()));

@@ -3,7 +3,7 @@
 //! `summary.json` into one directory. The physics is [`crate::response`]; this module only
 //! sequences it and writes the files.
 
-use super::{CheckpointPolicy, Interrupted, StudyObserver, make_out_dir, thread_pool, write_json, write_text};
+use super::{CheckpointPolicy, Interrupted, StudyObserver, claim_out_dir, thread_pool, write_json, write_text};
 use crate::engine::Tag;
 use crate::engine::{AnyWorld, World};
 use crate::io::checkpoint;
@@ -11,6 +11,7 @@ use crate::io::ensemble_table::ensemble_csv;
 use crate::io::figures::{ensemble_profiles, layer_network, response_network_of};
 use crate::io::partial;
 use crate::io::points_table::points_csv;
+use crate::io::provenance::{Provenance, WithProvenance};
 use crate::io::run_log::RunLog;
 use crate::process::cpu_seconds;
 use crate::protocol::layer::Layer;
@@ -110,6 +111,7 @@ pub fn respond_checkpoint(
     ckpt: CheckpointPolicy,
     out: &Path,
     threads: usize,
+    provenance: &Provenance,
     observer: &dyn StudyObserver,
 ) -> Result<ResponseSummary> {
     let layers = [(layer.display().to_string(), checkpoint::load(layer)?)];
@@ -117,10 +119,10 @@ pub fn respond_checkpoint(
     let scene = &layers[0].1.scene;
     opts.setup(scene)?;
     point_choice(&layers, opts, scene.mean_diameter())?;
-    make_out_dir(out)?;
+    let _lock = claim_out_dir(out)?;
     let pool = thread_pool(threads)?;
     let cmd = format!("respond --layer {}", layer.display());
-    pool.install(|| respond_layers(&layers, opts, ckpt, out, &cmd, threads, observer))
+    pool.install(|| respond_layers(&layers, opts, ckpt, out, &cmd, threads, provenance, observer))
 }
 
 /// The partial state of a response study in `out/partial/`: each relaxed reference
@@ -351,11 +353,13 @@ fn point_choice(layers: &[(String, Layer)], opts: &ResponseOptions, mean_d: f64)
 
 /// Responds every layer (same scene) in the current rayon pool, writes `points.csv`,
 /// `ensemble.csv`, `summary.json` and the figures into `out`, and returns the summary.
-/// `command` is recorded in the summary and labels the progress; `threads` is recorded.
+/// `command` is recorded in the summary and labels the progress; `threads` and `provenance`
+/// are recorded.
 /// The relaxed references and the finished points are kept in `out/partial/` (and the
 /// reference runs checkpointed every `ckpt.every_s` seconds), so that the same call after a
 /// kill or a stop continues where it was and writes the same bytes; a finished study
 /// removes `out/partial/`. Each run to equilibrium logs its criteria in `out/logs/`.
+#[allow(clippy::too_many_arguments)] // one call site per study verb; the groups have no other use
 pub fn respond_layers(
     layers: &[(String, Layer)],
     opts: &ResponseOptions,
@@ -363,6 +367,7 @@ pub fn respond_layers(
     out: &Path,
     command: &str,
     threads: usize,
+    provenance: &Provenance,
     observer: &dyn StudyObserver,
 ) -> Result<ResponseSummary> {
     let start = Instant::now();
@@ -468,7 +473,7 @@ pub fn respond_layers(
         scene: first.scene.clone(),
     };
     summary.judge();
-    write_json(&out.join("summary.json"), &summary)?;
+    write_json(&out.join("summary.json"), &WithProvenance { body: &summary, provenance })?;
     std::fs::remove_dir_all(&store.dir).with_context(|| format!("{}: cannot remove", store.dir.display()))?;
     Ok(summary)
 }

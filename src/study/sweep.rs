@@ -4,10 +4,11 @@
 //! `sweep.json`. The sweep file is [`crate::io::sweep_file`]; responding is [`super::respond`].
 
 use super::respond::{ResponseOptions, check_sum_rule, respond_layers, summary_matches};
-use super::{StudyObserver, make_out_dir, read_scene, thread_pool, write_json, write_text};
+use super::{StudyObserver, claim_out_dir, make_out_dir, read_scene, thread_pool, write_json, write_text};
 use crate::io::checkpoint;
 use crate::io::ensemble_table::read_ensemble_csv;
 use crate::io::figures::{Curve, profiles};
+use crate::io::provenance::Provenance;
 use crate::io::sweep_file::{SweepSpec, rows_of};
 use crate::protocol::layer::Layer;
 use crate::response::ensemble::{Component, EnsembleRow, PeakStats};
@@ -55,6 +56,13 @@ impl SizeReport {
     }
 }
 
+/// `sweep.json`: the build and invocation, and one report per size.
+#[derive(Serialize)]
+struct SweepJson<'a> {
+    provenance: &'a Provenance,
+    sizes: &'a [SizeReport],
+}
+
 /// What a sweep did.
 pub struct SweepReport {
     /// One report per size, in the order of the spec.
@@ -93,13 +101,14 @@ fn sweep_csv(reports: &[SizeReport]) -> String {
 
 /// Runs the sweep `spec` with the response options `opts` on `threads` workers into `out`:
 /// `out/N<size>/seed-<s>/` layers, `out/N<size>/` responses, `sweep.csv`, `sweep.json` and
-/// the collapse figures. Each size's summary lines go to `observer` as notes; a size whose
+/// the collapse figures, recording `provenance` in every summary. Each size's summary lines go to `observer` as notes; a size whose
 /// sum rule is violated stops the sweep with an error.
 pub fn sweep(
     spec: &SweepSpec,
     opts: &ResponseOptions,
     out: &Path,
     threads: usize,
+    provenance: &Provenance,
     observer: &dyn StudyObserver,
 ) -> Result<SweepReport> {
     let start = Instant::now();
@@ -123,7 +132,7 @@ pub fn sweep(
             Ok(scene)
         })
         .collect::<Result<Vec<Scene>>>()?;
-    make_out_dir(out)?;
+    let _lock = claim_out_dir(out)?;
     let pool = thread_pool(threads)?;
     let mut reports = Vec::new();
     let mut bottoms: Vec<(usize, Vec<EnsembleRow>)> = Vec::new();
@@ -155,7 +164,16 @@ pub fn sweep(
             }
             None => {
                 let s = pool.install(|| {
-                    respond_layers(&layers, opts, super::CheckpointPolicy::default(), &dir, &cmd, threads, observer)
+                    respond_layers(
+                        &layers,
+                        opts,
+                        super::CheckpointPolicy::default(),
+                        &dir,
+                        &cmd,
+                        threads,
+                        provenance,
+                        observer,
+                    )
                 })?;
                 (s, t1.elapsed().as_secs_f64())
             }
@@ -185,7 +203,7 @@ pub fn sweep(
         collapse_figures(out, &bottoms)?;
     }
     write_text(&out.join("sweep.csv"), &sweep_csv(&reports))?;
-    write_json(&out.join("sweep.json"), &reports)?;
+    write_json(&out.join("sweep.json"), &SweepJson { provenance, sizes: &reports })?;
     Ok(SweepReport { sizes: reports, wall_s: start.elapsed().as_secs_f64(), threads })
 }
 
