@@ -7,7 +7,7 @@ use super::progress::Observer;
 use anyhow::{Result, bail};
 use granresp::study::merge::merge;
 use granresp::study::plan::Plan;
-use granresp::study::run::{TaskState, run_plan, task_state, write_plan};
+use granresp::study::run::{run_plan, status, write_plan};
 use granresp::study::slurm::slurm_scripts;
 use std::path::PathBuf;
 
@@ -82,29 +82,11 @@ pub fn study(c: StudyCommand) -> Result<()> {
             }
         }
         StudyCommand::Status(a) => {
-            let plan = a.plan()?;
-            let mut counts = [0usize; 4];
-            for t in &plan.tasks {
-                let s = task_state(&a.out.out, t);
-                counts[match s {
-                    TaskState::Done => 0,
-                    TaskState::Partial => 1,
-                    TaskState::Missing => 2,
-                    TaskState::Failed(_) => 3,
-                }] += 1;
-                match &s {
-                    TaskState::Failed(why) => outln!("{:>4} {} failed: {why}", t.index, t.id),
-                    other => outln!("{:>4} {} {}", t.index, t.id, other.name()),
-                }
+            let report = status(&a.plan()?, &a.out.out);
+            for line in &report.lines {
+                outln!("{line}");
             }
-            outln!(
-                "{} tasks: {} done, {} partial, {} missing, {} failed",
-                plan.tasks.len(),
-                counts[0],
-                counts[1],
-                counts[2],
-                counts[3]
-            );
+            outln!("{}", report.summary_line());
         }
         StudyCommand::Merge(a) => {
             let plan = a.plan()?;

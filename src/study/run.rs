@@ -116,6 +116,42 @@ pub fn task_state(out: &Path, task: &Task) -> TaskState {
     TaskState::Partial
 }
 
+/// The state of every task of a plan, as `status` reports it.
+pub struct StatusReport {
+    /// One line per task: index, id, state (with the reason of a failure).
+    pub lines: Vec<String>,
+    /// Tasks done, partial, missing, failed.
+    pub counts: [usize; 4],
+}
+
+impl StatusReport {
+    /// The closing line: the counts.
+    pub fn summary_line(&self) -> String {
+        let [d, p, m, f] = self.counts;
+        format!("{} tasks: {d} done, {p} partial, {m} missing, {f} failed", self.counts.iter().sum::<usize>())
+    }
+}
+
+/// Where every task of `plan` stands in `out`.
+pub fn status(plan: &Plan, out: &Path) -> StatusReport {
+    let mut report = StatusReport { lines: Vec::new(), counts: [0; 4] };
+    for t in &plan.tasks {
+        let s = task_state(out, t);
+        let k = match s {
+            TaskState::Done => 0,
+            TaskState::Partial => 1,
+            TaskState::Missing => 2,
+            TaskState::Failed(_) => 3,
+        };
+        report.counts[k] += 1;
+        report.lines.push(match &s {
+            TaskState::Failed(why) => format!("{:>4} {} failed: {why}", t.index, t.id),
+            other => format!("{:>4} {} {}", t.index, t.id, other.name()),
+        });
+    }
+    report
+}
+
 /// What [`run_plan`] did.
 #[derive(Clone, Debug, Default)]
 pub struct StudyRunReport {
