@@ -53,6 +53,30 @@ fn kill_after(args: &[String], delay: f64) -> bool {
     false
 }
 
+/// Starts `args` and kills it with SIGKILL `delay` seconds after it has written the partial
+/// checkpoint `partial` (so every kill lands after some state was saved, however fast the
+/// machine); true when it finished successfully first.
+fn kill_after_checkpoint(args: &[String], partial: &Path, delay: f64) -> bool {
+    let start = std::time::SystemTime::now();
+    let mut child = bin().args(args).stdout(Stdio::null()).stderr(Stdio::null()).spawn().expect("spawn");
+    let written = || std::fs::metadata(partial).and_then(|m| m.modified()).is_ok_and(|t| t >= start);
+    let deadline = std::time::Instant::now() + Duration::from_secs(120);
+    while !written() {
+        if let Some(status) = child.try_wait().unwrap() {
+            return status.success();
+        }
+        assert!(std::time::Instant::now() < deadline, "no partial checkpoint after 120 s");
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    std::thread::sleep(Duration::from_secs_f64(delay));
+    if let Some(status) = child.try_wait().unwrap() {
+        return status.success();
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    false
+}
+
 fn same(a: &Path, b: &Path, files: &[&str]) {
     for f in files {
         let x = std::fs::read(a.join(f)).unwrap_or_else(|e| panic!("{}: {e}", a.join(f).display()));
@@ -78,22 +102,22 @@ fn killed_deposition_resumes_bit_identically() {
     assert!(!reference.join("partial.ckpt").exists(), "a finished run removes its partial checkpoint");
 
     let k = d.join("killed");
-    let fresh: Vec<String> = ["deposit", "--preset", "paper-400", "--seed", "1", "--checkpoint-every", "0.2"]
+    let fresh: Vec<String> = ["deposit", "--preset", "paper-400", "--seed", "1", "--checkpoint-every", "0.05"]
         .iter()
         .map(|a| a.to_string())
         .chain(["--out".into(), s(&k).into(), "--quiet".into()])
         .collect();
     let partial = k.join("partial.ckpt");
     let resume: Vec<String> =
-        ["deposit", "--resume", s(&partial), "--out", s(&k), "--quiet", "--checkpoint-every", "0.2"]
+        ["deposit", "--resume", s(&partial), "--out", s(&k), "--quiet", "--checkpoint-every", "0.05"]
             .iter()
             .map(|a| a.to_string())
             .collect();
-    // The run takes about 1.3 s here: kills inside it, at seeded moments.
+    // Kills inside the run, each at a seeded moment after the run's latest checkpoint.
     let mut kills = 0;
-    for delay in delays(11, 3, 0.3, 1.0) {
+    for delay in delays(11, 3, 0.0, 0.15) {
         let args = if partial.exists() { &resume } else { &fresh };
-        if kill_after(args, delay) && !partial.exists() {
+        if kill_after_checkpoint(args, &partial, delay) && !partial.exists() {
             break;
         }
         kills += 1;

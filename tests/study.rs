@@ -57,8 +57,21 @@ fn a_grid_plans_runs_survives_kill_9_and_merges() {
         .stdout(std::process::Stdio::null())
         .spawn()
         .unwrap();
-    std::thread::sleep(Duration::from_millis(1000));
-    child.kill().unwrap();
+    // Killed as soon as the first task is done (so the kill falls inside the study however
+    // fast the machine).
+    let first_done = || {
+        std::fs::read_dir(out.join("tasks"))
+            .into_iter()
+            .flatten()
+            .flatten()
+            .any(|e| std::fs::read_to_string(e.path().join("task.json")).is_ok_and(|t| t.contains("\"done\"")))
+    };
+    let t0 = std::time::Instant::now();
+    while !first_done() && child.try_wait().unwrap().is_none() {
+        assert!(t0.elapsed() < Duration::from_secs(120), "no task done after 120 s");
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    let _ = child.kill();
     child.wait().unwrap();
     let status = ok(&granresp(&["study", "status", s, "--out", o]));
     assert!(!status.contains("4 done"), "the kill came after the end, nothing tested: {status}");
