@@ -87,25 +87,11 @@ fn panic_message(p: &(dyn std::any::Any + Send)) -> String {
     }
 }
 
-fn render_svg<F: Figure>(tmp: &Path, fig: &F) -> Result<(), FigureError> {
+/// Draws `fig` on the backend `backend` makes (an SVG or a PNG file at `tmp`) and presents it;
+/// a plotters error or panic becomes a [`FigureError::Render`] naming `tmp`.
+fn render<F: Figure, DB: DrawingBackend>(tmp: &Path, fig: &F, backend: impl FnOnce() -> DB) -> Result<(), FigureError> {
     let run = || -> Result<(), String> {
-        let root = SVGBackend::new(tmp, fig.size()).into_drawing_area();
-        fig.draw(&root)?;
-        root.present().map_err(|e| e.to_string())
-    };
-    match catch_unwind(AssertUnwindSafe(run)) {
-        Ok(Ok(())) => Ok(()),
-        Ok(Err(m)) => Err(FigureError::Render { path: tmp.to_path_buf(), message: one_line(&m) }),
-        Err(p) => Err(FigureError::Render {
-            path: tmp.to_path_buf(),
-            message: format!("plotters panicked: {}", one_line(&panic_message(&*p))),
-        }),
-    }
-}
-
-fn render_png<F: Figure>(tmp: &Path, fig: &F) -> Result<(), FigureError> {
-    let run = || -> Result<(), String> {
-        let root = BitMapBackend::new(tmp, fig.size()).into_drawing_area();
+        let root = backend().into_drawing_area();
         fig.draw(&root)?;
         root.present().map_err(|e| e.to_string())
     };
@@ -131,8 +117,8 @@ pub(super) fn write_both<F: Figure>(stem: &Path, fig: &F) -> Result<[PathBuf; 2]
     };
     let tmp_svg = temporary_beside(&svg, ".svg").map_err(io(&svg))?;
     let tmp_png = temporary_beside(&png, ".png").map_err(io(&png))?;
-    render_svg(tmp_svg.path(), fig)?;
-    render_png(tmp_png.path(), fig)?;
+    render(tmp_svg.path(), fig, || SVGBackend::new(tmp_svg.path(), fig.size()))?;
+    render(tmp_png.path(), fig, || BitMapBackend::new(tmp_png.path(), fig.size()))?;
     persist(tmp_svg, &svg).map_err(io(&svg))?;
     persist(tmp_png, &png).map_err(io(&png))?;
     Ok([svg, png])
