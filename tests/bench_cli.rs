@@ -2,11 +2,9 @@
 //! layer directory) prints a markdown table of positive numbers and writes the same rows as
 //! JSON; bad options give a one-line error and a non-zero exit.
 
-use std::process::{Command, Output};
+mod common;
 
-fn granresp(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_granresp")).args(args).output().expect("binary runs")
-}
+use common::granresp;
 
 /// The table rows `| layer | grains | measurement | threads | median | min | max | unit | notes |`.
 fn table_rows(stdout: &str) -> Vec<Vec<String>> {

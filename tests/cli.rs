@@ -1,11 +1,11 @@
 //! The command-line contract (SPEC section 9): verbs, outputs, one-line errors, exit codes.
 
-use std::path::Path;
-use std::process::{Command, Output};
+mod common;
 
-fn granresp(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_granresp")).args(args).output().expect("binary runs")
-}
+use common::granresp;
+
+use std::path::Path;
+use std::process::Output;
 
 fn stderr_line(o: &Output) -> String {
     let s = String::from_utf8_lossy(&o.stderr).to_string();

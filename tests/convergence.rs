@@ -1,11 +1,9 @@
 //! `granresp convergence`: the bottom response converges as `dt -> 0`, outputs parse, bad
 //! arguments give one line naming the option.
 
-use std::process::{Command, Output};
+mod common;
 
-fn granresp(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_granresp")).args(args).output().expect("binary runs")
-}
+use common::granresp;
 
 /// The stiffest mode of the default scene is the tangential-rotational one of two smallest
 /// disks: `t_c = pi / sqrt(3 kt / m_eff)`, `m_eff = rho pi Rmin^2 / 2` (kt = 750, Rmin = 1/3).

@@ -2,13 +2,13 @@
 //! where it came from: the build (version, commit, dirty flag, rustc, target features) and
 //! the invocation (command line, start time, threads, host, input file hashes).
 
+mod common;
+
+use common::granresp;
+
 use serde_json::Value;
 use std::path::Path;
-use std::process::{Command, Output};
-
-fn granresp(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_granresp")).args(args).output().expect("run granresp")
-}
+use std::process::Command;
 
 fn json(path: &Path) -> Value {
     let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));

@@ -1,11 +1,9 @@
 //! `elastic --fit` reads the `ensemble.csv` that `respond` really writes, coarse-grained rows
 //! (`cg_sigma_*`) included, and fits its bottom profile.
 
-use std::process::{Command, Output};
+mod common;
 
-fn granresp(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_granresp")).args(args).output().expect("binary runs")
-}
+use common::granresp;
 
 #[test]
 fn elastic_fits_the_ensemble_of_a_real_respond_run() {

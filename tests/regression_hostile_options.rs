@@ -5,13 +5,13 @@
 //! huge `--f0` (which spent minutes binning grains thrown kilometres up). Each is refused with
 //! exit status 2 and one line naming the option, before `--out` is created, or ends quickly.
 
-use std::path::Path;
-use std::process::{Command, Output};
-use std::time::{Duration, Instant};
+mod common;
 
-fn granresp(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_granresp")).args(args).output().expect("the binary runs")
-}
+use common::granresp;
+
+use std::path::Path;
+use std::process::Output;
+use std::time::{Duration, Instant};
 
 /// A deposited paper-100 layer in `dir/L`.
 fn layer(dir: &Path) -> String {

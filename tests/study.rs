@@ -3,6 +3,10 @@
 //! thread count), merges one row per combination; a task that fails is reported with its
 //! reason while the others finish; malformed study files are refused naming the key.
 
+mod common;
+
+use common::granresp;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::time::Duration;
@@ -10,10 +14,6 @@ use std::time::Duration;
 const STUDY: &str = "version = 1\npreset = \"paper-100\"\nsizes = [100]\nrealizations = [1]\n\
 [response]\ndepths = [0.5, 1.0]\nspacing = 4.0\n\
 [grid]\n\"contact.mu\" = [0.3, 0.5]\n\"response.f0\" = [2.0, 5.0]\n";
-
-fn granresp(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_granresp")).args(args).output().unwrap()
-}
 
 fn write_study(dir: &Path, name: &str, text: &str) -> PathBuf {
     let p = dir.join(name);

@@ -9,6 +9,12 @@ use granresp::protocol::Layer;
 use granresp::response::overload::{Reference, ResponseSetup, prepare_reference};
 use granresp::scene::Scene;
 use granresp::stress::profiles::PAPER_WINDOW_OVER_Z;
+use std::process::{Command, Output};
+
+/// Runs the `granresp` binary with `args` and waits for it.
+pub fn granresp(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_granresp")).args(args).output().expect("the granresp binary runs")
+}
 
 /// A mobile grain record.
 pub fn mobile(tag: u32, x: f64, y: f64, r: f64, vx: f64, vy: f64, omega: f64) -> GrainRecord {
