@@ -1,5 +1,6 @@
-//! Kill and resume: a `deposit` and a `respond` killed with SIGKILL at seeded random moments
-//! and resumed until done write the same bytes as uninterrupted runs; SIGINT stops a run at a
+//! Kill and resume: a `deposit`, a `respond` (also inside a point's run) and a plain `run`
+//! killed with SIGKILL at seeded random moments and resumed until done write the same bytes
+//! as uninterrupted runs; SIGINT stops a run at a
 //! test boundary with exit 130 and one line naming the resume command; damaged partial
 //! checkpoints and finished layers are refused with one line.
 
@@ -238,6 +239,13 @@ fn killed_respond_resumes_bit_identically() {
 
     let k = d.join("killed");
     let a = args(&k, "2");
+    // A kill inside a point's run, after it saved itself part way: the point continues from
+    // that state (its saved run is there when the study resumes).
+    let paused = k.join("partial/point-0.partial.ckpt");
+    let fine: Vec<String> = a.iter().map(|x| if x == "0.2" { "0.02".to_string() } else { x.clone() }).collect();
+    if !kill_after_checkpoint(&fine, &paused, 0.0) {
+        assert!(paused.exists() || k.join("partial/point-0.ckpt").exists());
+    }
     for delay in delays(5, 3, 0.3, 1.2) {
         if kill_after(&a, delay) {
             break;
@@ -262,4 +270,73 @@ fn killed_respond_resumes_bit_identically() {
         }
     }
     same(&reference, &k, &["points.csv", "ensemble.csv", "logs/reference-0.log.csv", "logs/point-0.log.csv"]);
+}
+
+/// A settling gas of 320 frictional disks above a fixed bottom row (24 grains), seeded.
+fn settling_gas(dir: &Path) -> (PathBuf, PathBuf) {
+    let mut rows = vec!["id,x,y,r,vx,vy,omega,fixed".to_string()];
+    for i in 0..24 {
+        rows.push(format!("{i},{},0.5,0.5,0,0,0,1", i as f64 + 0.5));
+    }
+    let u = delays(11, 3 * 320, 0.0, 1.0);
+    for k in 0..320 {
+        let (i, j) = (k % 20, k / 20);
+        let (r, vx, vy) = (0.4 + 0.1 * u[3 * k], 2.0 * u[3 * k + 1] - 1.0, 2.0 * u[3 * k + 2] - 1.0);
+        rows.push(format!("{},{},{},{r},{vx},{vy},0,0", 24 + k, 0.6 + 1.2 * i as f64, 2.0 + 1.2 * j as f64));
+    }
+    let grains = dir.join("gas.csv");
+    std::fs::write(&grains, rows.join("\n") + "\n").unwrap();
+    let scene = dir.join("gas.toml");
+    std::fs::write(&scene, "version = 1\n[layer]\nwidth = 24.0\n").unwrap();
+    (scene, grains)
+}
+
+#[test]
+fn killed_plain_run_resumes_bit_identically() {
+    let d = tmp("run");
+    let (scene, grains) = settling_gas(&d);
+    let args = |out: &Path| -> Vec<String> {
+        let a = ["run", "--scene", s(&scene), "--grains", s(&grains), "--steps", "60000", "--quiet"];
+        a.iter()
+            .map(|x| x.to_string())
+            .chain(["--checkpoint-every".into(), "0.1".into(), "--out".into(), s(out).into()])
+            .collect()
+    };
+    let reference = d.join("reference");
+    let out = bin().args(args(&reference)).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(!reference.join("partial.ckpt").exists());
+
+    let k = d.join("killed");
+    let partial = k.join("partial.ckpt");
+    let resume: Vec<String> = ["run", "--resume", s(&partial), "--checkpoint-every", "0.1", "--quiet", "--out", s(&k)]
+        .map(String::from)
+        .to_vec();
+    let mut first = true;
+    let mut kills = 0;
+    for delay in delays(13, 3, 0.0, 0.15) {
+        let a = if first { args(&k) } else { resume.clone() };
+        first = false;
+        if kill_after_checkpoint(&a, &partial, delay) {
+            break;
+        }
+        kills += 1;
+    }
+    assert!(kills > 0, "the run finished before its first kill");
+    // SIGINT: exit 130 and one line naming the command that continues the run.
+    let child = bin().args(&resume).stdout(Stdio::null()).stderr(Stdio::piped()).spawn().unwrap();
+    std::thread::sleep(Duration::from_millis(150));
+    Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
+    let out = child.wait_with_output().unwrap();
+    if out.status.code() == Some(130) {
+        let err = one_line(&out);
+        assert!(err.contains(&format!("resume with: granresp run --resume {}", s(&partial))), "{err}");
+    } else {
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    }
+    while partial.exists() {
+        let out = bin().args(&resume).output().unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    }
+    same(&reference, &k, &["final.csv", "energy.csv", "log.csv"]);
 }

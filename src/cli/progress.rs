@@ -1,7 +1,8 @@
 //! Live progress on a terminal for the library's [`StudyObserver`]: an indicatif spinner with
 //! the five criteria of a run to equilibrium (shown once it has lasted more than two seconds;
-//! the first layer's run stands for all), and a counter of finished work items. Notes go to
-//! stdout, asides to stderr. Nothing is drawn when quiet or when stderr is no terminal.
+//! the first layer's run stands for all), and a counter of finished work items; a study's
+//! task counter carries the current task's criteria itself. Notes go to stdout, asides to
+//! stderr. Nothing is drawn when quiet or when stderr is no terminal.
 
 use granresp::protocol::Status;
 use granresp::study::StudyObserver;
@@ -34,6 +35,8 @@ pub struct Observer {
     shown: bool,
     spinner: Mutex<Option<ProgressBar>>,
     items: Mutex<Option<ProgressBar>>,
+    /// The work items counted are a study's tasks: their runs' criteria go on that bar.
+    tasks: AtomicBool,
 }
 
 impl Observer {
@@ -43,6 +46,7 @@ impl Observer {
             shown: !quiet && std::io::stderr().is_terminal(),
             spinner: Mutex::new(None),
             items: Mutex::new(None),
+            tasks: AtomicBool::new(false),
         }
     }
 }
@@ -54,9 +58,32 @@ fn clear(slot: &Mutex<Option<ProgressBar>>) {
     }
 }
 
+/// The criteria of one test, in the words of the progress line.
+fn criteria_line(s: &Status) -> String {
+    let c = &s.criteria;
+    format!(
+        "step {} | changed {} | sliding {} | bottom err {:.1e} | min contacts {} | KE {:.1e}",
+        s.step,
+        c.contacts_changed,
+        c.sliding_contacts,
+        c.bottom_force_rel_error,
+        c.min_contacts,
+        c.kinetic_energy_per_grain
+    )
+}
+
 impl StudyObserver for Observer {
     fn relaxing(&self, label: &str, layer: usize, s: &Status) {
-        if !self.shown || layer != 0 || s.elapsed_s < DELAY_S {
+        if !self.shown || layer != 0 {
+            return;
+        }
+        if self.tasks.load(Ordering::Relaxed) {
+            if let Some(b) = self.items.lock().expect("progress lock").as_ref() {
+                b.set_message(format!("{label}: {}", criteria_line(s)));
+            }
+            return;
+        }
+        if s.elapsed_s < DELAY_S {
             return;
         }
         let mut slot = self.spinner.lock().expect("progress lock");
@@ -69,29 +96,25 @@ impl StudyObserver for Observer {
             b.set_prefix(label.to_string());
             b
         });
-        let c = &s.criteria;
-        bar.set_message(format!(
-            "step {} | changed {} | sliding {} | bottom err {:.1e} | min contacts {} | KE {:.1e}",
-            s.step,
-            c.contacts_changed,
-            c.sliding_contacts,
-            c.bottom_force_rel_error,
-            c.min_contacts,
-            c.kinetic_energy_per_grain
-        ));
+        bar.set_message(criteria_line(s));
         bar.tick();
     }
 
     fn relaxed(&self) {
         clear(&self.spinner);
+        if let Some(b) = self.items.lock().expect("progress lock").as_ref() {
+            b.set_message("");
+        }
     }
 
     fn items(&self, label: &str, n: u64) {
         let target = if self.shown { ProgressDrawTarget::stderr() } else { ProgressDrawTarget::hidden() };
         let bar = ProgressBar::with_draw_target(Some(n), target);
-        let unit = if label.starts_with("study") { "" } else { " points" };
+        let tasks = label.starts_with("study");
+        self.tasks.store(tasks, Ordering::Relaxed);
+        let unit = if tasks { " tasks" } else { " points" };
         let style = ProgressStyle::with_template(&format!(
-            "{{prefix}} [{{elapsed_precise}}] {{bar:30}} {{pos}}/{{len}}{unit}, eta {{eta}}"
+            "{{prefix}} [{{elapsed_precise}}] {{bar:30}} {{pos}}/{{len}}{unit}, eta {{eta}} {{wide_msg}}"
         ));
         bar.set_style(style.expect("valid template"));
         bar.set_prefix(label.to_string());
@@ -106,6 +129,7 @@ impl StudyObserver for Observer {
 
     fn items_done(&self) {
         clear(&self.items);
+        self.tasks.store(false, Ordering::Relaxed);
     }
 
     fn note(&self, line: &str) {

@@ -2,7 +2,7 @@
 //! the library is [`granresp::study::plan`], [`granresp::study::run`],
 //! [`granresp::study::merge`] and [`granresp::study::slurm`].
 
-use super::args::{OutDir, Quiet, TwoThreads};
+use super::args::{CheckpointEvery, OutDir, Quiet, TwoThreads};
 use super::progress::Observer;
 use anyhow::{Result, bail};
 use granresp::study::merge::merge;
@@ -24,6 +24,8 @@ pub enum StudyCommand {
         task: Option<String>,
         #[command(flatten)]
         threads: TwoThreads,
+        #[command(flatten)]
+        checkpoints: CheckpointEvery,
         #[command(flatten)]
         quiet: Quiet,
     },
@@ -71,10 +73,12 @@ pub fn study(c: StudyCommand) -> Result<()> {
             }
             outln!("{} tasks; wrote {}", plan.tasks.len(), a.out.out.join("plan.json").display());
         }
-        StudyCommand::Run { study, task, threads, quiet } => {
+        StudyCommand::Run { study, task, threads, checkpoints, quiet } => {
             let plan = study.plan()?;
+            let policy = checkpoints.policy()?;
+            super::progress::catch_signals();
             let observer = Observer::new(quiet.quiet);
-            let r = run_plan(&plan, &study.out.out, task.as_deref(), threads.threads, &observer)?;
+            let r = run_plan(&plan, &study.out.out, task.as_deref(), policy, threads.threads, &observer)?;
             outln!("study run: {} ran, {} already done, {} failed", r.ran.len(), r.skipped.len(), r.failed.len());
             if !r.failed.is_empty() {
                 let list: Vec<String> = r.failed.iter().map(|(id, why)| format!("{id} ({why})")).collect();

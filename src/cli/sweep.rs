@@ -1,7 +1,7 @@
 //! `granresp sweep`: the paper's study as one command (the driver is
 //! [`granresp::study::sweep`]); prints the per-size table.
 
-use super::args::{OutDir, TwoThreads};
+use super::args::{CheckpointEvery, OutDir, TwoThreads};
 use super::progress::Observer;
 use super::respond::ResponseArgs;
 use anyhow::{Result, bail};
@@ -28,6 +28,8 @@ pub struct SweepArgs {
     threads: TwoThreads,
     #[command(flatten)]
     opts: ResponseArgs,
+    #[command(flatten)]
+    checkpoints: CheckpointEvery,
 }
 
 /// Runs `granresp sweep`.
@@ -40,6 +42,8 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
     if let Some(only) = &a.sizes {
         spec.select_sizes(only)?;
     }
+    let policy = a.checkpoints.policy()?;
+    super::progress::catch_signals();
     let observer = Observer::new(a.opts.output.display.quiet);
     let mut provenance = Provenance::start(a.threads.threads);
     if let Some(f) = &a.sweep {
@@ -48,7 +52,7 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
     if let Some(f) = &spec.scene {
         provenance = provenance.with_input("scene", f);
     }
-    let report = run_sweep(&spec, &a.opts.options(), &a.out.out, a.threads.threads, &provenance, &observer)?;
+    let report = run_sweep(&spec, &a.opts.options(), policy, &a.out.out, a.threads.threads, &provenance, &observer)?;
     outln!("sweep: {:.1} s wall on {} threads", report.wall_s, report.threads);
     outln!(
         "  {:>6} {:>5} {:>6} {:>8} {:>16} {:>16} {:>9} {:>9}",

@@ -44,3 +44,38 @@ impl AnyWorld {
         }
     }
 }
+
+/// The two friction kinds' ways into and out of an [`AnyWorld`], for code generic over the
+/// kind that stores worlds of either.
+pub trait WorldKind: Friction + Sized {
+    /// The world, wrapped.
+    fn wrap(w: World<Self>) -> AnyWorld;
+    /// The world inside `w` when it is of this kind.
+    fn unwrap(w: AnyWorld) -> Option<World<Self>>;
+}
+
+impl WorldKind for Frictional {
+    fn wrap(w: World<Frictional>) -> AnyWorld {
+        AnyWorld::Frictional(w)
+    }
+
+    fn unwrap(w: AnyWorld) -> Option<World<Frictional>> {
+        match w {
+            AnyWorld::Frictional(w) => Some(w),
+            AnyWorld::Frictionless(_) => None,
+        }
+    }
+}
+
+impl WorldKind for Frictionless {
+    fn wrap(w: World<Frictionless>) -> AnyWorld {
+        AnyWorld::Frictionless(w)
+    }
+
+    fn unwrap(w: AnyWorld) -> Option<World<Frictionless>> {
+        match w {
+            AnyWorld::Frictionless(w) => Some(w),
+            AnyWorld::Frictional(_) => None,
+        }
+    }
+}

@@ -22,7 +22,7 @@ pub mod team;
 pub mod time_step;
 pub mod world;
 
-pub use any_world::AnyWorld;
+pub use any_world::{AnyWorld, WorldKind};
 pub use contact::history::pair_key;
 pub use contact::law::{ContactLaw, PairForce};
 pub use contact::{Contact, Friction, Frictional, Frictionless};

@@ -73,19 +73,41 @@ pub enum CheckpointError {
     },
 }
 
+/// What a layer's image records besides its world: the scene, the seed and the stream.
+#[derive(Clone, Copy)]
+pub struct Realization<'a> {
+    /// The layer's scene.
+    pub scene: &'a Scene,
+    /// The realization's seed.
+    pub seed: u64,
+    /// The realization's random stream.
+    pub rng: &'a ChaCha8Rng,
+}
+
+impl Realization<'_> {
+    /// The scene, seed and stream of `layer`.
+    pub fn of(layer: &Layer) -> Realization<'_> {
+        Realization { scene: &layer.scene, seed: layer.seed, rng: &layer.rng }
+    }
+}
+
 /// Serialises a layer to checkpoint bytes.
 pub fn to_bytes(layer: &Layer) -> Vec<u8> {
+    crate::with_world!(&layer.world, w => image_bytes(Realization::of(layer), w))
+}
+
+/// The checkpoint bytes of a layer given by its parts (a realization and a world of either
+/// kind), for a run that holds its world borrowed.
+pub fn image_bytes<F: Friction>(r: Realization, w: &World<F>) -> Vec<u8> {
     let mut p = Vec::new();
-    put_bytes(&mut p, toml::to_string(&layer.scene).expect("a scene always serialises").as_bytes());
-    put_u64(&mut p, layer.seed);
-    p.extend_from_slice(&layer.rng.get_seed());
-    put_u64(&mut p, layer.rng.get_stream());
-    p.extend_from_slice(&layer.rng.get_word_pos().to_le_bytes());
-    crate::with_world!(&layer.world, w => put_f64(&mut p, w.dt()));
-    crate::with_world!(&layer.world, w => {
-        p.push(u8::from(matches!(layer.world, AnyWorld::Frictional(_))));
-        put_world(&mut p, w);
-    });
+    put_bytes(&mut p, toml::to_string(r.scene).expect("a scene always serialises").as_bytes());
+    put_u64(&mut p, r.seed);
+    p.extend_from_slice(&r.rng.get_seed());
+    put_u64(&mut p, r.rng.get_stream());
+    p.extend_from_slice(&r.rng.get_word_pos().to_le_bytes());
+    put_f64(&mut p, w.dt());
+    p.push(u8::from(F::ON));
+    put_world(&mut p, w);
     container(MAGIC, CHECKPOINT_VERSION, &p)
 }
 

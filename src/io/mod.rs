@@ -1,6 +1,7 @@
 //! Files: checkpoints, grain, contact, points and ensemble tables, the sweep file, run
 //! summaries and figures; every write is atomic. Nothing here computes physics.
 
+pub mod append_log;
 pub mod atomic;
 pub mod checkpoint;
 pub mod contact_table;

@@ -9,9 +9,11 @@
 //! payload length (u64), CRC-32 of the payload (u32), payload = kind (length-prefixed UTF-8),
 //! layer image (length-prefixed), section (length-prefixed).
 
+use crate::engine::{Friction, World};
 use crate::io::atomic::write_atomic;
 use crate::io::checkpoint::{
-    CheckpointError, Reader, checked_payload, container, from_bytes, put_bytes, put_f64, put_u64, to_bytes,
+    CheckpointError, Reader, Realization, checked_payload, container, from_bytes, image_bytes, put_bytes, put_f64,
+    put_u64, to_bytes,
 };
 use crate::protocol::statics::StaticSolve;
 use crate::protocol::{Criteria, Layer, Outcome, RunState};
@@ -24,7 +26,7 @@ pub const PARTIAL_VERSION: u32 = 1;
 /// A run to equilibrium stopped at a test boundary.
 #[derive(Clone, Debug)]
 pub struct PartialRun {
-    /// What the run is (`deposit`, `reference`).
+    /// What the run is (`deposit`, `reference`, `point-run`: a response point after its ramp, `run`: plain dynamics).
     pub kind: String,
     /// The layer being relaxed.
     pub layer: Layer,
@@ -164,10 +166,10 @@ fn run_of(r: &mut Reader) -> Option<RunState> {
     })
 }
 
-fn partial_bytes(kind: &str, layer: &Layer, section: &[u8]) -> Vec<u8> {
+fn partial_bytes(kind: &str, image: &[u8], section: &[u8]) -> Vec<u8> {
     let mut p = Vec::new();
     put_bytes(&mut p, kind.as_bytes());
-    put_bytes(&mut p, &to_bytes(layer));
+    put_bytes(&mut p, image);
     put_bytes(&mut p, section);
     container(MAGIC, PARTIAL_VERSION, &p)
 }
@@ -188,10 +190,28 @@ fn parts<'a>(bytes: &'a [u8], name: &str) -> Result<(String, Layer, &'a [u8]), C
 
 /// Writes the partial checkpoint of a run atomically (temporary file, sync, rename).
 pub fn save_run(path: &Path, kind: &str, layer: &Layer, run: &RunState, log_len: u64) -> std::io::Result<()> {
+    write_atomic(path, &partial_bytes(kind, &to_bytes(layer), &run_section(run, log_len)))
+}
+
+/// [`save_run`] for a layer given by its parts: a realization and the world `w` (for a run
+/// that holds its world borrowed).
+pub fn save_run_of<F: Friction>(
+    path: &Path,
+    kind: &str,
+    layer: Realization,
+    w: &World<F>,
+    run: &RunState,
+    log_len: u64,
+) -> std::io::Result<()> {
+    let image = image_bytes(layer, w);
+    write_atomic(path, &partial_bytes(kind, &image, &run_section(run, log_len)))
+}
+
+fn run_section(run: &RunState, log_len: u64) -> Vec<u8> {
     let mut section = Vec::new();
     put_run(&mut section, run);
     put_u64(&mut section, log_len);
-    write_atomic(path, &partial_bytes(kind, layer, &section))
+    section
 }
 
 /// Parses partial-checkpoint bytes of a run; `name` is used in error messages.
@@ -201,7 +221,7 @@ pub fn run_from_bytes(bytes: &[u8], name: &str) -> Result<PartialRun, Checkpoint
     let mut r = Reader { b: section, at: 0 };
     let run = run_of(&mut r).ok_or_else(|| bad("run state"))?;
     let log_len = r.u64().ok_or_else(|| bad("log length"))?;
-    if r.at != section.len() || kind == "point" {
+    if r.at != section.len() || kind == "point" || kind == "run" {
         return Err(bad("not the checkpoint of a run to equilibrium"));
     }
     Ok(PartialRun { kind, layer, run, log_len })
@@ -224,7 +244,7 @@ pub fn save_point(path: &Path, loaded: &Layer, tag: u32, outcome: &Outcome) -> s
     put_criteria(&mut s, &outcome.criteria);
     put_solve(&mut s, &outcome.static_solve);
     put_refusals(&mut s, &outcome.static_refusals);
-    write_atomic(path, &partial_bytes("point", loaded, &s))
+    write_atomic(path, &partial_bytes("point", &to_bytes(loaded), &s))
 }
 
 /// Reads a finished response point: the loaded layer, the tag and the run's outcome.
@@ -247,4 +267,61 @@ pub fn load_point(path: &Path) -> Result<(Layer, u32, Outcome), CheckpointError>
         return Err(bad("trailing bytes after the point"));
     }
     Ok((layer, tag, Outcome { criteria, steps, wall_s, static_solve, static_refusals }))
+}
+
+/// Where a plain run of explicit grains (`granresp run`) stands at a checkpoint, besides its
+/// world: its step budget, the interval of its energy and criteria lines, and the lengths of
+/// `energy.csv` and `log.csv` at the checkpoint.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PlainRun {
+    /// Steps the run is asked for, from step 0.
+    pub steps: u64,
+    /// Steps between two lines of `energy.csv` and `log.csv`.
+    pub energy_every: u64,
+    /// Bytes of `energy.csv` at the checkpoint.
+    pub energy_len: u64,
+    /// Bytes of `log.csv` at the checkpoint.
+    pub log_len: u64,
+}
+
+/// Writes the partial checkpoint of a plain run atomically: the layer (a realization and
+/// the world `w`), the run state whose `previous_contacts` the criteria lines continue
+/// from, and where the run stands.
+pub fn save_plain<F: Friction>(
+    path: &Path,
+    layer: Realization,
+    w: &World<F>,
+    run: &RunState,
+    plain: &PlainRun,
+) -> std::io::Result<()> {
+    let mut section = Vec::new();
+    put_run(&mut section, run);
+    for v in [plain.steps, plain.energy_every, plain.energy_len, plain.log_len] {
+        put_u64(&mut section, v);
+    }
+    write_atomic(path, &partial_bytes("run", &image_bytes(layer, w), &section))
+}
+
+/// Reads the partial checkpoint of a plain run: the layer, the run state and where it stands.
+pub fn load_plain(path: &Path) -> Result<(Layer, RunState, PlainRun), CheckpointError> {
+    let name = path.display().to_string();
+    let bytes = std::fs::read(path).map_err(|source| CheckpointError::Io { path: name.clone(), source })?;
+    let (kind, layer, section) = parts(&bytes, &name)?;
+    let bad = |what: &str| CheckpointError::Inconsistent { path: name.clone(), what: what.to_string() };
+    if kind != "run" {
+        return Err(bad(&format!("the partial checkpoint of a {kind} run, not of a plain run (granresp run)")));
+    }
+    let mut r = Reader { b: section, at: 0 };
+    let run = run_of(&mut r).ok_or_else(|| bad("run state"))?;
+    let mut next = |what: &str| r.u64().ok_or_else(|| bad(what));
+    let plain = PlainRun {
+        steps: next("steps")?,
+        energy_every: next("energy interval")?,
+        energy_len: next("energy.csv length")?,
+        log_len: next("log.csv length")?,
+    };
+    if r.at != section.len() {
+        return Err(bad("trailing bytes after the run state"));
+    }
+    Ok((layer, run, plain))
 }

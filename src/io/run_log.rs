@@ -2,10 +2,9 @@
 //! floats printed to round-trip. Appended as the run goes; a resumed run cuts the file back
 //! to its length at the checkpoint and appends, so the log equals an uninterrupted run's.
 
+use crate::io::append_log::AppendLog;
 use crate::protocol::Status;
-use std::fs::{File, OpenOptions};
-use std::io::{BufWriter, Write};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// Header of `log.csv`.
 pub const LOG_HEADER: &str =
@@ -13,43 +12,29 @@ pub const LOG_HEADER: &str =
 
 /// An open `log.csv`.
 pub struct RunLog {
-    path: PathBuf,
-    file: BufWriter<File>,
-    len: u64,
+    log: AppendLog,
     dt: f64,
 }
 
 impl RunLog {
     /// A new log at `path` (replacing any older one) of a run of time step `dt`.
     pub fn create(path: &Path, dt: f64) -> std::io::Result<RunLog> {
-        let mut file = BufWriter::new(File::create(path)?);
-        let header = format!("{LOG_HEADER}\n");
-        file.write_all(header.as_bytes())?;
-        Ok(RunLog { path: path.to_path_buf(), file, len: header.len() as u64, dt })
+        Ok(RunLog { log: AppendLog::create(path, LOG_HEADER)?, dt })
     }
 
     /// The log at `path` cut back to `len` bytes (its length at a checkpoint), to append to;
     /// a new log when the file is missing or shorter (the lines before are then lost, and the
     /// second value is false).
     pub fn resume(path: &Path, len: u64, dt: f64) -> std::io::Result<(RunLog, bool)> {
-        match std::fs::metadata(path) {
-            Ok(m) if m.len() >= len && len > 0 => {
-                let f = OpenOptions::new().write(true).open(path)?;
-                f.set_len(len)?;
-                let mut file = BufWriter::new(f);
-                use std::io::Seek;
-                file.seek(std::io::SeekFrom::Start(len))?;
-                Ok((RunLog { path: path.to_path_buf(), file, len, dt }, true))
-            }
-            _ => Ok((RunLog::create(path, dt)?, false)),
-        }
+        let (log, kept) = AppendLog::resume(path, len, LOG_HEADER)?;
+        Ok((RunLog { log, dt }, kept))
     }
 
     /// Appends the line of one test.
     pub fn line(&mut self, s: &Status) -> std::io::Result<()> {
         let c = &s.criteria;
-        let line = format!(
-            "{},{:?},{:?},{},{},{:?},{}\n",
+        self.log.line(&format!(
+            "{},{:?},{:?},{},{},{:?},{}",
             s.step,
             s.step as f64 * self.dt,
             c.kinetic_energy_per_grain,
@@ -57,32 +42,27 @@ impl RunLog {
             c.sliding_contacts,
             c.bottom_force_rel_error,
             c.min_contacts
-        );
-        self.file.write_all(line.as_bytes())?;
-        self.len += line.len() as u64;
-        Ok(())
+        ))
     }
 
     /// Writes the buffered lines and syncs the file (before a checkpoint records
     /// [`RunLog::len`]); returns the length.
     pub fn sync(&mut self) -> std::io::Result<u64> {
-        self.file.flush()?;
-        self.file.get_ref().sync_data()?;
-        Ok(self.len)
+        self.log.sync()
     }
 
     /// Bytes written so far.
     pub fn len(&self) -> u64 {
-        self.len
+        self.log.len()
     }
 
     /// True when nothing at all was written (never: the header is written first).
     pub fn is_empty(&self) -> bool {
-        self.len == 0
+        self.log.is_empty()
     }
 
     /// The file's path.
     pub fn path(&self) -> &Path {
-        &self.path
+        self.log.path()
     }
 }

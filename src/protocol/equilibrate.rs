@@ -254,6 +254,35 @@ impl RunState {
         result
     }
 
+    /// Runs to the end, handing the state to `save` at the first test boundary after each
+    /// `every` of wall time (and when `stop` turns true), and failing with
+    /// [`RunError::Stopped`] after the save that `stop` asked for. Saving does not change the
+    /// run: the outcome is bit-identical to an uninterrupted one.
+    #[allow(clippy::too_many_arguments)] // the run's inputs, its report, and when and how it saves
+    pub fn run_saving<F: Friction, E: From<RunError>>(
+        &mut self,
+        w: &mut World<F>,
+        tol: &Tolerances,
+        load: f64,
+        progress: &mut dyn FnMut(&Status),
+        every: std::time::Duration,
+        stop: &dyn Fn() -> bool,
+        save: &mut dyn FnMut(&World<F>, &RunState) -> Result<(), E>,
+    ) -> Result<Outcome, E> {
+        loop {
+            let since = Instant::now();
+            match self.advance(w, tol, load, progress, &mut |_| since.elapsed() >= every || stop(), |w, n| w.run(n))? {
+                Advance::Done(o) => return Ok(o),
+                Advance::Paused => {
+                    save(w, self)?;
+                    if stop() {
+                        return Err(RunError::Stopped { step: w.step_count() }.into());
+                    }
+                }
+            }
+        }
+    }
+
     /// Runs to the end without pausing.
     fn finish<F: Friction, A: FnMut(&mut World<F>, u64)>(
         mut self,

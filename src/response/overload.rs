@@ -7,12 +7,12 @@
 use crate::engine::{Friction, Tag, World};
 use crate::protocol::statics::StaticSolve;
 use crate::protocol::{
-    Advance, Criteria, Outcome, RunError, RunState, Status, Tolerances, run_to_equilibrium, run_to_equilibrium_observed,
+    Criteria, Outcome, RunError, RunState, Status, Tolerances, run_to_equilibrium, run_to_equilibrium_observed,
 };
 use crate::scene::Scene;
 use crate::stress::profiles::{DepthProfile, ProbeFrame, measure};
 use serde::Serialize;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 /// What a response measurement asks for.
 #[derive(Clone, Debug, PartialEq)]
@@ -94,24 +94,27 @@ pub fn load_and_relax<F: Friction>(
     tol: &Tolerances,
     ramp_steps: u64,
     loads: &[(Tag, f64)],
-    each_step: Option<&mut StepObserver<F>>,
+    mut each_step: Option<&mut StepObserver<F>>,
 ) -> Result<Outcome, RunError> {
-    load_and_relax_with(world, tol, ramp_steps, loads, each_step, &mut |_| {}, &|| false)
+    let start = world.step_count();
+    ramp_loads(world, ramp_steps, loads, &mut each_step);
+    let total = world.vertical_load();
+    let out = match each_step {
+        Some(observe) => run_to_equilibrium_observed(world, tol, total, &mut |_| {}, observe)?,
+        None => run_to_equilibrium(world, tol, total, &mut |_| {})?,
+    };
+    Ok(Outcome { steps: world.step_count() - start, ..out })
 }
 
-/// [`load_and_relax`] reporting each test of the criteria to `progress`, and stopping with
-/// [`RunError::Stopped`] at the first test boundary after `stop` returns true.
-pub fn load_and_relax_with<F: Friction>(
+/// Ramps the vertical loads `(tag, F)` linearly from their current values to the given ones
+/// over `ramp_steps` steps (at least one), `each_step` seeing the world after every step.
+fn ramp_loads<F: Friction>(
     world: &mut World<F>,
-    tol: &Tolerances,
     ramp_steps: u64,
     loads: &[(Tag, f64)],
-    mut each_step: Option<&mut StepObserver<F>>,
-    progress: &mut dyn FnMut(&Status),
-    stop: &dyn Fn() -> bool,
-) -> Result<Outcome, RunError> {
+    each_step: &mut Option<&mut StepObserver<F>>,
+) {
     let ramp = ramp_steps.max(1);
-    let start = world.step_count();
     let initial: Vec<f64> = loads.iter().map(|&(tag, _)| -world.external_force(tag).1).collect();
     for s in 1..=ramp {
         let frac = s as f64 / ramp as f64;
@@ -123,18 +126,6 @@ pub fn load_and_relax_with<F: Friction>(
             observe(world);
         }
     }
-    let total = world.vertical_load();
-    let out = match each_step {
-        Some(observe) => run_to_equilibrium_observed(world, tol, total, progress, observe)?,
-        None => {
-            let mut run = RunState::start(world, tol, total);
-            match run.advance(world, tol, total, progress, &mut |_| stop(), |w, n| w.run(n))? {
-                Advance::Done(o) => o,
-                Advance::Paused => return Err(RunError::Stopped { step: world.step_count() }),
-            }
-        }
-    };
-    Ok(Outcome { steps: world.step_count() - start, ..out })
 }
 
 /// The response of the reference layer to `F0` on grain `tag`, with the loaded world.
@@ -144,31 +135,39 @@ pub fn respond_point<F: Friction>(
     tag: Tag,
 ) -> Result<(PointResponse, World<F>), RunError> {
     let t0 = Instant::now();
-    let (out, w) = relax_point(reference, setup, tag, &mut |_| {}, &|| false)?;
+    let (mut w, mut run) = ramped_point(reference, setup, tag);
+    let never = Duration::MAX;
+    let out = relax_ramped(reference, &mut w, &mut run, &mut |_| {}, never, &|| false, &mut |_, _| Ok(()))?;
     let out = Outcome { wall_s: t0.elapsed().as_secs_f64(), ..out };
     Ok((measure_point(reference, setup, tag, &out, &w), w))
 }
 
-/// The loaded run of [`respond_point`] without the measurement: the outcome (its `wall_s`
-/// the run's) and the loaded world; `progress` and `stop` as in [`load_and_relax_with`].
-pub fn relax_point<F: Friction>(
-    reference: &Reference<F>,
-    setup: &ResponseSetup,
-    tag: Tag,
-    progress: &mut dyn FnMut(&Status),
-    stop: &dyn Fn() -> bool,
-) -> Result<(Outcome, World<F>), RunError> {
+/// Where the run of an overload point starts: the reference world with `F0` ramped onto
+/// grain `tag` over the reference's ramp, and the state of the relaxation that follows (the
+/// pair a stopped point is saved and continued as).
+pub fn ramped_point<F: Friction>(reference: &Reference<F>, setup: &ResponseSetup, tag: Tag) -> (World<F>, RunState) {
     let mut w = reference.world.clone();
-    let out = load_and_relax_with(
-        &mut w,
-        &reference.tolerances,
-        reference.ramp_steps,
-        &[(tag, setup.f0)],
-        None,
-        progress,
-        stop,
-    )?;
-    Ok((out, w))
+    ramp_loads(&mut w, reference.ramp_steps, &[(tag, setup.f0)], &mut None);
+    let run = RunState::start(&w, &reference.tolerances, w.vertical_load());
+    (w, run)
+}
+
+/// Relaxes a ramped point `(w, run)` (from [`ramped_point`], or saved from it) to the
+/// reference's tolerances, saving and stopping as [`RunState::run_saving`] does; the
+/// outcome's `steps` count from the reference, ramp included.
+#[allow(clippy::too_many_arguments)] // the point, its report, and when and how it saves
+pub fn relax_ramped<F: Friction>(
+    reference: &Reference<F>,
+    w: &mut World<F>,
+    run: &mut RunState,
+    progress: &mut dyn FnMut(&Status),
+    every: Duration,
+    stop: &dyn Fn() -> bool,
+    save: &mut dyn FnMut(&World<F>, &RunState) -> Result<(), RunError>,
+) -> Result<Outcome, RunError> {
+    let load = w.vertical_load();
+    let out = run.run_saving(w, &reference.tolerances, load, progress, every, stop, save)?;
+    Ok(Outcome { steps: w.step_count() - reference.world.step_count(), ..out })
 }
 
 /// The point response of the loaded world `w` (grain `tag` overloaded, its run's `outcome`),

@@ -4,19 +4,19 @@
 
 use crate::engine::AnyWorld;
 use crate::engine::Tag;
-use crate::engine::{Friction, World};
 use crate::engine::{Frictional, Frictionless};
+use crate::engine::{World, WorldKind};
 use crate::protocol::Outcome;
 use crate::protocol::layer::Layer;
-use crate::protocol::{RunError, Status};
+use crate::protocol::{RunError, RunState, Status};
 use crate::response::ensemble::{EnsembleRow, PeakStats, Sample, bottom_peak, ensemble};
 use crate::response::linear::{LinearCost, linear_responses};
 use crate::response::overload::{
-    PointResponse, Reference, ResponseSetup, measure_point, prepare_reference_observed, relax_point,
+    PointResponse, Reference, ResponseSetup, measure_point, prepare_reference_observed, ramped_point, relax_ramped,
 };
 use crate::response::surface::overload_points;
 use rayon::prelude::*;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 /// How overload points are chosen.
 #[derive(Clone, Debug, PartialEq)]
@@ -136,7 +136,19 @@ pub trait PointStore: Sync {
     /// Keeps finished item `n` (overloaded grain `tag`); a store that fails to keep it
     /// reports that itself, after the study.
     fn keep(&self, _n: usize, _tag: Tag, _outcome: &Outcome, _loaded: &AnyWorld) {}
-    /// Item `n`'s run starts: a fresh status sink for each of its tests.
+    /// Item `n`'s run saved part way by [`PointStore::pause`] (its loaded world and run
+    /// state), to continue from; asked before [`PointStore::progress`].
+    fn paused(&self, _n: usize) -> Option<(AnyWorld, RunState)> {
+        None
+    }
+    /// Wall time between saves of a running item ([`Duration::MAX`]: never).
+    fn save_every(&self) -> Duration {
+        Duration::MAX
+    }
+    /// Saves item `n`'s run part way (the loaded world after its ramp and the run state); a
+    /// store that fails to save reports that itself, after the study.
+    fn pause(&self, _n: usize, _loaded: &AnyWorld, _run: &RunState) {}
+    /// Item `n`'s run starts (or continues): a status sink for each of its tests.
     fn progress(&self, _n: usize) -> Box<dyn FnMut(&Status) + '_> {
         Box::new(|_| {})
     }
@@ -201,17 +213,18 @@ fn summarize_points(
     StudyResult { points, ensemble, bottom_peak, first_loaded }
 }
 
-/// One MD point: restored from `store` or run and kept there; the response and the loaded
-/// world.
-fn md_point<F: Friction>(
+/// One MD point: restored from `store`, or run (continuing the run `store` saved part way,
+/// and saving it every [`PointStore::save_every`]) and kept there; the response and the
+/// loaded world.
+fn md_point<F: WorldKind>(
     r: &Reference<F>,
     setup: &ResponseSetup,
     n: usize,
     tag: Tag,
     store: &dyn PointStore,
-    restored: Option<(Outcome, World<F>)>,
-    wrap: fn(World<F>) -> AnyWorld,
 ) -> Result<(PointResponse, World<F>), RunError> {
+    let restored = store.finished(n).and_then(|(o, w)| F::unwrap(w).map(|w| (o, w)));
+    // A stored point of the other friction kind cannot be this study's: it runs again.
     let (out, w) = match restored {
         Some(x) => x,
         None => {
@@ -219,10 +232,17 @@ fn md_point<F: Friction>(
                 return Err(RunError::Stopped { step: r.world.step_count() });
             }
             let t0 = Instant::now();
+            let paused = store.paused(n).and_then(|(w, run)| F::unwrap(w).map(|w| (w, run)));
+            let (mut w, mut run) = paused.unwrap_or_else(|| ramped_point(r, setup, tag));
             let mut progress = store.progress(n);
-            let (out, w) = relax_point(r, setup, tag, &mut *progress, &|| store.stop_requested())?;
+            let mut save = |w: &World<F>, run: &RunState| {
+                store.pause(n, &F::wrap(w.clone()), run);
+                Ok(())
+            };
+            let stop = || store.stop_requested();
+            let out = relax_ramped(r, &mut w, &mut run, &mut *progress, store.save_every(), &stop, &mut save)?;
             let out = Outcome { wall_s: t0.elapsed().as_secs_f64(), ..out };
-            store.keep(n, tag, &out, &wrap(w.clone()));
+            store.keep(n, tag, &out, &F::wrap(w.clone()));
             (out, w)
         }
     };
@@ -244,24 +264,12 @@ fn run_md(
         .enumerate()
         .map(|(n, &(l, tag))| {
             let keep = |w| if n == 0 { Some(w) } else { None };
-            let restored = store.finished(n);
-            // A stored point of the other friction kind cannot be this study's: it runs again.
-            let p = match (&references[l], restored) {
-                (AnyReference::Frictional(r), restored) => {
-                    let restored = match restored {
-                        Some((o, AnyWorld::Frictional(w))) => Some((o, w)),
-                        _ => None,
-                    };
-                    md_point(r, setup, n, tag, store, restored, AnyWorld::Frictional)
-                        .map(|(p, w)| (p, keep(AnyWorld::Frictional(w))))
+            let p = match &references[l] {
+                AnyReference::Frictional(r) => {
+                    md_point(r, setup, n, tag, store).map(|(p, w)| (p, keep(AnyWorld::Frictional(w))))
                 }
-                (AnyReference::Frictionless(r), restored) => {
-                    let restored = match restored {
-                        Some((o, AnyWorld::Frictionless(w))) => Some((o, w)),
-                        _ => None,
-                    };
-                    md_point(r, setup, n, tag, store, restored, AnyWorld::Frictionless)
-                        .map(|(p, w)| (p, keep(AnyWorld::Frictionless(w))))
+                AnyReference::Frictionless(r) => {
+                    md_point(r, setup, n, tag, store).map(|(p, w)| (p, keep(AnyWorld::Frictionless(w))))
                 }
             };
             tick();

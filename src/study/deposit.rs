@@ -5,24 +5,27 @@
 //! explicit grains writes `final.csv`, `energy.csv` and `summary.json`. The dynamics is
 //! [`crate::protocol`] and [`crate::engine`]; this module only sequences it and writes files.
 
+use super::checkpointed::{RunFiles, open_log, relax_saving};
 use super::{
-    CheckpointPolicy, Interrupted, StudyObserver, claim_out_dir, read_scene, thread_pool, write_json, write_text,
+    CheckpointPolicy, Interrupted, StudyObserver, claim_out_dir, make_out_dir, read_scene, thread_pool, write_json,
+    write_text,
 };
+use crate::io::append_log::AppendLog;
 use crate::io::checkpoint;
+use crate::io::checkpoint::Realization;
 use crate::io::contact_table::contact_table_string;
 use crate::io::grain_table::{grain_table_string, read_grain_table};
-use crate::io::partial;
+use crate::io::partial::{self, PlainRun};
 use crate::io::provenance::Provenance;
 use crate::io::run_log::RunLog;
 use crate::io::summary::{RunFacts, RunSummary, summarize};
 use crate::process::cpu_seconds;
 use crate::protocol::grain_check::{check_overlaps, fit_to_scene};
 use crate::protocol::layer::Layer;
-use crate::protocol::{Advance, EquilibriumMonitor, RunError, RunState, Tolerances, realization_rng};
+use crate::protocol::{EquilibriumMonitor, RunError, RunState, Status, Tolerances, realization_rng};
 use crate::scene::Scene;
 use crate::with_world;
 use anyhow::{Context, Result, bail};
-use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
@@ -119,77 +122,44 @@ pub fn deposit(
     let _lock = claim_out_dir(out)?;
     let pool = thread_pool(threads)?;
     let start = Instant::now();
-    let dt = with_world!(&layer.world, w => w.dt());
-    let log_path = out.join("log.csv");
-    let cannot = |p: &Path| format!("{}: cannot write", p.display());
-    let (mut log, mut run) = match state {
-        Some((run, log_len)) => {
-            let (log, kept) = RunLog::resume(&log_path, log_len, dt).with_context(|| cannot(&log_path))?;
-            if !kept {
-                observer.aside(&format!(
-                    "{}: not the log of this run (missing or shorter); it restarts at step {}",
-                    log_path.display(),
-                    with_world!(&layer.world, w => w.step_count())
-                ));
-            }
-            (log, run)
-        }
-        None => (
-            RunLog::create(&log_path, dt).with_context(|| cannot(&log_path))?,
-            with_world!(&layer.world, w => RunState::start(w, &tol, 0.0)),
-        ),
-    };
     let partial_path = out.join("partial.ckpt");
+    let log_path = out.join("log.csv");
+    let files = RunFiles { partial: &partial_path, kind: "deposit", log: &log_path };
     let resume_cmd = format!("granresp deposit --resume {} --out {}", partial_path.display(), out.display());
-    let every = Duration::from_secs_f64(ckpt.every_s);
-    let mut log_error = None;
-    let outcome = loop {
-        let since = Instant::now();
-        let result = pool.install(|| {
-            with_world!(&mut layer.world, w => run.advance(
-                w,
-                &tol,
-                0.0,
-                &mut |s| {
-                    observer.relaxing(&label, 0, s);
-                    if let Err(e) = log.line(s) {
-                        log_error.get_or_insert(e);
-                    }
-                },
-                &mut |_| since.elapsed() >= every || observer.stop_requested(),
-                |w, n| w.run(n),
-            ))
-        });
-        if let Some(e) = log_error.take() {
-            return Err(e).with_context(|| cannot(&log_path));
-        }
-        let save = |layer: &Layer, run: &RunState, log: &mut RunLog| -> Result<()> {
-            let len = log.sync().with_context(|| cannot(&log_path))?;
-            partial::save_run(&partial_path, "deposit", layer, run, len).with_context(|| cannot(&partial_path))
-        };
-        match result {
-            Ok(Advance::Done(o)) => break o,
-            Ok(Advance::Paused) => {
-                save(&layer, &run, &mut log)?;
-                if observer.stop_requested() {
-                    observer.relaxed();
-                    return Err(Interrupted { saved: partial_path.clone(), resume: Some(resume_cmd) }.into());
-                }
-            }
-            Err(e @ RunError::NotStatic { .. }) => {
-                observer.relaxed();
-                save(&layer, &run, &mut log)?;
-                let more = match max_steps {
-                    Some(_) => String::new(),
-                    None => format!(" --max-steps {}", 2 * tol.equilibrium.max_steps),
-                };
-                bail!("{e}; state saved, continue with: {resume_cmd}{more}");
-            }
-            Err(e) => return Err(e.into()),
-        }
+    let (dt, step) = with_world!(&layer.world, w => (w.dt(), w.step_count()));
+    let (mut run, log_len) = match state {
+        Some((run, len)) => (run, Some(len)),
+        None => (with_world!(&layer.world, w => RunState::start(w, &tol, 0.0)), None),
     };
+    let mut log = open_log(files, log_len, dt, step, observer)?;
+    let result = pool.install(|| {
+        relax_saving(
+            &mut layer,
+            &mut run,
+            &tol,
+            0.0,
+            files,
+            &mut log,
+            ckpt,
+            &mut |s| observer.relaxing(&label, 0, s),
+            &|| observer.stop_requested(),
+        )
+    });
     observer.relaxed();
-    log.sync().with_context(|| cannot(&log_path))?;
+    let outcome = match result {
+        Ok(o) => o,
+        Err(e) if e.is::<Interrupted>() => {
+            return Err(Interrupted { saved: partial_path.clone(), resume: Some(resume_cmd) }.into());
+        }
+        Err(e) if matches!(e.downcast_ref::<RunError>(), Some(RunError::NotStatic { .. })) => {
+            let more = match max_steps {
+                Some(_) => String::new(),
+                None => format!(" --max-steps {}", 2 * tol.equilibrium.max_steps),
+            };
+            bail!("{e}; state saved, continue with: {resume_cmd}{more}");
+        }
+        Err(e) => return Err(e),
+    };
     let summary = summarize(
         &layer,
         RunFacts {
@@ -210,73 +180,227 @@ pub fn deposit(
     ));
     let mut outputs = write_run_outputs(out, vec![("grains.csv", grains), ("contacts.csv", contacts)], summary)?;
     outputs.files.insert(0, "log.csv");
+    remove_partials(out)?;
+    Ok(outputs)
+}
+
+/// The static layer of realization `seed` of `scene` in `dir` (named by its `layer.ckpt`):
+/// the checkpoint if it is there (refused when it holds another scene or seed), else
+/// deposited there with `log.csv` beside and `partial.ckpt` every `ckpt.every_s` seconds,
+/// continuing from a `partial.ckpt` of this scene and seed that a killed run left. Progress
+/// goes to `observer` as layer `index`; a stop request saves and fails with [`Interrupted`].
+pub fn deposited_layer(
+    scene: &Scene,
+    seed: u64,
+    dir: &Path,
+    ckpt: CheckpointPolicy,
+    index: usize,
+    observer: &dyn StudyObserver,
+) -> Result<(String, Layer)> {
+    let path = dir.join("layer.ckpt");
+    let name = path.display().to_string();
+    if path.exists() {
+        let layer = checkpoint::load(&path)?;
+        anyhow::ensure!(
+            layer.scene == *scene && layer.seed == seed,
+            "{name}: the checkpoint holds another scene or seed than this study asks for; remove it or use another --out"
+        );
+        return Ok((name, layer));
+    }
+    make_out_dir(dir)?;
+    let partial_path = dir.join("partial.ckpt");
+    let log_path = dir.join("log.csv");
+    let files = RunFiles { partial: &partial_path, kind: "deposit", log: &log_path };
+    let tol = Tolerances::deposition(scene);
+    let (mut layer, mut run, log_len) = match partial::load_run(&partial_path) {
+        Ok(p) if p.kind == "deposit" && p.layer.scene == *scene && p.layer.seed == seed => {
+            (p.layer, p.run, Some(p.log_len))
+        }
+        _ => {
+            let layer = Layer::prepare(scene, seed)?;
+            let run = with_world!(&layer.world, w => RunState::start(w, &tol, 0.0));
+            (layer, run, None)
+        }
+    };
+    let (dt, step) = with_world!(&layer.world, w => (w.dt(), w.step_count()));
+    let mut log = open_log(files, log_len, dt, step, observer)?;
+    let label = format!("deposit {} seed {seed}", dir.display());
+    relax_saving(
+        &mut layer,
+        &mut run,
+        &tol,
+        0.0,
+        files,
+        &mut log,
+        ckpt,
+        &mut |s| observer.relaxing(&label, index, s),
+        &|| observer.stop_requested(),
+    )
+    .with_context(|| format!("depositing {name}"))?;
+    checkpoint::save(&layer, &path).with_context(|| format!("{name}: cannot write"))?;
+    remove_partials(dir)?;
+    Ok((name, layer))
+}
+
+/// Removes the partial checkpoints of a finished deposition in `dir` (and an older build's
+/// `unfinished.ckpt`).
+fn remove_partials(dir: &Path) -> Result<()> {
     for stale in ["partial.ckpt", "unfinished.ckpt"] {
-        let p = out.join(stale);
+        let p = dir.join(stale);
         if p.exists() {
             std::fs::remove_file(&p).with_context(|| format!("{}: cannot remove", p.display()))?;
         }
     }
-    Ok(outputs)
+    Ok(())
 }
 
-/// Runs the explicit grains of the table `grains` in the scene file `scene` (which must set
-/// `layer.width`) for `steps` steps on `threads` workers, with a line of `energy.csv` every
-/// `energy_every` steps, recording `provenance`, and writes `final.csv`, `energy.csv` and `summary.json` into `out`.
+/// Where a plain run of explicit grains starts.
+#[derive(Clone, Debug)]
+pub enum RunSource {
+    /// The grain table `grains` in the scene file `scene` (which must set `layer.width`),
+    /// run for `steps` steps with a line of `energy.csv` and `log.csv` every `energy_every`.
+    Grains {
+        /// The scene file.
+        scene: PathBuf,
+        /// The grain table.
+        grains: PathBuf,
+        /// Steps to run.
+        steps: u64,
+        /// Steps between two lines of `energy.csv` and `log.csv`.
+        energy_every: u64,
+    },
+    /// A stopped run's partial checkpoint (its scene, grains and budget are used).
+    Resume(PathBuf),
+}
+
+/// The layer, run state and budget of a plain run from `source`, and its label.
+fn plain_start(source: &RunSource) -> Result<(Layer, RunState, PlainRun, String)> {
+    match source {
+        RunSource::Grains { scene: scene_path, grains, steps, energy_every } => {
+            let scene = read_scene(scene_path)?;
+            anyhow::ensure!(
+                scene.layer.width > 0.0,
+                "{}: layer.width: must be set (> 0) for a run of explicit grains",
+                scene_path.display()
+            );
+            anyhow::ensure!(*energy_every > 0, "--energy-every: must be at least 1");
+            let records = read_grain_table(grains)?;
+            let records = fit_to_scene(&scene, &records).with_context(|| format!("{}", grains.display()))?;
+            let layer = Layer::from_records(&scene, 0, realization_rng(0), &records)
+                .with_context(|| format!("{}", scene_path.display()))?;
+            with_world!(&layer.world, w => check_overlaps(w, &scene))
+                .with_context(|| format!("{}", grains.display()))?;
+            let tol = Tolerances::deposition(&scene);
+            let run = with_world!(&layer.world, w => RunState::start(w, &tol, 0.0));
+            let plain = PlainRun { steps: *steps, energy_every: *energy_every, energy_len: 0, log_len: 0 };
+            Ok((layer, run, plain, format!("run {} --grains {}", scene_path.display(), grains.display())))
+        }
+        RunSource::Resume(path) => {
+            let (layer, run, plain) = partial::load_plain(path)?;
+            Ok((layer, run, plain, format!("run --resume {}", path.display())))
+        }
+    }
+}
+
+/// Runs the explicit grains of `source` on `threads` workers, recording `provenance`, and
+/// writes `final.csv`, `energy.csv` (kinetic, elastic and potential energy), `log.csv` (the
+/// five criteria, as a deposition logs them) and `summary.json` into `out`. Every
+/// `ckpt.every_s` seconds, at a line of the logs, the run's state goes to
+/// `out/partial.ckpt`; a stop request saves it and fails with [`Interrupted`] and the command
+/// that continues the run bit-identically. A finished run removes `partial.ckpt`.
 pub fn run_grains(
-    scene_path: &Path,
-    grains: &Path,
-    steps: u64,
-    energy_every: u64,
+    source: &RunSource,
+    ckpt: CheckpointPolicy,
     out: &Path,
     threads: usize,
     provenance: &Provenance,
+    observer: &dyn StudyObserver,
 ) -> Result<RunOutputs> {
-    let scene = read_scene(scene_path)?;
-    anyhow::ensure!(
-        scene.layer.width > 0.0,
-        "{}: layer.width: must be set (> 0) for a run of explicit grains",
-        scene_path.display()
-    );
-    anyhow::ensure!(energy_every > 0, "--energy-every: must be at least 1");
-    let records = read_grain_table(grains)?;
-    let records = fit_to_scene(&scene, &records).with_context(|| format!("{}", grains.display()))?;
-    let mut layer = Layer::from_records(&scene, 0, realization_rng(0), &records)
-        .with_context(|| format!("{}", scene_path.display()))?;
-    with_world!(&layer.world, w => check_overlaps(w, &scene)).with_context(|| format!("{}", grains.display()))?;
+    let (mut layer, mut run, mut plain, label) = plain_start(source)?;
+    let resumed = matches!(source, RunSource::Resume(_));
     let _lock = claim_out_dir(out)?;
     let pool = thread_pool(threads)?;
     let start = Instant::now();
-    let mut energy = String::from("step,time,kinetic,elastic,potential\n");
+    let (energy_path, log_path, partial_path) = (out.join("energy.csv"), out.join("log.csv"), out.join("partial.ckpt"));
+    let cannot = |p: &Path| format!("{}: cannot write", p.display());
+    let (dt, step) = with_world!(&layer.world, w => (w.dt(), w.step_count()));
+    let mut energy = match resumed {
+        true => {
+            let (e, kept) = AppendLog::resume(&energy_path, plain.energy_len, ENERGY_HEADER)
+                .with_context(|| cannot(&energy_path))?;
+            if !kept {
+                observer.aside(&format!(
+                    "{}: not the energy log of this run (missing or shorter); it restarts at step {step}",
+                    energy_path.display()
+                ));
+            }
+            e
+        }
+        false => AppendLog::create(&energy_path, ENERGY_HEADER).with_context(|| cannot(&energy_path))?,
+    };
+    let files = RunFiles { partial: &partial_path, kind: "run", log: &log_path };
+    let mut log = open_log(files, resumed.then_some(plain.log_len), dt, step, observer)?;
+    let tol = Tolerances::deposition(&layer.scene);
+    let mut monitor = EquilibriumMonitor::with_previous(run.previous_contacts.take());
+    let every = Duration::from_secs_f64(ckpt.every_s);
+    let resume_cmd = format!("granresp run --resume {} --out {}", partial_path.display(), out.display());
+    let Layer { scene, seed, rng, world } = &mut layer;
+    let real = Realization { scene, seed: *seed, rng };
     pool.install(|| {
-        with_world!(&mut layer.world, w => {
-            let mut line = |w: &crate::engine::World<_>| {
-                let _ = writeln!(energy, "{},{:?},{:?},{:?},{:?}", w.step_count(), w.step_count() as f64 * w.dt(),
-                    w.kinetic_energy(), w.elastic_energy(), w.potential_energy());
+        with_world!(world, w => {
+            type Logs<'a> = (&'a mut AppendLog, &'a mut RunLog);
+            let lines = |w: &crate::engine::World<_>, monitor: &mut EquilibriumMonitor, (energy, log): Logs| -> Result<Status> {
+                let t = w.step_count() as f64 * w.dt();
+                let e = format!("{},{t:?},{:?},{:?},{:?}", w.step_count(), w.kinetic_energy(), w.elastic_energy(), w.potential_energy());
+                energy.line(&e).with_context(|| cannot(&energy_path))?;
+                let criteria = monitor.test(w, &tol.equilibrium, tol.energy_unit, 0.0);
+                let status = Status { step: w.step_count(), criteria, elapsed_s: start.elapsed().as_secs_f64() };
+                log.line(&status).with_context(|| cannot(&log_path))?;
+                Ok(status)
             };
-            line(w);
-            let mut done = 0;
-            while done < steps {
-                let n = energy_every.min(steps - done);
-                w.run(n);
-                done += n;
-                line(w);
+            if !resumed {
+                lines(w, &mut monitor, (&mut energy, &mut log))?;
+            }
+            let mut since = Instant::now();
+            while w.step_count() < plain.steps {
+                w.run(plain.energy_every.min(plain.steps - w.step_count()));
+                let status = lines(w, &mut monitor, (&mut energy, &mut log))?;
+                observer.relaxing(&label, 0, &status);
                 if let Some(tag) = w.first_non_finite() {
                     let row = w.grains().row_of[tag as usize] as usize;
                     let (x, y) = (w.grains().x[row], w.grains().y[row]);
+                    observer.relaxed();
                     anyhow::bail!(
                         "blew up by step {}: grain {tag} (at x = {x:?}, y = {y:?}) has a non-finite position, velocity or force; likely cause: the time step is too large for the stiffness (try a larger numerics.steps_per_contact)",
                         w.step_count()
                     );
                 }
+                let stop = observer.stop_requested();
+                if (since.elapsed() >= every || stop) && w.step_count() < plain.steps {
+                    let previous = std::mem::take(&mut monitor).into_previous();
+                    run.previous_contacts = previous.clone();
+                    monitor = EquilibriumMonitor::with_previous(previous);
+                    plain.energy_len = energy.sync().with_context(|| cannot(&energy_path))?;
+                    plain.log_len = log.sync().with_context(|| cannot(&log_path))?;
+                    partial::save_plain(&partial_path, real, w, &run, &plain).with_context(|| cannot(&partial_path))?;
+                    since = Instant::now();
+                    if stop {
+                        observer.relaxed();
+                        return Err(Interrupted { saved: partial_path.clone(), resume: Some(resume_cmd.clone()) }.into());
+                    }
+                }
             }
+            observer.relaxed();
             Ok(())
         })
     })?;
+    energy.sync().with_context(|| cannot(&energy_path))?;
+    log.sync().with_context(|| cannot(&log_path))?;
     let summary = summarize(
         &layer,
         RunFacts {
-            command: &format!("run {} --grains {}", scene_path.display(), grains.display()),
-            steps,
+            command: &label,
+            steps: plain.steps - step,
             wall_s: start.elapsed().as_secs_f64(),
             cpu_s: cpu_seconds(),
             threads,
@@ -285,5 +409,11 @@ pub fn run_grains(
         },
     );
     let final_table = with_world!(&layer.world, w => grain_table_string(&w.grains().records_by_tag()));
-    write_run_outputs(out, vec![("final.csv", final_table), ("energy.csv", energy)], summary)
+    let mut outputs = write_run_outputs(out, vec![("final.csv", final_table)], summary)?;
+    outputs.files.splice(1..1, ["energy.csv", "log.csv"]);
+    remove_partials(out)?;
+    Ok(outputs)
 }
+
+/// Header of `energy.csv`.
+const ENERGY_HEADER: &str = "step,time,kinetic,elastic,potential";

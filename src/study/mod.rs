@@ -6,6 +6,7 @@
 //! arguments or draw progress bars. Progress goes to a [`StudyObserver`] (the command line
 //! shows it; [`Silent`] ignores it), and the caller prints the returned summaries.
 
+mod checkpointed;
 pub mod compare;
 pub mod convergence;
 pub mod deposit;

@@ -3,6 +3,7 @@
 //! `summary.json` into one directory. The physics is [`crate::response`]; this module only
 //! sequences it and writes the files.
 
+use super::checkpointed::{RunFiles, open_log, relax_saving};
 use super::{CheckpointPolicy, Interrupted, StudyObserver, claim_out_dir, thread_pool, write_json, write_text};
 use crate::engine::Tag;
 use crate::engine::{AnyWorld, World};
@@ -15,7 +16,7 @@ use crate::io::provenance::{Provenance, WithProvenance};
 use crate::io::run_log::RunLog;
 use crate::process::cpu_seconds;
 use crate::protocol::layer::Layer;
-use crate::protocol::{Advance, Outcome, RunError, RunState, Status, Tolerances};
+use crate::protocol::{Outcome, RunError, RunState, Status, Tolerances};
 use crate::response::overload::Reference;
 use crate::response::overload::ResponseSetup;
 use crate::response::report::{PointSummary, ResponseSummary};
@@ -24,11 +25,11 @@ use crate::scene::Scene;
 use crate::stress::profiles::PAPER_WINDOW_OVER_Z;
 use anyhow::{Context, Result, bail};
 use rayon::prelude::*;
+use std::collections::BTreeMap;
 use std::path::Path;
 use std::path::PathBuf;
 use std::sync::Mutex;
-use std::time::Duration;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 /// What a response study asks for (the options of `granresp respond` and `sweep`).
 #[derive(Clone, Debug, PartialEq)]
@@ -127,15 +128,19 @@ pub fn respond_checkpoint(
 
 /// The partial state of a response study in `out/partial/`: each relaxed reference
 /// (`reference-K.ckpt`, a layer checkpoint), a reference run's partial checkpoint while it
-/// relaxes (`reference-K.partial.ckpt`), each finished point (`point-N.ckpt`), and `key.txt`
-/// naming the study it belongs to (options and input layers); the logs go to `out/logs/`.
+/// relaxes (`reference-K.partial.ckpt`), each finished point (`point-N.ckpt`), a point's
+/// run saved part way every `every` (`point-N.partial.ckpt`), and `key.txt` naming the
+/// study it belongs to (options and input layers); the logs go to `out/logs/`.
 struct Store<'a> {
     dir: PathBuf,
     logs: PathBuf,
     /// Scene, seed and stream of the saved layer images (the world is the point's).
     template: &'a Layer,
     dt: f64,
+    every: Duration,
     observer: &'a dyn StudyObserver,
+    /// The logs of the points running now.
+    open_logs: Mutex<BTreeMap<usize, RunLog>>,
     error: Mutex<Option<String>>,
 }
 
@@ -151,11 +156,27 @@ impl Store<'_> {
             None => Ok(()),
         }
     }
+
+    fn point_path(&self, n: usize) -> PathBuf {
+        self.dir.join(format!("point-{n}.ckpt"))
+    }
+
+    fn paused_path(&self, n: usize) -> PathBuf {
+        self.dir.join(format!("point-{n}.partial.ckpt"))
+    }
+
+    fn log_path(&self, n: usize) -> PathBuf {
+        self.logs.join(format!("point-{n}.log.csv"))
+    }
+
+    fn logs(&self) -> std::sync::MutexGuard<'_, BTreeMap<usize, RunLog>> {
+        self.open_logs.lock().unwrap_or_else(|e| e.into_inner())
+    }
 }
 
 impl PointStore for Store<'_> {
     fn finished(&self, n: usize) -> Option<(Outcome, AnyWorld)> {
-        let path = self.dir.join(format!("point-{n}.ckpt"));
+        let path = self.point_path(n);
         if !path.exists() {
             return None;
         }
@@ -168,27 +189,72 @@ impl PointStore for Store<'_> {
         }
     }
 
-    fn keep(&self, n: usize, tag: Tag, outcome: &Outcome, loaded: &AnyWorld) {
-        let path = self.dir.join(format!("point-{n}.ckpt"));
+    fn paused(&self, n: usize) -> Option<(AnyWorld, RunState)> {
+        let path = self.paused_path(n);
+        if !path.exists() {
+            return None;
+        }
+        let p = match partial::load_run(&path) {
+            Ok(p) if p.kind == "point-run" => p,
+            Ok(_) => return None,
+            Err(e) => {
+                self.observer.aside(&format!("{e}; the point starts again"));
+                return None;
+            }
+        };
+        let log = self.log_path(n);
+        match RunLog::resume(&log, p.log_len, self.dt) {
+            Ok((l, _)) => {
+                self.logs().insert(n, l);
+            }
+            Err(e) => self.failed(format!("{}: cannot write: {e}", log.display())),
+        }
+        Some((p.layer.world, p.run))
+    }
+
+    fn save_every(&self) -> Duration {
+        self.every
+    }
+
+    fn pause(&self, n: usize, loaded: &AnyWorld, run: &RunState) {
+        let path = self.paused_path(n);
+        let len = match self.logs().get_mut(&n).map(|l| l.sync()) {
+            Some(Ok(len)) => len,
+            Some(Err(e)) => return self.failed(format!("{}: cannot write: {e}", self.log_path(n).display())),
+            None => 0,
+        };
         let layer = Layer { world: loaded.clone(), ..self.template.clone() };
-        if let Err(e) = partial::save_point(&path, &layer, tag, outcome) {
+        if let Err(e) = partial::save_run(&path, "point-run", &layer, run, len) {
             self.failed(format!("{}: cannot write: {e}", path.display()));
         }
     }
 
+    fn keep(&self, n: usize, tag: Tag, outcome: &Outcome, loaded: &AnyWorld) {
+        let path = self.point_path(n);
+        if let Some(Err(e)) = self.logs().remove(&n).map(|mut l| l.sync()) {
+            self.failed(format!("{}: cannot write: {e}", self.log_path(n).display()));
+        }
+        let layer = Layer { world: loaded.clone(), ..self.template.clone() };
+        if let Err(e) = partial::save_point(&path, &layer, tag, outcome) {
+            self.failed(format!("{}: cannot write: {e}", path.display()));
+        }
+        let _ = std::fs::remove_file(self.paused_path(n));
+    }
+
     fn progress(&self, n: usize) -> Box<dyn FnMut(&Status) + '_> {
-        let path = self.logs.join(format!("point-{n}.log.csv"));
-        let mut log = match RunLog::create(&path, self.dt) {
-            Ok(l) => Some(l),
-            Err(e) => {
-                self.failed(format!("{}: cannot write: {e}", path.display()));
-                None
+        if !self.logs().contains_key(&n) {
+            let path = self.log_path(n);
+            match RunLog::create(&path, self.dt) {
+                Ok(l) => {
+                    self.logs().insert(n, l);
+                }
+                Err(e) => self.failed(format!("{}: cannot write: {e}", path.display())),
             }
-        };
+        }
         Box::new(move |s| {
-            if let Some(Err(e)) = log.as_mut().map(|l| l.line(s)) {
-                self.failed(format!("{}: cannot write: {e}", path.display()));
-                log = None;
+            if let Some(Err(e)) = self.logs().get_mut(&n).map(|l| l.line(s)) {
+                self.failed(format!("{}: cannot write: {e}", self.log_path(n).display()));
+                self.logs().remove(&n);
             }
         })
     }
@@ -232,55 +298,23 @@ fn relax_reference(
     let fin = store.dir.join(format!("reference-{k}.ckpt"));
     let part = store.dir.join(format!("reference-{k}.partial.ckpt"));
     let log_path = store.logs.join(format!("reference-{k}.log.csv"));
-    let cannot = |p: &Path| format!("{}: cannot write", p.display());
     let weight = crate::with_world!(&layer.world, w => w.mobile_weight());
     let tol = Tolerances::response(&layer.scene, setup.f0, weight);
     let relaxed = match checkpoint::load(&fin) {
         Ok(l) => l.world,
         Err(_) => {
-            let (mut l, mut run, mut log) = match partial::load_run(&part) {
-                Ok(p) if p.kind == "reference" => {
-                    let (log, _) = RunLog::resume(&log_path, p.log_len, store.dt).with_context(|| cannot(&log_path))?;
-                    (p.layer, p.run, log)
-                }
+            let files = RunFiles { partial: &part, kind: "reference", log: &log_path };
+            let (mut l, mut run, log_len) = match partial::load_run(&part) {
+                Ok(p) if p.kind == "reference" => (p.layer, p.run, Some(p.log_len)),
                 _ => {
                     let run = crate::with_world!(&layer.world, w => RunState::start(w, &tol, 0.0));
-                    (layer.clone(), run, RunLog::create(&log_path, store.dt).with_context(|| cannot(&log_path))?)
+                    (layer.clone(), run, None)
                 }
             };
-            let every = Duration::from_secs_f64(ckpt.every_s);
-            loop {
-                let since = Instant::now();
-                let mut log_error = None;
-                let r = crate::with_world!(&mut l.world, w => run.advance(
-                    w,
-                    &tol,
-                    0.0,
-                    &mut |s| {
-                        progress(s);
-                        if let Err(e) = log.line(s) {
-                            log_error.get_or_insert(e);
-                        }
-                    },
-                    &mut |_| since.elapsed() >= every || store.stop_requested(),
-                    |w, n| w.run(n),
-                ));
-                if let Some(e) = log_error {
-                    return Err(e).with_context(|| cannot(&log_path));
-                }
-                match r? {
-                    Advance::Done(_) => break,
-                    Advance::Paused => {
-                        let len = log.sync().with_context(|| cannot(&log_path))?;
-                        partial::save_run(&part, "reference", &l, &run, len).with_context(|| cannot(&part))?;
-                        if store.stop_requested() {
-                            return Err(Interrupted { saved: store.dir.clone(), resume: None }.into());
-                        }
-                    }
-                }
-            }
-            log.sync().with_context(|| cannot(&log_path))?;
-            checkpoint::save(&l, &fin).with_context(|| cannot(&fin))?;
+            let step = crate::with_world!(&l.world, w => w.step_count());
+            let mut log = open_log(files, log_len, store.dt, step, store.observer)?;
+            relax_saving(&mut l, &mut run, &tol, 0.0, files, &mut log, ckpt, progress, &|| store.stop_requested())?;
+            checkpoint::save(&l, &fin).with_context(|| format!("{}: cannot write", fin.display()))?;
             let _ = std::fs::remove_file(&part);
             l.world
         }
@@ -388,7 +422,9 @@ pub fn respond_layers(
         logs: out.join("logs"),
         template: first,
         dt: crate::with_world!(&first.world, w => w.dt()),
+        every: Duration::from_secs_f64(ckpt.every_s),
         observer,
+        open_logs: Mutex::new(BTreeMap::new()),
         error: Mutex::new(None),
     };
     open_partial(&store.dir, &study_key(layers, opts), observer)?;

@@ -5,9 +5,9 @@
 //! stop the others. A task whose outputs are complete is done and is skipped; a partial one
 //! (killed) is rerun, reusing its finished layer checkpoint, so it ends with the same files.
 
+use super::deposit::deposited_layer;
 use super::plan::{Plan, Task};
 use super::respond::{check_sum_rule, respond_layers};
-use super::sweep::layer_of;
 use super::{CheckpointPolicy, StudyObserver, make_out_dir, thread_pool, write_json};
 use crate::io::provenance::Provenance;
 use crate::process::cpu_seconds;
@@ -163,16 +163,41 @@ pub struct StudyRunReport {
     pub failed: Vec<(String, String)>,
 }
 
-/// Forwards nothing of a task's inner work (the study's bar counts tasks).
-struct Inner;
-impl StudyObserver for Inner {}
+/// What a task's inner work shows of itself: the live criteria of its runs (as the study's
+/// current task) and the user's stop request; its own work items and notes stay inside
+/// (the study's bar counts tasks).
+struct TaskObserver<'a> {
+    study: &'a dyn StudyObserver,
+    task: &'a str,
+}
+
+impl StudyObserver for TaskObserver<'_> {
+    fn relaxing(&self, label: &str, layer: usize, status: &crate::protocol::Status) {
+        self.study.relaxing(&format!("task {}: {label}", self.task), layer, status);
+    }
+
+    fn relaxed(&self) {
+        self.study.relaxed();
+    }
+
+    fn aside(&self, line: &str) {
+        self.study.aside(line);
+    }
+
+    fn stop_requested(&self) -> bool {
+        self.study.stop_requested()
+    }
+}
 
 /// Runs the task `select` names (id or index), or every task not done, on `threads` workers
-/// into `out`; a run of every task writes `out/plan.json` too. Failures are recorded and reported, not returned.
+/// into `out`, each task's long runs checkpointed by `ckpt`; a run of every task writes
+/// `out/plan.json` too. Failures are recorded and reported, not returned; a stop request
+/// ([`super::Interrupted`]) ends the run with the task's state saved, and is returned.
 pub fn run_plan(
     plan: &Plan,
     out: &Path,
     select: Option<&str>,
+    ckpt: CheckpointPolicy,
     threads: usize,
     observer: &dyn StudyObserver,
 ) -> Result<StudyRunReport> {
@@ -194,8 +219,13 @@ pub fn run_plan(
             observer.item_done();
             continue;
         }
-        match pool.install(|| run_task(plan, task, out, threads)) {
+        let inner = TaskObserver { study: observer, task: &task.id };
+        match pool.install(|| run_task(plan, task, out, ckpt, threads, &inner)) {
             Ok(()) => report.ran.push(task.id.clone()),
+            Err(e) if e.is::<super::Interrupted>() => {
+                observer.items_done();
+                return Err(e);
+            }
             Err(e) => {
                 let reason = format!("{e:#}").replace('\n', " ");
                 let failure = TaskFailure { id: task.id.clone(), reason: reason.clone() };
@@ -240,8 +270,15 @@ pub fn write_plan(plan: &Plan, out: &Path) -> Result<()> {
 }
 
 /// Runs one task in the current pool: its layer (the folder's checkpoint if finished, else
-/// deposited), its responses, then `task.json` marked done.
-fn run_task(plan: &Plan, task: &Task, out: &Path, threads: usize) -> Result<()> {
+/// deposited, continuing a killed deposition), its responses, then `task.json` marked done.
+fn run_task(
+    plan: &Plan,
+    task: &Task,
+    out: &Path,
+    ckpt: CheckpointPolicy,
+    threads: usize,
+    observer: &dyn StudyObserver,
+) -> Result<()> {
     let start = Instant::now();
     let cpu0 = cpu_seconds();
     let dir = task_dir(out, task);
@@ -262,12 +299,11 @@ fn run_task(plan: &Plan, task: &Task, out: &Path, threads: usize) -> Result<()> 
     write_json(&dir.join("task.json"), &record)?;
     let scene = plan.scene_of(task)?;
     let opts = plan.options_of(task).map_err(|(k, why)| anyhow::anyhow!("{k}: {why}"))?;
-    let layer = layer_of(&scene, task.seed, &dir)?;
+    let layer = deposited_layer(&scene, task.seed, &dir, ckpt, 0, observer)?;
     record.deposit_steps = with_world!(&layer.1.world, w => w.step_count());
     let cmd = format!("study run {} --task {}", plan.path.display(), task.id);
     let provenance = Provenance::start(threads).with_input("study", &plan.path);
-    let summary =
-        respond_layers(&[layer], &opts, CheckpointPolicy::default(), &dir, &cmd, threads, &provenance, &Inner)?;
+    let summary = respond_layers(&[layer], &opts, ckpt, &dir, &cmd, threads, &provenance, observer)?;
     check_sum_rule(&summary)?;
     record.response_steps =
         summary.reference_steps.iter().sum::<u64>() + summary.points.iter().map(|p| p.steps).sum::<u64>();

@@ -3,14 +3,15 @@
 //! are already there), and write the collapse figures (paper Fig. 4), `sweep.csv` and
 //! `sweep.json`. The sweep file is [`crate::io::sweep_file`]; responding is [`super::respond`].
 
+use super::deposit::deposited_layer;
 use super::respond::{ResponseOptions, check_sum_rule, respond_layers, summary_matches};
-use super::{StudyObserver, claim_out_dir, make_out_dir, read_scene, thread_pool, write_json, write_text};
-use crate::io::checkpoint;
+use super::{
+    CheckpointPolicy, StudyObserver, claim_out_dir, make_out_dir, read_scene, thread_pool, write_json, write_text,
+};
 use crate::io::ensemble_table::read_ensemble_csv;
 use crate::io::figures::{Curve, profiles};
 use crate::io::provenance::Provenance;
 use crate::io::sweep_file::{SweepSpec, rows_of};
-use crate::protocol::layer::Layer;
 use crate::response::ensemble::{Component, EnsembleRow, PeakStats};
 use crate::response::report::ResponseSummary;
 use crate::scene::Scene;
@@ -106,6 +107,7 @@ fn sweep_csv(reports: &[SizeReport]) -> String {
 pub fn sweep(
     spec: &SweepSpec,
     opts: &ResponseOptions,
+    ckpt: CheckpointPolicy,
     out: &Path,
     threads: usize,
     provenance: &Provenance,
@@ -144,7 +146,8 @@ pub fn sweep(
         let layers = pool.install(|| {
             seeds
                 .par_iter()
-                .map(|&seed| layer_of(scene, seed, &dir.join(format!("seed-{seed}"))))
+                .enumerate()
+                .map(|(k, &seed)| deposited_layer(scene, seed, &dir.join(format!("seed-{seed}")), ckpt, k, observer))
                 .collect::<Result<Vec<_>>>()
         })?;
         let deposit_wall_s = t0.elapsed().as_secs_f64();
@@ -163,18 +166,8 @@ pub fn sweep(
                 (s, wall)
             }
             None => {
-                let s = pool.install(|| {
-                    respond_layers(
-                        &layers,
-                        opts,
-                        super::CheckpointPolicy::default(),
-                        &dir,
-                        &cmd,
-                        threads,
-                        provenance,
-                        observer,
-                    )
-                })?;
+                let s =
+                    pool.install(|| respond_layers(&layers, opts, ckpt, &dir, &cmd, threads, provenance, observer))?;
                 (s, t1.elapsed().as_secs_f64())
             }
         };
@@ -205,26 +198,6 @@ pub fn sweep(
     write_text(&out.join("sweep.csv"), &sweep_csv(&reports))?;
     write_json(&out.join("sweep.json"), &SweepJson { provenance, sizes: &reports })?;
     Ok(SweepReport { sizes: reports, wall_s: start.elapsed().as_secs_f64(), threads })
-}
-
-/// The static layer of one realization: the checkpoint in `dir` if present, else deposited
-/// and written there.
-pub(super) fn layer_of(scene: &Scene, seed: u64, dir: &Path) -> Result<(String, Layer)> {
-    let path = dir.join("layer.ckpt");
-    let name = path.display().to_string();
-    if path.exists() {
-        let layer = checkpoint::load(&path)?;
-        anyhow::ensure!(
-            layer.scene == *scene && layer.seed == seed,
-            "{name}: the checkpoint holds another scene or seed than this sweep asks for; remove it or use another --out"
-        );
-        return Ok((name, layer));
-    }
-    let mut layer = Layer::prepare(scene, seed)?;
-    layer.deposit(&mut |_| {}).with_context(|| format!("depositing {name}"))?;
-    make_out_dir(dir)?;
-    checkpoint::save(&layer, &path).with_context(|| format!("{name}: cannot write"))?;
-    Ok((name, layer))
 }
 
 /// Paper Fig. 4: bottom profiles of every size rescaled by h, and bulk profiles at z = h/2.
