@@ -43,6 +43,8 @@ pub enum StudyCommand {
         /// Time limit per task in minutes when no task is done yet to measure it.
         #[arg(long, default_value_t = 60)]
         time_per_task: u64,
+        #[command(flatten)]
+        checkpoints: CheckpointEvery,
     },
 }
 
@@ -103,10 +105,11 @@ pub fn study(c: StudyCommand) -> Result<()> {
                 m.missing
             );
         }
-        StudyCommand::Slurm { study, partition, time_per_task } => {
+        StudyCommand::Slurm { study, partition, time_per_task, checkpoints } => {
             let plan = study.plan()?;
+            let policy = checkpoints.policy()?;
             let exe = std::env::current_exe()?;
-            let s = slurm_scripts(&plan, &study.out.out, &exe, partition.as_deref(), time_per_task)?;
+            let s = slurm_scripts(&plan, &study.out.out, &exe, partition.as_deref(), time_per_task, policy)?;
             let how = if s.measured { "twice the longest done task" } else { "--time-per-task" };
             outln!("study slurm: {} array elements, --time={} min ({how})", s.tasks, s.minutes);
             for f in &s.files {

@@ -110,6 +110,9 @@ impl StaticSolvePolicy {
     }
 }
 
+/// What saves a run part way: handed the world and the run state at a test boundary.
+pub type SaveRun<'a, F, E> = dyn FnMut(&World<F>, &RunState) -> Result<(), E> + 'a;
+
 /// What a call of [`RunState::advance`] ended with, short of an error.
 #[derive(Clone, Debug)]
 pub enum Advance {
@@ -267,7 +270,7 @@ impl RunState {
         progress: &mut dyn FnMut(&Status),
         every: std::time::Duration,
         stop: &dyn Fn() -> bool,
-        save: &mut dyn FnMut(&World<F>, &RunState) -> Result<(), E>,
+        save: &mut SaveRun<'_, F, E>,
     ) -> Result<Outcome, E> {
         loop {
             let since = Instant::now();

@@ -10,6 +10,8 @@ pub mod prepare;
 pub mod statics;
 
 pub use criteria::{Criteria, EquilibriumMonitor, Tolerances};
-pub use equilibrate::{Advance, Outcome, RunError, RunState, Status, run_to_equilibrium, run_to_equilibrium_observed};
+pub use equilibrate::{
+    Advance, Outcome, RunError, RunState, SaveRun, Status, run_to_equilibrium, run_to_equilibrium_observed,
+};
 pub use layer::Layer;
 pub use prepare::{prepare, realization_rng};

@@ -7,7 +7,7 @@
 use crate::engine::{Friction, Tag, World};
 use crate::protocol::statics::StaticSolve;
 use crate::protocol::{
-    Criteria, Outcome, RunError, RunState, Status, Tolerances, run_to_equilibrium, run_to_equilibrium_observed,
+    Criteria, Outcome, RunError, RunState, SaveRun, Status, Tolerances, run_to_equilibrium, run_to_equilibrium_observed,
 };
 use crate::scene::Scene;
 use crate::stress::profiles::{DepthProfile, ProbeFrame, measure};
@@ -163,7 +163,7 @@ pub fn relax_ramped<F: Friction>(
     progress: &mut dyn FnMut(&Status),
     every: Duration,
     stop: &dyn Fn() -> bool,
-    save: &mut dyn FnMut(&World<F>, &RunState) -> Result<(), RunError>,
+    save: &mut SaveRun<'_, F, RunError>,
 ) -> Result<Outcome, RunError> {
     let load = w.vertical_load();
     let out = run.run_saving(w, &reference.tolerances, load, progress, every, stop, save)?;

@@ -214,6 +214,8 @@ pub fn deposited_layer(
     let tol = Tolerances::deposition(scene);
     let (mut layer, mut run, log_len) = match partial::load_run(&partial_path) {
         Ok(p) if p.kind == "deposit" && p.layer.scene == *scene && p.layer.seed == seed => {
+            let step = with_world!(&p.layer.world, w => w.step_count());
+            observer.aside(&format!("{}: continuing the deposition at step {step}", partial_path.display()));
             (p.layer, p.run, Some(p.log_len))
         }
         _ => {

@@ -5,7 +5,7 @@
 
 use super::plan::Plan;
 use super::run::{TaskState, read_record, task_state};
-use super::{make_out_dir, write_text};
+use super::{CheckpointPolicy, make_out_dir, write_text};
 use anyhow::{Context, Result};
 use std::path::{Path, PathBuf};
 
@@ -43,6 +43,7 @@ pub fn slurm_scripts(
     exe: &Path,
     partition: Option<&str>,
     default_minutes: u64,
+    ckpt: CheckpointPolicy,
 ) -> Result<SlurmScripts> {
     anyhow::ensure!(default_minutes >= 1, "--time-per-task: must be at least 1 minute");
     anyhow::ensure!(!plan.tasks.is_empty(), "the study has no tasks");
@@ -62,15 +63,19 @@ pub fn slurm_scripts(
     let logs = out.join("slurm");
     let array = format!(
         "#!/bin/bash\n\
-         # One study task per array element; a requeued element reruns its task from its\n\
-         # folder (a done task is skipped, a partial one rerun with its layer checkpoint).\n\
+         # One study task per array element. Its long runs checkpoint every {every} s; SIGTERM\n\
+         # (time limit, scancel, preemption) saves the state at once; a requeued element\n\
+         # continues its task from the checkpoints in its folder (a done task is skipped).\n\
          #SBATCH --job-name=granresp-study\n\
          #SBATCH --array=0-{last}\n\
          #SBATCH --cpus-per-task={CPUS_PER_TASK}\n\
          #SBATCH --time={minutes}\n\
+         #SBATCH --requeue\n\
+         #SBATCH --open-mode=append\n\
          #SBATCH --output={logs}/%A_%a.out\n\
          {part}\
-         exec {exe} study run {study} --out {out} --task \"$SLURM_ARRAY_TASK_ID\" --threads \"${{SLURM_CPUS_PER_TASK:-{CPUS_PER_TASK}}}\" --quiet\n",
+         exec {exe} study run {study} --out {out} --task \"$SLURM_ARRAY_TASK_ID\" --threads \"${{SLURM_CPUS_PER_TASK:-{CPUS_PER_TASK}}}\" --checkpoint-every {every} --quiet\n",
+        every = ckpt.every_s,
         last = plan.tasks.len() - 1,
         logs = logs.display(),
         exe = quoted(&exe),

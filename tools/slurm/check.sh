@@ -105,6 +105,17 @@ if [ "$state" != idle ]; then
 fi
 echo "SLURM $(sinfo -V) up on $HOST with auth/$AUTH"
 
+# Waits (up to 5 min) for job $1 to end; prints and returns its final state.
+wait_job() {
+  local st=
+  for _ in $(seq 600); do
+    st=$(scontrol show job "$1" 2>/dev/null | sed -n 's/.*JobState=\([A-Z_]*\).*/\1/p' | head -n 1)
+    case "$st" in COMPLETED | FAILED | CANCELLED | TIMEOUT | NODE_FAIL | OUT_OF_MEMORY) break ;; esac
+    sleep 0.5
+  done
+  echo "$st"
+}
+
 # A 2 x 2 study on paper-100 layers, one realization, a few points per layer.
 cat >"$T/study.toml" <<STUDY
 version = 1
@@ -122,12 +133,7 @@ STUDY
 sed -n 1,12p "$T/slurm-out/study.sbatch"
 (cd "$T" && sh "$T/slurm-out/submit.sh") | tee "$T/submit.txt"
 MERGE=$(sed -n 's/.*merge job \([0-9]*\).*/\1/p' "$T/submit.txt")
-jobstate=
-for _ in $(seq 600); do
-  jobstate=$(scontrol show job "$MERGE" 2>/dev/null | sed -n 's/.*JobState=\([A-Z_]*\).*/\1/p')
-  case "$jobstate" in COMPLETED | FAILED | CANCELLED | TIMEOUT | NODE_FAIL | OUT_OF_MEMORY) break ;; esac
-  sleep 0.5
-done
+jobstate=$(wait_job "$MERGE")
 echo "merge job $MERGE: $jobstate"
 ls "$T/slurm-out/slurm"
 cat "$T"/slurm-out/slurm/merge_*.out
@@ -144,5 +150,51 @@ if diff <(strip "$T/slurm-out/results.csv") <(strip "$T/local/results.csv"); the
   echo "tools/slurm/check.sh: OK: results.csv through SLURM ($(($(wc -l <"$T/local/results.csv") - 1)) rows) equals the local run's"
 else
   echo "tools/slurm/check.sh: results.csv through SLURM differs from the local run's" >&2
+  exit 1
+fi
+
+# Requeue safety: an array element requeued (killed) while it deposits its layer runs again
+# and continues from the checkpoint its first run left; the results equal a local run's.
+cat >"$T/requeue.toml" <<STUDY
+version = 1
+preset = "paper-400"
+sizes = [400]
+realizations = [1]
+[response]
+depths = [1.0]
+spacing = 20.0
+STUDY
+"$BIN" study slurm "$T/requeue.toml" --out "$T/rq" --time-per-task 5 --checkpoint-every 0.3 >/dev/null
+(cd "$T" && sh "$T/rq/submit.sh") | tee "$T/rq-submit.txt"
+ARRAY=$(sed -n 's/.*array job \([0-9]*\).*/\1/p' "$T/rq-submit.txt")
+MERGE=$(sed -n 's/.*merge job \([0-9]*\).*/\1/p' "$T/rq-submit.txt")
+for _ in $(seq 1200); do
+  compgen -G "$T/rq/tasks/*/partial.ckpt" >/dev/null && break
+  sleep 0.05
+done
+compgen -G "$T/rq/tasks/*/partial.ckpt" >/dev/null || { echo "no partial checkpoint of the deposition" >&2; exit 1; }
+scontrol requeue "${ARRAY}_0"
+# SLURM holds a requeued job back for two minutes (its begin time): once it is pending again,
+# let it start at once.
+for _ in $(seq 300); do
+  scontrol show job "${ARRAY}_0" 2>/dev/null | grep -q "JobState=PENDING" && break
+  sleep 0.1
+done
+scontrol update JobId="${ARRAY}_0" StartTime=now
+echo "requeued ${ARRAY}_0 after its first checkpoint"
+jobstate=$(wait_job "$MERGE")
+echo "merge job $MERGE: $jobstate"
+[ "$jobstate" = COMPLETED ] || { echo "the merge job after the requeue did not complete" >&2; exit 1; }
+cat "$T"/rq/slurm/"${ARRAY}"_0.out
+grep -q "interrupted; state saved in" "$T"/rq/slurm/"${ARRAY}"_0.out \
+  || { echo "the requeued element's first run did not save its state on SIGTERM" >&2; exit 1; }
+grep -q "continuing the deposition at step" "$T"/rq/slurm/"${ARRAY}"_0.out \
+  || { echo "the requeued element did not continue from its checkpoint" >&2; exit 1; }
+"$BIN" study run "$T/requeue.toml" --out "$T/rq-local" --quiet
+"$BIN" study merge "$T/requeue.toml" --out "$T/rq-local"
+if diff <(strip "$T/rq/results.csv") <(strip "$T/rq-local/results.csv"); then
+  echo "tools/slurm/check.sh: OK: a requeued element continued from its checkpoint and its results equal the local run's"
+else
+  echo "tools/slurm/check.sh: results of the requeued study differ from the local run's" >&2
   exit 1
 fi
