@@ -1,7 +1,8 @@
 //! `granresp study`: a 2 x 2 grid on paper-100 layers plans stable task ids, runs, survives a
 //! `kill -9` (the rerun ends with the same task files as an uninterrupted run on another
 //! thread count), merges one row per combination; a task that fails is reported with its
-//! reason while the others finish; malformed study files are refused naming the key.
+//! reason while the others finish; SIGTERM inside a task saves it (partial, not failed) and the
+//! next run continues it to the same bytes; malformed study files are refused naming the key.
 
 mod common;
 
@@ -124,6 +125,50 @@ fn a_grid_plans_runs_survives_kill_9_and_merges() {
     assert!(sb.contains("#SBATCH --partition=debug\n"), "{sb}");
     let submit = std::fs::read_to_string(out.join("submit.sh")).unwrap();
     assert!(submit.contains("--dependency=afterany:\"$array\""), "{submit}");
+    assert!(sb.contains("#SBATCH --requeue\n") && sb.contains("--checkpoint-every 300"), "{sb}");
+}
+
+#[test]
+fn sigterm_inside_a_task_saves_it_and_the_next_run_continues_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = "version = 1\npreset = \"paper-400\"\nsizes = [400]\nrealizations = [1]\n\
+                [response]\ndepths = [1.0]\nspacing = 20.0\n";
+    let s = write_study(dir.path(), "s.toml", text);
+    let s = s.to_str().unwrap();
+    let out = dir.path().join("O");
+    let o = out.to_str().unwrap();
+    let task = out.join("tasks/t0000-N400-s1");
+    let args = ["study", "run", s, "--out", o, "--checkpoint-every", "0.2", "--quiet"];
+    let child = Command::new(env!("CARGO_BIN_EXE_granresp"))
+        .args(args)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // SIGTERM once the deposition has saved itself (as SLURM does at a time limit or requeue).
+    let t0 = std::time::Instant::now();
+    while !task.join("partial.ckpt").exists() {
+        assert!(t0.elapsed() < Duration::from_secs(120), "no partial checkpoint after 120 s");
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    Command::new("kill").args(["-TERM", &child.id().to_string()]).status().unwrap();
+    let stopped = child.wait_with_output().unwrap();
+    assert_eq!(stopped.status.code(), Some(130), "{}", String::from_utf8_lossy(&stopped.stderr));
+    let err = String::from_utf8_lossy(&stopped.stderr);
+    assert!(err.contains("interrupted; state saved in") && err.trim_end().lines().count() == 1, "{err}");
+    let status = ok(&granresp(&["study", "status", s, "--out", o]));
+    assert!(status.contains("1 tasks: 0 done, 1 partial, 0 missing, 0 failed"), "stopped, not failed: {status}");
+    let again = granresp(&args);
+    ok(&again);
+    assert!(String::from_utf8_lossy(&again.stderr).contains("continuing the deposition at step"));
+    assert!(!task.join("partial.ckpt").exists() && !task.join("partial").exists());
+    let clean = dir.path().join("clean");
+    ok(&granresp(&["study", "run", s, "--out", clean.to_str().unwrap(), "--quiet"]));
+    for f in ["layer.ckpt", "log.csv", "points.csv", "ensemble.csv"] {
+        let a = std::fs::read(task.join(f)).unwrap();
+        let b = std::fs::read(clean.join("tasks/t0000-N400-s1").join(f)).unwrap();
+        assert!(a == b, "{f} differs after SIGTERM and resume");
+    }
 }
 
 #[test]
