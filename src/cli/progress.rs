@@ -113,8 +113,10 @@ impl StudyObserver for Observer {
         let tasks = label.starts_with("study");
         self.tasks.store(tasks, Ordering::Relaxed);
         let unit = if tasks { " tasks" } else { " points" };
+        // A study's second line is its current task's criteria.
+        let second = if tasks { "\n  {wide_msg}" } else { "" };
         let style = ProgressStyle::with_template(&format!(
-            "{{prefix}} [{{elapsed_precise}}] {{bar:30}} {{pos}}/{{len}}{unit}, eta {{eta}} {{wide_msg}}"
+            "{{prefix}} [{{elapsed_precise}}] {{bar:30}} {{pos}}/{{len}}{unit}, eta {{eta}}{second}"
         ));
         bar.set_style(style.expect("valid template"));
         bar.set_prefix(label.to_string());

@@ -226,7 +226,7 @@ pub fn deposited_layer(
     };
     let (dt, step) = with_world!(&layer.world, w => (w.dt(), w.step_count()));
     let mut log = open_log(files, log_len, dt, step, observer)?;
-    let label = format!("deposit {} seed {seed}", dir.display());
+    let label = format!("deposit seed {seed}");
     relax_saving(
         &mut layer,
         &mut run,

@@ -173,7 +173,7 @@ struct TaskObserver<'a> {
 
 impl StudyObserver for TaskObserver<'_> {
     fn relaxing(&self, label: &str, layer: usize, status: &crate::protocol::Status) {
-        self.study.relaxing(&format!("task {}: {label}", self.task), layer, status);
+        self.study.relaxing(&format!("{} {label}", self.task), layer, status);
     }
 
     fn relaxed(&self) {
