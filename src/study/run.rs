@@ -9,8 +9,10 @@ use super::deposit::deposited_layer;
 use super::plan::{Plan, Task};
 use super::respond::{check_sum_rule, respond_layers};
 use super::{CheckpointPolicy, StudyObserver, make_out_dir, thread_pool, write_json};
+use crate::io::checkpoint;
 use crate::io::provenance::Provenance;
 use crate::process::cpu_seconds;
+use crate::protocol::layer::Layer;
 use crate::response::report::ResponseSummary;
 use crate::with_world;
 use anyhow::{Context, Result};
@@ -269,8 +271,21 @@ pub fn write_plan(plan: &Plan, out: &Path) -> Result<()> {
     write_json(&out.join("plan.json"), &PlanFile { study: plan.path.display().to_string(), keys: &plan.keys, tasks })
 }
 
+/// The finished layer of another task of `plan` with the same scene and seed as `task` (a
+/// task that differs only in response keys), so that it is not deposited again.
+fn reusable_layer(plan: &Plan, task: &Task, scene: &crate::scene::Scene, out: &Path) -> Option<Layer> {
+    plan.tasks.iter().filter(|t| t.index != task.index && t.seed == task.seed && t.n_grains == task.n_grains).find_map(
+        |t| {
+            let path = task_dir(out, t).join("layer.ckpt");
+            let layer = checkpoint::load(&path).ok()?;
+            (layer.scene == *scene && layer.seed == task.seed).then_some(layer)
+        },
+    )
+}
+
 /// Runs one task in the current pool: its layer (the folder's checkpoint if finished, else
-/// deposited, continuing a killed deposition), its responses, then `task.json` marked done.
+/// another task's finished layer of the same scene and seed, else deposited, continuing a
+/// killed deposition), its responses, then `task.json` marked done.
 fn run_task(
     plan: &Plan,
     task: &Task,
@@ -299,7 +314,14 @@ fn run_task(
     write_json(&dir.join("task.json"), &record)?;
     let scene = plan.scene_of(task)?;
     let opts = plan.options_of(task).map_err(|(k, why)| anyhow::anyhow!("{k}: {why}"))?;
-    let layer = deposited_layer(&scene, task.seed, &dir, ckpt, 0, observer)?;
+    let layer = match reusable_layer(plan, task, &scene, out) {
+        Some(layer) => {
+            let path = dir.join("layer.ckpt");
+            checkpoint::save(&layer, &path).with_context(|| format!("{}: cannot write", path.display()))?;
+            (path.display().to_string(), layer)
+        }
+        None => deposited_layer(&scene, task.seed, &dir, ckpt, 0, observer)?,
+    };
     record.deposit_steps = with_world!(&layer.1.world, w => w.step_count());
     let cmd = format!("study run {} --task {}", plan.path.display(), task.id);
     let provenance = Provenance::start(threads).with_input("study", &plan.path);
