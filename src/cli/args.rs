@@ -60,3 +60,22 @@ impl CheckpointEvery {
         granresp::study::CheckpointPolicy::every(self.checkpoint_every)
     }
 }
+
+/// `--dump-every` and `--dump`.
+#[derive(clap::Args, Clone)]
+pub struct Dump {
+    /// Write a visualisation frame every this many steps (and at the start and the end) into
+    /// OUT/dump/: VTK .vtp files with a series.pvd for ParaView, extended .xyz for OVITO.
+    #[arg(long)]
+    pub dump_every: Option<u64>,
+    /// Formats of the frames, a comma list of vtk, xyz (default both); needs --dump-every.
+    #[arg(long)]
+    pub dump: Option<String>,
+}
+
+impl Dump {
+    /// The library's options (checked).
+    pub fn options(&self) -> anyhow::Result<granresp::io::dump::DumpOptions> {
+        Ok(granresp::io::dump::DumpOptions::parse(self.dump_every, self.dump.as_deref())?)
+    }
+}

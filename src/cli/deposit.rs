@@ -1,10 +1,11 @@
 //! `granresp deposit` (and the first half of `demo`): rain a layer until static and write it
 //! (the run is [`granresp::study::deposit`]).
 
-use super::args::{CheckpointEvery, OneThread, OutDir, Quiet};
+use super::args::{CheckpointEvery, Dump, OneThread, OutDir, Quiet};
 use super::print_run;
 use super::progress::Observer;
 use anyhow::{Result, bail};
+use granresp::io::dump::DumpOptions;
 use granresp::io::provenance::Provenance;
 use granresp::study::CheckpointPolicy;
 use granresp::study::deposit::{DepositSource, deposit as run_deposit};
@@ -36,6 +37,8 @@ pub struct DepositArgs {
     checkpoints: CheckpointEvery,
     #[command(flatten)]
     display: Quiet,
+    #[command(flatten)]
+    dump: Dump,
 }
 
 /// Runs `granresp deposit`.
@@ -47,8 +50,9 @@ pub fn deposit(a: DepositArgs) -> Result<()> {
         _ => bail!("deposit: give exactly one of --preset, --scene or --resume"),
     };
     let policy = a.checkpoints.policy()?;
+    let dump = a.dump.options()?;
     super::progress::catch_signals();
-    deposit_and_print(&source, a.max_steps, policy, &a.out.out, a.threads.threads, a.display.quiet)
+    deposit_and_print(&source, a.max_steps, policy, &dump, &a.out.out, a.threads.threads, a.display.quiet)
 }
 
 /// The deposition of `granresp demo`: paper-400, seed 1, into `out`.
@@ -57,6 +61,7 @@ pub fn demo(out: &Path, threads: usize) -> Result<()> {
         &DepositSource::Preset("paper-400".into(), 1),
         None,
         CheckpointPolicy::default(),
+        &DumpOptions::default(),
         out,
         threads,
         false,
@@ -67,6 +72,7 @@ fn deposit_and_print(
     source: &DepositSource,
     max_steps: Option<u64>,
     policy: CheckpointPolicy,
+    dump: &DumpOptions,
     out: &Path,
     threads: usize,
     quiet: bool,
@@ -76,7 +82,7 @@ fn deposit_and_print(
         DepositSource::Scene(f, _) => Provenance::start(threads).with_input("scene", f),
         DepositSource::Resume(c) => Provenance::start(threads).with_input("checkpoint", c),
     };
-    let run = run_deposit(source, max_steps, policy, out, threads, &provenance, &Observer::new(quiet))?;
+    let run = run_deposit(source, max_steps, policy, dump, out, threads, &provenance, &Observer::new(quiet))?;
     outln!("  wrote {}", out.join("layer.ckpt").display());
     print_run(out, &run);
     Ok(())

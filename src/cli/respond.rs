@@ -1,6 +1,6 @@
 //! `granresp respond`: overload responses of a deposited layer, measured with line probes.
 
-use super::args::{CheckpointEvery, OutDir, OutputOpts, TwoThreads};
+use super::args::{CheckpointEvery, Dump, OutDir, OutputOpts, TwoThreads};
 use super::progress::Observer;
 use anyhow::Result;
 use granresp::io::provenance::Provenance;
@@ -80,18 +80,23 @@ pub struct RespondArgs {
     checkpoints: CheckpointEvery,
     #[command(flatten)]
     opts: ResponseArgs,
+    /// Frames of the first point's loaded run (see the README, Visualisation).
+    #[command(flatten)]
+    dump: Dump,
 }
 
 /// Runs `granresp respond`.
 pub fn respond(a: RespondArgs) -> Result<()> {
     let observer = Observer::new(a.opts.output.display.quiet);
     let policy = a.checkpoints.policy()?;
+    let dump = a.dump.options()?;
     super::progress::catch_signals();
     let provenance = Provenance::start(a.threads.threads).with_input("checkpoint", &a.layer);
     finish(&respond_checkpoint(
         &a.layer,
         &a.opts.options(),
         policy,
+        &dump,
         &a.out.out,
         a.threads.threads,
         &provenance,
@@ -106,6 +111,7 @@ pub fn demo(out: &Path, threads: usize) -> Result<()> {
         &layer,
         &ResponseOptions::default(),
         CheckpointPolicy::default(),
+        &Default::default(),
         &out.join("response"),
         threads,
         &Provenance::start(threads).with_input("checkpoint", &layer),

@@ -1,7 +1,7 @@
 //! `granresp run`: plain dynamics of explicit grains (a grain table) for a fixed number of
 //! steps (the run is [`granresp::study::deposit::run_grains`]).
 
-use super::args::{OneThread, OutDir};
+use super::args::{Dump, OneThread, OutDir};
 use super::print_run;
 use anyhow::Result;
 use granresp::io::provenance::Provenance;
@@ -26,12 +26,16 @@ pub struct RunArgs {
     energy_every: u64,
     #[command(flatten)]
     threads: OneThread,
+    #[command(flatten)]
+    dump: Dump,
 }
 
 /// Runs `granresp run`.
 pub fn run(a: RunArgs) -> Result<()> {
     let provenance = Provenance::start(a.threads.threads).with_input("scene", &a.scene).with_input("grains", &a.grains);
-    let run = run_grains(&a.scene, &a.grains, a.steps, a.energy_every, &a.out.out, a.threads.threads, &provenance)?;
+    let dump = a.dump.options()?;
+    let run =
+        run_grains(&a.scene, &a.grains, a.steps, a.energy_every, &dump, &a.out.out, a.threads.threads, &provenance)?;
     print_run(&a.out.out, &run);
     Ok(())
 }

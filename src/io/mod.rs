@@ -4,8 +4,10 @@
 pub mod atomic;
 pub mod checkpoint;
 pub mod contact_table;
+pub mod dump;
 pub mod ensemble_table;
 pub mod figures;
+pub mod frame;
 pub mod grain_table;
 pub mod out_lock;
 pub mod partial;
@@ -15,3 +17,5 @@ pub mod run_log;
 pub mod study_file;
 pub mod summary;
 pub mod sweep_file;
+pub mod vtk;
+pub mod xyz;

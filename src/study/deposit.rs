@@ -10,6 +10,7 @@ use super::{
 };
 use crate::io::checkpoint;
 use crate::io::contact_table::contact_table_string;
+use crate::io::dump::{DumpOptions, Dumper};
 use crate::io::grain_table::{grain_table_string, read_grain_table};
 use crate::io::partial;
 use crate::io::provenance::Provenance;
@@ -87,11 +88,13 @@ fn resumed(path: &Path) -> Result<(Layer, Option<(RunState, u64)>)> {
 /// state goes to `out/partial.ckpt`; a run that ends before the criteria hold, or that the
 /// observer asks to stop, saves it too and fails with the command that resumes it. A
 /// finished run removes `partial.ckpt` (and an older build's `unfinished.ckpt`). The summary
-/// records `provenance`.
+/// records `provenance`. `dump` asks for visualisation frames in `out/dump/` ([`Dumper`]).
+#[allow(clippy::too_many_arguments)] // one call site, the command line
 pub fn deposit(
     source: &DepositSource,
     max_steps: Option<u64>,
     ckpt: CheckpointPolicy,
+    dump: &DumpOptions,
     out: &Path,
     threads: usize,
     provenance: &Provenance,
@@ -143,6 +146,7 @@ pub fn deposit(
     let resume_cmd = format!("granresp deposit --resume {} --out {}", partial_path.display(), out.display());
     let every = Duration::from_secs_f64(ckpt.every_s);
     let mut log_error = None;
+    let mut dumper = with_world!(&layer.world, w => Dumper::start(dump, out, w, None))?;
     let outcome = loop {
         let since = Instant::now();
         let result = pool.install(|| {
@@ -157,7 +161,7 @@ pub fn deposit(
                     }
                 },
                 &mut |_| since.elapsed() >= every || observer.stop_requested(),
-                |w, n| w.run(n),
+                |w, n| dumper.run(w, n),
             ))
         });
         if let Some(e) = log_error.take() {
@@ -190,6 +194,7 @@ pub fn deposit(
     };
     observer.relaxed();
     log.sync().with_context(|| cannot(&log_path))?;
+    with_world!(&layer.world, w => dumper.finish(w))?;
     let summary = summarize(
         &layer,
         RunFacts {
@@ -221,12 +226,15 @@ pub fn deposit(
 
 /// Runs the explicit grains of the table `grains` in the scene file `scene` (which must set
 /// `layer.width`) for `steps` steps on `threads` workers, with a line of `energy.csv` every
-/// `energy_every` steps, recording `provenance`, and writes `final.csv`, `energy.csv` and `summary.json` into `out`.
+/// `energy_every` steps, recording `provenance`, and writes `final.csv`, `energy.csv` and `summary.json` into `out`
+/// (and the frames `dump` asks for into `out/dump/`).
+#[allow(clippy::too_many_arguments)] // one call site, the command line
 pub fn run_grains(
     scene_path: &Path,
     grains: &Path,
     steps: u64,
     energy_every: u64,
+    dump: &DumpOptions,
     out: &Path,
     threads: usize,
     provenance: &Provenance,
@@ -254,10 +262,11 @@ pub fn run_grains(
                     w.kinetic_energy(), w.elastic_energy(), w.potential_energy());
             };
             line(w);
+            let mut dumper = Dumper::start(dump, out, w, None)?;
             let mut done = 0;
             while done < steps {
                 let n = energy_every.min(steps - done);
-                w.run(n);
+                dumper.run(w, n);
                 done += n;
                 line(w);
                 if let Some(tag) = w.first_non_finite() {
@@ -269,7 +278,7 @@ pub fn run_grains(
                     );
                 }
             }
-            Ok(())
+            dumper.finish(w)
         })
     })?;
     let summary = summarize(

@@ -9,6 +9,7 @@
 pub mod compare;
 pub mod convergence;
 pub mod deposit;
+pub mod dumps;
 pub mod elastic;
 pub mod merge;
 pub mod plan;

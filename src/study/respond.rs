@@ -7,6 +7,7 @@ use super::{CheckpointPolicy, Interrupted, StudyObserver, claim_out_dir, thread_
 use crate::engine::Tag;
 use crate::engine::{AnyWorld, World};
 use crate::io::checkpoint;
+use crate::io::dump::DumpOptions;
 use crate::io::ensemble_table::ensemble_csv;
 use crate::io::figures::{ensemble_profiles, layer_network, response_network_of};
 use crate::io::partial;
@@ -105,10 +106,12 @@ impl ResponseOptions {
 }
 
 /// Responds the layer checkpoint `layer` on `threads` workers into `out` (see [`respond_layers`]).
+#[allow(clippy::too_many_arguments)] // one call site, the command line
 pub fn respond_checkpoint(
     layer: &Path,
     opts: &ResponseOptions,
     ckpt: CheckpointPolicy,
+    dump: &DumpOptions,
     out: &Path,
     threads: usize,
     provenance: &Provenance,
@@ -119,10 +122,14 @@ pub fn respond_checkpoint(
     let scene = &layers[0].1.scene;
     opts.setup(scene)?;
     point_choice(&layers, opts, scene.mean_diameter())?;
+    anyhow::ensure!(
+        !dump.is_on() || opts.method == Method::Md,
+        "--dump: the linear method has no run to dump (use --method md)"
+    );
     let _lock = claim_out_dir(out)?;
     let pool = thread_pool(threads)?;
     let cmd = format!("respond --layer {}", layer.display());
-    pool.install(|| respond_layers(&layers, opts, ckpt, out, &cmd, threads, provenance, observer))
+    pool.install(|| respond_layers(&layers, opts, ckpt, dump, out, &cmd, threads, provenance, observer))
 }
 
 /// The partial state of a response study in `out/partial/`: each relaxed reference
@@ -358,12 +365,14 @@ fn point_choice(layers: &[(String, Layer)], opts: &ResponseOptions, mean_d: f64)
 /// The relaxed references and the finished points are kept in `out/partial/` (and the
 /// reference runs checkpointed every `ckpt.every_s` seconds), so that the same call after a
 /// kill or a stop continues where it was and writes the same bytes; a finished study
-/// removes `out/partial/`. Each run to equilibrium logs its criteria in `out/logs/`.
+/// removes `out/partial/`. Each run to equilibrium logs its criteria in `out/logs/`. `dump`
+/// asks for the frames of the first point's loaded run ([`super::dumps`]).
 #[allow(clippy::too_many_arguments)] // one call site per study verb; the groups have no other use
 pub fn respond_layers(
     layers: &[(String, Layer)],
     opts: &ResponseOptions,
     ckpt: CheckpointPolicy,
+    dump: &DumpOptions,
     out: &Path,
     command: &str,
     threads: usize,
@@ -423,6 +432,9 @@ pub fn respond_layers(
         }
         s => s?,
     };
+    if let Some((l, p)) = study.points.first() {
+        super::dumps::dump_point(&references[*l], &setup, p.tag, dump, out)?;
+    }
 
     write_text(&out.join("points.csv"), &points_csv(&study.points, |l| references[l].h()))?;
     write_text(&out.join("ensemble.csv"), &ensemble_csv(&study.ensemble))?;

@@ -266,8 +266,17 @@ fn run_task(plan: &Plan, task: &Task, out: &Path, threads: usize) -> Result<()> 
     record.deposit_steps = with_world!(&layer.1.world, w => w.step_count());
     let cmd = format!("study run {} --task {}", plan.path.display(), task.id);
     let provenance = Provenance::start(threads).with_input("study", &plan.path);
-    let summary =
-        respond_layers(&[layer], &opts, CheckpointPolicy::default(), &dir, &cmd, threads, &provenance, &Inner)?;
+    let summary = respond_layers(
+        &[layer],
+        &opts,
+        CheckpointPolicy::default(),
+        &Default::default(),
+        &dir,
+        &cmd,
+        threads,
+        &provenance,
+        &Inner,
+    )?;
     check_sum_rule(&summary)?;
     record.response_steps =
         summary.reference_steps.iter().sum::<u64>() + summary.points.iter().map(|p| p.steps).sum::<u64>();

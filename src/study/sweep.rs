@@ -168,6 +168,7 @@ pub fn sweep(
                         &layers,
                         opts,
                         super::CheckpointPolicy::default(),
+                        &crate::io::dump::DumpOptions::default(),
                         &dir,
                         &cmd,
                         threads,
