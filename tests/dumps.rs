@@ -74,7 +74,8 @@ fn dumps_change_no_output_and_read_back_equal_to_the_tables() {
     // One response point, with and without dumps.
     let respond = |layer: &Path, out: &Path, extra: &[&str]| {
         let ckpt = layer.join("layer.ckpt");
-        let mut args = vec!["respond", "--layer", s(&ckpt), "--points", "90", "--no-figures", "--quiet", "--out", s(out)];
+        let mut args =
+            vec!["respond", "--layer", s(&ckpt), "--points", "90", "--no-figures", "--quiet", "--out", s(out)];
         args.extend_from_slice(extra);
         ok(&granresp(&args), "respond");
     };

@@ -81,6 +81,7 @@ fn deposit_and_print(
         DepositSource::Preset(..) => Provenance::start(threads),
         DepositSource::Scene(f, _) => Provenance::start(threads).with_input("scene", f),
         DepositSource::Resume(c) => Provenance::start(threads).with_input("checkpoint", c),
+        DepositSource::Layer(..) => Provenance::start(threads),
     };
     let run = run_deposit(source, max_steps, policy, dump, out, threads, &provenance, &Observer::new(quiet))?;
     outln!("  wrote {}", out.join("layer.ckpt").display());

@@ -25,6 +25,8 @@ mod compare;
 mod convergence;
 mod deposit;
 mod elastic;
+mod export;
+mod import;
 mod progress;
 mod respond;
 mod run;
@@ -79,6 +81,12 @@ enum Command {
     /// Performance tracking table (markdown, for PERF.md): particle-steps/s, neighbour
     /// rebuilds, linear-response assembly/factorization/solve, memory per grain.
     Bench(bench::BenchArgs),
+    /// Read a 2D LAMMPS/LIGGGHTS data file (atom style sphere), relax it to the deposition
+    /// criteria and write a layer folder as deposit does (layer.ckpt, grains.csv, ...).
+    Import(import::ImportArgs),
+    /// Write a layer as a LAMMPS data file (data.lmp) and input script (in.granresp) that
+    /// reproduce its scene in LAMMPS, with scene.toml and grains.csv for granresp run.
+    Export(export::ExportArgs),
     /// Print the complete, commented scene TOML of a preset.
     Scene {
         /// paper-100, paper-400, paper-1600, paper-3600 or paper-6400.
@@ -114,6 +122,8 @@ pub fn run() -> Result<()> {
         Command::Elastic(a) => elastic::elastic(a),
         Command::Convergence(a) => convergence::convergence(a),
         Command::Bench(a) => bench::bench(a),
+        Command::Import(a) => import::import(a),
+        Command::Export(a) => export::export(a),
         Command::Scene { preset } => {
             let scene = Scene::preset(&preset)?;
             out!("{}", scene.to_commented_toml(&preset));

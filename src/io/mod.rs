@@ -9,6 +9,7 @@ pub mod ensemble_table;
 pub mod figures;
 pub mod frame;
 pub mod grain_table;
+pub mod lammps;
 pub mod out_lock;
 pub mod partial;
 pub mod points_table;

@@ -36,6 +36,8 @@ pub enum DepositSource {
     Scene(PathBuf, u64),
     /// An unfinished deposition's partial checkpoint (its scene, seed and run state are used).
     Resume(PathBuf),
+    /// A layer made elsewhere (an import), with the label of its run.
+    Layer(Box<Layer>, String),
 }
 
 /// What a finished run wrote.
@@ -112,6 +114,7 @@ pub fn deposit(
             let label = format!("deposit --resume {} (seed {})", c.display(), l.seed);
             (l, label, state)
         }
+        DepositSource::Layer(l, label) => ((**l).clone(), label.clone(), None),
     };
     // An override of this invocation only: the saved scene keeps its own step budget.
     let mut tol = Tolerances::deposition(&layer.scene);

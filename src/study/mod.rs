@@ -11,6 +11,7 @@ pub mod convergence;
 pub mod deposit;
 pub mod dumps;
 pub mod elastic;
+pub mod lammps;
 pub mod merge;
 pub mod plan;
 pub mod respond;
