@@ -19,6 +19,7 @@ fn main() -> anyhow::Result<()> {
         &DepositSource::Preset("paper-100".into(), 1),
         None,
         CheckpointPolicy::default(),
+        &Default::default(), // no visualisation dumps
         &layer,
         threads,
         &Provenance::start(threads),
@@ -28,6 +29,7 @@ fn main() -> anyhow::Result<()> {
         &layer.join("layer.ckpt"),
         &ResponseOptions::default(),
         CheckpointPolicy::default(),
+        &Default::default(),
         &out.join("response"),
         threads,
         &Provenance::start(threads).with_input("checkpoint", &layer.join("layer.ckpt")),

@@ -91,7 +91,7 @@ fn resumed(path: &Path) -> Result<(Layer, Option<(RunState, u64)>)> {
 /// observer asks to stop, saves it too and fails with the command that resumes it. A
 /// finished run removes `partial.ckpt` (and an older build's `unfinished.ckpt`). The summary
 /// records `provenance`. `dump` asks for visualisation frames in `out/dump/` ([`Dumper`]).
-#[allow(clippy::too_many_arguments)] // one call site, the command line
+#[allow(clippy::too_many_arguments)] // the options of one run; the groups have no other use
 pub fn deposit(
     source: &DepositSource,
     max_steps: Option<u64>,
@@ -231,7 +231,7 @@ pub fn deposit(
 /// `layer.width`) for `steps` steps on `threads` workers, with a line of `energy.csv` every
 /// `energy_every` steps, recording `provenance`, and writes `final.csv`, `energy.csv` and `summary.json` into `out`
 /// (and the frames `dump` asks for into `out/dump/`).
-#[allow(clippy::too_many_arguments)] // one call site, the command line
+#[allow(clippy::too_many_arguments)] // the options of one run; the groups have no other use
 pub fn run_grains(
     scene_path: &Path,
     grains: &Path,

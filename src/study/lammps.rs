@@ -95,7 +95,7 @@ pub fn imported_layer(req: &ImportRequest) -> Result<Layer> {
 /// `threads` workers and writes what `deposit` writes into `out` (`layer.ckpt`, `grains.csv`,
 /// `contacts.csv`, `log.csv`, `summary.json`; `partial.ckpt` while it runs, which
 /// `granresp deposit --resume` continues).
-#[allow(clippy::too_many_arguments)] // one call site, the command line
+#[allow(clippy::too_many_arguments)] // the options of one run; the groups have no other use
 pub fn import_lammps(
     req: &ImportRequest,
     max_steps: Option<u64>,

@@ -106,7 +106,7 @@ impl ResponseOptions {
 }
 
 /// Responds the layer checkpoint `layer` on `threads` workers into `out` (see [`respond_layers`]).
-#[allow(clippy::too_many_arguments)] // one call site, the command line
+#[allow(clippy::too_many_arguments)] // the options of one run; the groups have no other use
 pub fn respond_checkpoint(
     layer: &Path,
     opts: &ResponseOptions,
