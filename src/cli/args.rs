@@ -79,3 +79,20 @@ impl Dump {
         Ok(granresp::io::dump::DumpOptions::parse(self.dump_every, self.dump.as_deref())?)
     }
 }
+
+/// The options of a run to the deposition criteria (`deposit`, `import`): `--threads`,
+/// `--max-steps`, `--checkpoint-every`, `--quiet`, `--dump-every`, `--dump`.
+#[derive(clap::Args, Clone)]
+pub struct Relaxation {
+    #[command(flatten)]
+    pub threads: OneThread,
+    /// Override equilibrium.max_steps for this run.
+    #[arg(long)]
+    pub max_steps: Option<u64>,
+    #[command(flatten)]
+    pub checkpoints: CheckpointEvery,
+    #[command(flatten)]
+    pub display: Quiet,
+    #[command(flatten)]
+    pub dump: Dump,
+}

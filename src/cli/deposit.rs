@@ -1,7 +1,7 @@
 //! `granresp deposit` (and the first half of `demo`): rain a layer until static and write it
 //! (the run is [`granresp::study::deposit`]).
 
-use super::args::{CheckpointEvery, Dump, OneThread, OutDir, Quiet};
+use super::args::{OutDir, Relaxation};
 use super::print_run;
 use super::progress::Observer;
 use anyhow::{Result, bail};
@@ -29,16 +29,7 @@ pub struct DepositArgs {
     #[command(flatten)]
     out: OutDir,
     #[command(flatten)]
-    threads: OneThread,
-    /// Override equilibrium.max_steps for this run.
-    #[arg(long)]
-    max_steps: Option<u64>,
-    #[command(flatten)]
-    checkpoints: CheckpointEvery,
-    #[command(flatten)]
-    display: Quiet,
-    #[command(flatten)]
-    dump: Dump,
+    run: Relaxation,
 }
 
 /// Runs `granresp deposit`.
@@ -49,10 +40,10 @@ pub fn deposit(a: DepositArgs) -> Result<()> {
         (None, None, Some(c)) => DepositSource::Resume(c),
         _ => bail!("deposit: give exactly one of --preset, --scene or --resume"),
     };
-    let policy = a.checkpoints.policy()?;
-    let dump = a.dump.options()?;
+    let r = &a.run;
+    let (policy, dump) = (r.checkpoints.policy()?, r.dump.options()?);
     super::progress::catch_signals();
-    deposit_and_print(&source, a.max_steps, policy, &dump, &a.out.out, a.threads.threads, a.display.quiet)
+    deposit_and_print(&source, r.max_steps, policy, &dump, &a.out.out, r.threads.threads, r.display.quiet)
 }
 
 /// The deposition of `granresp demo`: paper-400, seed 1, into `out`.

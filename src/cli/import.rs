@@ -1,7 +1,7 @@
 //! `granresp import`: a LAMMPS data file relaxed into a layer folder (the run is
 //! [`granresp::study::lammps::import_lammps`]).
 
-use super::args::{CheckpointEvery, Dump, OneThread, OutDir, Quiet};
+use super::args::{OutDir, Relaxation};
 use super::print_run;
 use super::progress::Observer;
 use anyhow::Result;
@@ -24,31 +24,22 @@ pub struct ImportArgs {
     #[command(flatten)]
     out: OutDir,
     #[command(flatten)]
-    threads: OneThread,
-    /// Override equilibrium.max_steps for this run.
-    #[arg(long)]
-    max_steps: Option<u64>,
-    #[command(flatten)]
-    checkpoints: CheckpointEvery,
-    #[command(flatten)]
-    display: Quiet,
-    #[command(flatten)]
-    dump: Dump,
+    run: Relaxation,
 }
 
 /// Runs `granresp import`.
 pub fn import(a: ImportArgs) -> Result<()> {
-    let policy = a.checkpoints.policy()?;
-    let dump = a.dump.options()?;
+    let r = &a.run;
+    let (policy, dump) = (r.checkpoints.policy()?, r.dump.options()?);
     let req = ImportRequest { data: a.lammps_data.clone(), scene: a.scene.clone(), fixed_types: a.fixed_types };
-    let mut provenance = Provenance::start(a.threads.threads).with_input("lammps-data", &a.lammps_data);
+    let mut provenance = Provenance::start(r.threads.threads).with_input("lammps-data", &a.lammps_data);
     if let Some(s) = &a.scene {
         provenance = provenance.with_input("scene", s);
     }
     super::progress::catch_signals();
-    let (out, threads) = (&a.out.out, a.threads.threads);
-    let run =
-        import_lammps(&req, a.max_steps, policy, &dump, out, threads, &provenance, &Observer::new(a.display.quiet))?;
+    let (out, threads) = (&a.out.out, r.threads.threads);
+    let observer = Observer::new(r.display.quiet);
+    let run = import_lammps(&req, r.max_steps, policy, &dump, out, threads, &provenance, &observer)?;
     outln!("  wrote {}", out.join("layer.ckpt").display());
     print_run(out, &run);
     Ok(())

@@ -2,28 +2,14 @@
 //! tag order, the common input of the VTK and extended-XYZ writers ([`crate::io::vtk`],
 //! [`crate::io::xyz`]). The values are those of `grains.csv` and `contacts.csv` at that step.
 
-use crate::engine::{Friction, World, pair_key};
+use crate::engine::{Friction, GrainRecord, World, pair_key};
 use std::collections::BTreeMap;
 
-/// One grain of a frame.
+/// One grain of a frame: its record (the row of the grain table) and its number of contacts.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FrameGrain {
-    /// Permanent identity (the `id` of the grain table).
-    pub tag: u32,
-    /// Centre x in `[0, W)` (length units).
-    pub x: f64,
-    /// Centre y, up (length units).
-    pub y: f64,
-    /// Radius (length units).
-    pub r: f64,
-    /// Velocity x (length per time).
-    pub vx: f64,
-    /// Velocity y.
-    pub vy: f64,
-    /// Angular velocity, counter-clockwise positive (1/time).
-    pub omega: f64,
-    /// A fixed (bottom) grain.
-    pub fixed: bool,
+    /// Tag, position, radius, velocity, spin and fixedness.
+    pub record: GrainRecord,
     /// Number of touching contacts of the grain.
     pub contacts: u32,
 }
@@ -110,18 +96,8 @@ impl Frame {
         rows.sort_by_key(|c| (c.i, c.j));
         let grains = g
             .records_by_tag()
-            .iter()
-            .map(|r| FrameGrain {
-                tag: r.tag,
-                x: r.x,
-                y: r.y,
-                r: r.r,
-                vx: r.vx,
-                vy: r.vy,
-                omega: r.omega,
-                fixed: r.fixed,
-                contacts: count[r.tag as usize],
-            })
+            .into_iter()
+            .map(|record| FrameGrain { record, contacts: count[record.tag as usize] })
             .collect();
         Frame { step: w.step_count(), time: w.step_count() as f64 * w.dt(), width, grains, contacts: rows }
     }
@@ -132,8 +108,8 @@ impl Frame {
         if self.grains.is_empty() {
             return (0.0, 0.0);
         }
-        let lo = self.grains.iter().map(|g| g.y - g.r).fold(f64::INFINITY, f64::min);
-        let hi = self.grains.iter().map(|g| g.y + g.r).fold(f64::NEG_INFINITY, f64::max);
+        let lo = self.grains.iter().map(|g| g.record.y - g.record.r).fold(f64::INFINITY, f64::min);
+        let hi = self.grains.iter().map(|g| g.record.y + g.record.r).fold(f64::NEG_INFINITY, f64::max);
         (lo, hi)
     }
 }

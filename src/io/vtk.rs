@@ -13,6 +13,7 @@
 //! Floats are written with the shortest round-trip formatting, so a reader gets the bits of
 //! `grains.csv` and `contacts.csv` back. Owns the file format only.
 
+use crate::engine::GrainRecord;
 use crate::io::frame::Frame;
 use std::fmt::Write as _;
 
@@ -58,7 +59,7 @@ fn points(s: &mut String, xy: impl Iterator<Item = (f64, f64)>) {
 
 /// The grains of `frame` as a `.vtp`: points with point data (see the module doc).
 pub fn grains_vtp(frame: &Frame) -> String {
-    let g = &frame.grains;
+    let g: Vec<&GrainRecord> = frame.grains.iter().map(|g| &g.record).collect();
     let mut s = String::with_capacity(200 * (g.len() + 4));
     open_piece(&mut s, g.len(), 0);
     s.push_str("      <PointData Scalars=\"radius\" Vectors=\"velocity\">\n");
@@ -68,7 +69,7 @@ pub fn grains_vtp(frame: &Frame) -> String {
     data_array(&mut s, "Float64", "velocity", 3, v);
     data_array(&mut s, "Float64", "omega", 1, g.iter().map(|g| format!("{:?}", g.omega)));
     data_array(&mut s, "UInt8", "fixed", 1, g.iter().map(|g| (g.fixed as u8).to_string()));
-    data_array(&mut s, "Int32", "contacts", 1, g.iter().map(|g| g.contacts.to_string()));
+    data_array(&mut s, "Int32", "contacts", 1, frame.grains.iter().map(|g| g.contacts.to_string()));
     s.push_str("      </PointData>\n");
     points(&mut s, g.iter().map(|g| (g.x, g.y)));
     close_piece(&mut s);
@@ -133,14 +134,7 @@ mod tests {
 
     fn frame(response: bool) -> Frame {
         let grain = |tag, x: f64, fixed| FrameGrain {
-            tag,
-            x,
-            y: 0.5,
-            r: 0.4,
-            vx: 0.1,
-            vy: -0.2,
-            omega: 3.0,
-            fixed,
+            record: GrainRecord { tag, x, y: 0.5, r: 0.4, vx: 0.1, vy: -0.2, omega: 3.0, fixed },
             contacts: 1,
         };
         Frame {

@@ -14,7 +14,7 @@
 //! tag order with round-trip floats. Contacts are not in this format (the `.vtp` files have
 //! them). Owns the file format only.
 
-use crate::io::frame::Frame;
+use crate::io::frame::{Frame, FrameGrain};
 use std::fmt::Write as _;
 
 /// The `Properties` declaration of every grain line.
@@ -31,7 +31,7 @@ pub fn xyz_string(frame: &Frame) -> String {
         "Lattice=\"{:?} 0 0 0 {height:?} 0 0 0 1\" Origin=\"0 {lo:?} -0.5\" pbc=\"T F F\" Properties={XYZ_PROPERTIES} Time={:?} Timestep={}",
         frame.width, frame.time, frame.step
     );
-    for g in &frame.grains {
+    for FrameGrain { record: g, contacts } in &frame.grains {
         let _ = writeln!(
             s,
             "{} {:?} {:?} 0 {:?} {:?} {:?} 0 0 0 {:?} {} {} {}",
@@ -43,7 +43,7 @@ pub fn xyz_string(frame: &Frame) -> String {
             g.vy,
             g.omega,
             g.fixed as u8,
-            g.contacts,
+            contacts,
             g.tag
         );
     }
@@ -53,11 +53,12 @@ pub fn xyz_string(frame: &Frame) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::io::frame::FrameGrain;
+    use crate::engine::GrainRecord;
 
     #[test]
     fn header_and_lines_follow_the_declared_properties() {
-        let g = FrameGrain { tag: 7, x: 1.5, y: 2.0, r: 0.5, vx: 0.1, vy: 0.2, omega: -1.0, fixed: true, contacts: 3 };
+        let record = GrainRecord { tag: 7, x: 1.5, y: 2.0, r: 0.5, vx: 0.1, vy: 0.2, omega: -1.0, fixed: true };
+        let g = FrameGrain { record, contacts: 3 };
         let f = Frame { step: 40, time: 0.5, width: 8.0, grains: vec![g], contacts: vec![] };
         let text = xyz_string(&f);
         let lines: Vec<&str> = text.lines().collect();
