@@ -228,9 +228,13 @@ def main():
             want = f - ref.get(key, ref.get((key[1], key[0]), 0.0))
             if d != want:
                 fail(f"respond: contact {key}: dfn {d!r}, fn - fn_reference = {want!r}")
+        # The loaded grain passes F0 on through a handful of contacts: one of them at least
+        # changes by a good fraction of F0.
+        top, f0 = float(np.max(np.abs(last["dfn"]))), summary["f0"]
+        if top < 0.1 * f0:
+            fail(f"respond: the largest |dfn| is {top:.4g}, below 0.1 F0 = {0.1 * f0:.4g}: no load in the dump")
         ok(f"respond: {len(s)} frames; dfn of the last frame's {len(last['fn'])} contacts = fn - fn of the "
-           f"reference frame, 0 in the reference; loaded grain's force changes are non-zero: "
-           f"max |dfn| = {np.max(np.abs(last['dfn'])):.4g}")
+           f"reference frame, 0 in the reference; the largest |dfn| = {top:.4g} (F0 = {f0:.4g})")
         pts, a = grains_of_vtp(s[-1][1])
         pipeline = import_file(str(dump / "grains-*.xyz"))
         p = pipeline.compute(pipeline.num_frames - 1).particles
