@@ -120,6 +120,37 @@ fn dumps_change_no_output_and_read_back_equal_to_the_tables() {
 }
 
 #[test]
+fn a_stopped_and_resumed_deposition_ends_with_the_frames_of_one_that_was_not() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (whole, resumed) = (tmp.path().join("whole"), tmp.path().join("resumed"));
+    let dump = ["--dump-every", "1000", "--quiet"];
+    let mut args = vec!["deposit", "--preset", "paper-100", "--seed", "3", "--out", s(&whole)];
+    args.extend_from_slice(&dump);
+    ok(&granresp(&args), "deposit");
+    // Stopped at 10,500 steps (not a multiple of 1000), then resumed.
+    let mut args =
+        vec!["deposit", "--preset", "paper-100", "--seed", "3", "--max-steps", "10500", "--out", s(&resumed)];
+    args.extend_from_slice(&dump);
+    assert_eq!(granresp(&args).status.code(), Some(2), "the run stops for lack of steps");
+    let partial = resumed.join("partial.ckpt");
+    let mut args = vec!["deposit", "--resume", s(&partial), "--out", s(&resumed)];
+    args.extend_from_slice(&dump);
+    ok(&granresp(&args), "deposit --resume");
+    let files = |d: &Path| {
+        let mut v: Vec<(String, Vec<u8>)> = std::fs::read_dir(d.join("dump"))
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .map(|p| (p.file_name().unwrap().to_string_lossy().into_owned(), std::fs::read(&p).unwrap()))
+            .collect();
+        v.sort();
+        v
+    };
+    let (a, b) = (files(&whole), files(&resumed));
+    assert_eq!(a.iter().map(|f| &f.0).collect::<Vec<_>>(), b.iter().map(|f| &f.0).collect::<Vec<_>>());
+    assert!(a == b, "the frames or series.pvd differ after a resume");
+}
+
+#[test]
 fn bad_dump_options_are_refused_before_anything_is_created() {
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("never");

@@ -1,6 +1,7 @@
 //! Visualisation dumps of a run (`--dump-every N --dump vtk,xyz`): a [`Dumper`] that the runs
-//! call instead of `World::run`, which writes a frame of the world at the start, at every
-//! step that is a multiple of `N` and at the end, into `<out>/dump/`:
+//! call instead of `World::run`, which writes a frame of the world at the start (of a run that
+//! continues another: only at a multiple of `N`), at every step that is a multiple of `N` and
+//! at the end, into `<out>/dump/`:
 //!
 //! - `grains-<step>.vtp` and `contacts-<step>.vtp` (VTK XML PolyData, [`crate::io::vtk`]) and
 //!   `series.pvd`, the collection of every frame with its time, which ParaView opens as one
@@ -110,7 +111,8 @@ impl Dumper {
     /// Starts the dumps of a run of `w` into `out/dump/` and writes its first frame; with
     /// `reference` (a response run), every contact carries its change of `f_n`. A run that
     /// continues an earlier one (a resumed deposition) keeps the `.vtp` frames before its
-    /// first step in the collection.
+    /// first step in the collection, and writes its first frame only at a multiple of `N`, so
+    /// that it ends with the frames and collection of a run that was not stopped.
     pub fn start<F: Friction>(
         opts: &DumpOptions,
         out: &Path,
@@ -134,8 +136,12 @@ impl Dumper {
             }
             frames.sort_by_key(|f| f.0);
         }
+        // A continued run's first frame is the one the interrupted run would have written (if any).
+        let first = frames.is_empty() || w.step_count().is_multiple_of(opts.every);
         let mut d = Dumper { opts: *opts, dir, frames, in_pvd: 0, reference, error: None };
-        d.frame(w);
+        if first {
+            d.frame(w);
+        }
         Ok(d)
     }
 
