@@ -1,10 +1,11 @@
 //! `granresp deposit` (and the first half of `demo`): rain a layer until static and write it
 //! (the run is [`granresp::study::deposit`]).
 
-use super::args::{CheckpointEvery, OneThread, OutDir, Quiet};
+use super::args::{OutDir, Relaxation};
 use super::print_run;
 use super::progress::Observer;
 use anyhow::{Result, bail};
+use granresp::io::dump::DumpOptions;
 use granresp::io::provenance::Provenance;
 use granresp::study::CheckpointPolicy;
 use granresp::study::deposit::{DepositSource, deposit as run_deposit};
@@ -28,14 +29,7 @@ pub struct DepositArgs {
     #[command(flatten)]
     out: OutDir,
     #[command(flatten)]
-    threads: OneThread,
-    /// Override equilibrium.max_steps for this run.
-    #[arg(long)]
-    max_steps: Option<u64>,
-    #[command(flatten)]
-    checkpoints: CheckpointEvery,
-    #[command(flatten)]
-    display: Quiet,
+    run: Relaxation,
 }
 
 /// Runs `granresp deposit`.
@@ -46,9 +40,10 @@ pub fn deposit(a: DepositArgs) -> Result<()> {
         (None, None, Some(c)) => DepositSource::Resume(c),
         _ => bail!("deposit: give exactly one of --preset, --scene or --resume"),
     };
-    let policy = a.checkpoints.policy()?;
+    let r = &a.run;
+    let (policy, dump) = (r.checkpoints.policy()?, r.dump.options()?);
     super::progress::catch_signals();
-    deposit_and_print(&source, a.max_steps, policy, &a.out.out, a.threads.threads, a.display.quiet)
+    deposit_and_print(&source, r.max_steps, policy, &dump, &a.out.out, r.threads.threads, r.display.quiet)
 }
 
 /// The deposition of `granresp demo`: paper-400, seed 1, into `out`.
@@ -57,6 +52,7 @@ pub fn demo(out: &Path, threads: usize) -> Result<()> {
         &DepositSource::Preset("paper-400".into(), 1),
         None,
         CheckpointPolicy::default(),
+        &DumpOptions::default(),
         out,
         threads,
         false,
@@ -67,6 +63,7 @@ fn deposit_and_print(
     source: &DepositSource,
     max_steps: Option<u64>,
     policy: CheckpointPolicy,
+    dump: &DumpOptions,
     out: &Path,
     threads: usize,
     quiet: bool,
@@ -75,8 +72,9 @@ fn deposit_and_print(
         DepositSource::Preset(..) => Provenance::start(threads),
         DepositSource::Scene(f, _) => Provenance::start(threads).with_input("scene", f),
         DepositSource::Resume(c) => Provenance::start(threads).with_input("checkpoint", c),
+        DepositSource::Layer(..) => Provenance::start(threads),
     };
-    let run = run_deposit(source, max_steps, policy, out, threads, &provenance, &Observer::new(quiet))?;
+    let run = run_deposit(source, max_steps, policy, dump, out, threads, &provenance, &Observer::new(quiet))?;
     outln!("  wrote {}", out.join("layer.ckpt").display());
     print_run(out, &run);
     Ok(())

@@ -1,7 +1,7 @@
 //! `granresp run`: plain dynamics of explicit grains (a grain table) for a fixed number of
 //! steps (the run is [`granresp::study::deposit::run_grains`]).
 
-use super::args::{CheckpointEvery, OneThread, OutDir, Quiet};
+use super::args::{CheckpointEvery, Dump, OneThread, OutDir, Quiet};
 use super::print_run;
 use super::progress::Observer;
 use anyhow::{Result, bail};
@@ -35,11 +35,14 @@ pub struct RunArgs {
     checkpoints: CheckpointEvery,
     #[command(flatten)]
     quiet: Quiet,
+    #[command(flatten)]
+    dump: Dump,
 }
 
 /// Runs `granresp run`.
 pub fn run(a: RunArgs) -> Result<()> {
     let policy = a.checkpoints.policy()?;
+    let dump = a.dump.options()?;
     let (source, provenance) = match (a.resume, a.scene, a.grains, a.steps) {
         (Some(r), ..) => {
             let p = Provenance::start(a.threads.threads).with_input("checkpoint", &r);
@@ -53,7 +56,7 @@ pub fn run(a: RunArgs) -> Result<()> {
     };
     super::progress::catch_signals();
     let observer = Observer::new(a.quiet.quiet);
-    let run = run_grains(&source, policy, &a.out.out, a.threads.threads, &provenance, &observer)?;
+    let run = run_grains(&source, policy, &dump, &a.out.out, a.threads.threads, &provenance, &observer)?;
     print_run(&a.out.out, &run);
     Ok(())
 }

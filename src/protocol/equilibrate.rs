@@ -259,10 +259,11 @@ impl RunState {
 
     /// Runs to the end, handing the state to `save` at the first test boundary after each
     /// `every` of wall time (and when `stop` turns true), and failing with
-    /// [`RunError::Stopped`] after the save that `stop` asked for. Saving does not change the
-    /// run: the outcome is bit-identical to an uninterrupted one.
+    /// [`RunError::Stopped`] after the save that `stop` asked for; `advance(w, n)` runs `n`
+    /// steps. Saving does not change the run: the outcome is bit-identical to an
+    /// uninterrupted one.
     #[allow(clippy::too_many_arguments)] // the run's inputs, its report, and when and how it saves
-    pub fn run_saving<F: Friction, E: From<RunError>>(
+    pub fn run_saving<F: Friction, E: From<RunError>, A: FnMut(&mut World<F>, u64)>(
         &mut self,
         w: &mut World<F>,
         tol: &Tolerances,
@@ -271,10 +272,11 @@ impl RunState {
         every: std::time::Duration,
         stop: &dyn Fn() -> bool,
         save: &mut SaveRun<'_, F, E>,
+        mut advance: A,
     ) -> Result<Outcome, E> {
         loop {
             let since = Instant::now();
-            match self.advance(w, tol, load, progress, &mut |_| since.elapsed() >= every || stop(), |w, n| w.run(n))? {
+            match self.advance(w, tol, load, progress, &mut |_| since.elapsed() >= every || stop(), &mut advance)? {
                 Advance::Done(o) => return Ok(o),
                 Advance::Paused => {
                     save(w, self)?;

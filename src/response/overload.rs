@@ -166,7 +166,7 @@ pub fn relax_ramped<F: Friction>(
     save: &mut SaveRun<'_, F, RunError>,
 ) -> Result<Outcome, RunError> {
     let load = w.vertical_load();
-    let out = run.run_saving(w, &reference.tolerances, load, progress, every, stop, save)?;
+    let out = run.run_saving(w, &reference.tolerances, load, progress, every, stop, save, |w, n| w.run(n))?;
     Ok(Outcome { steps: w.step_count() - reference.world.step_count(), ..out })
 }
 

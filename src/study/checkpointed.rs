@@ -7,6 +7,7 @@
 use super::{CheckpointPolicy, Interrupted, StudyObserver};
 use crate::engine::{Friction, World};
 use crate::io::checkpoint::Realization;
+use crate::io::dump::Dumper;
 use crate::io::partial;
 use crate::io::run_log::RunLog;
 use crate::protocol::layer::Layer;
@@ -56,7 +57,7 @@ pub(super) fn open_log(
 
 /// Relaxes `layer` with `run` to the criteria of `tol` (the bottom carrying the weight plus
 /// `load`), each test reported to `progress` and logged, the state saved to
-/// `files.partial` every `ckpt.every_s` seconds. When `stop` turns true the state is saved
+/// `files.partial` every `ckpt.every_s` seconds, the steps run through `dumper` (its frames). When `stop` turns true the state is saved
 /// and the run fails with [`Interrupted`] (its `resume` left to the caller); when the step
 /// budget runs out the state is saved and the [`RunError::NotStatic`] returned. A blow-up
 /// saves nothing (the state is not worth continuing).
@@ -69,6 +70,7 @@ pub(super) fn relax_saving(
     files: RunFiles,
     log: &mut RunLog,
     ckpt: CheckpointPolicy,
+    dumper: &mut Dumper,
     progress: &mut dyn FnMut(&Status),
     stop: &dyn Fn() -> bool,
 ) -> Result<Outcome> {
@@ -90,6 +92,7 @@ pub(super) fn relax_saving(
         every,
         stop,
         &mut |w, run| save(files, real, w, run, &mut log.borrow_mut()),
+        |w, n| dumper.run(w, n),
     ));
     let log = log.into_inner();
     if let Some(e) = log_error {

@@ -14,6 +14,7 @@ use crate::io::append_log::AppendLog;
 use crate::io::checkpoint;
 use crate::io::checkpoint::Realization;
 use crate::io::contact_table::contact_table_string;
+use crate::io::dump::{DumpOptions, Dumper};
 use crate::io::grain_table::{grain_table_string, read_grain_table};
 use crate::io::partial::{self, PlainRun};
 use crate::io::provenance::Provenance;
@@ -38,6 +39,8 @@ pub enum DepositSource {
     Scene(PathBuf, u64),
     /// An unfinished deposition's partial checkpoint (its scene, seed and run state are used).
     Resume(PathBuf),
+    /// A layer made elsewhere (an import), with the label of its run.
+    Layer(Box<Layer>, String),
 }
 
 /// What a finished run wrote.
@@ -90,11 +93,13 @@ fn resumed(path: &Path) -> Result<(Layer, Option<(RunState, u64)>)> {
 /// state goes to `out/partial.ckpt`; a run that ends before the criteria hold, or that the
 /// observer asks to stop, saves it too and fails with the command that resumes it. A
 /// finished run removes `partial.ckpt` (and an older build's `unfinished.ckpt`). The summary
-/// records `provenance`.
+/// records `provenance`. `dump` asks for visualisation frames in `out/dump/` ([`Dumper`]).
+#[allow(clippy::too_many_arguments)] // the options of one run; the groups have no other use
 pub fn deposit(
     source: &DepositSource,
     max_steps: Option<u64>,
     ckpt: CheckpointPolicy,
+    dump: &DumpOptions,
     out: &Path,
     threads: usize,
     provenance: &Provenance,
@@ -112,6 +117,7 @@ pub fn deposit(
             let label = format!("deposit --resume {} (seed {})", c.display(), l.seed);
             (l, label, state)
         }
+        DepositSource::Layer(l, label) => ((**l).clone(), label.clone(), None),
     };
     // An override of this invocation only: the saved scene keeps its own step budget.
     let mut tol = Tolerances::deposition(&layer.scene);
@@ -132,6 +138,7 @@ pub fn deposit(
         None => (with_world!(&layer.world, w => RunState::start(w, &tol, 0.0)), None),
     };
     let mut log = open_log(files, log_len, dt, step, observer)?;
+    let mut dumper = with_world!(&layer.world, w => Dumper::start(dump, out, w, None))?;
     let result = pool.install(|| {
         relax_saving(
             &mut layer,
@@ -141,6 +148,7 @@ pub fn deposit(
             files,
             &mut log,
             ckpt,
+            &mut dumper,
             &mut |s| observer.relaxing(&label, 0, s),
             &|| observer.stop_requested(),
         )
@@ -160,6 +168,7 @@ pub fn deposit(
         }
         Err(e) => return Err(e),
     };
+    with_world!(&layer.world, w => dumper.finish(w))?;
     let summary = summarize(
         &layer,
         RunFacts {
@@ -235,6 +244,7 @@ pub fn deposited_layer(
         files,
         &mut log,
         ckpt,
+        &mut Dumper::off(),
         &mut |s| observer.relaxing(&label, index, s),
         &|| observer.stop_requested(),
     )
@@ -310,9 +320,11 @@ fn plain_start(source: &RunSource) -> Result<(Layer, RunState, PlainRun, String)
 /// `ckpt.every_s` seconds, at a line of the logs, the run's state goes to
 /// `out/partial.ckpt`; a stop request saves it and fails with [`Interrupted`] and the command
 /// that continues the run bit-identically. A finished run removes `partial.ckpt`.
+#[allow(clippy::too_many_arguments)] // the options of one run; the groups have no other use
 pub fn run_grains(
     source: &RunSource,
     ckpt: CheckpointPolicy,
+    dump: &DumpOptions,
     out: &Path,
     threads: usize,
     provenance: &Provenance,
@@ -363,9 +375,10 @@ pub fn run_grains(
             if !resumed {
                 lines(w, &mut monitor, (&mut energy, &mut log))?;
             }
+            let mut dumper = Dumper::start(dump, out, w, None)?;
             let mut since = Instant::now();
             while w.step_count() < plain.steps {
-                w.run(plain.energy_every.min(plain.steps - w.step_count()));
+                dumper.run(w, plain.energy_every.min(plain.steps - w.step_count()));
                 let status = lines(w, &mut monitor, (&mut energy, &mut log))?;
                 observer.relaxing(&label, 0, &status);
                 if let Some(tag) = w.first_non_finite() {
@@ -393,7 +406,7 @@ pub fn run_grains(
                 }
             }
             observer.relaxed();
-            Ok(())
+            dumper.finish(w)
         })
     })?;
     energy.sync().with_context(|| cannot(&energy_path))?;

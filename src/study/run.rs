@@ -325,7 +325,8 @@ fn run_task(
     record.deposit_steps = with_world!(&layer.1.world, w => w.step_count());
     let cmd = format!("study run {} --task {}", plan.path.display(), task.id);
     let provenance = Provenance::start(threads).with_input("study", &plan.path);
-    let summary = respond_layers(&[layer], &opts, ckpt, &dir, &cmd, threads, &provenance, observer)?;
+    let summary =
+        respond_layers(&[layer], &opts, ckpt, &Default::default(), &dir, &cmd, threads, &provenance, observer)?;
     check_sum_rule(&summary)?;
     record.response_steps =
         summary.reference_steps.iter().sum::<u64>() + summary.points.iter().map(|p| p.steps).sum::<u64>();

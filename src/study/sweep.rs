@@ -166,8 +166,19 @@ pub fn sweep(
                 (s, wall)
             }
             None => {
-                let s =
-                    pool.install(|| respond_layers(&layers, opts, ckpt, &dir, &cmd, threads, provenance, observer))?;
+                let s = pool.install(|| {
+                    respond_layers(
+                        &layers,
+                        opts,
+                        ckpt,
+                        &crate::io::dump::DumpOptions::default(),
+                        &dir,
+                        &cmd,
+                        threads,
+                        provenance,
+                        observer,
+                    )
+                })?;
                 (s, t1.elapsed().as_secs_f64())
             }
         };
