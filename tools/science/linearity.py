@@ -130,6 +130,7 @@ def main() -> int:
 
 def plot(out, rows, depths, bottom, common, f0s, threshold, n):
     import matplotlib
+    import matplotlib.ticker
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -143,6 +144,8 @@ def plot(out, rows, depths, bottom, common, f0s, threshold, n):
     ax.axhline(threshold, color="grey", lw=0.8)
     ax.set_xscale("log")
     ax.set_yscale("log")
+    ax.set_xticks(f0s[1:], [f"{f:g}" for f in f0s[1:]])
+    ax.xaxis.set_minor_locator(matplotlib.ticker.NullLocator())
     ax.set_xlabel(r"$F_0$ / $\langle m\rangle g$")
     ax.set_ylabel(rf"$\|p_{{F_0}} - p_{{{f0s[0]:g}}}\| / \|p_{{{f0s[0]:g}}}\|$")
     ax.set_title(f"linearity of h $\\Delta\\sigma_{{zz}}/F_0$, N = {n}, {len(common)} points")
