@@ -11,6 +11,7 @@ use crate::engine::{AnyWorld, Friction, World, WorldState};
 use crate::io::atomic::write_atomic;
 use crate::protocol::Layer;
 use crate::scene::Scene;
+use crate::scene::validate::memory_limit;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use std::path::Path;
@@ -122,8 +123,22 @@ pub fn save(layer: &Layer, path: &Path) -> std::io::Result<()> {
 /// Reads a checkpoint file.
 pub fn load(path: &Path) -> Result<Layer, CheckpointError> {
     let name = path.display().to_string();
-    let bytes = std::fs::read(path).map_err(|source| CheckpointError::Io { path: name.clone(), source })?;
+    let bytes = read_bounded(path).map_err(|source| CheckpointError::Io { path: name.clone(), source })?;
     from_bytes(&bytes, &name)
+}
+
+/// The bytes of a file, refused (an error of kind `OutOfMemory` naming its length and the
+/// limit) before reading when it is longer than [`memory_limit`].
+pub(crate) fn read_bounded(path: &Path) -> std::io::Result<Vec<u8>> {
+    let len = std::fs::metadata(path)?.len();
+    let limit = memory_limit();
+    if len > limit {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::OutOfMemory,
+            format!("{len} bytes, above the memory limit of {limit} bytes (half the machine's memory, or GRANRESP_MAX_MEMORY)"),
+        ));
+    }
+    std::fs::read(path)
 }
 
 /// Parses checkpoint bytes; `name` is used in error messages.
@@ -147,7 +162,7 @@ pub fn from_bytes(bytes: &[u8], name: &str) -> Result<Layer, CheckpointError> {
         return Err(bad("the time step differs from the one of its scene"));
     }
     let frictional = r.take(1).ok_or_else(|| bad("friction flag"))?[0] == 1;
-    let state = read_state(&mut r).ok_or_else(|| bad("world state"))?;
+    let state = read_state(&mut r).map_err(|what| bad(&what))?;
     let dynamics = params.dynamics;
     let world = if frictional {
         AnyWorld::Frictional(World::from_state(state, dynamics).map_err(|e| bad(&format!("world state: {e}")))?)
@@ -212,20 +227,25 @@ pub fn is_layer_checkpoint(bytes: &[u8]) -> bool {
     bytes.len() >= 16 && &bytes[..16] == MAGIC
 }
 
-/// The world state as [`put_world`] wrote it; `None` when the bytes end early.
-fn read_state(r: &mut Reader) -> Option<WorldState> {
-    let step = r.u64()?;
-    let (rebuilds, sorts, rebuilds_since_sort, builds) = (r.u64()?, r.u64()?, r.u64()?, r.u64()?);
-    let n = r.u64()? as usize;
-    let columns = (0..15).map(|_| (0..n).map(|_| r.f64()).collect::<Option<Vec<f64>>>()).collect::<Option<_>>()?;
-    let tag = r.u32s()?;
-    let offsets = r.u32s()?;
-    let partner = r.u32s()?;
-    let ns = r.u64()? as usize;
-    let s = (0..ns).map(|_| r.f64()).collect::<Option<Vec<f64>>>()?;
-    let sliding = r.bytes()?.to_vec();
-    let f_n = (0..s.len()).map(|_| r.f64()).collect::<Option<Vec<f64>>>()?;
-    Some(WorldState {
+/// The world state as [`put_world`] wrote it, or what is wrong with it: every length field
+/// is checked ([`Reader::count`]) before the data it announces is read.
+fn read_state(r: &mut Reader) -> Result<WorldState, String> {
+    let end = || "world state: the bytes end early".to_string();
+    let step = r.u64().ok_or_else(end)?;
+    let (rebuilds, sorts, rebuilds_since_sort, builds) =
+        (r.u64().ok_or_else(end)?, r.u64().ok_or_else(end)?, r.u64().ok_or_else(end)?, r.u64().ok_or_else(end)?);
+    let n = r.count(15 * 8, "grain columns (15 of 8 bytes per grain)")?;
+    let columns =
+        (0..15).map(|_| (0..n).map(|_| r.f64()).collect::<Option<Vec<f64>>>()).collect::<Option<_>>().ok_or_else(end)?;
+    let tag = r.u32s("grain tags")?;
+    let offsets = r.u32s("neighbour-list offsets")?;
+    let partner = r.u32s("neighbour-list partners")?;
+    let ns = r.count(2 * 8, "pair states (tangential spring and normal force, 8 bytes each)")?;
+    let s = (0..ns).map(|_| r.f64()).collect::<Option<Vec<f64>>>().ok_or_else(end)?;
+    let n_sliding = r.count(1, "pair sliding flags")?;
+    let sliding = r.take(n_sliding).ok_or_else(end)?.to_vec();
+    let f_n = (0..s.len()).map(|_| r.f64()).collect::<Option<Vec<f64>>>().ok_or_else(end)?;
+    Ok(WorldState {
         step,
         rebuilds,
         sorts,
@@ -281,9 +301,27 @@ impl<'a> Reader<'a> {
         let n = usize::try_from(self.u64()?).ok()?;
         self.take(n)
     }
-    fn u32s(&mut self) -> Option<Vec<u32>> {
-        let n = usize::try_from(self.u64()?).ok()?;
-        let raw = self.take(n.checked_mul(4)?)?;
-        Some(raw.chunks_exact(4).map(|c| u32::from_le_bytes(c.try_into().unwrap())).collect())
+    /// A length field: a count of items of `item_bytes` bytes each (`what` names them),
+    /// refused before anything is allocated when the bytes it asks for are above
+    /// [`memory_limit`] or beyond the end of the payload.
+    pub(crate) fn count(&mut self, item_bytes: u64, what: &str) -> Result<usize, String> {
+        let n = self.u64().ok_or_else(|| format!("{what}: the bytes end before the length field"))?;
+        let bytes = u128::from(n) * u128::from(item_bytes);
+        let limit = memory_limit();
+        if bytes > u128::from(limit) {
+            return Err(format!(
+                "{what}: its length field asks for {n} items, {bytes} bytes, above the memory limit of {limit} bytes (half the machine's memory, or GRANRESP_MAX_MEMORY)"
+            ));
+        }
+        let left = self.b.len() - self.at;
+        if bytes > left as u128 {
+            return Err(format!("{what}: its length field asks for {n} items, {bytes} bytes, but only {left} bytes are left"));
+        }
+        Ok(n as usize)
+    }
+    fn u32s(&mut self, what: &str) -> Result<Vec<u32>, String> {
+        let n = self.count(4, what)?;
+        let raw = self.take(4 * n).ok_or_else(|| format!("{what}: the bytes end early"))?;
+        Ok(raw.chunks_exact(4).map(|c| u32::from_le_bytes(c.try_into().unwrap())).collect())
     }
 }

@@ -198,12 +198,17 @@ impl RunState {
             tries: self.tries,
             force_tol: self.force_tol,
         };
+        let mut rebuilds_before = w.counters().rebuilds;
         let result = loop {
             advance(w, p.check_interval);
             let steps = w.step_count() - self.first_step;
-            let g = w.grains();
-            if g.x.iter().chain(&g.y).chain(&g.vx).chain(&g.vy).any(|v| !v.is_finite()) {
-                break Err(blow_up(w.step_count(), "a grain position or velocity is NaN or infinite".into(), tol.kn));
+            if let Some(what) = non_finite(w) {
+                break Err(blow_up(w.step_count(), what, tol.kn));
+            }
+            let rebuilds = w.counters().rebuilds - rebuilds_before;
+            rebuilds_before = w.counters().rebuilds;
+            if let Some(what) = rebuilt_too_often(rebuilds, p.check_interval, w.dynamics().skin) {
+                break Err(RunError::BlowUp { step: w.step_count(), what, cause: FLYING_APART.into() });
             }
             let overlap = w.max_overlap_fraction();
             if overlap > tol.max_overlap_fraction {
@@ -296,6 +301,57 @@ pub fn run_to_equilibrium_observed<F: Friction, O: FnMut(&World<F>)>(
             w.step();
             each_step(w);
         }
+    })
+}
+
+/// The first non-finite value of a blown-up world, named: a grain's position, velocity,
+/// angular velocity or force ([`World::first_non_finite`]), then a grain's kinetic energy
+/// `m v^2 / 2 + I omega^2 / 2` (finite velocities of ~1e155 or more overflow it), then the
+/// elastic energy of the contacts. Each names the grain (by tag), its position and the step.
+pub fn non_finite<F: Friction>(w: &World<F>) -> Option<String> {
+    let g = w.grains();
+    let at = |row: usize| format!("grain {} (at x = {:?}, y = {:?})", g.tag[row], g.x[row], g.y[row]);
+    if let Some(tag) = w.first_non_finite() {
+        let row = g.row_of[tag as usize] as usize;
+        return Some(format!("{} has a NaN or infinite position, velocity or force", at(row)));
+    }
+    let energy = |row: usize| {
+        let m = g.mass(row);
+        let inertia = if g.inv_inertia[row] > 0.0 { 1.0 / g.inv_inertia[row] } else { 0.0 };
+        0.5 * m * (g.vx[row] * g.vx[row] + g.vy[row] * g.vy[row]) + 0.5 * inertia * g.omega[row] * g.omega[row]
+    };
+    if let Some(row) = (0..g.len()).find(|&row| !g.is_fixed(row) && !energy(row).is_finite()) {
+        return Some(format!("{} has an infinite kinetic energy (vx = {:?}, vy = {:?})", at(row), g.vx[row], g.vy[row]));
+    }
+    let elastic = w.elastic_energy();
+    if !elastic.is_finite() {
+        let deepest = w.contacts().into_iter().max_by(|a, b| a.force.delta.total_cmp(&b.force.delta));
+        let grain = deepest.map(|c| format!(", deepest overlap at {}", at(c.i))).unwrap_or_default();
+        return Some(format!("the elastic energy of the contacts is {elastic:?}{grain}"));
+    }
+    None
+}
+
+/// Most neighbour-list rebuilds per step of a test interval before a run counts as blown
+/// up: a rebuild on more than half the steps means grains cross a quarter of the skin per
+/// step, so a collision is resolved in a few steps at most and the run, besides being wrong,
+/// would crawl (each rebuild bins every grain).
+pub const MAX_REBUILDS_PER_STEP: f64 = 0.5;
+
+/// Shortest interval over which the rebuild rate is judged (shorter ones are too noisy).
+const MIN_REBUILD_WINDOW: u64 = 10;
+
+const FLYING_APART: &str = "grains cross the Verlet skin at almost every step: they are flying apart (a load or an initial speed far too large for the contacts, or a time step far too long); try a smaller overload.f0 or layer.v0, or a larger numerics.steps_per_contact";
+
+/// The diagnosis of a run whose neighbour list was rebuilt `rebuilds` times in `steps` steps,
+/// when that is more than [`MAX_REBUILDS_PER_STEP`] per step.
+pub fn rebuilt_too_often(rebuilds: u64, steps: u64, skin: f64) -> Option<String> {
+    (steps >= MIN_REBUILD_WINDOW && rebuilds as f64 > MAX_REBUILDS_PER_STEP * steps as f64).then(|| {
+        format!(
+            "the neighbour list was rebuilt {rebuilds} times in {steps} steps (a grain moved more than numerics.skin/2 = {} on more than {} of the steps)",
+            0.5 * skin,
+            MAX_REBUILDS_PER_STEP
+        )
     })
 }
 

@@ -113,7 +113,11 @@ pub fn deposit(
     // An override of this invocation only: the saved scene keeps its own step budget.
     let mut tol = Tolerances::deposition(&layer.scene);
     if let Some(m) = max_steps {
-        anyhow::ensure!(m > 0, "--max-steps: must be at least 1");
+        let every = tol.equilibrium.check_interval;
+        anyhow::ensure!(
+            m >= every,
+            "--max-steps: {m} is below equilibrium.check_interval = {every} (the criteria are tested every check_interval steps); allowed: at least {every}"
+        );
         tol.equilibrium.max_steps = m;
     }
     let _lock = claim_out_dir(out)?;
@@ -240,9 +244,9 @@ pub fn run_grains(
     anyhow::ensure!(energy_every > 0, "--energy-every: must be at least 1");
     let records = read_grain_table(grains)?;
     let records = fit_to_scene(&scene, &records).with_context(|| format!("{}", grains.display()))?;
+    check_overlaps(&scene, &records).with_context(|| format!("{}", grains.display()))?;
     let mut layer = Layer::from_records(&scene, 0, realization_rng(0), &records)
         .with_context(|| format!("{}", scene_path.display()))?;
-    with_world!(&layer.world, w => check_overlaps(w, &scene)).with_context(|| format!("{}", grains.display()))?;
     let _lock = claim_out_dir(out)?;
     let pool = thread_pool(threads)?;
     let start = Instant::now();
