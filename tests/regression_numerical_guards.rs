@@ -1,8 +1,9 @@
 //! Regression: numerical guards of issue 12. A run to equilibrium whose grain has an infinite
 //! kinetic energy with finite velocities (`1e200`: `inf > 2 inf` is false, so the energy
 //! bound never tripped) or an infinite force is a blow-up naming the grain, its position and
-//! the step; grains that cross the skin at every step (a neighbour list rebuilt every step,
-//! a run that crawled to its step budget) are a blow-up naming that cause; `deposit
+//! the step; a grain whose surface crosses half the skin in a step, and a neighbour list
+//! rebuilt on more than a quarter of the steps (a run that crawled to its step budget), are
+//! blow-ups naming that cause; `deposit
 //! --max-steps` below `equilibrium.check_interval` is refused; a grain table of 1e5 identical
 //! grains is refused by its first overlapping pair before a world (and its 5e9-pair list) is
 //! built; a checkpoint whose length field asks for 17 GB (CRC recomputed) is refused naming
@@ -10,7 +11,7 @@
 
 mod common;
 
-use common::{deposited, granresp, row};
+use common::{checkpoint_length_fields, deposited, fix_checkpoint_crc, granresp, row};
 use granresp::engine::{Frictional, World};
 use granresp::protocol::{RunError, Tolerances, run_to_equilibrium};
 use granresp::scene::Scene;
@@ -43,21 +44,37 @@ fn an_infinite_force_is_a_blow_up_naming_the_grain_and_its_position() {
     assert!(what.starts_with("grain 7 (at x = ") && what.contains("NaN or infinite"), "{what}");
 }
 
-#[test]
-fn grains_crossing_the_skin_at_every_step_are_a_blow_up_naming_the_cause() {
-    // Every mobile grain thrown up by one skin per step: no contact, no overlap, the kinetic
-    // energy below the bound (it was there at the start), the list rebuilt at every step.
-    let (start, step, what, cause) = blow_up_after(|w, scene| {
-        let v = scene.numerics.skin / w.dt();
+/// Every mobile grain of a deposited layer thrown up by `skins` Verlet skins per step: no
+/// contact, no overlap, the kinetic energy below the bound (it was there at the start).
+fn thrown_up(skins: f64) -> (u64, u64, String, String) {
+    blow_up_after(|w, scene| {
+        let v = skins * scene.numerics.skin / w.dt();
         for tag in 0..w.grains().len() as u32 {
             if !w.grains().is_fixed(row(w, tag)) {
                 w.set_velocity(tag, 0.0, v, 0.0);
             }
         }
-    });
+    })
+}
+
+#[test]
+fn grains_crossing_half_the_skin_in_a_step_are_a_blow_up_naming_the_grain_and_the_cause() {
+    let (start, step, what, cause) = thrown_up(1.0);
     assert_eq!(step, start + 100);
-    assert!(what.contains("rebuilt 100 times in 100 steps"), "{what}");
-    assert!(cause.contains("flying apart"), "{cause}");
+    assert!(what.starts_with("grain ") && what.contains("moves its surface by"), "{what}");
+    assert!(cause.contains("faster than the time step and the Verlet skin resolve"), "{cause}");
+}
+
+#[test]
+fn a_list_rebuilt_every_other_step_is_a_blow_up_naming_the_cause() {
+    // 0.3 skins per step: slower than the per-grain bound (half a skin), rebuilt every
+    // second step. Without the cap the run went on to equilibrium.max_steps (2e7 steps).
+    let (start, step, what, cause) = thrown_up(0.3);
+    assert_eq!(step, start + 100);
+    assert!(what.contains("the neighbour list was rebuilt") && what.contains("times in 100 steps"), "{what}");
+    let rebuilds: u64 = what.split_whitespace().nth(5).unwrap().parse().unwrap();
+    assert!((45..=55).contains(&rebuilds), "{what}");
+    assert!(cause.contains("faster than the time step"), "{cause}");
 }
 
 /// Checks a refusal: status 2, one line naming every one of `named`.
@@ -78,7 +95,16 @@ fn max_steps_below_the_check_interval_is_refused_before_out_is_created() {
     refused(&o, &["--max-steps", "50", "equilibrium.check_interval = 100"]);
     assert!(!out.exists());
     // At the interval itself the run is one test long and stops with the budget it was given.
-    let o = granresp(&["deposit", "--preset", "paper-100", "--max-steps", "100", "--quiet", "--out", out.to_str().unwrap()]);
+    let o = granresp(&[
+        "deposit",
+        "--preset",
+        "paper-100",
+        "--max-steps",
+        "100",
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(err.contains("no equilibrium after 100 steps"), "{err}");
@@ -111,16 +137,6 @@ fn a_table_of_identical_grains_is_refused_by_its_first_pair_before_a_world_is_bu
     assert!(!out.exists());
 }
 
-/// Byte offset, in a layer checkpoint, of the length field of the grain tags.
-fn tags_length_field(bytes: &[u8]) -> usize {
-    let u64_at = |at: usize| u64::from_le_bytes(bytes[at..at + 8].try_into().unwrap()) as usize;
-    let payload = 32;
-    let scene_end = payload + 8 + u64_at(payload);
-    // seed, rng seed, stream, word position, dt, friction flag; step and four counters.
-    let n_field = scene_end + 8 + 32 + 8 + 16 + 8 + 1 + 5 * 8;
-    n_field + 8 + 15 * 8 * u64_at(n_field)
-}
-
 #[test]
 fn a_checkpoint_asking_for_17_gb_is_refused_naming_the_bytes_and_the_limit() {
     let dir = tempfile::tempdir().unwrap();
@@ -128,12 +144,11 @@ fn a_checkpoint_asking_for_17_gb_is_refused_naming_the_bytes_and_the_limit() {
     let o = granresp(&["deposit", "--preset", "paper-100", "--seed", "1", "--quiet", "--out", layer.to_str().unwrap()]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let mut bytes = std::fs::read(layer.join("layer.ckpt")).unwrap();
-    let at = tags_length_field(&bytes);
+    let at = checkpoint_length_fields(&bytes, 0)[2];
     let tags = u64::from_le_bytes(bytes[at..at + 8].try_into().unwrap());
     assert_eq!(tags, 128, "the field found is the tag count of 100 mobile + 28 fixed grains");
     bytes[at..at + 8].copy_from_slice(&4_250_000_000u64.to_le_bytes());
-    let crc = crc32fast::hash(&bytes[32..]);
-    bytes[28..32].copy_from_slice(&crc.to_le_bytes());
+    fix_checkpoint_crc(&mut bytes, 0);
     let bad = dir.path().join("big.ckpt");
     std::fs::write(&bad, &bytes).unwrap();
     let out = dir.path().join("R");
@@ -144,4 +159,13 @@ fn a_checkpoint_asking_for_17_gb_is_refused_naming_the_bytes_and_the_limit() {
         .unwrap();
     refused(&o, &["big.ckpt", "grain tags", "17000000000 bytes", "memory limit of 8000000000 bytes"]);
     assert!(!out.exists());
+}
+
+#[test]
+fn a_grain_spinning_far_beyond_the_time_step_is_a_blow_up_naming_it() {
+    // Found by the fuzz harness: a checkpoint's angular velocity set to -4.4e14 kept the
+    // grain sliding on its contacts without end (finite energies, no overlap).
+    let (start, step, what, _) = blow_up_after(|w, _| w.set_velocity(12, 0.0, 0.0, -4.4e14));
+    assert_eq!(step, start + 100);
+    assert!(what.starts_with("grain 12 (at x = ") && what.contains("spin -4.400e14"), "{what}");
 }

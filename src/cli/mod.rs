@@ -99,7 +99,14 @@ enum Command {
 
 /// Parses the command line and runs the subcommand.
 pub fn run() -> Result<()> {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        // --help and --version print to stdout and exit 0; no subcommand prints the help.
+        Err(e) if !e.use_stderr() || e.kind() == clap::error::ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => {
+            e.exit()
+        }
+        Err(e) => return Err(usage_error(&e)),
+    };
     // Parallelism is across work items (points, realizations) and force chunks; faer stays
     // sequential inside so that the two cores are not oversubscribed.
     faer::set_global_parallelism(faer::Par::Seq);
@@ -124,6 +131,17 @@ pub fn run() -> Result<()> {
             respond::demo(&out, threads.threads)
         }
     }
+}
+
+/// A command-line error of clap as one line: its first line without the `error:` prefix,
+/// then its tip and the usage line, if any (clap's own rendering spans several lines).
+fn usage_error(e: &clap::Error) -> anyhow::Error {
+    let text = e.render().to_string();
+    let mut lines = text.lines().map(str::trim).filter(|l| !l.is_empty());
+    let first = lines.next().unwrap_or("invalid command line");
+    let first = first.strip_prefix("error: ").unwrap_or(first);
+    let rest: Vec<&str> = lines.filter(|l| !l.starts_with("For more information")).collect();
+    if rest.is_empty() { anyhow::anyhow!("{first}") } else { anyhow::anyhow!("{first} ({})", rest.join("; ")) }
 }
 
 /// Prints a finished run's summary and the files it wrote into `out`.

@@ -85,9 +85,17 @@ impl<F: Friction> World<F> {
             }
         }
         let listed = st.partner.len();
+        // A half list in CSR form: offsets from 0 to the pair count, never decreasing, and
+        // the partners of row i above i and below n.
+        let rows_ok = st.offsets.windows(2).enumerate().all(|(i, w)| {
+            w[0] <= w[1]
+                && st.partner.get(w[0] as usize..w[1] as usize).is_some_and(|p| p.iter().all(|&j| j as usize > i))
+        });
         if st.offsets.len() != n + 1
+            || st.offsets.first() != Some(&0)
             || st.offsets.last().map(|&o| o as usize) != Some(listed)
             || st.partner.iter().any(|&j| j as usize >= n)
+            || !rows_ok
         {
             return Err(BadState("neighbour list does not fit the grains"));
         }

@@ -7,8 +7,9 @@
 //!
 //! Owns the byte format only: the state it stores is the engine's and the protocol's.
 
-use crate::engine::{AnyWorld, Friction, World, WorldState};
+use crate::engine::{AnyWorld, Friction, Grains, World, WorldState};
 use crate::io::atomic::write_atomic;
+use crate::io::input_file::read_checkpoint_bytes;
 use crate::protocol::Layer;
 use crate::scene::Scene;
 use crate::scene::validate::memory_limit;
@@ -123,22 +124,8 @@ pub fn save(layer: &Layer, path: &Path) -> std::io::Result<()> {
 /// Reads a checkpoint file.
 pub fn load(path: &Path) -> Result<Layer, CheckpointError> {
     let name = path.display().to_string();
-    let bytes = read_bounded(path).map_err(|source| CheckpointError::Io { path: name.clone(), source })?;
+    let bytes = read_checkpoint_bytes(path).map_err(|source| CheckpointError::Io { path: name.clone(), source })?;
     from_bytes(&bytes, &name)
-}
-
-/// The bytes of a file, refused (an error of kind `OutOfMemory` naming its length and the
-/// limit) before reading when it is longer than [`memory_limit`].
-pub(crate) fn read_bounded(path: &Path) -> std::io::Result<Vec<u8>> {
-    let len = std::fs::metadata(path)?.len();
-    let limit = memory_limit();
-    if len > limit {
-        return Err(std::io::Error::new(
-            std::io::ErrorKind::OutOfMemory,
-            format!("{len} bytes, above the memory limit of {limit} bytes (half the machine's memory, or GRANRESP_MAX_MEMORY)"),
-        ));
-    }
-    std::fs::read(path)
 }
 
 /// Parses checkpoint bytes; `name` is used in error messages.
@@ -176,7 +163,47 @@ pub fn from_bytes(bytes: &[u8], name: &str) -> Result<Layer, CheckpointError> {
     if frictional != (scene.contact.mu > 0.0) {
         return Err(bad("friction flag disagrees with contact.mu"));
     }
+    crate::with_world!(&world, w => physical_grains(w.grains(), scene.grains.density)).map_err(|what| bad(&what))?;
     Ok(Layer { scene, seed, rng, world })
+}
+
+/// Refuses grains that no run can have made: a non-finite value in any column, a radius
+/// that is not positive, or inverse masses and inertias that are neither zero (a fixed
+/// grain) nor those of a disk of its radius at areal `density`, `1/m = 1/(density pi r^2)`
+/// and `1/I = 2/(m r^2)` (to 1e-9 relative). A negative inverse inertia, say, would make a
+/// rotation grow at every step.
+fn physical_grains(g: &Grains, density: f64) -> Result<(), String> {
+    let columns: [(&str, &[f64]); 10] = [
+        ("x", &g.x),
+        ("y", &g.y),
+        ("vx", &g.vx),
+        ("vy", &g.vy),
+        ("omega", &g.omega),
+        ("ext_fx", &g.ext_fx),
+        ("ext_fy", &g.ext_fy),
+        ("x_build", &g.x_build),
+        ("y_build", &g.y_build),
+        ("r", &g.r),
+    ];
+    for (name, col) in columns {
+        if let Some(row) = col.iter().position(|v| !v.is_finite()) {
+            return Err(format!("grain {}: {name} = {:?} is not finite", g.tag[row], col[row]));
+        }
+    }
+    let near = |a: f64, b: f64| (a - b).abs() <= 1e-9 * b.abs();
+    for row in 0..g.len() {
+        let r = g.r[row];
+        let inv_m = 1.0 / (density * std::f64::consts::PI * r * r);
+        let inv_i = 2.0 * inv_m / (r * r);
+        let fixed = g.inv_mass[row] == 0.0 && g.inv_inertia[row] == 0.0;
+        if !(r > 0.0) || !(fixed || near(g.inv_mass[row], inv_m) && near(g.inv_inertia[row], inv_i)) {
+            return Err(format!(
+                "grain {}: radius {r:?}, inverse mass {:?} and inverse inertia {:?} are not those of a disk of density {density} (or zero for a fixed grain)",
+                g.tag[row], g.inv_mass[row], g.inv_inertia[row]
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// The payload of a container `magic, version, length, CRC-32, payload` after checking its
@@ -235,8 +262,10 @@ fn read_state(r: &mut Reader) -> Result<WorldState, String> {
     let (rebuilds, sorts, rebuilds_since_sort, builds) =
         (r.u64().ok_or_else(end)?, r.u64().ok_or_else(end)?, r.u64().ok_or_else(end)?, r.u64().ok_or_else(end)?);
     let n = r.count(15 * 8, "grain columns (15 of 8 bytes per grain)")?;
-    let columns =
-        (0..15).map(|_| (0..n).map(|_| r.f64()).collect::<Option<Vec<f64>>>()).collect::<Option<_>>().ok_or_else(end)?;
+    let columns = (0..15)
+        .map(|_| (0..n).map(|_| r.f64()).collect::<Option<Vec<f64>>>())
+        .collect::<Option<_>>()
+        .ok_or_else(end)?;
     let tag = r.u32s("grain tags")?;
     let offsets = r.u32s("neighbour-list offsets")?;
     let partner = r.u32s("neighbour-list partners")?;
@@ -315,7 +344,9 @@ impl<'a> Reader<'a> {
         }
         let left = self.b.len() - self.at;
         if bytes > left as u128 {
-            return Err(format!("{what}: its length field asks for {n} items, {bytes} bytes, but only {left} bytes are left"));
+            return Err(format!(
+                "{what}: its length field asks for {n} items, {bytes} bytes, but only {left} bytes are left"
+            ));
         }
         Ok(n as usize)
     }

@@ -16,6 +16,7 @@
 //! Owns the file format only; nothing here computes physics.
 
 use crate::engine::{GrainRecord, Tag};
+use crate::io::input_file::{max_table_bytes, read_limited};
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -110,7 +111,8 @@ pub enum GrainTableError {
 /// Reads and checks the grain table at `path` (see the module documentation).
 pub fn read_grain_table(path: &Path) -> Result<Vec<GrainRecord>, GrainTableError> {
     let file = path.display().to_string();
-    let bytes = std::fs::read(path).map_err(|e| GrainTableError::Read { file: file.clone(), reason: e.to_string() })?;
+    let bytes = read_limited(path, max_table_bytes(), "a grain table (a 64th of the memory limit)")
+        .map_err(|e| GrainTableError::Read { file: file.clone(), reason: e.to_string() })?;
     let text = String::from_utf8(bytes).map_err(|e| {
         let at = e.utf8_error().valid_up_to();
         let line = e.as_bytes()[..at].iter().filter(|&&b| b == b'\n').count() + 1;

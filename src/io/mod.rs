@@ -7,6 +7,7 @@ pub mod contact_table;
 pub mod ensemble_table;
 pub mod figures;
 pub mod grain_table;
+pub mod input_file;
 pub mod out_lock;
 pub mod partial;
 pub mod points_table;

@@ -11,8 +11,9 @@
 
 use crate::io::atomic::write_atomic;
 use crate::io::checkpoint::{
-    CheckpointError, read_bounded, Reader, checked_payload, container, from_bytes, put_bytes, put_f64, put_u64, to_bytes,
+    CheckpointError, Reader, checked_payload, container, from_bytes, put_bytes, put_f64, put_u64, to_bytes,
 };
+use crate::io::input_file::read_checkpoint_bytes;
 use crate::protocol::statics::StaticSolve;
 use crate::protocol::{Criteria, Layer, Outcome, RunState};
 use std::path::Path;
@@ -210,7 +211,7 @@ pub fn run_from_bytes(bytes: &[u8], name: &str) -> Result<PartialRun, Checkpoint
 /// Reads the partial checkpoint of a run.
 pub fn load_run(path: &Path) -> Result<PartialRun, CheckpointError> {
     let name = path.display().to_string();
-    let bytes = read_bounded(path).map_err(|source| CheckpointError::Io { path: name.clone(), source })?;
+    let bytes = read_checkpoint_bytes(path).map_err(|source| CheckpointError::Io { path: name.clone(), source })?;
     run_from_bytes(&bytes, &name)
 }
 
@@ -230,7 +231,7 @@ pub fn save_point(path: &Path, loaded: &Layer, tag: u32, outcome: &Outcome) -> s
 /// Reads a finished response point: the loaded layer, the tag and the run's outcome.
 pub fn load_point(path: &Path) -> Result<(Layer, u32, Outcome), CheckpointError> {
     let name = path.display().to_string();
-    let bytes = read_bounded(path).map_err(|source| CheckpointError::Io { path: name.clone(), source })?;
+    let bytes = read_checkpoint_bytes(path).map_err(|source| CheckpointError::Io { path: name.clone(), source })?;
     let (kind, layer, section) = parts(&bytes, &name)?;
     let bad = |what: &str| CheckpointError::Inconsistent { path: name.clone(), what: what.to_string() };
     if kind != "point" {

@@ -95,9 +95,13 @@ pub struct WithProvenance<'a, T: Serialize> {
     pub provenance: &'a Provenance,
 }
 
-/// The lower-case hex SHA-256 of a file's bytes.
+/// The lower-case hex SHA-256 of a file's bytes; an error for what is not a regular file
+/// (a device such as `/dev/zero` or a FIFO never ends: the reading of the input refuses it).
 pub fn sha256_file(path: &Path) -> std::io::Result<String> {
     let mut f = std::fs::File::open(path)?;
+    if !f.metadata()?.is_file() {
+        return Err(std::io::Error::new(std::io::ErrorKind::InvalidInput, "not a regular file"));
+    }
     let mut hasher = Sha256::new();
     let mut buf = vec![0u8; 1 << 16];
     loop {

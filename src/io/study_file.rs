@@ -5,6 +5,7 @@
 //! (`response.window_over_z`). Owns the format and its checks only (errors name the key);
 //! expanding it into tasks is [`crate::study::plan`].
 
+use crate::io::input_file::read_toml_text;
 use crate::io::sweep_file::rows_of;
 use crate::scene::Scene;
 use serde::Deserialize;
@@ -155,7 +156,7 @@ impl StudyFile {
     /// Reads, parses and checks a study file.
     pub fn read(path: &Path) -> Result<StudyFile, StudyFileError> {
         let src = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| StudyFileError {
+        let text = read_toml_text(path).map_err(|e| StudyFileError {
             path: src.clone(),
             key: "study".into(),
             message: format!("cannot read: {e}"),
@@ -250,7 +251,7 @@ impl StudyFile {
         let rel = self.scene.as_ref().expect("checked: scene or preset");
         let file = study_path.parent().unwrap_or(Path::new(".")).join(rel);
         let fail = |message: String| StudyFileError { path: src.clone(), key: "scene".into(), message };
-        let text = std::fs::read_to_string(&file).map_err(|e| fail(format!("{}: cannot read: {e}", file.display())))?;
+        let text = read_toml_text(&file).map_err(|e| fail(format!("{}: cannot read: {e}", file.display())))?;
         Scene::from_toml(&text).map(|p| p.scene).map_err(|e| fail(format!("{}: {e}", file.display())))
     }
 }

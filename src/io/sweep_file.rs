@@ -2,6 +2,7 @@
 //! optional base scene; its parser, its checks (errors name the key) and the paper's preset.
 //! Owns the format only: running a sweep is [`crate::study::sweep`].
 
+use crate::io::input_file::read_toml_text;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -106,8 +107,7 @@ impl SweepSpec {
     /// Reads, parses and checks a sweep file.
     pub fn read(path: &Path) -> Result<SweepSpec, SweepFileError> {
         let src = path.display().to_string();
-        let text =
-            std::fs::read_to_string(path).map_err(|source| SweepFileError::Read { path: src.clone(), source })?;
+        let text = read_toml_text(path).map_err(|source| SweepFileError::Read { path: src.clone(), source })?;
         SweepSpec::parse(&text, &src)
     }
 

@@ -205,10 +205,13 @@ impl RunState {
             if let Some(what) = non_finite(w) {
                 break Err(blow_up(w.step_count(), what, tol.kn));
             }
+            if let Some(what) = too_fast(w) {
+                break Err(RunError::BlowUp { step: w.step_count(), what, cause: TOO_FAST.into() });
+            }
             let rebuilds = w.counters().rebuilds - rebuilds_before;
             rebuilds_before = w.counters().rebuilds;
             if let Some(what) = rebuilt_too_often(rebuilds, p.check_interval, w.dynamics().skin) {
-                break Err(RunError::BlowUp { step: w.step_count(), what, cause: FLYING_APART.into() });
+                break Err(RunError::BlowUp { step: w.step_count(), what, cause: TOO_FAST.into() });
             }
             let overlap = w.max_overlap_fraction();
             if overlap > tol.max_overlap_fraction {
@@ -321,7 +324,12 @@ pub fn non_finite<F: Friction>(w: &World<F>) -> Option<String> {
         0.5 * m * (g.vx[row] * g.vx[row] + g.vy[row] * g.vy[row]) + 0.5 * inertia * g.omega[row] * g.omega[row]
     };
     if let Some(row) = (0..g.len()).find(|&row| !g.is_fixed(row) && !energy(row).is_finite()) {
-        return Some(format!("{} has an infinite kinetic energy (vx = {:?}, vy = {:?})", at(row), g.vx[row], g.vy[row]));
+        return Some(format!(
+            "{} has an infinite kinetic energy (vx = {:?}, vy = {:?})",
+            at(row),
+            g.vx[row],
+            g.vy[row]
+        ));
     }
     let elastic = w.elastic_energy();
     if !elastic.is_finite() {
@@ -332,23 +340,46 @@ pub fn non_finite<F: Friction>(w: &World<F>) -> Option<String> {
     None
 }
 
+/// The first mobile grain whose surface moves more than half the skin in one step, named
+/// with its position, speed and spin: its translation `|v| dt` plus its rotation
+/// `|omega| r dt`. At that speed its neighbour list is stale within a step and a collision
+/// lasts a step or two, so the run is blown up even while its energies are finite (a grain
+/// spinning at 1e14 rad per time unit, say, would slide on its contacts for ever).
+pub fn too_fast<F: Friction>(w: &World<F>) -> Option<String> {
+    let g = w.grains();
+    let (dt, half_skin) = (w.dt(), 0.5 * w.dynamics().skin);
+    let per_step = |k: usize| (g.vx[k].hypot(g.vy[k]) + g.omega[k].abs() * g.r[k]) * dt;
+    (0..g.len()).find(|&k| !g.is_fixed(k) && per_step(k) > half_skin).map(|k| {
+        format!(
+            "grain {} (at x = {:?}, y = {:?}) moves its surface by {:.3e} per step (speed {:.3e}, spin {:.3e}), more than numerics.skin/2 = {half_skin}",
+            g.tag[k],
+            g.x[k],
+            g.y[k],
+            per_step(k),
+            g.vx[k].hypot(g.vy[k]),
+            g.omega[k]
+        )
+    })
+}
+
 /// Most neighbour-list rebuilds per step of a test interval before a run counts as blown
-/// up: a rebuild on more than half the steps means grains cross a quarter of the skin per
-/// step, so a collision is resolved in a few steps at most and the run, besides being wrong,
-/// would crawl (each rebuild bins every grain).
-pub const MAX_REBUILDS_PER_STEP: f64 = 0.5;
+/// up: a rebuild on more than a quarter of the steps means grains cross an eighth of the
+/// skin per step, at which a head-on collision overlaps by `skin steps_per_contact / (8 pi r)`
+/// of a radius (0.6 at the paper's values), and a run that goes on would crawl (each rebuild
+/// bins every grain). It catches what [`too_fast`] misses by looking at the test steps only.
+pub const MAX_REBUILDS_PER_STEP: f64 = 0.25;
 
 /// Shortest interval over which the rebuild rate is judged (shorter ones are too noisy).
 const MIN_REBUILD_WINDOW: u64 = 10;
 
-const FLYING_APART: &str = "grains cross the Verlet skin at almost every step: they are flying apart (a load or an initial speed far too large for the contacts, or a time step far too long); try a smaller overload.f0 or layer.v0, or a larger numerics.steps_per_contact";
+const TOO_FAST: &str = "grains move faster than the time step and the Verlet skin resolve (a load, an initial speed or a spin far too large for the contacts, or a time step far too long); try a smaller overload.f0 or layer.v0, or a larger numerics.steps_per_contact";
 
 /// The diagnosis of a run whose neighbour list was rebuilt `rebuilds` times in `steps` steps,
 /// when that is more than [`MAX_REBUILDS_PER_STEP`] per step.
 pub fn rebuilt_too_often(rebuilds: u64, steps: u64, skin: f64) -> Option<String> {
     (steps >= MIN_REBUILD_WINDOW && rebuilds as f64 > MAX_REBUILDS_PER_STEP * steps as f64).then(|| {
         format!(
-            "the neighbour list was rebuilt {rebuilds} times in {steps} steps (a grain moved more than numerics.skin/2 = {} on more than {} of the steps)",
+            "the neighbour list was rebuilt {rebuilds} times in {steps} steps (a grain moved more than numerics.skin/2 = {} on more than a fraction {} of the steps)",
             0.5 * skin,
             MAX_REBUILDS_PER_STEP
         )
@@ -361,4 +392,18 @@ fn blow_up(step: u64, what: String, kn: f64) -> RunError {
         kn
     );
     RunError::BlowUp { step, what, cause }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_list_rebuilt_on_more_than_a_quarter_of_the_steps_is_a_diagnosis() {
+        assert_eq!(rebuilt_too_often(25, 100, 0.1), None);
+        let what = rebuilt_too_often(26, 100, 0.1).unwrap();
+        assert!(what.contains("rebuilt 26 times in 100 steps") && what.contains("numerics.skin/2 = 0.05"), "{what}");
+        // Too short an interval to judge.
+        assert_eq!(rebuilt_too_often(9, 9, 0.1), None);
+    }
 }

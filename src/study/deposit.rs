@@ -11,6 +11,7 @@ use super::{
 use crate::io::checkpoint;
 use crate::io::contact_table::contact_table_string;
 use crate::io::grain_table::{grain_table_string, read_grain_table};
+use crate::io::input_file::read_checkpoint_bytes;
 use crate::io::partial;
 use crate::io::provenance::Provenance;
 use crate::io::run_log::RunLog;
@@ -59,7 +60,7 @@ fn write_run_outputs(out: &Path, files: Vec<(&'static str, String)>, summary: Ru
 /// checkpoint that is not static yet (an older build's `unfinished.ckpt`), which starts a
 /// new run. A finished layer is refused.
 fn resumed(path: &Path) -> Result<(Layer, Option<(RunState, u64)>)> {
-    let bytes = std::fs::read(path).with_context(|| format!("{}: cannot read", path.display()))?;
+    let bytes = read_checkpoint_bytes(path).with_context(|| format!("{}: cannot read", path.display()))?;
     let name = path.display().to_string();
     if partial::is_partial(&bytes) || !checkpoint::is_layer_checkpoint(&bytes) {
         let p = partial::run_from_bytes(&bytes, &name)?;

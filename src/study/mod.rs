@@ -18,6 +18,7 @@ pub mod slurm;
 pub mod sweep;
 pub mod validate;
 
+use crate::io::input_file::read_toml_text;
 use crate::protocol::Status;
 use crate::scene::Scene;
 use anyhow::{Context, Result};
@@ -109,7 +110,7 @@ pub fn claim_out_dir(out: &Path) -> Result<crate::io::out_lock::OutLock> {
 
 /// Reads and validates a scene file.
 pub fn read_scene(path: &Path) -> Result<Scene> {
-    let text = std::fs::read_to_string(path).with_context(|| format!("{}: cannot read scene", path.display()))?;
+    let text = read_toml_text(path).with_context(|| format!("{}: cannot read scene", path.display()))?;
     let params = Scene::from_toml(&text).with_context(|| format!("{}", path.display()))?;
     Ok(params.scene)
 }

@@ -103,3 +103,32 @@ impl Lcg {
         a + (b - a) * self.uniform()
     }
 }
+
+/// Byte offsets of the length fields of the layer checkpoint whose header starts at `at` in
+/// `b` (the format of `granresp::io::checkpoint`, read independently): the scene's text, the
+/// grain count (followed by 15 columns of that many f64), the tags, the neighbour-list
+/// offsets and partners, the pair states and the sliding flags.
+pub fn checkpoint_length_fields(b: &[u8], at: usize) -> [usize; 7] {
+    let u = |k: usize| b.get(k..k + 8).map_or(0, |s| u64::from_le_bytes(s.try_into().unwrap()) as usize);
+    let scene = at + 32;
+    // Seed, rng seed, stream, word position, dt, friction flag; step and four counters.
+    let n = scene + 8 + u(scene) + 8 + 32 + 8 + 16 + 8 + 1 + 5 * 8;
+    let tags = n + 8 + 15 * 8 * u(n);
+    let offsets = tags + 8 + 4 * u(tags);
+    let partners = offsets + 8 + 4 * u(offsets);
+    let s = partners + 8 + 4 * u(partners);
+    let sliding = s + 8 + 8 * u(s);
+    [scene, n, tags, offsets, partners, s, sliding]
+}
+
+/// Recomputes the CRC-32 of the checkpoint container whose header starts at `at`.
+pub fn fix_checkpoint_crc(b: &mut [u8], at: usize) {
+    let Some(len) = b.get(at + 20..at + 28).map(|s| u64::from_le_bytes(s.try_into().unwrap()) as usize) else {
+        return;
+    };
+    let end = (at + 32).saturating_add(len).min(b.len());
+    if at + 32 <= end {
+        let crc = crc32fast::hash(&b[at + 32..end]);
+        b[at + 28..at + 32].copy_from_slice(&crc.to_le_bytes());
+    }
+}
