@@ -28,6 +28,7 @@ mod elastic;
 mod progress;
 mod respond;
 mod run;
+mod stability;
 mod study;
 mod sweep;
 mod validate;
@@ -76,6 +77,10 @@ enum Command {
     /// Error of the bottom response against wall time over time steps and equilibrium
     /// tolerances: convergence.csv, convergence.json, convergence.svg/.png into --out.
     Convergence(convergence::ConvergenceArgs),
+    /// The stability matrix: deposition and one response of paper-100 (or paper-400) with kn,
+    /// Rmax/Rmin, mu, zeta and F0 pushed to their extremes; stability.csv, summary.json and a
+    /// heat map into --out
+    Stability(stability::StabilityArgs),
     /// Performance tracking table (markdown, for PERF.md): particle-steps/s, neighbour
     /// rebuilds, linear-response assembly/factorization/solve, memory per grain.
     Bench(bench::BenchArgs),
@@ -120,6 +125,7 @@ pub fn run() -> Result<()> {
         Command::Compare(a) => compare::compare(a),
         Command::Elastic(a) => elastic::elastic(a),
         Command::Convergence(a) => convergence::convergence(a),
+        Command::Stability(a) => stability::stability(a),
         Command::Bench(a) => bench::bench(a),
         Command::Scene { preset } => {
             let scene = Scene::preset(&preset)?;

@@ -196,7 +196,7 @@ fn physical_grains(g: &Grains, density: f64) -> Result<(), String> {
         let inv_m = 1.0 / (density * std::f64::consts::PI * r * r);
         let inv_i = 2.0 * inv_m / (r * r);
         let fixed = g.inv_mass[row] == 0.0 && g.inv_inertia[row] == 0.0;
-        if !(r > 0.0) || !(fixed || near(g.inv_mass[row], inv_m) && near(g.inv_inertia[row], inv_i)) {
+        if r <= 0.0 || !(fixed || near(g.inv_mass[row], inv_m) && near(g.inv_inertia[row], inv_i)) {
             return Err(format!(
                 "grain {}: radius {r:?}, inverse mass {:?} and inverse inertia {:?} are not those of a disk of density {density} (or zero for a fixed grain)",
                 g.tag[row], g.inv_mass[row], g.inv_inertia[row]

@@ -15,6 +15,7 @@ pub mod plan;
 pub mod respond;
 pub mod run;
 pub mod slurm;
+pub mod stability;
 pub mod sweep;
 pub mod validate;
 

@@ -14,6 +14,7 @@
 //! [`FigureError`], never a panic. As a last line of defence, a panic inside plotters is caught
 //! and reported as [`FigureError::Render`].
 
+pub mod grid;
 pub mod network;
 pub mod profile;
 pub mod render;
