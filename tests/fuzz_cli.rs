@@ -268,6 +268,9 @@ const CSV_LINES: [&str; 6] = [
 /// [`mutate_bytes`].
 type Op = (u8, u32, u32);
 
+/// A kind's mutation of its base input.
+type Mutator<'a> = Box<dyn Fn(&[Op]) -> Vec<u8> + 'a>;
+
 fn ops() -> impl Strategy<Value = Vec<Op>> {
     prop::collection::vec((0u8..8, any::<u32>(), any::<u32>()), 1..4)
 }
@@ -511,7 +514,7 @@ fn the_cli_refuses_or_runs_every_mutated_input_cleanly() {
     let grains = "id,x,y,r,vx,vy,omega,fixed\n0,1.0,1.0,0.5,0.1,0,0,0\n1,3.0,1.2,0.4,-0.1,0.2,0,0\n2,5.0,4.0,0.6,0,-0.3,0.5,0\n3,8.0,2.0,0.35,0,0,0,1\n4,2.0,6.0,0.5,0.2,0,0,0\n";
     let sweep = "version = 1\nsizes = [4, 16]\nrealizations = [1, 1]\nfirst_seed = 1\n";
     let study = "version = 1\npreset = \"paper-100\"\nsizes = [100, 400]\nrealizations = [2, 1]\nfirst_seed = 1\n[response]\nf0 = 5.0\ndepths = [0.5, 1.0]\nwindow_over_z = 0.77\nspacing = 6.0\nmethod = \"md\"\n[grid]\n\"contact.mu\" = [0.1, 0.3]\n\"response.f0\" = [2.0, 5.0]\n[zip]\n\"grains.r_max\" = [0.6, 0.8]\n\"overload.f0\" = [2.0, 4.0]\n";
-    let kinds: [(Kind, f64, Box<dyn Fn(&[Op]) -> Vec<u8>>); 6] = [
+    let kinds: [(Kind, f64, Mutator); 6] = [
         (Kind::Scene, 0.3, Box::new(|o: &[Op]| mutate_text(&scene, o, false, true))),
         (Kind::Grains, 0.15, Box::new(|o: &[Op]| mutate_text(grains, o, true, true))),
         (Kind::Sweep, 0.15, Box::new(|o: &[Op]| mutate_text(sweep, o, false, false))),
