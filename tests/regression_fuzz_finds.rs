@@ -7,19 +7,9 @@
 
 mod common;
 
-use common::{checkpoint_length_fields, fix_checkpoint_crc, granresp};
+use common::{assert_refused as refused, checkpoint_length_fields, fix_checkpoint_crc, granresp};
 use std::path::Path;
 use std::process::Output;
-
-/// Checks a refusal: status 2, one line naming every one of `named`.
-fn refused(out: &Output, named: &[&str]) {
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{:?} {err}", out.status);
-    assert_eq!(err.trim_end().lines().count(), 1, "not one line: {err}");
-    for n in named {
-        assert!(err.contains(n), "the message must name {n}: {err}");
-    }
-}
 
 #[test]
 fn command_line_errors_are_one_line() {

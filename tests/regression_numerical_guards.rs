@@ -11,11 +11,11 @@
 
 mod common;
 
-use common::{checkpoint_length_fields, deposited, fix_checkpoint_crc, granresp, row};
+use common::{assert_refused as refused, checkpoint_length_fields, deposited, fix_checkpoint_crc, granresp, row};
 use granresp::engine::{Frictional, World};
 use granresp::protocol::{RunError, Tolerances, run_to_equilibrium};
 use granresp::scene::Scene;
-use std::process::{Command, Output};
+use std::process::Command;
 
 /// The blow-up of a deposited paper-100 layer after `edit`, with the step it started at.
 fn blow_up_after(edit: impl FnOnce(&mut World<Frictional>, &Scene)) -> (u64, u64, String, String) {
@@ -75,16 +75,6 @@ fn a_list_rebuilt_every_other_step_is_a_blow_up_naming_the_cause() {
     let rebuilds: u64 = what.split_whitespace().nth(5).unwrap().parse().unwrap();
     assert!((45..=55).contains(&rebuilds), "{what}");
     assert!(cause.contains("faster than the time step"), "{cause}");
-}
-
-/// Checks a refusal: status 2, one line naming every one of `named`.
-fn refused(out: &Output, named: &[&str]) {
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{:?} {err}", out.status);
-    assert_eq!(err.trim_end().lines().count(), 1, "not one line: {err}");
-    for n in named {
-        assert!(err.contains(n), "the message must name {n}: {err}");
-    }
 }
 
 #[test]

@@ -11,6 +11,16 @@ use granresp::scene::Scene;
 use granresp::stress::profiles::PAPER_WINDOW_OVER_Z;
 use std::process::{Command, Output};
 
+/// Checks a refusal: exit status 2 and one line on stderr naming every one of `named`.
+pub fn assert_refused(out: &Output, named: &[&str]) {
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{:?} {err}", out.status);
+    assert_eq!(err.trim_end().lines().count(), 1, "not one line: {err}");
+    for n in named {
+        assert!(err.contains(n), "the message must name {n}: {err}");
+    }
+}
+
 /// Runs the `granresp` binary with `args` and waits for it.
 pub fn granresp(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_granresp")).args(args).output().expect("the granresp binary runs")
