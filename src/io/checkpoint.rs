@@ -7,10 +7,12 @@
 //!
 //! Owns the byte format only: the state it stores is the engine's and the protocol's.
 
-use crate::engine::{AnyWorld, Friction, World, WorldState};
+use crate::engine::{AnyWorld, Friction, Grains, World, WorldState};
 use crate::io::atomic::write_atomic;
+use crate::io::input_file::read_checkpoint_bytes;
 use crate::protocol::Layer;
 use crate::scene::Scene;
+use crate::scene::validate::memory_limit;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use std::path::Path;
@@ -144,7 +146,7 @@ pub fn save(layer: &Layer, path: &Path) -> std::io::Result<()> {
 /// Reads a checkpoint file.
 pub fn load(path: &Path) -> Result<Layer, CheckpointError> {
     let name = path.display().to_string();
-    let bytes = std::fs::read(path).map_err(|source| CheckpointError::Io { path: name.clone(), source })?;
+    let bytes = read_checkpoint_bytes(path).map_err(|source| CheckpointError::Io { path: name.clone(), source })?;
     from_bytes(&bytes, &name)
 }
 
@@ -169,7 +171,7 @@ pub fn from_bytes(bytes: &[u8], name: &str) -> Result<Layer, CheckpointError> {
         return Err(bad("the time step differs from the one of its scene"));
     }
     let frictional = r.take(1).ok_or_else(|| bad("friction flag"))?[0] == 1;
-    let state = read_state(&mut r).ok_or_else(|| bad("world state"))?;
+    let state = read_state(&mut r).map_err(|what| bad(&what))?;
     let dynamics = params.dynamics;
     let world = if frictional {
         AnyWorld::Frictional(World::from_state(state, dynamics).map_err(|e| bad(&format!("world state: {e}")))?)
@@ -183,7 +185,47 @@ pub fn from_bytes(bytes: &[u8], name: &str) -> Result<Layer, CheckpointError> {
     if frictional != (scene.contact.mu > 0.0) {
         return Err(bad("friction flag disagrees with contact.mu"));
     }
+    crate::with_world!(&world, w => physical_grains(w.grains(), scene.grains.density)).map_err(|what| bad(&what))?;
     Ok(Layer { scene, seed, rng, world })
+}
+
+/// Refuses grains that no run can have made: a non-finite value in any column, a radius
+/// that is not positive, or inverse masses and inertias that are neither zero (a fixed
+/// grain) nor those of a disk of its radius at areal `density`, `1/m = 1/(density pi r^2)`
+/// and `1/I = 2/(m r^2)` (to 1e-9 relative). A negative inverse inertia, say, would make a
+/// rotation grow at every step.
+fn physical_grains(g: &Grains, density: f64) -> Result<(), String> {
+    let columns: [(&str, &[f64]); 10] = [
+        ("x", &g.x),
+        ("y", &g.y),
+        ("vx", &g.vx),
+        ("vy", &g.vy),
+        ("omega", &g.omega),
+        ("ext_fx", &g.ext_fx),
+        ("ext_fy", &g.ext_fy),
+        ("x_build", &g.x_build),
+        ("y_build", &g.y_build),
+        ("r", &g.r),
+    ];
+    for (name, col) in columns {
+        if let Some(row) = col.iter().position(|v| !v.is_finite()) {
+            return Err(format!("grain {}: {name} = {:?} is not finite", g.tag[row], col[row]));
+        }
+    }
+    let near = |a: f64, b: f64| (a - b).abs() <= 1e-9 * b.abs();
+    for row in 0..g.len() {
+        let r = g.r[row];
+        let inv_m = 1.0 / (density * std::f64::consts::PI * r * r);
+        let inv_i = 2.0 * inv_m / (r * r);
+        let fixed = g.inv_mass[row] == 0.0 && g.inv_inertia[row] == 0.0;
+        if r <= 0.0 || !(fixed || near(g.inv_mass[row], inv_m) && near(g.inv_inertia[row], inv_i)) {
+            return Err(format!(
+                "grain {}: radius {r:?}, inverse mass {:?} and inverse inertia {:?} are not those of a disk of density {density} (or zero for a fixed grain)",
+                g.tag[row], g.inv_mass[row], g.inv_inertia[row]
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// The payload of a container `magic, version, length, CRC-32, payload` after checking its
@@ -234,20 +276,27 @@ pub fn is_layer_checkpoint(bytes: &[u8]) -> bool {
     bytes.len() >= 16 && &bytes[..16] == MAGIC
 }
 
-/// The world state as [`put_world`] wrote it; `None` when the bytes end early.
-fn read_state(r: &mut Reader) -> Option<WorldState> {
-    let step = r.u64()?;
-    let (rebuilds, sorts, rebuilds_since_sort, builds) = (r.u64()?, r.u64()?, r.u64()?, r.u64()?);
-    let n = r.u64()? as usize;
-    let columns = (0..15).map(|_| (0..n).map(|_| r.f64()).collect::<Option<Vec<f64>>>()).collect::<Option<_>>()?;
-    let tag = r.u32s()?;
-    let offsets = r.u32s()?;
-    let partner = r.u32s()?;
-    let ns = r.u64()? as usize;
-    let s = (0..ns).map(|_| r.f64()).collect::<Option<Vec<f64>>>()?;
-    let sliding = r.bytes()?.to_vec();
-    let f_n = (0..s.len()).map(|_| r.f64()).collect::<Option<Vec<f64>>>()?;
-    Some(WorldState {
+/// The world state as [`put_world`] wrote it, or what is wrong with it: every length field
+/// is checked ([`Reader::count`]) before the data it announces is read.
+fn read_state(r: &mut Reader) -> Result<WorldState, String> {
+    let end = || "world state: the bytes end early".to_string();
+    let step = r.u64().ok_or_else(end)?;
+    let (rebuilds, sorts, rebuilds_since_sort, builds) =
+        (r.u64().ok_or_else(end)?, r.u64().ok_or_else(end)?, r.u64().ok_or_else(end)?, r.u64().ok_or_else(end)?);
+    let n = r.count(15 * 8, "grain columns (15 of 8 bytes per grain)")?;
+    let columns = (0..15)
+        .map(|_| (0..n).map(|_| r.f64()).collect::<Option<Vec<f64>>>())
+        .collect::<Option<_>>()
+        .ok_or_else(end)?;
+    let tag = r.u32s("grain tags")?;
+    let offsets = r.u32s("neighbour-list offsets")?;
+    let partner = r.u32s("neighbour-list partners")?;
+    let ns = r.count(2 * 8, "pair states (tangential spring and normal force, 8 bytes each)")?;
+    let s = (0..ns).map(|_| r.f64()).collect::<Option<Vec<f64>>>().ok_or_else(end)?;
+    let n_sliding = r.count(1, "pair sliding flags")?;
+    let sliding = r.take(n_sliding).ok_or_else(end)?.to_vec();
+    let f_n = (0..s.len()).map(|_| r.f64()).collect::<Option<Vec<f64>>>().ok_or_else(end)?;
+    Ok(WorldState {
         step,
         rebuilds,
         sorts,
@@ -303,9 +352,29 @@ impl<'a> Reader<'a> {
         let n = usize::try_from(self.u64()?).ok()?;
         self.take(n)
     }
-    fn u32s(&mut self) -> Option<Vec<u32>> {
-        let n = usize::try_from(self.u64()?).ok()?;
-        let raw = self.take(n.checked_mul(4)?)?;
-        Some(raw.chunks_exact(4).map(|c| u32::from_le_bytes(c.try_into().unwrap())).collect())
+    /// A length field: a count of items of `item_bytes` bytes each (`what` names them),
+    /// refused before anything is allocated when the bytes it asks for are above
+    /// [`memory_limit`] or beyond the end of the payload.
+    pub(crate) fn count(&mut self, item_bytes: u64, what: &str) -> Result<usize, String> {
+        let n = self.u64().ok_or_else(|| format!("{what}: the bytes end before the length field"))?;
+        let bytes = u128::from(n) * u128::from(item_bytes);
+        let limit = memory_limit();
+        if bytes > u128::from(limit) {
+            return Err(format!(
+                "{what}: its length field asks for {n} items, {bytes} bytes, above the memory limit of {limit} bytes (half the machine's memory, or GRANRESP_MAX_MEMORY)"
+            ));
+        }
+        let left = self.b.len() - self.at;
+        if bytes > left as u128 {
+            return Err(format!(
+                "{what}: its length field asks for {n} items, {bytes} bytes, but only {left} bytes are left"
+            ));
+        }
+        Ok(n as usize)
+    }
+    fn u32s(&mut self, what: &str) -> Result<Vec<u32>, String> {
+        let n = self.count(4, what)?;
+        let raw = self.take(4 * n).ok_or_else(|| format!("{what}: the bytes end early"))?;
+        Ok(raw.chunks_exact(4).map(|c| u32::from_le_bytes(c.try_into().unwrap())).collect())
     }
 }

@@ -10,6 +10,7 @@ pub mod ensemble_table;
 pub mod figures;
 pub mod frame;
 pub mod grain_table;
+pub mod input_file;
 pub mod lammps;
 pub mod out_lock;
 pub mod partial;

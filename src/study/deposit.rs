@@ -16,6 +16,7 @@ use crate::io::checkpoint::Realization;
 use crate::io::contact_table::contact_table_string;
 use crate::io::dump::{DumpOptions, Dumper};
 use crate::io::grain_table::{grain_table_string, read_grain_table};
+use crate::io::input_file::read_checkpoint_bytes;
 use crate::io::partial::{self, PlainRun};
 use crate::io::provenance::Provenance;
 use crate::io::run_log::RunLog;
@@ -65,7 +66,7 @@ fn write_run_outputs(out: &Path, files: Vec<(&'static str, String)>, summary: Ru
 /// checkpoint that is not static yet (an older build's `unfinished.ckpt`), which starts a
 /// new run. A finished layer is refused.
 fn resumed(path: &Path) -> Result<(Layer, Option<(RunState, u64)>)> {
-    let bytes = std::fs::read(path).with_context(|| format!("{}: cannot read", path.display()))?;
+    let bytes = read_checkpoint_bytes(path).with_context(|| format!("{}: cannot read", path.display()))?;
     let name = path.display().to_string();
     if partial::is_partial(&bytes) || !checkpoint::is_layer_checkpoint(&bytes) {
         let p = partial::run_from_bytes(&bytes, &name)?;
@@ -122,7 +123,11 @@ pub fn deposit(
     // An override of this invocation only: the saved scene keeps its own step budget.
     let mut tol = Tolerances::deposition(&layer.scene);
     if let Some(m) = max_steps {
-        anyhow::ensure!(m > 0, "--max-steps: must be at least 1");
+        let every = tol.equilibrium.check_interval;
+        anyhow::ensure!(
+            m >= every,
+            "--max-steps: {m} is below equilibrium.check_interval = {every} (the criteria are tested every check_interval steps); allowed: at least {every}"
+        );
         tol.equilibrium.max_steps = m;
     }
     let _lock = claim_out_dir(out)?;
@@ -298,10 +303,9 @@ fn plain_start(source: &RunSource) -> Result<(Layer, RunState, PlainRun, String)
             anyhow::ensure!(*energy_every > 0, "--energy-every: must be at least 1");
             let records = read_grain_table(grains)?;
             let records = fit_to_scene(&scene, &records).with_context(|| format!("{}", grains.display()))?;
+            check_overlaps(&scene, &records).with_context(|| format!("{}", grains.display()))?;
             let layer = Layer::from_records(&scene, 0, realization_rng(0), &records)
                 .with_context(|| format!("{}", scene_path.display()))?;
-            with_world!(&layer.world, w => check_overlaps(w, &scene))
-                .with_context(|| format!("{}", grains.display()))?;
             let tol = Tolerances::deposition(&scene);
             let run = with_world!(&layer.world, w => RunState::start(w, &tol, 0.0));
             let plain = PlainRun { steps: *steps, energy_every: *energy_every, energy_len: 0, log_len: 0 };

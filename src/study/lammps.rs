@@ -85,9 +85,9 @@ pub fn imported_layer(req: &ImportRequest) -> Result<Layer> {
     scene.layer.width = width;
     (scene.layer.n_rows, scene.layer.n_cols) = grid_of(mobile);
     let records = fit_to_scene(&scene, &records).with_context(|| name.clone())?;
+    check_overlaps(&scene, &records).with_context(|| name.clone())?;
     let layer =
         Layer::from_records(&scene, IMPORT_SEED, realization_rng(IMPORT_SEED), &records).with_context(|| scene_name)?;
-    with_world!(&layer.world, w => check_overlaps(w, &scene)).with_context(|| name.clone())?;
     Ok(layer)
 }
 
