@@ -12,7 +12,9 @@ use std::path::{Path, PathBuf};
 
 #[derive(clap::Args)]
 pub struct DepositArgs {
-    /// A preset scene: paper-100, paper-400, paper-1600, paper-3600, paper-6400.
+    /// A preset scene: paper-N (N = 100, 400, 1600, 3600, 6400), or another preparation of those sizes:
+    /// paper-N-oblique (oblique rain), crystal-N, crystal-N-frictionless, crystal-N-disordered,
+    /// crystal-N-disordered-frictionless (README, Preparation histories).
     #[arg(long, conflicts_with_all = ["scene", "resume"])]
     preset: Option<String>,
     /// A scene TOML file (see `granresp scene --preset paper-400`).

@@ -81,7 +81,9 @@ enum Command {
     Bench(bench::BenchArgs),
     /// Print the complete, commented scene TOML of a preset.
     Scene {
-        /// paper-100, paper-400, paper-1600, paper-3600 or paper-6400.
+        /// paper-N (N = 100, 400, 1600, 3600, 6400), or another preparation of those sizes:
+        /// paper-N-oblique (oblique rain), crystal-N, crystal-N-frictionless, crystal-N-disordered,
+        /// crystal-N-disordered-frictionless (README, Preparation histories).
         #[arg(long)]
         preset: String,
     },

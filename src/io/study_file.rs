@@ -199,7 +199,7 @@ impl StudyFile {
         if !matches!(self.response.method.as_str(), "md" | "linear") {
             return err("response.method", format!("must be \"md\" or \"linear\", got \"{}\"", self.response.method));
         }
-        let schema = toml::Table::try_from(Scene::default()).expect("the default scene serializes to a TOML table");
+        let schema = Scene::schema();
         let mut zip_len = None;
         for (table, axes) in [("grid", &self.grid), ("zip", &self.zip)] {
             for (key, values) in axes {

@@ -3,6 +3,7 @@
 //! checkpoints store. Reads the engine only through `World`'s accessors and mutators.
 
 pub mod criteria;
+pub mod crystal;
 pub mod equilibrate;
 pub mod grain_check;
 pub mod layer;

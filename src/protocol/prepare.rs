@@ -1,8 +1,11 @@
 //! Preparation of a layer (SPEC section 4): the fixed bottom line and the grid of mobile
-//! grains with random radii and velocities, drawn from one ChaCha8 stream per realization.
+//! grains with random radii and velocities, drawn from one ChaCha8 stream per realization;
+//! the scene's `[preparation]` kind chooses the rain (SPEC), the oblique rain (the same grid
+//! with a mean horizontal velocity) or the crystal ([`crate::protocol::crystal`]).
 
 use crate::engine::GrainRecord;
-use crate::scene::{Scene, SceneError};
+use crate::protocol::crystal::crystal;
+use crate::scene::{PreparationKind, Scene, SceneError};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -37,16 +40,45 @@ pub fn check_preparable(scene: &Scene) -> Result<(), SceneError> {
     Ok(())
 }
 
-/// The prepared layer of SPEC section 4, as grain records in tag order.
+/// The prepared layer of the scene's `[preparation]` kind, as grain records in tag order
+/// (mobile grains first, then the fixed bottom line).
+pub fn prepare(scene: &Scene, rng: &mut ChaCha8Rng) -> Vec<GrainRecord> {
+    let p = &scene.preparation;
+    match p.kind {
+        PreparationKind::Rain => rain(scene, 0.0, rng),
+        PreparationKind::ObliqueRain => {
+            let sqrt_gd = (scene.gravity.g * scene.mean_diameter()).sqrt();
+            rain(scene, p.vx_over_sqrt_gd * sqrt_gd, rng)
+        }
+        PreparationKind::Crystal => crystal(scene, rng),
+    }
+}
+
+/// A radius uniform in `[Rmin, Rmax]`, one draw of the stream.
+pub(crate) fn draw_radius(scene: &Scene, rng: &mut ChaCha8Rng) -> f64 {
+    let (rmin, rmax) = (scene.grains.r_min, scene.grains.r_max);
+    rmin + (rmax - rmin) * rng.random::<f64>()
+}
+
+/// Velocity components uniform in `[-v0, v0]`, two draws of the stream (x first).
+pub(crate) fn draw_velocity(scene: &Scene, rng: &mut ChaCha8Rng) -> (f64, f64) {
+    let v0 = scene.layer.v0;
+    let vx = v0 * (2.0 * rng.random::<f64>() - 1.0);
+    let vy = v0 * (2.0 * rng.random::<f64>() - 1.0);
+    (vx, vy)
+}
+
+/// The rained layer of SPEC section 4, as grain records in tag order, every mobile grain's
+/// horizontal velocity shifted by `mean_vx` (length/time; 0 for SPEC's rain).
 ///
 /// Tags `0..N` are the mobile grains, row by row from the bottom (`N = n_rows * n_cols`, on
 /// the nodes of a grid of spacing `2 Rmax`, the first row at `y = 2 Rmax`), then the fixed
 /// bottom grains, centres at `y = 0`. Draws, in this order: bottom radii, mobile radii,
 /// mobile velocities (uniform in `[-v0, v0]` per component).
-pub fn prepare(scene: &Scene, rng: &mut ChaCha8Rng) -> Vec<GrainRecord> {
-    let (rmin, rmax) = (scene.grains.r_min, scene.grains.r_max);
+fn rain(scene: &Scene, mean_vx: f64, rng: &mut ChaCha8Rng) -> Vec<GrainRecord> {
+    let rmax = scene.grains.r_max;
     let w = scene.width();
-    let radius = |rng: &mut ChaCha8Rng| rmin + (rmax - rmin) * rng.random::<f64>();
+    let radius = |rng: &mut ChaCha8Rng| draw_radius(scene, rng);
     // Bottom line: as many grains as fit side by side, then equal gaps g = (W - sum d)/n,
     // so that the gap is below 2 r_next / n <= 2 Rmin for n >= 2 (no grain passes through).
     let mut bottom_r = Vec::new();
@@ -64,11 +96,13 @@ pub fn prepare(scene: &Scene, rng: &mut ChaCha8Rng) -> Vec<GrainRecord> {
     let spacing = 2.0 * rmax;
     let mut recs = Vec::with_capacity(n + bottom_r.len());
     let mobile_r: Vec<f64> = (0..n).map(|_| radius(rng)).collect();
-    let v0 = scene.layer.v0;
     for (k, &r) in mobile_r.iter().enumerate() {
         let (row, col) = (k / scene.layer.n_cols, k % scene.layer.n_cols);
-        let vx = v0 * (2.0 * rng.random::<f64>() - 1.0);
-        let vy = v0 * (2.0 * rng.random::<f64>() - 1.0);
+        let (mut vx, vy) = draw_velocity(scene, rng);
+        // Only the oblique rain shifts: `-0.0 + 0.0` would change the bits of SPEC's rain.
+        if mean_vx != 0.0 {
+            vx += mean_vx;
+        }
         recs.push(GrainRecord {
             tag: k as u32,
             x: ((col as f64 + 0.5) * spacing).rem_euclid(w),

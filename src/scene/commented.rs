@@ -111,6 +111,12 @@ impl Scene {
             ov.static_solve_quiet_tests.to_string(),
             "response runs: static solve after this many quiet tests (0 = MD)",
         );
+        let p = &self.preparation;
+        section(&mut out, "preparation");
+        let kind = toml::Value::try_from(p.kind).expect("a preparation kind serializes to a string").to_string();
+        kv(&mut out, "kind", kind, "rain | oblique-rain | crystal (README, Preparation histories)");
+        kv(&mut out, "vx_over_sqrt_gd", f(p.vx_over_sqrt_gd), "oblique-rain: mean horizontal velocity / sqrt(g <D>)");
+        kv(&mut out, "vacancies", f(p.vacancies), "crystal: fraction of empty lattice sites");
         out
     }
 }

@@ -35,6 +35,55 @@ pub struct Scene {
     /// `[overload]`: the surface overload.
     #[serde(default)]
     pub overload: OverloadParams,
+    /// `[preparation]`: how the layer is made before the run to equilibrium. Absent from the
+    /// serialized scene when it is the default rain, so the scenes (and the checkpoints that
+    /// hold them) of rained layers keep their bytes.
+    #[serde(default, skip_serializing_if = "PreparationParams::is_rain")]
+    pub preparation: PreparationParams,
+}
+
+/// How the mobile grains are placed and launched before the deposition's run to
+/// equilibrium (README, Preparation histories). Every kind ends with the same five criteria.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum PreparationKind {
+    /// SPEC section 4: a square grid of spacing `2 Rmax` rained with random velocities.
+    #[default]
+    Rain,
+    /// The same rain with a mean horizontal velocity `vx_over_sqrt_gd sqrt(g <D>)` added to
+    /// every grain's random one.
+    ObliqueRain,
+    /// A triangular packing: rows `sqrt(3) Rmax` apart, grains `2 Rmax` apart in a row, every
+    /// other row shifted by `Rmax`, on a matching bottom line of `n_cols` grains `2 Rmax` apart;
+    /// a fraction `vacancies` of the sites left empty. Equal disks when `Rmin = Rmax`.
+    Crystal,
+}
+
+/// The `[preparation]` section.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PreparationParams {
+    /// Which preparation: `rain` (default), `oblique-rain`, `crystal`.
+    pub kind: PreparationKind,
+    /// `oblique-rain`: mean horizontal velocity of the falling grains in units of
+    /// `sqrt(g <D>)` (positive: towards +x).
+    pub vx_over_sqrt_gd: f64,
+    /// `crystal`: fraction of the lattice sites left empty, in `[0, 0.25]`; the number of
+    /// vacancies is `round(vacancies * n_rows * n_cols)`, their sites drawn at random.
+    pub vacancies: f64,
+}
+
+impl Default for PreparationParams {
+    fn default() -> Self {
+        Self { kind: PreparationKind::Rain, vx_over_sqrt_gd: 0.0, vacancies: 0.0 }
+    }
+}
+
+impl PreparationParams {
+    /// True for the default preparation (SPEC's rain with no extra key set).
+    pub fn is_rain(&self) -> bool {
+        *self == PreparationParams::default()
+    }
 }
 
 /// Grain size distribution and material.
@@ -213,6 +262,7 @@ impl Default for Scene {
             numerics: NumericsParams::default(),
             equilibrium: EquilibriumParams::default(),
             overload: OverloadParams::default(),
+            preparation: PreparationParams::default(),
         }
     }
 }
@@ -303,17 +353,66 @@ fn key_at(doc: &toml::de::DeTable<'_>, pos: usize, prefix: &str) -> Option<Strin
 pub const PRESETS: [(&str, usize); 5] =
     [("paper-100", 5), ("paper-400", 10), ("paper-1600", 20), ("paper-3600", 30), ("paper-6400", 40)];
 
+/// The preparation presets, `SIZE` being `N` of a paper preset (100 ... 6400): each is the
+/// paper preset of that size with another `[preparation]` (README, Preparation histories).
+pub const PREPARATION_PRESETS: [(&str, &str); 5] = [
+    ("paper-SIZE-oblique", "the rain with a mean horizontal velocity sqrt(g <D>) (preparation.vx_over_sqrt_gd = 1)"),
+    ("crystal-SIZE", "a triangular crystal of equal disks (Rmin = Rmax = <D>/2), at rest, mu = 0.5"),
+    ("crystal-SIZE-frictionless", "the same crystal with mu = 0"),
+    ("crystal-SIZE-disordered", "the crystal with 3% polydispersity (Rmin, Rmax = <D>/2 (1 -+ 0.03)) and 2% vacancies"),
+    ("crystal-SIZE-disordered-frictionless", "the disordered crystal with mu = 0"),
+];
+
+/// Polydispersity `(Rmax - Rmin) / (Rmax + Rmin)` of the disordered crystal presets.
+const DISORDERED_POLYDISPERSITY: f64 = 0.03;
+/// Vacancy fraction of the disordered crystal presets.
+const DISORDERED_VACANCIES: f64 = 0.02;
+
 impl Scene {
-    /// The scene of a named preset (`paper-100` ... `paper-6400`).
+    /// The scene of a named preset: `paper-100` ... `paper-6400`, or one of
+    /// [`PREPARATION_PRESETS`] with `SIZE` one of those sizes (`crystal-400`, ...).
     pub fn preset(name: &str) -> Result<Scene, SceneError> {
-        let Some(&(_, rows)) = PRESETS.iter().find(|(n, _)| *n == name) else {
-            let names: Vec<&str> = PRESETS.iter().map(|(n, _)| *n).collect();
-            return Err(refuse("preset", format!("unknown preset '{name}' (known: {})", names.join(", "))));
-        };
-        let mut s = Scene::default();
-        s.layer.n_rows = rows;
-        s.layer.n_cols = 4 * rows;
-        Ok(s)
+        if let Some(&(_, rows)) = PRESETS.iter().find(|(n, _)| *n == name) {
+            let mut s = Scene::default();
+            s.layer.n_rows = rows;
+            s.layer.n_cols = 4 * rows;
+            return Ok(s);
+        }
+        for &(form, _) in &PREPARATION_PRESETS {
+            let (head, tail) = form.split_once("SIZE").expect("every form names its SIZE");
+            let Some(size) = name.strip_prefix(head).and_then(|r| r.strip_suffix(tail)) else { continue };
+            let Some(&(_, rows)) = PRESETS.iter().find(|(n, _)| n.strip_prefix("paper-") == Some(size)) else {
+                continue;
+            };
+            let mut s = Scene::default();
+            s.layer.n_rows = rows;
+            s.layer.n_cols = 4 * rows;
+            if head == "paper-" {
+                s.preparation.kind = PreparationKind::ObliqueRain;
+                s.preparation.vx_over_sqrt_gd = 1.0;
+                return Ok(s);
+            }
+            s.preparation.kind = PreparationKind::Crystal;
+            s.layer.v0 = 0.0;
+            let r = 0.5 * s.mean_diameter();
+            if tail.contains("disordered") {
+                s.grains.r_min = r * (1.0 - DISORDERED_POLYDISPERSITY);
+                s.grains.r_max = r * (1.0 + DISORDERED_POLYDISPERSITY);
+                s.preparation.vacancies = DISORDERED_VACANCIES;
+            } else {
+                (s.grains.r_min, s.grains.r_max) = (r, r);
+            }
+            if tail.ends_with("frictionless") {
+                s.contact.mu = 0.0;
+            }
+            return Ok(s);
+        }
+        let names: Vec<&str> =
+            PRESETS.iter().map(|(n, _)| *n).chain(PREPARATION_PRESETS.iter().map(|(n, _)| *n)).collect();
+        Err(refuse(
+            "preset",
+            format!("unknown preset '{name}' (known: {}; SIZE one of 100, 400, 1600, 3600, 6400)", names.join(", ")),
+        ))
     }
 
     /// Parses a TOML scene and checks its `version`, without [`Scene::validate`] (for tools
@@ -332,8 +431,7 @@ impl Scene {
             }
             None => refuse("scene", one_line(e.message())),
         })?;
-        let schema = toml::Table::try_from(Scene::default()).expect("the default scene serializes to a TOML table");
-        check_known_keys(text, doc.get_ref(), &schema, "")?;
+        check_known_keys(text, doc.get_ref(), &Scene::schema(), "")?;
         let scene: Scene = toml::from_str(text).map_err(|e| {
             let msg = one_line(e.message());
             let located =
@@ -363,9 +461,28 @@ impl Scene {
         Ok(scene)
     }
 
-    /// Mobile grains of the initial grid.
+    /// Every key a scene file may hold, with its default value: the default scene as a TOML
+    /// table, the `[preparation]` section included (it is left out of serialized rain scenes).
+    pub fn schema() -> toml::Table {
+        let mut schema = toml::Table::try_from(Scene::default()).expect("the default scene serializes to a TOML table");
+        let prep = toml::Table::try_from(PreparationParams::default()).expect("the preparation serializes to a table");
+        schema.insert("preparation".into(), toml::Value::Table(prep));
+        schema
+    }
+
+    /// Mobile grains of the prepared layer: the `n_rows x n_cols` sites of the initial grid,
+    /// less a crystal's `round(vacancies * n_rows * n_cols)` empty sites.
     pub fn n_mobile(&self) -> usize {
-        self.layer.n_rows * self.layer.n_cols
+        self.layer.n_rows * self.layer.n_cols - self.vacant_sites()
+    }
+
+    /// Empty lattice sites of a crystal, `round(vacancies * n_rows * n_cols)`; 0 for the rains.
+    pub fn vacant_sites(&self) -> usize {
+        let sites = self.layer.n_rows.saturating_mul(self.layer.n_cols);
+        match self.preparation.kind {
+            PreparationKind::Crystal => ((self.preparation.vacancies * sites as f64).round() as usize).min(sites),
+            _ => 0,
+        }
     }
 
     /// The periodic width `W`: the explicit one, or the grid's `n_cols * 2 Rmax`.

@@ -12,7 +12,7 @@ pub mod format;
 pub mod validate;
 
 pub use format::{
-    ContactParams, EquilibriumParams, GrainParams, GravityParams, LayerParams, NumericsParams, OverloadParams, PRESETS,
-    SCENE_VERSION, Scene, SceneError,
+    ContactParams, EquilibriumParams, GrainParams, GravityParams, LayerParams, NumericsParams, OverloadParams,
+    PREPARATION_PRESETS, PRESETS, PreparationKind, PreparationParams, SCENE_VERSION, Scene, SceneError,
 };
 pub use validate::Params;

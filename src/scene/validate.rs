@@ -2,7 +2,7 @@
 //! scene determines (the engine's dynamics with the time step chosen once).
 
 use crate::engine::{ContactLaw, Dynamics, ModeInputs, StepRequest, TimeStep};
-use crate::scene::format::{Scene, SceneError, refuse};
+use crate::scene::format::{PreparationKind, Scene, SceneError, refuse};
 use std::f64::consts::PI;
 
 /// A validated scene and the dynamics it determines, with the time step chosen once.
@@ -165,6 +165,7 @@ impl Scene {
                 ),
             ));
         }
+        self.check_preparation(params.dynamics.dt())?;
         Ok(params)
     }
 
@@ -243,4 +244,69 @@ pub fn memory_limit() -> u64 {
         m.lines().find(|l| l.starts_with("MemTotal:")).and_then(|l| l.split_whitespace().nth(1)?.parse::<u64>().ok())
     });
     total_kib.map(|k| k * 1024 / 2).unwrap_or(8 << 30)
+}
+
+/// Largest `|preparation.vx_over_sqrt_gd|` accepted: a grain falling from the grid's top
+/// reaches `sqrt(2 g H)`, a few `sqrt(g <D>)`; beyond 10 the layer is thrown sideways, not rained.
+pub const MAX_OBLIQUE_VX: f64 = 10.0;
+/// Largest `preparation.vacancies` accepted (beyond it the "crystal" is a loose pile).
+pub const MAX_VACANCIES: f64 = 0.25;
+
+impl Scene {
+    /// Checks the `[preparation]` keys: each in its range, set only for the kind it applies
+    /// to; a crystal needs the lattice's own width `n_cols 2 Rmax` and at least one grain; the
+    /// oblique rain's fastest initial grain, `sqrt((|vx| + v0)^2 + v0^2)`, must not cross half
+    /// the skin in one step of `dt`.
+    fn check_preparation(&self, dt: f64) -> Result<(), SceneError> {
+        let p = &self.preparation;
+        finite_in("preparation.vx_over_sqrt_gd", p.vx_over_sqrt_gd.abs(), Range::Between(0.0, MAX_OBLIQUE_VX))
+            .map_err(|_| {
+                refuse(
+                    "preparation.vx_over_sqrt_gd",
+                    format!("must be a number in [-{MAX_OBLIQUE_VX}, {MAX_OBLIQUE_VX}], got {:?}", p.vx_over_sqrt_gd),
+                )
+            })?;
+        finite_in("preparation.vacancies", p.vacancies, Range::Between(0.0, MAX_VACANCIES))?;
+        let only_for = |key: &str, kind: &str| {
+            refuse(key, format!("applies only to preparation.kind = \"{kind}\" (this scene's kind is {:?})", p.kind))
+        };
+        if p.vx_over_sqrt_gd != 0.0 && p.kind != PreparationKind::ObliqueRain {
+            return Err(only_for("preparation.vx_over_sqrt_gd", "oblique-rain"));
+        }
+        if p.vacancies != 0.0 && p.kind != PreparationKind::Crystal {
+            return Err(only_for("preparation.vacancies", "crystal"));
+        }
+        if p.kind == PreparationKind::Crystal {
+            let lattice = self.layer.n_cols as f64 * 2.0 * self.grains.r_max;
+            if self.layer.width != 0.0 && self.layer.width != lattice {
+                return Err(refuse(
+                    "layer.width",
+                    format!(
+                        "{} differs from the crystal's lattice width n_cols * 2 Rmax = {lattice} (give 0: the bottom line must match the lattice)",
+                        self.layer.width
+                    ),
+                ));
+            }
+            if self.n_mobile() == 0 {
+                return Err(refuse(
+                    "preparation.vacancies",
+                    format!("{} empties all {} sites", p.vacancies, self.layer.n_rows * self.layer.n_cols),
+                ));
+            }
+        }
+        let v0 = self.layer.v0;
+        let vx = p.vx_over_sqrt_gd.abs() * (self.gravity.g * self.mean_diameter()).sqrt();
+        let drift = ((vx + v0).powi(2) + v0 * v0).sqrt() * dt;
+        if drift > 0.5 * self.numerics.skin {
+            return Err(refuse(
+                "preparation.vx_over_sqrt_gd",
+                format!(
+                    "{:?} moves a grain {drift:.3e} per step (dt = {dt:.3e}), more than half the skin numerics.skin/2 = {}",
+                    p.vx_over_sqrt_gd,
+                    0.5 * self.numerics.skin
+                ),
+            ));
+        }
+        Ok(())
+    }
 }

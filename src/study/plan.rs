@@ -69,7 +69,12 @@ fn set_dotted(table: &mut toml::Table, key: &str, value: toml::Value) {
     let mut t = table;
     let parts: Vec<&str> = key.split('.').collect();
     for part in &parts[..parts.len() - 1] {
-        t = t.get_mut(*part).and_then(toml::Value::as_table_mut).expect("a checked scene key");
+        // A section left out of the serialized base (the default `[preparation]`) is created.
+        t = t
+            .entry(part.to_string())
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()))
+            .as_table_mut()
+            .expect("a checked scene key");
     }
     t.insert(parts[parts.len() - 1].to_string(), value);
 }
