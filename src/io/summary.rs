@@ -5,6 +5,7 @@
 use crate::io::provenance::Provenance;
 use crate::protocol::Criteria;
 use crate::scene::Scene;
+use crate::stress::fabric::{FabricPair, fabric};
 use crate::stress::geometry::LayerGeometry;
 use serde::Serialize;
 use std::path::Path;
@@ -88,6 +89,10 @@ pub struct RunSummary {
     pub total_weight: f64,
     /// The equilibrium criteria at the last test, for runs to equilibrium.
     pub criteria: Option<Criteria>,
+    /// The contact fabric at the end (`F_ab = <n_a n_b>` in the paper's axes, its anisotropy
+    /// and major-axis angle from the depth axis towards +x), plain and force-weighted; null
+    /// without contacts.
+    pub fabric: Option<FabricPair>,
     /// Neighbour-list statistics.
     pub neighbor: NeighborReport,
     /// Wall seconds per stage of the step.
@@ -141,6 +146,13 @@ impl RunSummary {
                 c.kinetic_energy_per_grain,
                 e.kinetic_energy_tol,
                 mark(c.kinetic_energy_per_grain <= e.kinetic_energy_tol),
+            ));
+        }
+        if let Some(f) = &self.fabric {
+            let (c, w) = (&f.contacts, &f.force_weighted);
+            v.push(format!(
+                "  fabric of {} contacts: F_xx {:.4} F_xz {:+.4} F_zz {:.4}, anisotropy {:.4} at {:+.1} deg from z towards +x; force-weighted: anisotropy {:.4} at {:+.1} deg",
+                c.contacts, c.f_xx, c.f_xz, c.f_zz, c.anisotropy, c.angle_deg, w.anisotropy, w.angle_deg
             ));
         }
         v.push(format!(
@@ -217,6 +229,7 @@ pub fn summarize(layer: &crate::protocol::Layer, facts: RunFacts) -> RunSummary 
             bottom_force: w.bottom_force(),
             total_weight,
             criteria: facts.criteria,
+            fabric: fabric(&w.contacts()),
             neighbor: NeighborReport {
                 rebuilds: c.rebuilds,
                 mean_rebuild_interval_steps: w.step_count() as f64 / c.rebuilds.max(1) as f64,

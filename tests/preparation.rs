@@ -1,0 +1,183 @@
+//! Preparation histories: every `[preparation]` kind deposits a small layer that ends static
+//! with the five criteria met; the crystal has the triangular packing's analytic area
+//! fraction; the oblique rain tilts the contact fabric in the sign of its horizontal
+//! velocity; the default rain keeps its bytes.
+
+mod common;
+
+use granresp::engine::Grains;
+use granresp::io::checkpoint;
+use granresp::protocol::Layer;
+use granresp::scene::{PreparationKind, Scene};
+use granresp::stress::fabric::{FabricPair, fabric};
+use granresp::with_world;
+use sha2::{Digest, Sha256};
+use std::f64::consts::PI;
+
+/// Area of the disk `(y0, r)` below height `t`: `r^2 (asin(s/r) + pi/2) + s sqrt(r^2 - s^2)`, `s = t - y0` clamped to `[-r, r]`.
+fn disk_area_below(y0: f64, r: f64, t: f64) -> f64 {
+    let s = (t - y0).clamp(-r, r);
+    r * r * ((s / r).asin() + PI / 2.0) + s * (r * r - s * s).sqrt()
+}
+
+/// Area fraction of the mobile grains in the horizontal strip `[lo, hi]` of a periodic width `w`.
+fn strip_area_fraction(g: &Grains, w: f64, lo: f64, hi: f64) -> f64 {
+    let covered: f64 = (0..g.len())
+        .filter(|&k| !g.is_fixed(k))
+        .map(|k| disk_area_below(g.y[k], g.r[k], hi) - disk_area_below(g.y[k], g.r[k], lo))
+        .sum();
+    covered / (w * (hi - lo))
+}
+
+/// Deposits `scene` (seed 1) and returns the layer, checking that the run ended with all five
+/// criteria and that the bottom carries the weight (recomputed from the state).
+fn deposited(scene: &Scene, seed: u64) -> Layer {
+    let mut layer = Layer::prepare(scene, seed).unwrap();
+    let out = layer.deposit(&mut |_| {}).unwrap();
+    assert!(out.criteria.all_hold, "{:?}", out.criteria);
+    assert_eq!(out.criteria.sliding_contacts, 0);
+    assert!(out.criteria.min_contacts >= 2);
+    let (n_mobile, bottom, weight) = with_world!(&layer.world, w => {
+        let g = w.grains();
+        ((0..g.len()).filter(|&k| !g.is_fixed(k)).count(), w.bottom_force(), w.mobile_weight())
+    });
+    assert_eq!(n_mobile, scene.n_mobile());
+    assert!((bottom - weight).abs() <= 1e-4 * weight, "bottom {bottom} weight {weight}");
+    layer
+}
+
+fn layer_fabric(layer: &Layer) -> FabricPair {
+    with_world!(&layer.world, w => fabric(&w.contacts())).unwrap()
+}
+
+#[test]
+fn every_preparation_deposits_a_static_layer() {
+    for name in [
+        "paper-100-oblique",
+        "crystal-100",
+        "crystal-100-frictionless",
+        "crystal-100-disordered",
+        "crystal-100-disordered-frictionless",
+    ] {
+        let scene = Scene::preset(name).unwrap();
+        let layer = deposited(&scene, 1);
+        let f = layer_fabric(&layer);
+        assert!(f.contacts.contacts >= scene.n_mobile(), "{name}: {f:?}");
+    }
+    // The disordered crystal leaves round(0.02 * 100) = 2 sites empty.
+    assert_eq!(Scene::preset("crystal-100-disordered").unwrap().n_mobile(), 98);
+}
+
+#[test]
+fn the_crystal_has_the_triangular_area_fraction() {
+    let scene = Scene::preset("crystal-400").unwrap();
+    assert_eq!(scene.preparation.kind, PreparationKind::Crystal);
+    let analytic = PI / (2.0 * 3f64.sqrt());
+    let rh = 3f64.sqrt() / 2.0 * 2.0 * scene.grains.r_max;
+    // The bulk: from the centre line of mobile row 2 to that of row 7 (5 row periods), away
+    // from the bottom line and the free top.
+    let (lo, hi) = (3.0 * rh, 8.0 * rh);
+    let prepared = Layer::prepare(&scene, 1).unwrap();
+    let before = with_world!(&prepared.world, w => strip_area_fraction(w.grains(), w.width(), lo, hi));
+    assert!((before - analytic).abs() < 1e-12, "{before} vs {analytic}");
+    // After the deposition gravity has squeezed the rows together (overlaps ~ weight above / kn):
+    // the same grains' strip, moved down with them, is denser by less than 1%.
+    let layer = deposited(&scene, 1);
+    let (after, drop) = with_world!(&layer.world, w => {
+        let g = w.grains();
+        let row = |k: usize| (0..g.len()).filter(move |&i| !g.is_fixed(i) && ((g.y[i] / rh).round() as usize) == k);
+        let mean_y = |k: usize| row(k).map(|i| g.y[i]).sum::<f64>() / row(k).count() as f64;
+        let (lo2, hi2) = (mean_y(3), mean_y(8));
+        (strip_area_fraction(g, w.width(), lo2, hi2), (hi - lo) - (hi2 - lo2))
+    });
+    assert!(drop > 0.0, "gravity compresses the crystal: {drop}");
+    assert!(after > analytic && after < analytic * 1.01, "{after} vs {analytic}");
+    // Horizontal neighbours stay exactly 2 R apart (the periodic rows have no horizontal
+    // strain) and carry no force; each grain rests on the two below: 2 contacts per grain at
+    // +-60 degrees from z (F_zz = 3/4) carry the weight. A few horizontal pairs touch by
+    // round-off (overlap ~1e-16) and are counted, without force.
+    let f = layer_fabric(&layer);
+    assert!(f.contacts.contacts >= 2 * scene.n_mobile() && f.contacts.contacts <= 2 * scene.n_mobile() + 40, "{f:?}");
+    let fw = &f.force_weighted;
+    assert!((fw.f_zz - 0.75).abs() < 2e-3 && fw.f_xz.abs() < 1e-9, "{f:?}");
+}
+
+#[test]
+fn oblique_rain_tilts_the_fabric_in_the_sign_of_its_velocity() {
+    let mut angles = Vec::new();
+    for vx in [2.0, -2.0] {
+        let mut scene = Scene::preset("paper-400-oblique").unwrap();
+        scene.preparation.vx_over_sqrt_gd = vx;
+        let f = layer_fabric(&deposited(&scene, 1));
+        angles.push(f.contacts.angle_deg);
+        assert!(f.contacts.f_xz * vx > 0.0, "vx {vx}: {f:?}");
+        assert!(f.contacts.angle_deg * vx > 0.0, "vx {vx}: {f:?}");
+    }
+    eprintln!("fabric angles at vx = +-2 sqrt(g<D>): {angles:?}");
+}
+
+#[test]
+fn the_default_rain_keeps_its_bytes() {
+    // sha256 of the layer.ckpt of `granresp deposit --preset paper-100 --seed 3` written by
+    // main at a2d8d3b, before `[preparation]` existed.
+    let mut layer = Layer::prepare(&Scene::preset("paper-100").unwrap(), 3).unwrap();
+    layer.deposit(&mut |_| {}).unwrap();
+    let hash: String = Sha256::digest(checkpoint::to_bytes(&layer)).iter().map(|b| format!("{b:02x}")).collect();
+    assert_eq!(hash, "abc2deaef2317a15e6828222981d1dff4b1f18208034ec8b8b94cbc90a7e0994");
+    // A rain scene serializes without the section; the scene file reads it back either way.
+    let text = toml::to_string(&Scene::preset("paper-400").unwrap()).unwrap();
+    assert!(!text.contains("preparation"));
+    let oblique = Scene::preset("paper-400-oblique").unwrap();
+    assert_eq!(Scene::from_toml(&oblique.to_commented_toml("o")).unwrap().scene, oblique);
+}
+
+#[test]
+fn preparation_keys_are_refused_out_of_range_or_out_of_place() {
+    let refusal = |edit: &dyn Fn(&mut Scene)| {
+        let mut s = Scene::preset("crystal-100").unwrap();
+        edit(&mut s);
+        s.validate().unwrap_err().to_string()
+    };
+    assert!(
+        refusal(&|s| s.preparation.vacancies = 0.3).starts_with("preparation.vacancies: must be a number in [0, 0.25]")
+    );
+    assert!(refusal(&|s| s.preparation.vacancies = f64::NAN).starts_with("preparation.vacancies:"));
+    assert!(
+        refusal(&|s| s.preparation.vx_over_sqrt_gd = 1.0)
+            .contains("applies only to preparation.kind = \"oblique-rain\"")
+    );
+    assert!(
+        refusal(&|s| s.layer.width = 100.0).starts_with("layer.width: 100 differs from the crystal's lattice width")
+    );
+    assert!(
+        refusal(&|s| {
+            s.preparation.kind = PreparationKind::ObliqueRain;
+            s.preparation.vacancies = 0.0;
+            s.preparation.vx_over_sqrt_gd = 11.0;
+        })
+        .starts_with("preparation.vx_over_sqrt_gd: must be a number in [-10, 10], got 11.0")
+    );
+    let e = Scene::from_toml("version = 1\n[preparation]\nkind = \"sheared\"\n").unwrap_err().to_string();
+    assert!(e.starts_with("preparation.kind: unknown variant `sheared`"), "{e}");
+    let e = Scene::from_toml("version = 1\n[preparation]\nkindd = \"crystal\"\n").unwrap_err().to_string();
+    assert!(e.starts_with("preparation.kindd: unknown key"), "{e}");
+    // The CLI: exit 2, one line naming the key.
+    let dir = std::env::temp_dir().join(format!("granresp-prep-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let f = dir.join("bad.toml");
+    std::fs::write(&f, "version = 1\n[preparation]\nkind = \"crystal\"\nvacancies = -0.1\n").unwrap();
+    let out = common::granresp(&[
+        "deposit",
+        "--scene",
+        f.to_str().unwrap(),
+        "--seed",
+        "1",
+        "--out",
+        dir.join("o").to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(err.contains("preparation.vacancies: must be a number in [0, 0.25], got -0.1"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
