@@ -3,7 +3,7 @@
 //! a fraction of empty sites).
 
 use crate::engine::GrainRecord;
-use crate::protocol::prepare::{draw_radius, draw_velocity};
+use crate::protocol::draws::{draw_radius, draw_velocity};
 use crate::scene::Scene;
 use rand::RngExt;
 use rand_chacha::ChaCha8Rng;

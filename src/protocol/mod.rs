@@ -4,6 +4,7 @@
 
 pub mod criteria;
 pub mod crystal;
+pub mod draws;
 pub mod equilibrate;
 pub mod grain_check;
 pub mod layer;

@@ -5,8 +5,9 @@
 
 use crate::engine::GrainRecord;
 use crate::protocol::crystal::crystal;
+use crate::protocol::draws::{draw_radius, draw_velocity};
 use crate::scene::{PreparationKind, Scene, SceneError};
-use rand::{RngExt, SeedableRng};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 /// The random stream of a realization: ChaCha8 seeded from the realization's seed.
@@ -52,20 +53,6 @@ pub fn prepare(scene: &Scene, rng: &mut ChaCha8Rng) -> Vec<GrainRecord> {
         }
         PreparationKind::Crystal => crystal(scene, rng),
     }
-}
-
-/// A radius uniform in `[Rmin, Rmax]`, one draw of the stream.
-pub(crate) fn draw_radius(scene: &Scene, rng: &mut ChaCha8Rng) -> f64 {
-    let (rmin, rmax) = (scene.grains.r_min, scene.grains.r_max);
-    rmin + (rmax - rmin) * rng.random::<f64>()
-}
-
-/// Velocity components uniform in `[-v0, v0]`, two draws of the stream (x first).
-pub(crate) fn draw_velocity(scene: &Scene, rng: &mut ChaCha8Rng) -> (f64, f64) {
-    let v0 = scene.layer.v0;
-    let vx = v0 * (2.0 * rng.random::<f64>() - 1.0);
-    let vy = v0 * (2.0 * rng.random::<f64>() - 1.0);
-    (vx, vy)
 }
 
 /// The rained layer of SPEC section 4, as grain records in tag order, every mobile grain's
