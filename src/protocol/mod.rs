@@ -3,6 +3,8 @@
 //! checkpoints store. Reads the engine only through `World`'s accessors and mutators.
 
 pub mod criteria;
+pub mod crystal;
+pub mod draws;
 pub mod equilibrate;
 pub mod grain_check;
 pub mod layer;
