@@ -20,8 +20,8 @@ fn main() {
             eprintln!("granresp: interrupted; state saved in {}; resume with: {resume}", i.saved.display());
             std::process::exit(130);
         }
-        // One line naming what is wrong; the chain is folded into it.
-        let msg = format!("{e:#}").replace('\n', " ");
+        // One line naming what is wrong; the chain is folded into it, each cause once.
+        let msg = granresp::study::one_line(&e);
         eprintln!("granresp: error: {msg}");
         std::process::exit(2);
     }

@@ -50,7 +50,7 @@ pub struct OutputOpts {
 pub struct CheckpointEvery {
     /// Write a partial checkpoint every this many seconds of wall time (at the next test of
     /// the equilibrium criteria), so that a killed run loses at most that much.
-    #[arg(long, default_value_t = 300.0)]
+    #[arg(long, default_value_t = 300.0, allow_negative_numbers = true)]
     pub checkpoint_every: f64,
 }
 

@@ -15,13 +15,13 @@ pub struct CompareArgs {
     #[command(flatten)]
     out: OutDir,
     /// Overloads in mean grain weights, ascending.
-    #[arg(long, value_delimiter = ',', default_value = "0.05,0.2,1,5")]
+    #[arg(long, value_delimiter = ',', default_value = "0.05,0.2,1,5", allow_negative_numbers = true)]
     f0_list: Vec<f64>,
     /// Overload points (tags); default: surface grains 6 <D> apart.
     #[arg(long, value_delimiter = ',')]
     points: Option<Vec<u32>>,
     /// Depths z/h of the probes (1 = bottom).
-    #[arg(long, value_delimiter = ',', default_value = "0.5,1")]
+    #[arg(long, value_delimiter = ',', default_value = "0.5,1", allow_negative_numbers = true)]
     depths: Vec<f64>,
     #[command(flatten)]
     threads: TwoThreads,

@@ -17,17 +17,17 @@ pub struct ConvergenceArgs {
     #[arg(long, default_value = "convergence-out")]
     out: PathBuf,
     /// Time steps as t_c / dt; the largest is the reference.
-    #[arg(long, value_delimiter = ',', default_value = "12.5,25,50,100,200")]
+    #[arg(long, value_delimiter = ',', default_value = "12.5,25,50,100,200", allow_negative_numbers = true)]
     steps_per_contact: Vec<f64>,
     /// Factors on the response's equilibrium tolerances (bottom force, sum rule, kinetic
     /// energy); the smallest is the reference.
-    #[arg(long, value_delimiter = ',', default_value = "10,1,0.1")]
+    #[arg(long, value_delimiter = ',', default_value = "10,1,0.1", allow_negative_numbers = true)]
     tolerances: Vec<f64>,
     /// Number of overloaded surface grains, at least W / (points + 1) apart.
     #[arg(long, default_value_t = 3)]
     points: usize,
     /// Overload F0 in mean grain weights (default: the scene's overload.f0).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     f0: Option<f64>,
     #[command(flatten)]
     threads: TwoThreads,

@@ -69,16 +69,7 @@ impl StudyObserver for Observer {
             b.set_prefix(label.to_string());
             b
         });
-        let c = &s.criteria;
-        bar.set_message(format!(
-            "step {} | changed {} | sliding {} | bottom err {:.1e} | min contacts {} | KE {:.1e}",
-            s.step,
-            c.contacts_changed,
-            c.sliding_contacts,
-            c.bottom_force_rel_error,
-            c.min_contacts,
-            c.kinetic_energy_per_grain
-        ));
+        bar.set_message(format!("step {} | {}", s.step, s.criteria));
         bar.tick();
     }
 

@@ -16,20 +16,20 @@ pub struct ValidateArgs {
     #[command(flatten)]
     out: OutDir,
     /// Overloads of the linearity test, in mean grain weights, ascending.
-    #[arg(long, value_delimiter = ',', default_value = "1,2.5,5,10,20,40")]
+    #[arg(long, value_delimiter = ',', default_value = "1,2.5,5,10,20,40", allow_negative_numbers = true)]
     f0_list: Vec<f64>,
     /// Overload of the reversibility and additivity tests, in mean grain weights.
-    #[arg(long, default_value_t = 5.0)]
+    #[arg(long, default_value_t = 5.0, allow_negative_numbers = true)]
     f0: f64,
     /// Two overload points (tags) for additivity; the first is also used for linearity and
     /// reversibility. Default: the first overload point and the one half the width away.
     #[arg(long, value_delimiter = ',')]
     points: Option<Vec<u32>>,
     /// Linearity holds while the bottom response differs from the smallest F0's by less than this.
-    #[arg(long, default_value_t = 0.1)]
+    #[arg(long, default_value_t = 0.1, allow_negative_numbers = true)]
     linearity_threshold: f64,
     /// Probe length rule l = window_over_z * z.
-    #[arg(long, default_value_t = PAPER_WINDOW_OVER_Z)]
+    #[arg(long, default_value_t = PAPER_WINDOW_OVER_Z, allow_negative_numbers = true)]
     window_over_z: f64,
     #[command(flatten)]
     threads: TwoThreads,

@@ -67,6 +67,23 @@ pub struct Criteria {
     pub all_hold: bool,
 }
 
+/// The criteria in the words of the progress line (`changed 3 | sliding 0 | bottom err
+/// 2.1e-3 | min contacts 2 | KE 4.0e-9`): contacts changed, sliding contacts, criterion 3's
+/// relative error, the least contacts of a mobile grain, kinetic energy per grain in `<m> g <D>`.
+impl std::fmt::Display for Criteria {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "changed {} | sliding {} | bottom err {:.1e} | min contacts {} | KE {:.1e}",
+            self.contacts_changed,
+            self.sliding_contacts,
+            self.bottom_force_rel_error,
+            self.min_contacts,
+            self.kinetic_energy_per_grain
+        )
+    }
+}
+
 /// Keeps the contact set of the previous test, to count what changed.
 #[derive(Clone, Debug, Default)]
 pub struct EquilibriumMonitor {

@@ -2,7 +2,7 @@
 //! blow-up detection and, when the tolerances ask for it, a static solve that finishes the
 //! relaxation once nothing slips or changes any more.
 
-use crate::engine::{Friction, World};
+use crate::engine::{Contact, Friction, Grains, Tag, World};
 use crate::protocol::criteria::{Criteria, EquilibriumMonitor, Tolerances};
 use crate::protocol::statics::{StaticSolve, solve_static};
 use crate::scene::EquilibriumParams;
@@ -13,10 +13,17 @@ use std::time::Instant;
 pub enum RunError {
     /// The dynamics diverged: a non-finite state, an overlap too large or more kinetic energy
     /// than the layer can hold.
-    #[error("blew up at step {step}: {what}; likely cause: {cause}")]
+    #[error("blew up at step {step}, grain {grain} at (x = {x:.4}, y = {y:.4}): {what}; likely cause: {cause}")]
     BlowUp {
         /// World step at which the blow-up was detected.
         step: u64,
+        /// Tag of the grain where it was seen (the non-finite one, the one of the deepest
+        /// overlap, or the fastest).
+        grain: Tag,
+        /// Its centre's `x` (length units, as the scene's).
+        x: f64,
+        /// Its centre's `y` (length units).
+        y: f64,
         /// What was seen, with the values.
         what: String,
         /// The likely cause and the scene keys to change.
@@ -33,8 +40,8 @@ pub enum RunError {
     NotStatic {
         /// Steps of this run.
         steps: u64,
-        /// The last criteria tested, printed.
-        criteria: String,
+        /// The last criteria tested.
+        criteria: Criteria,
     },
 }
 
@@ -201,22 +208,8 @@ impl RunState {
         let result = loop {
             advance(w, p.check_interval);
             let steps = w.step_count() - self.first_step;
-            let g = w.grains();
-            if g.x.iter().chain(&g.y).chain(&g.vx).chain(&g.vy).any(|v| !v.is_finite()) {
-                break Err(blow_up(w.step_count(), "a grain position or velocity is NaN or infinite".into(), tol.kn));
-            }
-            let overlap = w.max_overlap_fraction();
-            if overlap > tol.max_overlap_fraction {
-                let what = format!(
-                    "an overlap reached {overlap:.3} of a radius (numerics.max_overlap_fraction = {})",
-                    tol.max_overlap_fraction
-                );
-                break Err(blow_up(w.step_count(), what, tol.kn));
-            }
-            let ke = w.kinetic_energy();
-            if ke > self.energy_bound {
-                let what = format!("kinetic energy {ke:.4e} exceeds the energy available {:.4e}", self.energy_bound);
-                break Err(blow_up(w.step_count(), what, tol.kn));
+            if let Some(blown) = blow_up(w, tol, self.energy_bound) {
+                break Err(blown);
             }
             let criteria = monitor.test(w, p, unit, load);
             let elapsed_s = self.wall_before_s + start.elapsed().as_secs_f64();
@@ -242,7 +235,7 @@ impl RunState {
                 }
             }
             if steps >= p.max_steps {
-                break Err(RunError::NotStatic { steps, criteria: format!("{criteria:?}") });
+                break Err(RunError::NotStatic { steps, criteria });
             }
             if pause(&status) {
                 break Ok(Advance::Paused);
@@ -299,10 +292,60 @@ pub fn run_to_equilibrium_observed<F: Friction, O: FnMut(&World<F>)>(
     })
 }
 
-fn blow_up(step: u64, what: String, kn: f64) -> RunError {
+/// The blow-up of `w`'s current state, if any: a non-finite grain, an overlap above
+/// `tol.max_overlap_fraction` of the smaller radius, or kinetic energy above `energy_bound`;
+/// the error names the grain (the first non-finite one, the pair's first grain of the deepest
+/// overlap, or the grain with the most kinetic energy) with its position and the step.
+fn blow_up<F: Friction>(w: &World<F>, tol: &Tolerances, energy_bound: f64) -> Option<RunError> {
+    let g = w.grains();
+    let at = |row: usize| (g.tag[row], g.x[row], g.y[row]);
+    let ((grain, x, y), what) = if let Some(tag) = w.first_non_finite() {
+        let row = g.row_of[tag as usize] as usize;
+        (at(row), "its position, velocity or force is NaN or infinite".to_string())
+    } else if let Some((c, overlap)) = deepest_overlap(w).filter(|&(_, o)| o > tol.max_overlap_fraction) {
+        let (mobile, other) = if g.is_fixed(c.i) { (c.j, c.i) } else { (c.i, c.j) };
+        let what = format!(
+            "its overlap with grain {} reached {overlap:.3} of the smaller radius (numerics.max_overlap_fraction = {})",
+            g.tag[other], tol.max_overlap_fraction
+        );
+        (at(mobile), what)
+    } else {
+        let ke = w.kinetic_energy();
+        if ke <= energy_bound {
+            return None;
+        }
+        let fastest = (0..g.len())
+            .filter(|&k| !g.is_fixed(k))
+            .max_by(|&a, &b| grain_kinetic_energy(g, a).total_cmp(&grain_kinetic_energy(g, b)))?;
+        let what = format!(
+            "the kinetic energy {ke:.4e} exceeds the energy available {energy_bound:.4e}; this grain's is {:.4e}",
+            grain_kinetic_energy(g, fastest)
+        );
+        (at(fastest), what)
+    };
     let cause = format!(
         "the time step is too large for the stiffness, or kn = {} is too soft for the load (try a smaller numerics.dt or a larger numerics.steps_per_contact)",
-        kn
+        tol.kn
     );
-    RunError::BlowUp { step, what, cause }
+    Some(RunError::BlowUp { step: w.step_count(), grain, x, y, what, cause })
+}
+
+/// The touching pair with the largest overlap as a fraction of the smaller radius, and that
+/// fraction (the quantity of [`World::max_overlap_fraction`]).
+fn deepest_overlap<F: Friction>(w: &World<F>) -> Option<(Contact, f64)> {
+    let r = &w.grains().r;
+    w.contacts()
+        .into_iter()
+        .map(|c| {
+            let fraction = c.force.delta / r[c.i].min(r[c.j]);
+            (c, fraction)
+        })
+        .max_by(|a, b| a.1.total_cmp(&b.1))
+}
+
+/// Kinetic energy of the grain in storage row `k`, translation + rotation (energy units).
+fn grain_kinetic_energy(g: &Grains, k: usize) -> f64 {
+    let m = g.mass(k);
+    let spin = if g.inv_inertia[k] > 0.0 { g.omega[k] * g.omega[k] / g.inv_inertia[k] } else { 0.0 };
+    0.5 * (m * (g.vx[k] * g.vx[k] + g.vy[k] * g.vy[k]) + spin)
 }

@@ -3,6 +3,7 @@
 //! `d sigma_zz` per depth, written as `compare.json` and the figure `compare.svg/.png`. The
 //! responses are [`crate::response`]'s; this module only runs them, compares and writes files.
 
+use super::respond::check_points;
 use super::{make_out_dir, thread_pool, write_json};
 use crate::engine::Friction;
 use crate::io::checkpoint;
@@ -90,9 +91,9 @@ fn compare_one<F: Friction>(
         .collect()
 }
 
-/// Compares MD and linear responses of the layer checkpoint `layer` on `threads` workers and
+/// Compares MD and linear responses of the layer checkpoint `layer_path` on `threads` workers and
 /// writes `compare.json` and `compare.svg/.png` into `out`.
-pub fn compare(layer: &Path, opts: &CompareOptions, out: &Path, threads: usize) -> Result<Vec<CompareRow>> {
+pub fn compare(layer_path: &Path, opts: &CompareOptions, out: &Path, threads: usize) -> Result<Vec<CompareRow>> {
     anyhow::ensure!(!opts.f0_list.is_empty(), "--f0-list: give at least one overload");
     for &f in &opts.f0_list {
         anyhow::ensure!(f.is_finite() && f > 0.0, "--f0-list: overloads must be > 0, got {f}");
@@ -100,7 +101,11 @@ pub fn compare(layer: &Path, opts: &CompareOptions, out: &Path, threads: usize) 
     for &d in &opts.depths_over_h {
         anyhow::ensure!(d > 0.0 && d <= 1.0, "--depths: each z/h must be in (0, 1], got {d}");
     }
-    let layer = checkpoint::load(layer)?;
+    let layers = vec![(layer_path.display().to_string(), checkpoint::load(layer_path)?)];
+    if let Some(tags) = &opts.points {
+        check_points(tags, &layers)?;
+    }
+    let layer = &layers[0].1;
     make_out_dir(out)?;
     let smallest = opts.f0_list.iter().cloned().fold(f64::INFINITY, f64::min);
     let setup = ResponseSetup::from_weights(
@@ -111,7 +116,7 @@ pub fn compare(layer: &Path, opts: &CompareOptions, out: &Path, threads: usize) 
     );
     let pool = thread_pool(threads)?;
     let rows = pool.install(|| -> Result<Vec<CompareRow>> {
-        let reference = reference_of(&layer, &setup, &mut |_| {}).context("relaxing the unloaded layer")?;
+        let reference = reference_of(layer, &setup, &mut |_| {}).context("relaxing the unloaded layer")?;
         let choice = match &opts.points {
             Some(t) => PointChoice::Tags(t.clone()),
             None => PointChoice::Spacing(6.0 * layer.scene.mean_diameter()),

@@ -77,11 +77,13 @@ fn check_list(name: &str, v: &[f64]) -> Result<()> {
     Ok(())
 }
 
-/// The given layer, or the default one deposited here and saved into `out`.
-fn layer_of(path: &Option<PathBuf>, out: &Path, observer: &dyn StudyObserver) -> Result<(Layer, String)> {
-    if let Some(p) = path {
-        return Ok((checkpoint::load(p)?, p.display().to_string()));
-    }
+/// The given layer (read before `out` is created), or None for the default one.
+fn given_layer(path: &Option<PathBuf>) -> Result<Option<(Layer, String)>> {
+    path.as_ref().map(|p| Ok((checkpoint::load(p)?, p.display().to_string()))).transpose()
+}
+
+/// The default layer, deposited here and saved into `out`.
+fn default_layer(out: &Path, observer: &dyn StudyObserver) -> Result<(Layer, String)> {
     let mut layer = Layer::prepare(&Scene::preset(DEFAULT_PRESET)?, DEFAULT_SEED)?;
     let label = format!("deposit {DEFAULT_PRESET} seed {DEFAULT_SEED}");
     let run = layer.deposit(&mut |s| observer.relaxing(&label, 0, s));
@@ -108,9 +110,13 @@ pub fn run_convergence(
         ensure!(f.is_finite() && f > 0.0, "--f0: must be a number > 0, got {f}");
     }
     let pool = thread_pool(threads)?;
+    let given = given_layer(&opts.layer)?;
     make_out_dir(out)?;
     let start = Instant::now();
-    let (layer, layer_name) = pool.install(|| layer_of(&opts.layer, out, observer))?;
+    let (layer, layer_name) = match given {
+        Some(layer) => layer,
+        None => pool.install(|| default_layer(out, observer))?,
+    };
     let f0_weights = opts.f0_weights.unwrap_or(layer.scene.overload.f0);
     let setup = ResponseSetup::from_weights(f0_weights, layer.scene.mean_weight(), vec![1.0], PAPER_WINDOW_OVER_Z);
     let tags = spread_points(&layer, opts.points);

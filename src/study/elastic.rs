@@ -159,8 +159,7 @@ pub fn elastic_response(opts: &ElasticOptions, out: &Path) -> Result<ElasticOutc
         opts.dx_over_h
     );
     let bottom = opts.bottom;
-    make_out_dir(out)?;
-
+    // Inputs are read and the medium fitted before --out is created: a refused run leaves nothing.
     let (medium, fitted) = match &opts.fit {
         None => (opts.medium.context("--medium orthotropic: give --c11 --c33 --c13 --c55 (or --fit)")?, None),
         Some(path) => {
@@ -170,6 +169,8 @@ pub fn elastic_response(opts: &ElasticOptions, out: &Path) -> Result<ElasticOutc
             (f.medium, Some((src, data, dropped, f)))
         }
     };
+
+    make_out_dir(out)?;
 
     let p = elastic::response(&medium, bottom, 1.0, z, l, &grid(opts.x_max_over_h, opts.dx_over_h, false))?;
     let peak = elastic::peak(&medium, bottom, z, l)?;

@@ -48,6 +48,25 @@ pub trait StudyObserver: Sync {
     }
 }
 
+/// An error and its causes as one line, `context: cause: deeper cause`, each cause said
+/// once: a cause whose text the line already holds (an error whose message prints its source
+/// and also exposes it as its source, as `{path}: cannot read: {source}` does) is not
+/// repeated. Newlines become spaces.
+pub fn one_line(e: &anyhow::Error) -> String {
+    let mut line = String::new();
+    for cause in e.chain() {
+        let text = cause.to_string();
+        if line.contains(&text) {
+            continue;
+        }
+        if !line.is_empty() {
+            line.push_str(": ");
+        }
+        line.push_str(&text);
+    }
+    line.replace('\n', " ")
+}
+
 /// A run stopped on request at a test boundary, after writing its partial checkpoint.
 #[derive(Debug, thiserror::Error)]
 #[error("interrupted: state saved in {}; continue with: {}", saved.display(), resume.as_deref().unwrap_or("the same command"))]

@@ -330,20 +330,26 @@ fn networks<F: crate::engine::Friction>(
     Ok(())
 }
 
+/// Refuses `--points` tags given twice or that are no mobile grain of one of the layers.
+pub(crate) fn check_points(t: &[u32], layers: &[(String, Layer)]) -> Result<()> {
+    if let Some(k) = (1..t.len()).find(|&k| t[..k].contains(&t[k])) {
+        bail!("--points: tag {} is given twice (the point would count twice in the ensemble)", t[k]);
+    }
+    for (name, l) in layers {
+        let n = crate::with_world!(&l.world, w => w.grains().len());
+        let mobile = l.scene.n_mobile();
+        if let Some(bad) = t.iter().find(|&&t| t as usize >= mobile.min(n)) {
+            bail!("--points: {name}: tag {bad} is not a mobile grain (tags 0..{mobile})");
+        }
+    }
+    Ok(())
+}
+
 /// The overload points that `opts` asks for on these layers.
 fn point_choice(layers: &[(String, Layer)], opts: &ResponseOptions, mean_d: f64) -> Result<PointChoice> {
     Ok(match &opts.points {
         Some(t) => {
-            if let Some(k) = (1..t.len()).find(|&k| t[..k].contains(&t[k])) {
-                bail!("--points: tag {} is given twice (the point would count twice in the ensemble)", t[k]);
-            }
-            for (name, l) in layers {
-                let n = crate::with_world!(&l.world, w => w.grains().len());
-                let mobile = l.scene.n_mobile();
-                if let Some(bad) = t.iter().find(|&&t| t as usize >= mobile.min(n)) {
-                    bail!("--points: {name}: tag {bad} is not a mobile grain (tags 0..{mobile})");
-                }
-            }
+            check_points(t, layers)?;
             PointChoice::Tags(t.clone())
         }
         None if opts.method == Method::Linear => PointChoice::AllSurface,

@@ -197,7 +197,7 @@ pub fn run_plan(
         match pool.install(|| run_task(plan, task, out, threads)) {
             Ok(()) => report.ran.push(task.id.clone()),
             Err(e) => {
-                let reason = format!("{e:#}").replace('\n', " ");
+                let reason = super::one_line(&e);
                 let failure = TaskFailure { id: task.id.clone(), reason: reason.clone() };
                 write_json(&task_dir(out, task).join("failed.json"), &failure)?;
                 report.failed.push((task.id.clone(), reason));

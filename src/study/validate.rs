@@ -62,21 +62,40 @@ pub fn validate(layer_path: &Path, opts: &ValidateOptions, out: &Path, threads: 
     for &f in opts.f0_list.iter().chain([&opts.f0_weights]) {
         anyhow::ensure!(f.is_finite() && f > 0.0, "--f0-list/--f0: overloads must be > 0, got {f}");
     }
+    let wz = opts.window_over_z;
+    anyhow::ensure!(wz.is_finite() && wz > 0.0, "--window-over-z: must be a number > 0, got {wz}");
+    let threshold = opts.linearity_threshold;
+    anyhow::ensure!(
+        threshold.is_finite() && threshold > 0.0,
+        "--linearity-threshold: must be a number > 0, got {threshold}"
+    );
     let layer = checkpoint::load(layer_path)?;
     let AnyWorld::Frictional(w) = &layer.world else {
         bail!("{}: validate needs a frictional layer (contact.mu > 0)", layer_path.display());
     };
+    let n = layer.scene.n_mobile() as u32;
+    let given = match &opts.points {
+        Some(p) if p.len() == 2 => Some((p[0], p[1])),
+        Some(_) => bail!("--points: give exactly two tags"),
+        None => None,
+    };
+    if let Some(tags) = given {
+        anyhow::ensure!(
+            tags.0 < n && tags.1 < n && tags.0 != tags.1,
+            "--points: two different mobile grain tags below {n}, got {},{}",
+            tags.0,
+            tags.1
+        );
+    }
     make_out_dir(out)?;
     let weight = layer.scene.mean_weight();
     let smallest = opts.f0_list[0].min(opts.f0_weights);
     let setup = ResponseSetup::from_weights(smallest, weight, vec![1.0], opts.window_over_z);
-    let wz = opts.window_over_z;
     let pool = thread_pool(threads)?;
     let report = pool.install(|| -> Result<ValidateReport> {
         let reference = prepare_reference(w.clone(), &layer.scene, &setup).context("relaxing the unloaded layer")?;
-        let tags = match &opts.points {
-            Some(p) if p.len() == 2 => (p[0], p[1]),
-            Some(_) => bail!("--points: give exactly two tags"),
+        let tags = match given {
+            Some(tags) => tags,
             None => {
                 let pts =
                     overload_points(reference.world.grains(), layer.scene.width(), 6.0 * layer.scene.mean_diameter());
@@ -84,11 +103,6 @@ pub fn validate(layer_path: &Path, opts: &ValidateOptions, out: &Path, threads: 
                 (pts[0], pts[pts.len() / 2])
             }
         };
-        let n = layer.scene.n_mobile() as u32;
-        anyhow::ensure!(
-            tags.0 < n && tags.1 < n && tags.0 != tags.1,
-            "--points: two different mobile grain tags below {n}"
-        );
         let f0s: Vec<f64> = opts.f0_list.iter().map(|f| f * weight).collect();
         let f0 = opts.f0_weights * weight;
         let ((lin, rev), add) = rayon::join(
