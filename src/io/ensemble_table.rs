@@ -1,107 +1,114 @@
-//! `ensemble.csv`: the ensemble of a response study, one [`EnsembleRow`] per line
+//! `ensemble.csv`: the ensemble of a response study, one [`EnsembleLine`] per line
 //! (`component,depth_over_h,x_over_h,mean,stderr,count`), written and read back with the same
-//! row type. Owns the file format only: the averages are computed in
+//! row type ([`crate::io::table`]). Owns the file format only: the averages are computed in
 //! [`crate::response::ensemble`], and nothing here selects or fits them.
 
+use crate::io::table::{Column, Row, TableError, col, from_csv, plain, round_trip, to_csv};
 use crate::response::ensemble::{Component, EnsembleRow};
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use std::path::Path;
 
-/// The header line of `ensemble.csv`.
-pub const ENSEMBLE_HEADER: &str = "component,depth_over_h,x_over_h,mean,stderr,count";
+/// One line of `ensemble.csv`: [`EnsembleRow`] as the file holds it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EnsembleLine {
+    /// The stress component.
+    #[serde(serialize_with = "component_name", deserialize_with = "component_of")]
+    pub component: Component,
+    /// Depth of the probe `z/h`.
+    #[serde(serialize_with = "plain")]
+    pub depth_over_h: f64,
+    /// Grid position `x/h` from the overload point.
+    #[serde(serialize_with = "plain")]
+    pub x_over_h: f64,
+    /// Mean of `h delta_sigma / F0` over the points.
+    #[serde(serialize_with = "round_trip")]
+    pub mean: f64,
+    /// Its standard error.
+    #[serde(serialize_with = "round_trip")]
+    pub stderr: f64,
+    /// Points averaged.
+    pub count: usize,
+}
+
+impl Row for EnsembleLine {
+    const FILE: &'static str = "ensemble.csv";
+    const COLUMNS: &'static [Column] = &[
+        col(
+            "component",
+            "-",
+            "sigma_zz, sigma_xz, sigma_xx (line probes), cg_sigma_zz, cg_sigma_xz, cg_sigma_xx (coarse-grained)",
+        ),
+        col("depth_over_h", "h", "depth z of the probe below the top surface (1 = the bottom)"),
+        col("x_over_h", "h", "horizontal distance from the overload point, on the grid k * 0.05"),
+        col(
+            "mean",
+            "1",
+            "mean over the points of the response h delta_sigma / F0 (dimensionless; compression positive)",
+        ),
+        col("stderr", "1", "standard error of the mean, sd / sqrt(count) (NaN for one point)"),
+        col("count", "-", "points averaged at this depth and x"),
+    ];
+}
+
+impl From<&EnsembleRow> for EnsembleLine {
+    fn from(r: &EnsembleRow) -> EnsembleLine {
+        let (component, depth_over_h, x_over_h) = (r.component, r.depth_over_h, r.x_over_h);
+        EnsembleLine { component, depth_over_h, x_over_h, mean: r.mean, stderr: r.stderr, count: r.count }
+    }
+}
+
+impl From<EnsembleLine> for EnsembleRow {
+    fn from(l: EnsembleLine) -> EnsembleRow {
+        let EnsembleLine { component, depth_over_h, x_over_h, mean, stderr, count } = l;
+        EnsembleRow { component, depth_over_h, x_over_h, mean, stderr, count }
+    }
+}
+
+fn component_name<S: Serializer>(c: &Component, s: S) -> Result<S::Ok, S::Error> {
+    s.serialize_str(c.name())
+}
+
+fn component_of<'de, D: Deserializer<'de>>(d: D) -> Result<Component, D::Error> {
+    let name = <&str>::deserialize(d)?;
+    Component::from_name(name).ok_or_else(|| {
+        let known: Vec<&str> = Component::ALL.iter().map(|c| c.name()).collect();
+        serde::de::Error::custom(format!("unknown component '{name}' (known: {})", known.join(", ")))
+    })
+}
 
 /// Why an `ensemble.csv` could not be read.
 #[derive(Debug, thiserror::Error)]
 pub enum EnsembleTableError {
     /// The file could not be read.
-    #[error("{path}: cannot read: {source}")]
+    #[error("{path}: cannot read: {reason}")]
     Read {
         /// The table's file name.
         path: String,
         /// The underlying read error.
-        source: std::io::Error,
+        reason: std::io::Error,
     },
-    /// The first line is not [`ENSEMBLE_HEADER`].
-    #[error("{path}:1: expected the header {ENSEMBLE_HEADER}, got '{got}'")]
-    Header {
-        /// The table's file name.
-        path: String,
-        /// The header line found.
-        got: String,
-    },
-    /// A row with a missing or unreadable column.
-    #[error("{path}:{line}: {what}")]
-    Row {
-        /// The table's file name.
-        path: String,
-        /// The 1-based line number of the row.
-        line: usize,
-        /// What is wrong with the row.
-        what: String,
-    },
+    /// A wrong header or an unreadable row.
+    #[error(transparent)]
+    Table(#[from] TableError),
 }
 
 /// `ensemble.csv` of `rows`: means and standard errors in full precision (`{:?}`).
 pub fn ensemble_csv(rows: &[EnsembleRow]) -> String {
-    let mut s = format!("{ENSEMBLE_HEADER}\n");
-    for r in rows {
-        s.push_str(&format!(
-            "{},{},{},{:?},{:?},{}\n",
-            r.component.name(),
-            r.depth_over_h,
-            r.x_over_h,
-            r.mean,
-            r.stderr,
-            r.count
-        ));
-    }
-    s
+    let lines: Vec<EnsembleLine> = rows.iter().map(EnsembleLine::from).collect();
+    to_csv(&lines)
 }
 
 /// Parses the text of an `ensemble.csv` (`src` names it in errors). Every component the
 /// writer writes is accepted; blank lines are skipped.
 pub fn parse_ensemble_csv(text: &str, src: &str) -> Result<Vec<EnsembleRow>, EnsembleTableError> {
-    let mut lines = text.lines().enumerate();
-    let header = lines.next().map(|(_, h)| h.trim()).unwrap_or("");
-    let want: Vec<&str> = ENSEMBLE_HEADER.split(',').collect();
-    let cols: Vec<&str> = header.split(',').map(str::trim).collect();
-    if cols.len() < want.len() || cols[..want.len()] != want[..] {
-        return Err(EnsembleTableError::Header { path: src.to_string(), got: header.to_string() });
-    }
-    let mut rows = Vec::new();
-    for (i, line) in lines {
-        if line.trim().is_empty() {
-            continue;
-        }
-        let bad = |what: String| EnsembleTableError::Row { path: src.to_string(), line: i + 1, what };
-        let f: Vec<&str> = line.split(',').map(str::trim).collect();
-        let field = |c: usize| f.get(c).copied().ok_or_else(|| bad(format!("missing column {}", want[c])));
-        let num = |c: usize| -> Result<f64, EnsembleTableError> {
-            let v = field(c)?;
-            v.parse::<f64>().map_err(|_| bad(format!("bad {} '{v}'", want[c])))
-        };
-        let name = field(0)?;
-        let component = Component::from_name(name).ok_or_else(|| {
-            let known: Vec<&str> = Component::ALL.iter().map(|c| c.name()).collect();
-            bad(format!("unknown component '{name}' (known: {})", known.join(", ")))
-        })?;
-        let count = field(5)?;
-        rows.push(EnsembleRow {
-            component,
-            depth_over_h: num(1)?,
-            x_over_h: num(2)?,
-            mean: num(3)?,
-            stderr: num(4)?,
-            count: count.parse().map_err(|_| bad(format!("bad count '{count}'")))?,
-        });
-    }
-    Ok(rows)
+    Ok(from_csv::<EnsembleLine>(text, src)?.into_iter().map(EnsembleRow::from).collect())
 }
 
 /// Reads an `ensemble.csv` written by [`ensemble_csv`].
 pub fn read_ensemble_csv(path: &Path) -> Result<Vec<EnsembleRow>, EnsembleTableError> {
     let src = path.display().to_string();
     let text =
-        std::fs::read_to_string(path).map_err(|source| EnsembleTableError::Read { path: src.clone(), source })?;
+        std::fs::read_to_string(path).map_err(|reason| EnsembleTableError::Read { path: src.clone(), reason })?;
     parse_ensemble_csv(&text, &src)
 }
 
@@ -133,9 +140,10 @@ mod tests {
     #[test]
     fn bad_rows_name_the_line_and_column() {
         let e = parse_ensemble_csv("component,depth_over_h,x_over_h,mean,stderr,count\nsigma_yy,1,0,1,1,1\n", "e.csv");
-        assert!(e.unwrap_err().to_string().starts_with("e.csv:2: unknown component 'sigma_yy'"));
+        assert!(e.unwrap_err().to_string().starts_with("e.csv:2: column component: unknown component 'sigma_yy'"));
         let e = parse_ensemble_csv("component,depth_over_h,x_over_h,mean,stderr,count\nsigma_zz,1,x,1,1,1\n", "e.csv");
-        assert_eq!(e.unwrap_err().to_string(), "e.csv:2: bad x_over_h 'x'");
-        assert!(matches!(parse_ensemble_csv("a,b\n", "e.csv"), Err(EnsembleTableError::Header { .. })));
+        assert!(e.unwrap_err().to_string().starts_with("e.csv:2: column x_over_h: not a number"));
+        let e = parse_ensemble_csv("a,b\n", "e.csv").unwrap_err();
+        assert!(e.to_string().starts_with("e.csv:1: expected the header component,"), "{e}");
     }
 }

@@ -16,13 +16,55 @@
 //! Owns the file format only; nothing here computes physics.
 
 use crate::engine::{GrainRecord, Tag};
-use std::fmt::Write as _;
+use crate::io::table::{Column, Row, col, flag, read_flag, round_trip, to_csv};
+use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 pub use crate::io::atomic::write_atomic;
 
-/// The required columns, in order, of every grain table.
+/// The required columns, in order, of every grain table (those of [`GrainLine`]).
 pub const GRAIN_TABLE_HEADER: [&str; 8] = ["id", "x", "y", "r", "vx", "vy", "omega", "fixed"];
+
+/// One line of a grain table (`grains.csv`, `final.csv`, the `--grains` input).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[allow(missing_docs)] // the columns are documented in `Row::COLUMNS`
+pub struct GrainLine {
+    pub id: Tag,
+    #[serde(serialize_with = "round_trip")]
+    pub x: f64,
+    #[serde(serialize_with = "round_trip")]
+    pub y: f64,
+    #[serde(serialize_with = "round_trip")]
+    pub r: f64,
+    #[serde(serialize_with = "round_trip")]
+    pub vx: f64,
+    #[serde(serialize_with = "round_trip")]
+    pub vy: f64,
+    #[serde(serialize_with = "round_trip")]
+    pub omega: f64,
+    #[serde(serialize_with = "flag", deserialize_with = "read_flag")]
+    pub fixed: bool,
+}
+
+impl Row for GrainLine {
+    const FILE: &'static str = "grains.csv";
+    const COLUMNS: &'static [Column] = &[
+        col("id", "-", "the grain's tag: mobile grains 0..N row by row of the preparation grid, then the bottom line"),
+        col("x", "L", "centre, horizontal (periodic, in [0, W))"),
+        col("y", "L", "centre, vertical, up (the bottom line's centres at y = 0)"),
+        col("r", "L", "radius"),
+        col("vx", "L/T", "velocity, x"),
+        col("vy", "L/T", "velocity, y"),
+        col("omega", "1/T", "angular velocity, counter-clockwise positive"),
+        col("fixed", "-", "1 for a fixed (bottom, infinite-mass) grain, else 0"),
+    ];
+}
+
+impl From<&GrainRecord> for GrainLine {
+    fn from(g: &GrainRecord) -> GrainLine {
+        GrainLine { id: g.tag, x: g.x, y: g.y, r: g.r, vx: g.vx, vy: g.vy, omega: g.omega, fixed: g.fixed }
+    }
+}
 
 /// Longest excerpt of an offending value quoted in an error message.
 const MAX_QUOTED: usize = 40;
@@ -225,24 +267,8 @@ pub fn parse_grain_table(text: &str, source: &str) -> Result<Vec<GrainRecord>, G
 /// The grain table of `records`, in the given order, `id = tag`, floats in shortest
 /// round-trip form (write -> read is bit-exact), no extra columns.
 pub fn grain_table_string(records: &[GrainRecord]) -> String {
-    let mut out = String::with_capacity(32 + 120 * records.len());
-    out.push_str(&GRAIN_TABLE_HEADER.join(","));
-    out.push('\n');
-    for g in records {
-        let _ = writeln!(
-            out,
-            "{},{:?},{:?},{:?},{:?},{:?},{:?},{}",
-            g.tag,
-            g.x,
-            g.y,
-            g.r,
-            g.vx,
-            g.vy,
-            g.omega,
-            u8::from(g.fixed)
-        );
-    }
-    out
+    let lines: Vec<GrainLine> = records.iter().map(GrainLine::from).collect();
+    to_csv(&lines)
 }
 
 /// Writes the grain table of `records` to `path` atomically (`<path>.tmp`, sync, rename).
@@ -250,26 +276,17 @@ pub fn write_grain_table(path: &Path, records: &[GrainRecord]) -> std::io::Resul
     write_atomic(path, grain_table_string(records).as_bytes())
 }
 
-/// Splits one CSV line into trimmed fields. Double-quoted fields may hold commas (`""` is a
-/// quote), so that quoted text in extra columns does not shift the count.
+/// Splits one CSV line into trimmed fields with the `csv` crate (double-quoted fields may
+/// hold commas, `""` is a quote), so that quoted text in extra columns does not shift the count.
 fn split_fields(line: &str) -> Vec<String> {
-    let mut fields = Vec::new();
-    let mut field = String::new();
-    let mut quoted = false;
-    let mut chars = line.chars().peekable();
-    while let Some(c) = chars.next() {
-        match c {
-            '"' if quoted && chars.peek() == Some(&'"') => {
-                field.push('"');
-                chars.next();
-            }
-            '"' => quoted = !quoted,
-            ',' if !quoted => fields.push(std::mem::take(&mut field).trim().to_string()),
-            _ => field.push(c),
-        }
+    let mut r =
+        csv::ReaderBuilder::new().has_headers(false).flexible(true).trim(csv::Trim::All).from_reader(line.as_bytes());
+    let mut record = csv::StringRecord::new();
+    match r.read_record(&mut record) {
+        Ok(true) => record.iter().map(str::to_string).collect(),
+        // An unreadable line (e.g. an unclosed quote) is one field: its count is refused.
+        _ => vec![line.trim().to_string()],
     }
-    fields.push(field.trim().to_string());
-    fields
 }
 
 /// A value as quoted in an error: control characters escaped, long values cut.

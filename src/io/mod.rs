@@ -1,4 +1,4 @@
-//! Files: checkpoints, grain, contact, points and ensemble tables, the sweep file, run
+//! Files: checkpoints, the CSV tables (one serde row type each, [`table`]), the sweep file, run
 //! summaries and figures; every write is atomic. Nothing here computes physics.
 
 pub mod atomic;
@@ -15,3 +15,4 @@ pub mod run_log;
 pub mod study_file;
 pub mod summary;
 pub mod sweep_file;
+pub mod table;

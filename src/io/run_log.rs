@@ -2,14 +2,71 @@
 //! floats printed to round-trip. Appended as the run goes; a resumed run cuts the file back
 //! to its length at the checkpoint and appends, so the log equals an uninterrupted run's.
 
+use crate::io::table::{Column, Row, append_row, col, round_trip};
 use crate::protocol::Status;
+use serde::{Deserialize, Serialize};
 use std::fs::{File, OpenOptions};
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
-/// Header of `log.csv`.
-pub const LOG_HEADER: &str =
-    "step,time,kinetic_energy_per_grain,contacts_changed,sliding_contacts,bottom_force_rel_error,min_contacts";
+/// One line of `log.csv`: the criteria at one test.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[allow(missing_docs)] // the columns are documented in `Row::COLUMNS`
+pub struct LogLine {
+    pub step: u64,
+    #[serde(serialize_with = "round_trip")]
+    pub time: f64,
+    #[serde(serialize_with = "round_trip")]
+    pub kinetic_energy_per_grain: f64,
+    pub contacts_changed: u64,
+    pub sliding_contacts: u64,
+    #[serde(serialize_with = "round_trip")]
+    pub bottom_force_rel_error: f64,
+    pub min_contacts: u32,
+}
+
+impl Row for LogLine {
+    const FILE: &'static str = "log.csv";
+    const COLUMNS: &'static [Column] = &[
+        col("step", "-", "the world's step count at this test (every equilibrium.check_interval steps)"),
+        col("time", "T", "step * dt"),
+        col(
+            "kinetic_energy_per_grain",
+            "<m> g <D>",
+            "criterion 5: kinetic energy (translation + rotation) per mobile grain",
+        ),
+        col("contacts_changed", "-", "criterion 1: contacts gained plus lost since the previous test"),
+        col("sliding_contacts", "-", "criterion 2: contacts at the Coulomb limit"),
+        col("bottom_force_rel_error", "1", "criterion 3: |F_bottom - (0, weight + loads)| / (weight + loads)"),
+        col("min_contacts", "-", "criterion 4: least contacts of a mobile grain"),
+    ];
+}
+
+/// One line of `energy.csv` (`granresp run`): the energies every `--energy-every` steps.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[allow(missing_docs)] // the columns are documented in `Row::COLUMNS`
+pub struct EnergyLine {
+    pub step: u64,
+    #[serde(serialize_with = "round_trip")]
+    pub time: f64,
+    #[serde(serialize_with = "round_trip")]
+    pub kinetic: f64,
+    #[serde(serialize_with = "round_trip")]
+    pub elastic: f64,
+    #[serde(serialize_with = "round_trip")]
+    pub potential: f64,
+}
+
+impl Row for EnergyLine {
+    const FILE: &'static str = "energy.csv";
+    const COLUMNS: &'static [Column] = &[
+        col("step", "-", "the world's step count"),
+        col("time", "T", "step * dt"),
+        col("kinetic", "F L", "kinetic energy of the mobile grains, translation + rotation"),
+        col("elastic", "F L", "elastic energy of the contacts, sum of kn delta^2 / 2 + kt s^2 / 2"),
+        col("potential", "F L", "gravitational energy of the mobile grains, sum of m g y"),
+    ];
+}
 
 /// An open `log.csv`.
 pub struct RunLog {
@@ -23,7 +80,7 @@ impl RunLog {
     /// A new log at `path` (replacing any older one) of a run of time step `dt`.
     pub fn create(path: &Path, dt: f64) -> std::io::Result<RunLog> {
         let mut file = BufWriter::new(File::create(path)?);
-        let header = format!("{LOG_HEADER}\n");
+        let header = format!("{}\n", LogLine::header());
         file.write_all(header.as_bytes())?;
         Ok(RunLog { path: path.to_path_buf(), file, len: header.len() as u64, dt })
     }
@@ -48,15 +105,18 @@ impl RunLog {
     /// Appends the line of one test.
     pub fn line(&mut self, s: &Status) -> std::io::Result<()> {
         let c = &s.criteria;
-        let line = format!(
-            "{},{:?},{:?},{},{},{:?},{}\n",
-            s.step,
-            s.step as f64 * self.dt,
-            c.kinetic_energy_per_grain,
-            c.contacts_changed,
-            c.sliding_contacts,
-            c.bottom_force_rel_error,
-            c.min_contacts
+        let mut line = String::new();
+        append_row(
+            &mut line,
+            &LogLine {
+                step: s.step,
+                time: s.step as f64 * self.dt,
+                kinetic_energy_per_grain: c.kinetic_energy_per_grain,
+                contacts_changed: c.contacts_changed,
+                sliding_contacts: c.sliding_contacts,
+                bottom_force_rel_error: c.bottom_force_rel_error,
+                min_contacts: c.min_contacts,
+            },
         );
         self.file.write_all(line.as_bytes())?;
         self.len += line.len() as u64;

@@ -13,8 +13,9 @@ use crate::io::contact_table::contact_table_string;
 use crate::io::grain_table::{grain_table_string, read_grain_table};
 use crate::io::partial;
 use crate::io::provenance::Provenance;
-use crate::io::run_log::RunLog;
+use crate::io::run_log::{EnergyLine, RunLog};
 use crate::io::summary::{RunFacts, RunSummary, summarize};
+use crate::io::table::{Row, append_row};
 use crate::process::cpu_seconds;
 use crate::protocol::grain_check::{check_overlaps, fit_to_scene};
 use crate::protocol::layer::Layer;
@@ -22,7 +23,6 @@ use crate::protocol::{Advance, EquilibriumMonitor, RunError, RunState, Tolerance
 use crate::scene::Scene;
 use crate::with_world;
 use anyhow::{Context, Result, bail};
-use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
@@ -246,12 +246,12 @@ pub fn run_grains(
     let _lock = claim_out_dir(out)?;
     let pool = thread_pool(threads)?;
     let start = Instant::now();
-    let mut energy = String::from("step,time,kinetic,elastic,potential\n");
+    let mut energy = format!("{}\n", EnergyLine::header());
     pool.install(|| {
         with_world!(&mut layer.world, w => {
             let mut line = |w: &crate::engine::World<_>| {
-                let _ = writeln!(energy, "{},{:?},{:?},{:?},{:?}", w.step_count(), w.step_count() as f64 * w.dt(),
-                    w.kinetic_energy(), w.elastic_energy(), w.potential_energy());
+                append_row(&mut energy, &EnergyLine { step: w.step_count(), time: w.step_count() as f64 * w.dt(),
+                    kinetic: w.kinetic_energy(), elastic: w.elastic_energy(), potential: w.potential_energy() });
             };
             line(w);
             let mut done = 0;

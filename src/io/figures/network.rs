@@ -20,7 +20,7 @@ use crate::engine::Grains;
 use crate::engine::World;
 use crate::engine::wrap_delta;
 use crate::engine::{Contact, Friction, pair_key};
-use crate::io::figures::render::{Figure, FigureError, empty, invalid, nonfinite, write_both};
+use crate::io::figures::render::{FONT_FAMILY, Figure, FigureError, empty, invalid, nonfinite, write_both};
 
 /// Width in pixels of the network figures ([`force_network`], [`response_network`]).
 pub const NETWORK_WIDTH_PX: u32 = 1200;
@@ -312,7 +312,7 @@ impl Figure for NetworkPlan<'_> {
         let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
         root.fill(&WHITE).map_err(e)?;
         let (top, body) = root.split_vertically(NET_TITLE_H);
-        let title_style = ("sans-serif", 26).into_font().color(&BLACK).pos(Pos::new(HPos::Center, VPos::Center));
+        let title_style = (FONT_FAMILY, 26).into_font().color(&BLACK).pos(Pos::new(HPos::Center, VPos::Center));
         top.draw_text(self.title, &title_style, ((self.size.0 / 2) as i32, (NET_TITLE_H / 2) as i32 + 4)).map_err(e)?;
 
         let mut chart = ChartBuilder::on(&body)
@@ -326,8 +326,8 @@ impl Figure for NetworkPlan<'_> {
             .disable_mesh()
             .x_desc("x")
             .y_desc("y")
-            .label_style(("sans-serif", 16))
-            .axis_desc_style(("sans-serif", 18))
+            .label_style((FONT_FAMILY, 16))
+            .axis_desc_style((FONT_FAMILY, 18))
             .draw()
             .map_err(e)?;
 

@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use crate::io::figures::render::{Figure, FigureError, empty, invalid, nonfinite, write_both};
+use crate::io::figures::render::{FONT_FAMILY, Figure, FigureError, empty, invalid, nonfinite, write_both};
 use crate::response::ensemble::{Component, EnsembleRow};
 
 /// Pixel size `(width, height)` of the profile figures ([`profiles`]).
@@ -172,7 +172,7 @@ impl Figure for ProfilePlan<'_> {
         let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
         root.fill(&WHITE).map_err(e)?;
         let mut chart = ChartBuilder::on(root)
-            .caption(self.title, ("sans-serif", 26))
+            .caption(self.title, (FONT_FAMILY, 26))
             .margin(18)
             .x_label_area_size(58)
             .y_label_area_size(84)
@@ -182,8 +182,8 @@ impl Figure for ProfilePlan<'_> {
             .configure_mesh()
             .x_desc(self.x_label)
             .y_desc(self.y_label)
-            .label_style(("sans-serif", 17))
-            .axis_desc_style(("sans-serif", 20))
+            .label_style((FONT_FAMILY, 17))
+            .axis_desc_style((FONT_FAMILY, 20))
             .light_line_style(RGBColor(238, 238, 238))
             .bold_line_style(RGBColor(215, 215, 215))
             .draw()
@@ -247,7 +247,7 @@ impl Figure for ProfilePlan<'_> {
                 })
                 .margin(12)
                 .legend_area_size(34)
-                .label_font(("sans-serif", 17))
+                .label_font((FONT_FAMILY, 17))
                 .background_style(WHITE.mix(0.9))
                 .border_style(RGBColor(150, 150, 150))
                 .draw()

@@ -105,9 +105,32 @@ fn render<F: Figure, DB: DrawingBackend>(tmp: &Path, fig: &F, backend: impl FnOn
     }
 }
 
+/// DejaVu Sans (`assets/fonts/DejaVuSans.ttf`, Bitstream Vera licence in
+/// `assets/fonts/DejaVuSans-LICENSE.txt`), embedded in the binary: every text of every figure
+/// is drawn with it, so the program needs no font library or system font at run time.
+static FONT: &[u8] = include_bytes!("../../../assets/fonts/DejaVuSans.ttf");
+
+/// The family name every figure's text asks for.
+pub(super) const FONT_FAMILY: &str = "sans-serif";
+
+/// Registers [`FONT`] as [`FONT_FAMILY`] with plotters, once per process.
+fn register_font() -> Result<(), FigureError> {
+    static DONE: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    let ok = *DONE.get_or_init(|| plotters::style::register_font(FONT_FAMILY, FontStyle::Normal, FONT).is_ok());
+    if ok {
+        Ok(())
+    } else {
+        Err(FigureError::Render {
+            path: PathBuf::from("DejaVuSans.ttf"),
+            message: "the embedded font is invalid".into(),
+        })
+    }
+}
+
 /// Render both to temporaries unique to this process (`.<stem>.svg.<random>.tmp.svg`, and
 /// the same for the PNG), then rename both into place; the temporaries are removed on failure.
 pub(super) fn write_both<F: Figure>(stem: &Path, fig: &F) -> Result<[PathBuf; 2], FigureError> {
+    register_font()?;
     let svg = with_suffix(stem, ".svg");
     let png = with_suffix(stem, ".png");
     // The PNG temporary must end in `.png`: plotters picks the encoder from the extension.
