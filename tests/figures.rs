@@ -270,3 +270,43 @@ fn unwritable_directory_is_an_error() {
     assert!(e.to_string().contains("no/such/dir/fig.svg"), "{e}");
     assert!(!e.to_string().contains('\n'));
 }
+
+/// Plot text comes from the font embedded in the binary (DejaVu Sans through plotters'
+/// `ab_glyph`): the binary links no font library and needs none at run time. Skipped only
+/// where `ldd` is missing.
+#[test]
+fn the_binary_links_no_font_library() {
+    let bin = env!("CARGO_BIN_EXE_granresp");
+    let Ok(out) = std::process::Command::new("ldd").arg(bin).output() else {
+        eprintln!("skipped: no ldd on this machine");
+        return;
+    };
+    let libs = String::from_utf8_lossy(&out.stdout).to_lowercase();
+    let err = String::from_utf8_lossy(&out.stderr).to_lowercase();
+    // A static binary ("not a dynamic executable") links nothing at all.
+    assert!(out.status.success() || err.contains("not a dynamic"), "ldd failed: {err}");
+    for lib in ["fontconfig", "freetype"] {
+        assert!(!libs.contains(lib), "the binary links {lib}:\n{libs}");
+    }
+}
+
+/// A response network is keyed (`|Δf_n|` in `<m> g`) and labelled in mean diameters from the
+/// loaded grain; a force network keys `f_n`.
+#[test]
+fn networks_have_a_force_key_and_axes_in_mean_diameters() {
+    let dir = tempfile::tempdir().unwrap();
+    let g = crystal();
+    let segs = contacts(&g, |x, _| x - 3.0);
+    let stem = dir.path().join("resp");
+    let paths = response_network(&stem, "keyed", WIDTH, &g, &segs, Some((5.0, 4.0))).unwrap();
+    let svg = std::fs::read_to_string(&paths[0]).unwrap();
+    for text in ["|Δf_n|:", "&lt;m&gt; g", "x − x_load / &lt;D&gt;", "y / &lt;D&gt;"] {
+        assert!(svg.contains(text), "the response network lacks {text:?}");
+    }
+    let stem = dir.path().join("force");
+    let paths = force_network(&stem, "keyed", WIDTH, &g, &contacts(&g, |_, _| 2.0)).unwrap();
+    let svg = std::fs::read_to_string(&paths[0]).unwrap();
+    for text in ["f_n:", "0.200 &lt;m&gt; g", "x / &lt;D&gt;"] {
+        assert!(svg.contains(text), "the force network lacks {text:?}");
+    }
+}

@@ -41,7 +41,7 @@ impl Row for ContactLine {
         col("ny", "1", "unit normal from j to i, y"),
         col("fn", "F", "normal force, compression positive (kn delta + damping, >= 0)"),
         col("ft", "F", "tangential force on i along t = (-ny, nx)"),
-        col("sliding", "-", "1 when the contact is at the Coulomb limit |ft| = mu fn, else 0"),
+        col("sliding", "-", "1 when the contact is at the Coulomb limit, abs(ft) = mu fn, else 0"),
     ];
 }
 

@@ -13,6 +13,7 @@ pub mod points_table;
 pub mod provenance;
 pub mod run_log;
 pub mod study_file;
+pub mod study_tables;
 pub mod summary;
 pub mod sweep_file;
 pub mod table;

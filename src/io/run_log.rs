@@ -37,7 +37,11 @@ impl Row for LogLine {
         ),
         col("contacts_changed", "-", "criterion 1: contacts gained plus lost since the previous test"),
         col("sliding_contacts", "-", "criterion 2: contacts at the Coulomb limit"),
-        col("bottom_force_rel_error", "1", "criterion 3: |F_bottom - (0, weight + loads)| / (weight + loads)"),
+        col(
+            "bottom_force_rel_error",
+            "1",
+            "criterion 3: norm(F_bottom - (0, weight + loads)) / (weight + loads), F_bottom the force vector on the bottom grains",
+        ),
         col("min_contacts", "-", "criterion 4: least contacts of a mobile grain"),
     ];
 }

@@ -4,7 +4,7 @@
 
 use crate::io::provenance::Provenance;
 use crate::protocol::Criteria;
-use crate::scene::Scene;
+use crate::scene::{Scene, Units};
 use crate::stress::geometry::LayerGeometry;
 use serde::Serialize;
 use std::path::Path;
@@ -92,6 +92,8 @@ pub struct RunSummary {
     pub neighbor: NeighborReport,
     /// Wall seconds per stage of the step.
     pub stage_seconds: StageSeconds,
+    /// The unit symbols of the outputs (README, Output files) with this scene's `<D>` and `<m> g`.
+    pub units: Units,
     /// The full scene of the layer.
     pub scene: Scene,
 }
@@ -229,6 +231,7 @@ pub fn summarize(layer: &crate::protocol::Layer, facts: RunFacts) -> RunSummary 
                 neighbor: c.t_neighbor.as_secs_f64(),
                 integrate: c.t_integrate.as_secs_f64(),
             },
+            units: Units::of(scene),
             scene: scene.clone(),
         };
         s.set_geometry(&geo);

@@ -45,6 +45,16 @@ pub trait Row: Serialize + DeserializeOwned {
     fn header() -> String {
         Self::COLUMNS.iter().map(|c| c.name).collect::<Vec<_>>().join(",")
     }
+
+    /// The columns as the markdown table of the README's "Output files" section:
+    /// `| column | unit | meaning |`, one line per column.
+    fn markdown() -> String {
+        let mut s = String::from("| column | unit | meaning |\n| --- | --- | --- |\n");
+        for c in Self::COLUMNS {
+            s.push_str(&format!("| `{}` | `{}` | {} |\n", c.name, c.unit, c.meaning));
+        }
+        s
+    }
 }
 
 /// Why a table could not be read; one line naming the file and, for a row, the line and column.
@@ -85,6 +95,21 @@ pub fn to_csv<'a, R: Row + 'a>(rows: impl IntoIterator<Item = &'a R>) -> String 
     text
 }
 
+/// The CSV text of rows of `R` each led by the values of `keys` (a study's varied keys, one
+/// column each): the header `keys..., R's columns`, then per row its key values and the row.
+pub fn to_csv_keyed<'a, R: Row + 'a>(keys: &[String], rows: impl IntoIterator<Item = (&'a [String], &'a R)>) -> String {
+    let mut w = csv::WriterBuilder::new().has_headers(false).from_writer(Vec::new());
+    let header = keys.iter().map(String::as_str).chain(R::COLUMNS.iter().map(|c| c.name));
+    w.write_record(header).expect("writing to memory cannot fail");
+    for (values, r) in rows {
+        for v in values {
+            w.write_field(v).expect("writing to memory cannot fail");
+        }
+        w.serialize(r).expect("a row of numbers and labels serializes to memory");
+    }
+    String::from_utf8(w.into_inner().expect("writing to memory cannot fail")).expect("rows are UTF-8")
+}
+
 /// Appends one row of `R` to `text` (for tables written as the run goes, such as `log.csv`).
 pub fn append_row<R: Row>(text: &mut String, row: &R) {
     let mut w = csv::WriterBuilder::new().has_headers(false).from_writer(Vec::new());
@@ -109,28 +134,48 @@ pub fn from_csv<R: Row>(text: &str, src: &str) -> Result<Vec<R>, TableError> {
     }
     let mut rows = Vec::new();
     for record in r.records() {
-        let record = record.map_err(|e| row_error(src, &e, &names))?;
+        let record = record.map_err(|e| row_error(src, &e, &names, R::COLUMNS, None))?;
         if record.len() < want.len() {
             let line = record.position().map_or(0, |p| p.line());
             let what =
                 format!("missing column {} ({} fields, expected {})", want[record.len()], record.len(), want.len());
             return Err(TableError::Row { path: src.to_string(), line, what });
         }
-        rows.push(record.deserialize::<R>(Some(&headers)).map_err(|e| row_error(src, &e, &names))?);
+        rows.push(
+            record
+                .deserialize::<R>(Some(&headers))
+                .map_err(|e| row_error(src, &e, &names, R::COLUMNS, Some(&record)))?,
+        );
     }
     Ok(rows)
 }
 
-/// The [`TableError::Row`] of a csv error, naming the column of a bad value.
-fn row_error(src: &str, e: &csv::Error, names: &[&str]) -> TableError {
+/// The [`TableError::Row`] of a csv error, naming the column of a bad value. The csv crate
+/// names the field of a parse error but not of a message of a reader of labels and flags
+/// (which quote the value, `'2' must be 0 or 1`): that column is the last one of `columns`
+/// without a unit (`-`) whose field in `record` holds the quoted value.
+fn row_error(
+    src: &str,
+    e: &csv::Error,
+    names: &[&str],
+    columns: &[Column],
+    record: Option<&csv::StringRecord>,
+) -> TableError {
     let line = e.position().map_or(0, |p| p.line());
     let what = match e.kind() {
-        csv::ErrorKind::Deserialize { err, .. } => match err.field() {
-            Some(k) => {
-                format!("column {}: {}", names.get(k as usize).copied().unwrap_or("?"), deserialize_message(err))
+        csv::ErrorKind::Deserialize { err, .. } => {
+            let message = deserialize_message(err);
+            let quoted = message.split('\'').nth(1);
+            let field = err.field().map(|k| k as usize).or_else(|| {
+                let (record, quoted) = (record?, quoted?);
+                let holds = |k: &usize| record.get(*k) == Some(quoted) && columns[*k].unit == "-";
+                (0..columns.len().min(record.len())).rev().find(holds)
+            });
+            match field {
+                Some(k) => format!("column {}: {message}", names.get(k).copied().unwrap_or("?")),
+                None => message,
             }
-            None => deserialize_message(err),
-        },
+        }
         _ => e.to_string(),
     };
     TableError::Row { path: src.to_string(), line, what }
@@ -216,6 +261,15 @@ mod tests {
         let back: Vec<Sample> = from_csv(&text, "s.csv").unwrap();
         assert_eq!(back, rows);
         assert!(back[1].value.is_sign_negative());
+    }
+
+    #[test]
+    fn keyed_rows_lead_with_their_key_values_quoted_where_needed() {
+        let row = Sample { depth: 1.0, value: 0.5, count: 2, on: true };
+        let keys = ["contact.mu".to_string(), "label".to_string()];
+        let values = ["0.3".to_string(), "a,b".to_string()];
+        let text = to_csv_keyed(&keys, [(&values[..], &row)]);
+        assert_eq!(text, "contact.mu,label,depth,value,count,on\n0.3,\"a,b\",1,0.5,2,1\n");
     }
 
     #[test]

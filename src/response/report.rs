@@ -5,7 +5,7 @@
 use crate::protocol::Criteria;
 use crate::response::ensemble::PeakStats;
 use crate::response::overload::PointResponse;
-use crate::scene::Scene;
+use crate::scene::{Scene, Units};
 use serde::{Deserialize, Serialize};
 
 /// Per-point facts in the response summary.
@@ -111,6 +111,9 @@ pub struct ResponseSummary {
     pub cpu_s: Option<f64>,
     /// Worker threads of the run.
     pub threads: usize,
+    /// The unit symbols of the outputs (README, Output files) with this scene's `<D>` and `<m> g`.
+    #[serde(default)]
+    pub units: Units,
     /// The scene of the layers, with the response options applied.
     pub scene: Scene,
 }

@@ -9,10 +9,12 @@
 
 pub mod commented;
 pub mod format;
+pub mod units;
 pub mod validate;
 
 pub use format::{
     ContactParams, EquilibriumParams, GrainParams, GravityParams, LayerParams, NumericsParams, OverloadParams, PRESETS,
     SCENE_VERSION, Scene, SceneError,
 };
+pub use units::Units;
 pub use validate::Params;

@@ -7,7 +7,7 @@ use super::respond::check_points;
 use super::{make_out_dir, thread_pool, write_json};
 use crate::engine::Friction;
 use crate::io::checkpoint;
-use crate::io::figures::{Curve, profiles};
+use crate::io::figures::{Axes, Curve, profiles_on};
 use crate::response::linear::linear_responses;
 use crate::response::overload::{PointResponse, Reference, ResponseSetup, respond_point};
 use crate::response::study::{AnyReference, PointChoice, reference_of};
@@ -115,17 +115,18 @@ pub fn compare(layer_path: &Path, opts: &CompareOptions, out: &Path, threads: us
         PAPER_WINDOW_OVER_Z,
     );
     let pool = thread_pool(threads)?;
-    let rows = pool.install(|| -> Result<Vec<CompareRow>> {
+    let (rows, n_points) = pool.install(|| -> Result<(Vec<CompareRow>, usize)> {
         let reference = reference_of(layer, &setup, &mut |_| {}).context("relaxing the unloaded layer")?;
         let choice = match &opts.points {
             Some(t) => PointChoice::Tags(t.clone()),
             None => PointChoice::Spacing(6.0 * layer.scene.mean_diameter()),
         };
         let tags = reference.points(&choice);
-        match &reference {
+        let rows = match &reference {
             AnyReference::Frictional(r) => compare_one(r, &layer.scene, &tags, opts),
             AnyReference::Frictionless(r) => compare_one(r, &layer.scene, &tags, opts),
-        }
+        }?;
+        Ok((rows, tags.len()))
     })?;
     let curves: Vec<Curve> = opts
         .depths_over_h
@@ -133,17 +134,20 @@ pub fn compare(layer_path: &Path, opts: &CompareOptions, out: &Path, threads: us
         .enumerate()
         .map(|(d, &z)| Curve {
             label: if z == 1.0 { "bottom".into() } else { format!("z = {z} h") },
-            x: rows.iter().map(|r| r.f0_weights.log10()).collect(),
+            x: rows.iter().map(|r| r.f0_weights).collect(),
             y: rows.iter().map(|r| r.mean_rel_l2[d]).collect(),
             err: None,
         })
         .collect();
-    profiles(
+    // Log axes; a zero difference (identical responses) cannot be drawn on a log y axis.
+    let y_log = curves.iter().all(|c| c.y.iter().all(|&y| y > 0.0));
+    profiles_on(
         &out.join("compare"),
-        "MD against linear response: relative L2 difference of d sigma_zz (mean over points)",
-        "log10 F0 / <m>g",
-        "||MD - linear|| / ||linear||",
+        &format!("MD − linear: relative L2 of Δσ_zz, mean over {n_points} points, l = 0.77 z"),
+        "F0 / <m> g",
+        "‖MD − linear‖ / ‖linear‖",
         &curves,
+        Axes { x_log: true, y_log },
     )?;
     write_json(&out.join("compare.json"), &rows)?;
     Ok(rows)

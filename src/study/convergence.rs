@@ -5,7 +5,9 @@
 
 use super::{StudyObserver, make_out_dir, thread_pool, write_json, write_text};
 use crate::io::checkpoint;
-use crate::io::figures::{Curve, FigureError, profiles};
+use crate::io::figures::{Axes, Curve, FigureError, profiles_on};
+use crate::io::study_tables::ConvergenceLine;
+use crate::io::table::to_csv;
 use crate::process::cpu_seconds;
 use crate::protocol::layer::Layer;
 use crate::response::convergence::{
@@ -153,24 +155,22 @@ pub fn run_convergence(
 
 /// `convergence.csv`: one row per case.
 fn convergence_csv(report: &ConvergenceReport) -> String {
-    let mut s = String::from(
-        "steps_per_contact,dt,tol_factor,error,wall_s,cpu_s,steps,reference_steps,max_sum_rule_residual\n",
-    );
-    for c in &report.cases {
-        s.push_str(&format!(
-            "{},{:.6e},{},{:.6e},{:.4},{},{},{},{:.3e}\n",
-            c.steps_per_contact,
-            c.dt,
-            c.tol_factor,
-            c.error,
-            c.wall_s,
-            c.cpu_s.map_or("nan".into(), |t| format!("{t:.4}")),
-            c.steps,
-            c.reference_steps,
-            c.max_sum_rule_residual
-        ));
-    }
-    s
+    let lines: Vec<ConvergenceLine> = report
+        .cases
+        .iter()
+        .map(|c| ConvergenceLine {
+            steps_per_contact: c.steps_per_contact,
+            dt: c.dt,
+            tol_factor: c.tol_factor,
+            error: c.error,
+            wall_s: c.wall_s,
+            cpu_s: c.cpu_s.unwrap_or(f64::NAN),
+            steps: c.steps,
+            reference_steps: c.reference_steps,
+            max_sum_rule_residual: c.max_sum_rule_residual,
+        })
+        .collect();
+    to_csv(&lines)
 }
 
 /// The figure: `log10 e` against `log10` wall time, one curve per tolerance factor (`s`
@@ -190,8 +190,8 @@ fn convergence_figure(
             let s: Vec<String> = pts.iter().map(|c| c.steps_per_contact.to_string()).collect();
             (!pts.is_empty()).then(|| Curve {
                 label: format!("tolerances x {f}: t_c/dt = {}", s.join(", ")),
-                x: pts.iter().map(|c| c.wall_s.log10()).collect(),
-                y: pts.iter().map(|c| c.error.log10()).collect(),
+                x: pts.iter().map(|c| c.wall_s).collect(),
+                y: pts.iter().map(|c| c.error).collect(),
                 err: None,
             })
         })
@@ -200,5 +200,6 @@ fn convergence_figure(
         return Ok(None);
     }
     let title = format!("{label}: bottom response error against wall time");
-    profiles(stem, &title, "log10 wall time / s", "log10 ||R - R_ref|| / ||R_ref||", &curves).map(Some)
+    let axes = Axes { x_log: true, y_log: true };
+    profiles_on(stem, &title, "wall time / s", "‖R − R_ref‖ / ‖R_ref‖", &curves, axes).map(Some)
 }

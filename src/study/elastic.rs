@@ -7,6 +7,8 @@ use super::{make_out_dir, write_json, write_text};
 use crate::elastic::{self, Bottom, Fit, Medium, MediumKind, Peak, Profiles};
 use crate::io::ensemble_table::read_ensemble_csv;
 use crate::io::figures::{Curve, profiles};
+use crate::io::study_tables::ElasticLine;
+use crate::io::table::to_csv;
 use crate::response::ensemble::{Component, EnsembleRow};
 use anyhow::{Context, Result, bail, ensure};
 use serde::Serialize;
@@ -117,11 +119,15 @@ fn describe(m: &Medium) -> String {
 
 /// `elastic.csv`: `x_over_h,sigma_zz,sigma_xz,sigma_xx`, each `h sigma / F0`.
 fn profiles_csv(p: &Profiles) -> String {
-    let mut s = String::from("x_over_h,sigma_zz,sigma_xz,sigma_xx\n");
-    for i in 0..p.x.len() {
-        s.push_str(&format!("{},{},{},{}\n", p.x[i], p.sigma_zz[i], p.sigma_xz[i], p.sigma_xx[i]));
-    }
-    s
+    let lines: Vec<ElasticLine> = (0..p.x.len())
+        .map(|i| ElasticLine {
+            x_over_h: p.x[i],
+            sigma_zz: p.sigma_zz[i],
+            sigma_xz: p.sigma_xz[i],
+            sigma_xx: p.sigma_xx[i],
+        })
+        .collect();
+    to_csv(&lines)
 }
 
 /// The grid `k dx` for `|k dx| <= x_max` (`ceil`: at least up to `x_max`).
@@ -179,7 +185,7 @@ pub fn elastic_response(opts: &ElasticOptions, out: &Path) -> Result<ElasticOutc
     let title = format!("{}, {} bottom, z = {z} h, l = {l:.3} h", describe(&medium), bottom.name());
     let curves = [("sigma_zz", &p.sigma_zz), ("sigma_xz", &p.sigma_xz), ("sigma_xx", &p.sigma_xx)]
         .map(|(name, y)| Curve { label: name.to_string(), x: p.x.clone(), y: y.clone(), err: None });
-    profiles(&out.join("elastic"), &title, "x / h", "h sigma / F0", &curves)?;
+    profiles(&out.join("elastic"), &title, "x / h", "h σ / F0", &curves)?;
 
     let fit = match fitted {
         None => None,
@@ -217,7 +223,7 @@ pub fn elastic_response(opts: &ElasticOptions, out: &Path) -> Result<ElasticOutc
             };
             let json = out.join("fit.json");
             write_json(&json, &report)?;
-            profiles(&out.join("fit"), &fit_title, "x / h", "h sigma_zz / F0", &[data_curve, model_curve])?;
+            profiles(&out.join("fit"), &fit_title, "x / h", "h σ_zz / F0", &[data_curve, model_curve])?;
             Some((report, json))
         }
     };

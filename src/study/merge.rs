@@ -10,13 +10,11 @@ use super::{make_out_dir, write_text};
 use crate::io::ensemble_table::ensemble_csv;
 use crate::io::figures::{Curve, profiles};
 use crate::io::points_table::parse_points_csv;
+use crate::io::study_tables::ResultLine;
+use crate::io::table::to_csv_keyed;
 use crate::response::ensemble::{Component, EnsembleRow, Sample, bottom_peak, ensemble};
 use anyhow::{Context, Result};
 use std::path::{Path, PathBuf};
-
-/// Columns of `results.csv` after the varied keys.
-pub const RESULT_COLUMNS: &str = "n_grains,realizations,missing,points,h_over_mean_d,peak,peak_stderr,\
-fwhm_over_h,fwhm_stderr,max_sum_rule_residual,total_steps,wall_s,cpu_s";
 
 /// What [`merge`] wrote.
 pub struct MergeReport {
@@ -30,15 +28,13 @@ pub struct MergeReport {
     pub figures: usize,
 }
 
-/// A CSV cell of a value (arrays joined by `;`, strings quoted when they hold a comma).
+/// The CSV cell text of a value (floats in round-trip form, arrays joined by `;`; the csv
+/// writer quotes a text that holds a comma).
 fn cell(v: &toml::Value) -> String {
     match v {
         toml::Value::Float(f) => format!("{f:?}"),
         toml::Value::Array(a) => a.iter().map(cell).collect::<Vec<_>>().join(";"),
-        other => {
-            let t = value_text(other);
-            if t.contains(',') { format!("\"{t}\"") } else { t }
-        }
+        other => value_text(other),
     }
 }
 
@@ -47,13 +43,7 @@ fn cell(v: &toml::Value) -> String {
 pub fn merge(plan: &Plan, out: &Path) -> Result<MergeReport> {
     make_out_dir(&out.join("ensembles"))?;
     make_out_dir(&out.join("figures"))?;
-    let mut csv = String::new();
-    for k in &plan.keys {
-        csv.push_str(k);
-        csv.push(',');
-    }
-    csv.push_str(RESULT_COLUMNS);
-    csv.push('\n');
+    let mut lines: Vec<(Vec<String>, ResultLine)> = Vec::new();
     let (mut rows, mut missing, mut figures) = (0, 0, 0);
     for (c, values) in plan.combos.iter().enumerate() {
         let label: String = plan
@@ -95,17 +85,22 @@ pub fn merge(plan: &Plan, out: &Path) -> Result<MergeReport> {
             let (pk, pe, fw, fe) =
                 peak.map_or((nan, nan, nan, nan), |p| (p.peak, p.peak_stderr, p.fwhm_over_h, p.fwhm_stderr));
             let h_mean = if done.is_empty() { nan } else { h_over_d / done.len() as f64 };
-            for v in values {
-                csv.push_str(&cell(v));
-                csv.push(',');
-            }
-            csv.push_str(&format!(
-                "{n},{},{},{},{h_mean:?},{pk:?},{pe:?},{fw:?},{fe:?},{:?},{steps},{wall:?},{cpu:?}\n",
-                done.len(),
-                tasks.len() - done.len(),
-                samples.len(),
-                if done.is_empty() { nan } else { residual },
-            ));
+            let line = ResultLine {
+                n_grains: n,
+                realizations: done.len(),
+                missing: tasks.len() - done.len(),
+                points: samples.len(),
+                h_over_mean_d: h_mean,
+                peak: pk,
+                peak_stderr: pe,
+                fwhm_over_h: fw,
+                fwhm_stderr: fe,
+                max_sum_rule_residual: if done.is_empty() { nan } else { residual },
+                total_steps: steps,
+                wall_s: wall,
+                cpu_s: cpu,
+            };
+            lines.push((values.iter().map(cell).collect(), line));
             rows += 1;
             if !rows_e.is_empty() {
                 write_text(&out.join("ensembles").join(format!("{label}-N{n}.csv")), &ensemble_csv(&rows_e))?;
@@ -130,13 +125,13 @@ pub fn merge(plan: &Plan, out: &Path) -> Result<MergeReport> {
                 &out.join("figures").join(format!("collapse-{label}")),
                 &format!("bottom response, {}", label.replace('-', ", ")),
                 "x / h",
-                "h dsigma_zz / F0",
+                "h Δσ_zz / F0",
                 &curves,
             )?;
             figures += 1;
         }
     }
     let results = out.join("results.csv");
-    write_text(&results, &csv)?;
+    write_text(&results, &to_csv_keyed(&plan.keys, lines.iter().map(|(k, l)| (&k[..], l))))?;
     Ok(MergeReport { results, rows, missing, figures })
 }

@@ -8,7 +8,7 @@ use crate::engine::Tag;
 use crate::engine::{AnyWorld, World};
 use crate::io::checkpoint;
 use crate::io::ensemble_table::ensemble_csv;
-use crate::io::figures::{ensemble_profiles, layer_network, response_network_of};
+use crate::io::figures::{NetworkUnits, ensemble_profiles, layer_network, response_network_of};
 use crate::io::partial;
 use crate::io::points_table::points_csv;
 use crate::io::provenance::{Provenance, WithProvenance};
@@ -20,7 +20,7 @@ use crate::response::overload::Reference;
 use crate::response::overload::ResponseSetup;
 use crate::response::report::{PointSummary, ResponseSummary};
 use crate::response::study::{AnyReference, Method, PointChoice, PointStore, StudyError, run_study};
-use crate::scene::Scene;
+use crate::scene::{Scene, Units};
 use crate::stress::profiles::PAPER_WINDOW_OVER_Z;
 use anyhow::{Context, Result, bail};
 use rayon::prelude::*;
@@ -68,6 +68,21 @@ impl Default for ResponseOptions {
 }
 
 impl ResponseOptions {
+    /// What a figure says of these options: `F0 = 5 <m>g, l = 0.77 z, MD + static solve`
+    /// (`f0_weights` the overload in mean weights).
+    pub fn describe(&self, f0_weights: f64) -> String {
+        format!("F0 = {f0_weights} <m>g, l = {} z, {}", self.window_over_z, self.method_label())
+    }
+
+    /// The method in words: `MD + static solve`, `MD to rest` or `linear response`.
+    pub fn method_label(&self) -> &'static str {
+        match (self.method, self.md_to_rest) {
+            (Method::Linear, _) => "linear response",
+            (Method::Md, true) => "MD to rest",
+            (Method::Md, false) => "MD + static solve",
+        }
+    }
+
     /// The layer's scene with the relaxation these options ask for.
     fn scene_for(&self, scene: &Scene) -> Scene {
         let mut s = scene.clone();
@@ -324,9 +339,10 @@ fn networks<F: crate::engine::Friction>(
     tag: u32,
     out: &Path,
     title: &str,
+    u: NetworkUnits,
 ) -> Result<()> {
-    layer_network(reference, &out.join("force_network"), "force-chain network of the unloaded layer")?;
-    response_network_of(reference, loaded, tag, &out.join("response_network"), title)?;
+    layer_network(reference, &out.join("force_network"), "force-chain network of the unloaded layer", u)?;
+    response_network_of(reference, loaded, tag, &out.join("response_network"), title, u)?;
     Ok(())
 }
 
@@ -434,16 +450,20 @@ pub fn respond_layers(
     write_text(&out.join("ensemble.csv"), &ensemble_csv(&study.ensemble))?;
 
     if opts.figures {
-        let label = format!("N = {}, {} points", first.scene.n_mobile(), study.points.len());
+        let label =
+            format!("N = {}, {} points, {}", first.scene.n_mobile(), study.points.len(), opts.describe(f0_weights));
         ensemble_profiles(&study.ensemble, out, &label)?;
         let tag = study.points.first().map(|p| p.1.tag);
-        let title = |tag| format!("response to F0 = {f0_weights} <m>g on grain {tag}: black increased, grey decreased");
+        let method = opts.method_label();
+        let title =
+            |tag| format!("Δf_n, F0 = {f0_weights} <m>g on grain {tag}, {method}: black increased, grey decreased");
+        let units = NetworkUnits { mean_diameter: first.scene.mean_diameter(), mean_weight: first.scene.mean_weight() };
         match (&study.first_loaded, references.first(), tag) {
             (Some(AnyWorld::Frictional(lw)), Some(AnyReference::Frictional(r)), Some(t)) => {
-                networks(&r.world, lw, t, out, &title(t))?
+                networks(&r.world, lw, t, out, &title(t), units)?
             }
             (Some(AnyWorld::Frictionless(lw)), Some(AnyReference::Frictionless(r)), Some(t)) => {
-                networks(&r.world, lw, t, out, &title(t))?
+                networks(&r.world, lw, t, out, &title(t), units)?
             }
             _ => {}
         }
@@ -476,6 +496,7 @@ pub fn respond_layers(
         wall_s: start.elapsed().as_secs_f64(),
         cpu_s: cpu_seconds(),
         threads,
+        units: Units::of(&first.scene),
         scene: first.scene.clone(),
     };
     summary.judge();

@@ -9,7 +9,9 @@ use crate::io::checkpoint;
 use crate::io::ensemble_table::read_ensemble_csv;
 use crate::io::figures::{Curve, profiles};
 use crate::io::provenance::Provenance;
+use crate::io::study_tables::SweepLine;
 use crate::io::sweep_file::{SweepSpec, rows_of};
+use crate::io::table::to_csv;
 use crate::protocol::layer::Layer;
 use crate::response::ensemble::{Component, EnsembleRow, PeakStats};
 use crate::response::report::ResponseSummary;
@@ -73,30 +75,28 @@ pub struct SweepReport {
     pub threads: usize,
 }
 
-/// Header of `sweep.csv`.
-const SWEEP_HEADER: &str = "n_grains,realizations,points,h_over_mean_d,peak,peak_stderr,fwhm_over_h,fwhm_stderr,max_sum_rule_residual,deposit_wall_s,respond_wall_s";
-
 /// `sweep.csv`: one line per size.
 fn sweep_csv(reports: &[SizeReport]) -> String {
-    let mut csv = format!("{SWEEP_HEADER}\n");
-    for r in reports {
-        let p = r.peak_or_nan();
-        csv.push_str(&format!(
-            "{},{},{},{:?},{:?},{:?},{:?},{:?},{:?},{:?},{:?}\n",
-            r.n_grains,
-            r.realizations,
-            r.points,
-            r.h_over_mean_d,
-            p.peak,
-            p.peak_stderr,
-            p.fwhm_over_h,
-            p.fwhm_stderr,
-            r.max_sum_rule_residual,
-            r.deposit_wall_s,
-            r.respond_wall_s
-        ));
-    }
-    csv
+    let lines: Vec<SweepLine> = reports
+        .iter()
+        .map(|r| {
+            let p = r.peak_or_nan();
+            SweepLine {
+                n_grains: r.n_grains,
+                realizations: r.realizations,
+                points: r.points,
+                h_over_mean_d: r.h_over_mean_d,
+                peak: p.peak,
+                peak_stderr: p.peak_stderr,
+                fwhm_over_h: p.fwhm_over_h,
+                fwhm_stderr: p.fwhm_stderr,
+                max_sum_rule_residual: r.max_sum_rule_residual,
+                deposit_wall_s: r.deposit_wall_s,
+                respond_wall_s: r.respond_wall_s,
+            }
+        })
+        .collect();
+    to_csv(&lines)
 }
 
 /// Runs the sweep `spec` with the response options `opts` on `threads` workers into `out`:
@@ -200,7 +200,7 @@ pub fn sweep(
         });
     }
     if opts.figures {
-        collapse_figures(out, &bottoms)?;
+        collapse_figures(out, &bottoms, &opts.describe(opts.f0_weights.unwrap_or(base.overload.f0)))?;
     }
     write_text(&out.join("sweep.csv"), &sweep_csv(&reports))?;
     write_json(&out.join("sweep.json"), &SweepJson { provenance, sizes: &reports })?;
@@ -227,8 +227,9 @@ pub(super) fn layer_of(scene: &Scene, seed: u64, dir: &Path) -> Result<(String, 
     Ok((name, layer))
 }
 
-/// Paper Fig. 4: bottom profiles of every size rescaled by h, and bulk profiles at z = h/2.
-fn collapse_figures(out: &Path, sizes: &[(usize, Vec<EnsembleRow>)]) -> Result<()> {
+/// Paper Fig. 4: bottom profiles of every size rescaled by h, and bulk profiles at z = h/2;
+/// `options` (F0, probe rule, method) goes into the titles.
+fn collapse_figures(out: &Path, sizes: &[(usize, Vec<EnsembleRow>)], options: &str) -> Result<()> {
     for (depth, stem, what) in [(1.0, "collapse_bottom", "bottom (z = h)"), (0.5, "collapse_bulk", "bulk (z = h/2)")] {
         let curves: Vec<Curve> = sizes
             .iter()
@@ -248,9 +249,9 @@ fn collapse_figures(out: &Path, sizes: &[(usize, Vec<EnsembleRow>)]) -> Result<(
         }
         profiles(
             &out.join(stem),
-            &format!("response at the {what}, rescaled by h, all sizes (mean +- standard error)"),
+            &format!("h Δσ_zz / F0 at the {what} (mean ± s.e.), {options}"),
             "x / h",
-            "h dsigma_zz / F0",
+            "h Δσ_zz / F0",
             &curves,
         )?;
     }

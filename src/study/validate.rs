@@ -142,7 +142,7 @@ pub fn validate(layer_path: &Path, opts: &ValidateOptions, out: &Path, threads: 
         &out.join("linearity"),
         &format!("linearity test on grain {}: bottom response rescaled by F0", report.points.0),
         "x / h",
-        "h dsigma_zz / F0 (bottom)",
+        "h Δσ_zz / F0 (bottom)",
         &curves,
     )?;
     write_json(&out.join("validate.json"), &report)?;

@@ -19,9 +19,9 @@ pub mod profile;
 pub mod render;
 
 pub use network::{
-    NETWORK_MAX_HEIGHT_PX, NETWORK_MIN_HEIGHT_PX, NETWORK_WIDTH_PX, Segment, force_network, layer_network,
-    network_size, response_network, response_network_of,
+    NETWORK_MAX_HEIGHT_PX, NETWORK_MIN_HEIGHT_PX, NETWORK_WIDTH_PX, NetworkUnits, Segment, force_network,
+    layer_network, network_size, response_network, response_network_of,
 };
-pub use profile::{Curve, PROFILE_SIZE_PX, ensemble_profiles, profiles};
+pub use profile::{Axes, Curve, PROFILE_SIZE_PX, ensemble_profiles, profiles, profiles_on, unicode_name};
 
 pub use render::FigureError;

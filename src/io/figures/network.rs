@@ -50,6 +50,9 @@ pub struct Segment {
 /// Force-chain network (paper Fig. 2 left): the grains as thin grey circles, each contact a black
 /// segment between centres with line width proportional to |value| (max width ~ 0.8 of the mean
 /// diameter in pixels at the figure scale); domain `[0, width] x [ymin, ymax]`, equal aspect ratio.
+/// Lengths are taken to be in mean diameters (axes `x / <D>`, `y / <D>`) and values in mean
+/// grain weights: a key under the title shows the line widths of three values of `f_n` in
+/// `<m> g` (the largest, its half and quarter, or smaller fractions where those are too wide).
 /// Writes `<stem>.svg` and `<stem>.png`, returns both paths.
 ///
 /// `grains` are `(x, y, r)`; `ymin`/`ymax` are the lowest and highest grain edges. Segments
@@ -69,9 +72,11 @@ pub fn force_network(
 
 /// Response network (paper Fig. 2 right): increased forces (value > 0) black, decreased grey, width ∝ |value|.
 ///
-/// `mark`, the overload point, is drawn as a red dot with a red arrow coming down onto it
-/// (its x is wrapped into `[0, width)`). Widths are scaled as in [`force_network`], with the
-/// largest `|value|` drawn ~0.8 mean diameters wide. All values zero gives the grains alone.
+/// `mark`, the overload point, is drawn as a red dot with a red arrow coming down onto it, and
+/// the picture is centred on it: x is measured from the mark, wrapped into `[-width/2,
+/// width/2)` (axis `x - x_load / <D>`). Widths are scaled as in [`force_network`], with the
+/// largest `|value|` drawn ~0.8 mean diameters wide, and keyed as `|Δf_n|` in `<m> g`. All
+/// values zero gives the grains alone.
 pub fn response_network(
     stem: &Path,
     title: &str,
@@ -186,11 +191,18 @@ const GRAIN_GREY: RGBColor = RGBColor(185, 185, 185);
 const DECREASE_GREY: RGBColor = RGBColor(140, 140, 140);
 const MARK_RED: RGBColor = RGBColor(215, 25, 28);
 
+/// Height of the force-scale key strip under the title (pixels).
+const NET_KEY_H: u32 = 40;
+/// Widest key line drawn (pixels); wider key entries are left out.
+const KEY_MAX_PX: f64 = 30.0;
+
 struct NetworkPlan<'a> {
     title: &'a str,
     width: f64,
-    grains: &'a [(f64, f64, f64)],
-    segments: &'a [Segment],
+    /// Left end of the periodic domain: 0, or `-width/2` when centred on the mark.
+    x_lo: f64,
+    grains: Vec<(f64, f64, f64)>,
+    segments: Vec<Segment>,
     mark: Option<(f64, f64)>,
     response: bool,
     size: (u32, u32),
@@ -207,8 +219,8 @@ impl<'a> NetworkPlan<'a> {
         stem: &Path,
         title: &'a str,
         width: f64,
-        grains: &'a [(f64, f64, f64)],
-        segments: &'a [Segment],
+        grains: &[(f64, f64, f64)],
+        segments: &[Segment],
         mark: Option<(f64, f64)>,
         response: bool,
     ) -> Result<Self, FigureError> {
@@ -257,6 +269,22 @@ impl<'a> NetworkPlan<'a> {
                 Some((mx.rem_euclid(width), my))
             }
         };
+        // Centred on the mark: x measured from it, wrapped into [-width/2, width/2).
+        let (x_lo, grains, segments, mark) = match mark {
+            Some((mx, my)) => {
+                let wrap = |x: f64| (x - mx + 0.5 * width).rem_euclid(width) - 0.5 * width;
+                let g = grains.iter().map(|&(x, y, r)| (wrap(x), y, r)).collect();
+                let segs = segments
+                    .iter()
+                    .map(|s| {
+                        let x0 = wrap(s.x0);
+                        Segment { x0, x1: x0 + (s.x1 - s.x0), ..*s }
+                    })
+                    .collect();
+                (-0.5 * width, g, segs, Some((0.0, my)))
+            }
+            None => (0.0, grains.to_vec(), segments.to_vec(), None),
+        };
         let pad = 0.15 * mean_d;
         ylo -= pad;
         yhi += pad;
@@ -265,13 +293,13 @@ impl<'a> NetworkPlan<'a> {
             return Err(invalid(stem, format!("data span {yspan} (width {width}) cannot be drawn")));
         }
         let plot_w = f64::from(NETWORK_WIDTH_PX - 2 * NET_MARGIN - NET_YLAB);
-        let frame_h = NET_TITLE_H + 2 * NET_MARGIN + NET_XLAB;
+        let frame_h = NET_TITLE_H + NET_KEY_H + 2 * NET_MARGIN + NET_XLAB;
         let wanted = (plot_w * yspan / width).ceil();
         let h = (f64::from(frame_h) + wanted).clamp(f64::from(NETWORK_MIN_HEIGHT_PX), f64::from(NETWORK_MAX_HEIGHT_PX))
             as u32;
         let plot_h = f64::from(h - frame_h);
         let scale = (plot_w / width).min(plot_h / yspan);
-        let (xc, yc) = (0.5 * width, 0.5 * (ylo + yhi));
+        let (xc, yc) = (x_lo + 0.5 * width, 0.5 * (ylo + yhi));
         let (hx, hy) = (0.5 * plot_w / scale, 0.5 * plot_h / scale);
         let x_range = (xc - hx, xc + hx);
         let y_range = (yc - hy, yc + hy);
@@ -284,6 +312,7 @@ impl<'a> NetworkPlan<'a> {
         Ok(Self {
             title,
             width,
+            x_lo,
             grains,
             segments,
             mark,
@@ -299,7 +328,42 @@ impl<'a> NetworkPlan<'a> {
 
     /// The drawing rectangle: the periodic domain in x, the whole plot in y.
     fn clip_rect(&self) -> (f64, f64, f64, f64) {
-        (0.0, self.width, self.y_range.0, self.y_range.1)
+        (self.x_lo, self.x_lo + self.width, self.y_range.0, self.y_range.1)
+    }
+
+    /// Line width in pixels of a segment carrying `|value| = v`.
+    fn width_px(&self, v: f64) -> f64 {
+        MAX_WIDTH_D * self.mean_d * self.scale * v / self.vmax
+    }
+
+    /// The force-scale key: the line widths of three values, the largest one and its half and
+    /// quarter (or, where those lines would be wider than [`KEY_MAX_PX`], the first three of
+    /// its tenth, twentieth, fortieth, ... that are not), right-aligned in the strip `area`.
+    fn draw_key<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+        if self.vmax <= 0.0 {
+            return Ok(());
+        }
+        let name = if self.response { "|Δf_n|" } else { "f_n" };
+        let font = (FONT_FAMILY, 16).into_font().color(&BLACK).pos(Pos::new(HPos::Left, VPos::Center));
+        let y = (NET_KEY_H / 2) as i32;
+        let entries: Vec<(f64, f64)> = [1.0, 0.5, 0.25, 0.1, 0.05, 0.025, 0.01, 0.005, 0.0025]
+            .iter()
+            .map(|f| (self.vmax * f, self.width_px(self.vmax * f)))
+            .filter(|e| e.1 <= KEY_MAX_PX)
+            .take(3)
+            .collect();
+        let mut x = (self.size.0 - NET_MARGIN) as i32 - 190 * entries.len() as i32;
+        area.draw_text(&format!("{name}:"), &font, (x - 60, y)).map_err(e)?;
+        for (v, px) in entries {
+            let (stroke, alpha) = if px < 1.0 { (1u32, px) } else { (px.round() as u32, 1.0) };
+            let style = ShapeStyle::from(&BLACK.mix(alpha)).stroke_width(stroke);
+            area.draw(&PathElement::new(vec![(x, y), (x + 44, y)], style)).map_err(e)?;
+            let label = if v >= 0.01 { format!("{v:.3} <m> g") } else { format!("{v:.2e} <m> g") };
+            area.draw_text(&label, &font, (x + 52, y)).map_err(e)?;
+            x += 190;
+        }
+        Ok(())
     }
 }
 
@@ -311,9 +375,11 @@ impl Figure for NetworkPlan<'_> {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
         let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
         root.fill(&WHITE).map_err(e)?;
-        let (top, body) = root.split_vertically(NET_TITLE_H);
-        let title_style = (FONT_FAMILY, 26).into_font().color(&BLACK).pos(Pos::new(HPos::Center, VPos::Center));
+        let (top, rest) = root.split_vertically(NET_TITLE_H);
+        let title_style = (FONT_FAMILY, 24).into_font().color(&BLACK).pos(Pos::new(HPos::Center, VPos::Center));
         top.draw_text(self.title, &title_style, ((self.size.0 / 2) as i32, (NET_TITLE_H / 2) as i32 + 4)).map_err(e)?;
+        let (key, body) = rest.split_vertically(NET_KEY_H);
+        self.draw_key(&key)?;
 
         let mut chart = ChartBuilder::on(&body)
             .margin(NET_MARGIN)
@@ -324,8 +390,8 @@ impl Figure for NetworkPlan<'_> {
         chart
             .configure_mesh()
             .disable_mesh()
-            .x_desc("x")
-            .y_desc("y")
+            .x_desc(if self.mark.is_some() { "x − x_load / <D>" } else { "x / <D>" })
+            .y_desc("y / <D>")
             .label_style((FONT_FAMILY, 16))
             .axis_desc_style((FONT_FAMILY, 18))
             .draw()
@@ -338,7 +404,7 @@ impl Figure for NetworkPlan<'_> {
         let grain_style = ShapeStyle::from(&GRAIN_GREY).stroke_width(1);
         let mut whole = Vec::new();
         let mut runs = Vec::new();
-        for &(x, y, r) in self.grains {
+        for &(x, y, r) in &self.grains {
             for s in shifts {
                 let cx = x + s;
                 if cx + r < rect.0 || cx - r > rect.1 {
@@ -356,17 +422,16 @@ impl Figure for NetworkPlan<'_> {
 
         // Contacts: decreased (grey) first, then increased (black) on top.
         if self.vmax > 0.0 {
-            let full_px = MAX_WIDTH_D * self.mean_d * self.scale;
             let passes: &[bool] = if self.response { &[false, true] } else { &[true] };
             for &positive in passes {
                 let base = if !self.response || positive { BLACK } else { DECREASE_GREY };
                 let mut lines = Vec::new();
                 let mut caps = Vec::new();
-                for sg in self.segments {
+                for sg in &self.segments {
                     if self.response && (sg.value > 0.0) != positive {
                         continue;
                     }
-                    let wpx = full_px * sg.value.abs() / self.vmax;
+                    let wpx = self.width_px(sg.value.abs());
                     if wpx < 0.02 {
                         continue;
                     }
@@ -425,32 +490,59 @@ impl Figure for NetworkPlan<'_> {
 // ---------------------------------------------------------------------------------------------
 // Networks of a world.
 
-/// Grains as `(x, y, r)`.
-fn circles(g: &Grains) -> Vec<(f64, f64, f64)> {
-    (0..g.len()).map(|k| (g.x[k], g.y[k], g.r[k])).collect()
+/// The units the network pictures are drawn in: lengths in mean diameters, forces in mean
+/// grain weights.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NetworkUnits {
+    /// The mean diameter `<D>` (length units of the scene).
+    pub mean_diameter: f64,
+    /// The mean grain weight `<m> g` (force units of the scene).
+    pub mean_weight: f64,
 }
 
-/// The segment between the centres of a contact's grains, unwrapped next to grain i.
-fn segment(g: &Grains, c: &Contact, width: f64, value: f64) -> Segment {
+/// Grains as `(x, y, r)` in mean diameters.
+fn circles(g: &Grains, u: NetworkUnits) -> Vec<(f64, f64, f64)> {
+    let d = u.mean_diameter;
+    (0..g.len()).map(|k| (g.x[k] / d, g.y[k] / d, g.r[k] / d)).collect()
+}
+
+/// The segment between the centres of a contact's grains, unwrapped next to grain i, in mean
+/// diameters, carrying `value` (force units) in mean weights.
+fn segment(g: &Grains, c: &Contact, width: f64, value: f64, u: NetworkUnits) -> Segment {
+    let d = u.mean_diameter;
     let dx = wrap_delta(g.x[c.i] - g.x[c.j], width);
-    Segment { x0: g.x[c.i], y0: g.y[c.i], x1: g.x[c.i] - dx, y1: g.y[c.j], value }
+    Segment {
+        x0: g.x[c.i] / d,
+        y0: g.y[c.i] / d,
+        x1: (g.x[c.i] - dx) / d,
+        y1: g.y[c.j] / d,
+        value: value / u.mean_weight,
+    }
 }
 
-/// Force-chain network of a layer (paper Fig. 2 left): width proportional to `f_n`.
-pub fn layer_network<F: Friction>(w: &World<F>, stem: &Path, title: &str) -> Result<[PathBuf; 2], FigureError> {
+/// Force-chain network of a layer (paper Fig. 2 left): width proportional to `f_n`, drawn in
+/// the units `u`.
+pub fn layer_network<F: Friction>(
+    w: &World<F>,
+    stem: &Path,
+    title: &str,
+    u: NetworkUnits,
+) -> Result<[PathBuf; 2], FigureError> {
     let g = w.grains();
-    let segs: Vec<Segment> = w.contacts().iter().map(|c| segment(g, c, w.width(), c.force.f_n)).collect();
-    force_network(stem, title, w.width(), &circles(g), &segs)
+    let segs: Vec<Segment> = w.contacts().iter().map(|c| segment(g, c, w.width(), c.force.f_n, u)).collect();
+    force_network(stem, title, w.width() / u.mean_diameter, &circles(g, u), &segs)
 }
 
 /// Response network (paper Fig. 2 right): the change of `f_n` of every contact between the
-/// reference and the loaded layer, drawn on the loaded geometry; black increased, grey decreased.
+/// reference and the loaded layer, drawn on the loaded geometry in the units `u`, centred on
+/// the loaded grain; black increased, grey decreased.
 pub fn response_network_of<F: Friction>(
     reference: &World<F>,
     loaded: &World<F>,
     load_tag: u32,
     stem: &Path,
     title: &str,
+    u: NetworkUnits,
 ) -> Result<[PathBuf; 2], FigureError> {
     let (gr, gl) = (reference.grains(), loaded.grains());
     let before: FxHashMap<u64, f64> =
@@ -460,20 +552,39 @@ pub fn response_network_of<F: Friction>(
     for c in loaded.contacts() {
         let key = pair_key(gl.tag[c.i], gl.tag[c.j]);
         seen.insert(key);
-        segs.push(segment(gl, &c, loaded.width(), c.force.f_n - before.get(&key).copied().unwrap_or(0.0)));
+        segs.push(segment(gl, &c, loaded.width(), c.force.f_n - before.get(&key).copied().unwrap_or(0.0), u));
     }
     for c in reference.contacts() {
         if !seen.contains(&pair_key(gr.tag[c.i], gr.tag[c.j])) {
-            segs.push(segment(gr, &c, reference.width(), -c.force.f_n));
+            segs.push(segment(gr, &c, reference.width(), -c.force.f_n, u));
         }
     }
     let row = gl.row_of[load_tag as usize] as usize;
-    response_network(stem, title, loaded.width(), &circles(gl), &segs, Some((gl.x[row], gl.y[row] + gl.r[row])))
+    let d = u.mean_diameter;
+    let mark = Some((gl.x[row] / d, (gl.y[row] + gl.r[row]) / d));
+    response_network(stem, title, loaded.width() / d, &circles(gl, u), &segs, mark)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_response_network_is_centred_on_the_loaded_grain_across_the_seam() {
+        // Width 10, the mark at x = 9.5: grains at 0.5 (across the seam) and 5 come out at
+        // 1.0 and -4.5 from it; a segment keeps its length.
+        let grains = [(0.5, 1.0, 0.5), (5.0, 1.0, 0.5), (9.5, 1.0, 0.5)];
+        let segs = [Segment { x0: 9.5, y0: 1.0, x1: 10.5, y1: 1.0, value: 1.0 }];
+        let plan = NetworkPlan::new(Path::new("n"), "", 10.0, &grains, &segs, Some((9.5, 1.5)), true).unwrap();
+        assert_eq!(plan.mark, Some((0.0, 1.5)));
+        let xs: Vec<f64> = plan.grains.iter().map(|g| g.0).collect();
+        assert_eq!(xs, [1.0, -4.5, 0.0]);
+        assert_eq!((plan.segments[0].x0, plan.segments[0].x1), (0.0, 1.0));
+        assert_eq!(plan.clip_rect().0, -5.0);
+        // Without a mark the domain stays [0, width).
+        let plain = NetworkPlan::new(Path::new("n"), "", 10.0, &grains, &segs, None, false).unwrap();
+        assert_eq!((plain.clip_rect().0, plain.grains[0].0), (0.0, 0.5));
+    }
 
     #[test]
     fn clip_keeps_inside_and_cuts_across() {

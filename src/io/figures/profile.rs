@@ -5,6 +5,7 @@
 use std::path::{Path, PathBuf};
 
 use plotters::coord::Shift;
+use plotters::coord::ranged1d::{Ranged, ValueFormatter};
 use plotters::prelude::*;
 
 use crate::io::figures::render::{FONT_FAMILY, Figure, FigureError, empty, invalid, nonfinite, write_both};
@@ -41,7 +42,28 @@ pub fn profiles(
     y_label: &str,
     curves: &[Curve],
 ) -> Result<[PathBuf; 2], FigureError> {
-    let plan = ProfilePlan::new(stem, title, x_label, y_label, curves)?;
+    profiles_on(stem, title, x_label, y_label, curves, Axes::default())
+}
+
+/// Which axes of a profile figure are logarithmic (decades labelled `1e-3`, `1e-2`, ...).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Axes {
+    /// A logarithmic x axis (every x must be > 0).
+    pub x_log: bool,
+    /// A logarithmic y axis (every y must be > 0; bands are cut at the bottom of the axis).
+    pub y_log: bool,
+}
+
+/// [`profiles`] with logarithmic axes where `axes` says.
+pub fn profiles_on(
+    stem: &Path,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    curves: &[Curve],
+    axes: Axes,
+) -> Result<[PathBuf; 2], FigureError> {
+    let plan = ProfilePlan::new(stem, title, x_label, y_label, curves, axes)?;
     write_both(stem, &plan)
 }
 
@@ -71,6 +93,41 @@ struct ProfilePlan<'a> {
     x_range: (f64, f64),
     y_range: (f64, f64),
     legend_left: bool,
+    axes: Axes,
+}
+
+/// Plot-area height of a profile figure below the caption and above the x labels (pixels).
+const PLOT_H_PX: f64 = 460.0;
+/// Height of one legend entry and the legend's margins (pixels).
+const LEGEND_ENTRY_PX: f64 = 26.0;
+const LEGEND_FRAME_PX: f64 = 34.0;
+
+/// `(lo, hi)` with room added above `hi` for a legend of `entries` lines, so that the legend
+/// box (at the top of the plot) covers no data: the top `f` of the plot stays empty.
+fn with_legend_room(lo: f64, hi: f64, entries: usize) -> (f64, f64) {
+    if entries == 0 {
+        return (lo, hi);
+    }
+    let f = ((LEGEND_FRAME_PX + LEGEND_ENTRY_PX * entries as f64) / PLOT_H_PX).min(0.6);
+    (lo, hi + f / (1.0 - f) * (hi - lo))
+}
+
+/// A tick label: decades and their multiples on a log axis as `2e-3`; on a linear axis
+/// with as many decimals as the tick step `step` needs, and never `-0.0`.
+fn tick(v: f64, log: bool, step: f64) -> String {
+    if log {
+        let t = format!("{v:.1e}");
+        let (m, e) = t.split_once('e').unwrap_or((&t, "0"));
+        let m = m.trim_end_matches('0').trim_end_matches('.');
+        return if e == "0" { m.to_string() } else { format!("{m}e{e}") };
+    }
+    let decimals = if step > 0.0 { (-step.log10()).ceil().clamp(0.0, 6.0) as usize } else { 1 };
+    let t = format!("{v:.decimals$}");
+    if t.trim_start_matches('-').chars().all(|c| c == '0' || c == '.') {
+        t.trim_start_matches('-').to_string()
+    } else {
+        t
+    }
 }
 
 /// Widen a degenerate or tight range `[lo, hi]` and pad it by `frac` of its span.
@@ -91,6 +148,7 @@ impl<'a> ProfilePlan<'a> {
         x_label: &'a str,
         y_label: &'a str,
         curves: &'a [Curve],
+        axes: Axes,
     ) -> Result<Self, FigureError> {
         if curves.is_empty() {
             return Err(empty(stem, "no curves".into()));
@@ -120,19 +178,38 @@ impl<'a> ProfilePlan<'a> {
                 if s < 0.0 {
                     return Err(invalid(stem, format!("{name} point {i} has err = {s} < 0")));
                 }
+                if (axes.x_log && x <= 0.0) || (axes.y_log && y <= 0.0) {
+                    return Err(invalid(stem, format!("{name} point {i} is x = {x}, y = {y}: not > 0 on a log axis")));
+                }
                 xlo = xlo.min(x);
                 xhi = xhi.max(x);
-                ylo = ylo.min(y - s);
+                // On a log axis a band reaching zero is cut at the lowest point.
+                ylo = ylo.min(if axes.y_log { y } else { y - s });
                 yhi = yhi.max(y + s);
             }
             let mut idx: Vec<usize> = (0..cv.x.len()).collect();
             idx.sort_by(|&a, &b| cv.x[a].total_cmp(&cv.x[b]));
             order.push(idx);
         }
-        let x_range = padded(xlo, xhi, 0.02);
-        let y_range = padded(ylo, yhi, 0.06);
+        // Log axes are padded in log space.
+        let pad = |lo: f64, hi: f64, frac: f64, log: bool| {
+            if log {
+                let (a, b) = padded(lo.log10(), hi.log10(), frac);
+                (10f64.powf(a), 10f64.powf(b))
+            } else {
+                padded(lo, hi, frac)
+            }
+        };
+        let x_range = pad(xlo, xhi, 0.02, axes.x_log);
+        let y_range = pad(ylo, yhi, 0.06, axes.y_log);
         // Room for the legend above the data.
-        let y_range = (y_range.0, y_range.1 + 0.12 * (y_range.1 - y_range.0));
+        let entries = curves.iter().filter(|c| !c.label.is_empty()).count();
+        let y_range = if axes.y_log {
+            let (a, b) = with_legend_room(y_range.0.log10(), y_range.1.log10(), entries);
+            (10f64.powf(a), 10f64.powf(b))
+        } else {
+            with_legend_room(y_range.0, y_range.1, entries)
+        };
         for v in [x_range.0, x_range.1, y_range.0, y_range.1] {
             if !v.is_finite() {
                 return Err(invalid(stem, format!("data range x {x_range:?}, y {y_range:?} is too large to draw")));
@@ -159,7 +236,7 @@ impl<'a> ProfilePlan<'a> {
                 }
             }
         }
-        Ok(Self { title, x_label, y_label, curves, order, x_range, y_range, legend_left: left < right })
+        Ok(Self { title, x_label, y_label, curves, order, x_range, y_range, legend_left: left < right, axes })
     }
 }
 
@@ -171,17 +248,43 @@ impl Figure for ProfilePlan<'_> {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
         let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
         root.fill(&WHITE).map_err(e)?;
-        let mut chart = ChartBuilder::on(root)
-            .caption(self.title, (FONT_FAMILY, 26))
-            .margin(18)
-            .x_label_area_size(58)
-            .y_label_area_size(84)
-            .build_cartesian_2d(self.x_range.0..self.x_range.1, self.y_range.0..self.y_range.1)
-            .map_err(e)?;
+        let mut builder = ChartBuilder::on(root);
+        builder.caption(self.title, (FONT_FAMILY, 21)).margin(18).x_label_area_size(58).y_label_area_size(84);
+        let ((x0, x1), (y0, y1)) = (self.x_range, self.y_range);
+        match (self.axes.x_log, self.axes.y_log) {
+            (false, false) => self.draw_on(&mut builder.build_cartesian_2d(x0..x1, y0..y1).map_err(e)?),
+            (true, false) => self.draw_on(&mut builder.build_cartesian_2d((x0..x1).log_scale(), y0..y1).map_err(e)?),
+            (false, true) => self.draw_on(&mut builder.build_cartesian_2d(x0..x1, (y0..y1).log_scale()).map_err(e)?),
+            (true, true) => {
+                self.draw_on(&mut builder.build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale()).map_err(e)?)
+            }
+        }
+    }
+}
+
+impl ProfilePlan<'_> {
+    /// Draws the mesh, bands, curves and legend on a chart with linear or log axes.
+    fn draw_on<'a, DB: DrawingBackend + 'a, X, Y>(
+        &self,
+        chart: &mut ChartContext<'a, DB, Cartesian2d<X, Y>>,
+    ) -> Result<(), String>
+    where
+        X: Ranged<ValueType = f64> + ValueFormatter<f64>,
+        Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
+    {
+        let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+        // Tick steps of the linear axes (plotters picks about 10 ticks), for the decimals.
+        let x_step = (self.x_range.1 - self.x_range.0) / 10.0;
+        let y_step = (self.y_range.1 - self.y_range.0) / 10.0;
+        let (x_log, y_log) = (self.axes.x_log, self.axes.y_log);
+        let x_fmt = move |v: &f64| tick(*v, x_log, x_step);
+        let y_fmt = move |v: &f64| tick(*v, y_log, y_step);
         chart
             .configure_mesh()
             .x_desc(self.x_label)
             .y_desc(self.y_label)
+            .x_label_formatter(&x_fmt)
+            .y_label_formatter(&y_fmt)
             .label_style((FONT_FAMILY, 17))
             .axis_desc_style((FONT_FAMILY, 20))
             .light_line_style(RGBColor(238, 238, 238))
@@ -190,7 +293,7 @@ impl Figure for ProfilePlan<'_> {
             .map_err(e)?;
 
         // Zero line when the range spans zero.
-        if self.y_range.0 < 0.0 && self.y_range.1 > 0.0 {
+        if !y_log && self.y_range.0 < 0.0 && self.y_range.1 > 0.0 {
             chart
                 .draw_series(std::iter::once(PathElement::new(
                     vec![(self.x_range.0, 0.0), (self.x_range.1, 0.0)],
@@ -204,8 +307,10 @@ impl Figure for ProfilePlan<'_> {
             let Some(err) = &cv.err else { continue };
             let color = PALETTE[c % PALETTE.len()];
             let idx = &self.order[c];
+            let floor = self.y_range.0;
+            let lower = |i: usize| if y_log { (cv.y[i] - err[i]).max(floor) } else { cv.y[i] - err[i] };
             let mut poly: Vec<(f64, f64)> = idx.iter().map(|&i| (cv.x[i], cv.y[i] + err[i])).collect();
-            poly.extend(idx.iter().rev().map(|&i| (cv.x[i], cv.y[i] - err[i])));
+            poly.extend(idx.iter().rev().map(|&i| (cv.x[i], lower(i))));
             chart.draw_series(std::iter::once(Polygon::new(poly, color.mix(0.22).filled()))).map_err(e)?;
         }
 
@@ -257,8 +362,18 @@ impl Figure for ProfilePlan<'_> {
     }
 }
 
+/// The component's name with a Greek sigma: `σ_zz`, `σ_xz`, `σ_xx`, `cg σ_zz`, ...
+pub fn unicode_name(c: Component) -> String {
+    let name = c.name();
+    match name.strip_prefix("cg_") {
+        Some(rest) => format!("cg {}", rest.replace("sigma", "σ")),
+        None => name.replace("sigma", "σ"),
+    }
+}
+
 /// One figure per component: `h delta sigma / F0` against `x/h`, a curve per depth with its
-/// standard-error band; `label` names the ensemble (e.g. the size).
+/// standard-error band; `label` names the ensemble (the size, F0, the probe rule and the
+/// method), and the title says which component in Unicode (`h Δσ_zz / F0`, mean ± standard error).
 pub fn ensemble_profiles(rows: &[EnsembleRow], dir: &Path, label: &str) -> Result<Vec<PathBuf>, FigureError> {
     let mut files = Vec::new();
     for comp in Component::ALL {
@@ -284,8 +399,43 @@ pub fn ensemble_profiles(rows: &[EnsembleRow], dir: &Path, label: &str) -> Resul
         }
         let name = comp.name();
         let stem = dir.join(format!("response_{name}"));
-        let title = format!("{label}: response h d{name} / F0 (mean +- standard error)");
-        files.extend(profiles(&stem, &title, "x / h", &format!("h d{name} / F0"), &curves)?);
+        let symbol = unicode_name(comp);
+        let title = format!("h Δ{symbol} / F0 (mean ± s.e.), {label}");
+        files.extend(profiles(&stem, &title, "x / h", &format!("h Δ{symbol} / F0"), &curves)?);
     }
     Ok(files)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ticks_never_read_minus_zero_and_decades_read_as_powers() {
+        assert_eq!(tick(-1e-17, false, 0.5), "0.0");
+        assert_eq!(tick(-0.0, false, 0.1), "0.0");
+        assert_eq!(tick(-0.25, false, 0.05), "-0.25");
+        assert_eq!(tick(3.0, false, 2.0), "3");
+        assert_eq!(tick(0.0010000000000000002, true, 0.0), "1e-3");
+        assert_eq!(tick(0.002, true, 0.0), "2e-3");
+        assert_eq!(tick(100.0, true, 0.0), "1e2");
+        assert_eq!(tick(5.0, true, 0.0), "5");
+    }
+
+    #[test]
+    fn the_legend_room_leaves_the_top_of_the_plot_empty() {
+        let (lo, hi) = with_legend_room(0.0, 1.0, 4);
+        let f = (LEGEND_FRAME_PX + 4.0 * LEGEND_ENTRY_PX) / PLOT_H_PX;
+        // The data (up to 1.0) stays below the legend's band, the top f of the axis.
+        assert!((1.0 - lo) / (hi - lo) <= 1.0 - f + 1e-12);
+        assert_eq!(with_legend_room(0.0, 1.0, 0), (0.0, 1.0));
+    }
+
+    #[test]
+    fn log_axes_refuse_values_that_are_not_positive() {
+        let c = [Curve { label: "a".into(), x: vec![0.0, 1.0], y: vec![1.0, 2.0], err: None }];
+        let log_x = Axes { x_log: true, y_log: false };
+        assert!(matches!(ProfilePlan::new(Path::new("p"), "", "", "", &c, log_x), Err(FigureError::Invalid { .. })));
+        assert!(ProfilePlan::new(Path::new("p"), "", "", "", &c, Axes { x_log: false, y_log: true }).is_ok());
+    }
 }
