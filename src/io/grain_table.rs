@@ -279,8 +279,13 @@ pub fn write_grain_table(path: &Path, records: &[GrainRecord]) -> std::io::Resul
 /// Splits one CSV line into trimmed fields with the `csv` crate (double-quoted fields may
 /// hold commas, `""` is a quote), so that quoted text in extra columns does not shift the count.
 fn split_fields(line: &str) -> Vec<String> {
-    let mut r =
-        csv::ReaderBuilder::new().has_headers(false).flexible(true).trim(csv::Trim::All).from_reader(line.as_bytes());
+    // Lines are already split at `\n`: a lone `\r` inside one is an ordinary character.
+    let mut r = csv::ReaderBuilder::new()
+        .has_headers(false)
+        .flexible(true)
+        .trim(csv::Trim::All)
+        .terminator(csv::Terminator::Any(b'\n'))
+        .from_reader(line.as_bytes());
     let mut record = csv::StringRecord::new();
     match r.read_record(&mut record) {
         Ok(true) => record.iter().map(str::to_string).collect(),
