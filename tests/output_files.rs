@@ -53,7 +53,7 @@ fn the_files_of_real_runs_read_back_with_their_row_types_and_summary_json_has_th
     let grains = read::<GrainLine>(&l.join("grains.csv"));
     assert_eq!(grains.iter().filter(|g| !g.fixed).count(), 100);
     let contacts = read::<ContactLine>(&l.join("contacts.csv"));
-    assert!(contacts.iter().all(|c| c.i < c.j && c.f_n >= 0.0 && (c.nx.hypot(c.ny) - 1.0).abs() < 1e-12));
+    assert!(contacts.iter().all(|c| c.i != c.j && c.f_n >= 0.0 && (c.nx.hypot(c.ny) - 1.0).abs() < 1e-12));
     let log = read::<LogLine>(&l.join("log.csv"));
     assert!(log.windows(2).all(|w| w[0].step < w[1].step));
 

@@ -33,8 +33,8 @@ pub struct ContactLine {
 impl Row for ContactLine {
     const FILE: &'static str = "contacts.csv";
     const COLUMNS: &'static [Column] = &[
-        col("i", "-", "tag of the first grain (i < j)"),
-        col("j", "-", "tag of the second grain"),
+        col("i", "-", "tag of one grain of the pair"),
+        col("j", "-", "tag of the other grain (lines sorted by i, then j)"),
         col("xc", "L", "contact point, x (the middle of the overlap, wrapped into [0, W))"),
         col("yc", "L", "contact point, y"),
         col("nx", "1", "unit normal from j to i, x"),
