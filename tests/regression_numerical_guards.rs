@@ -17,14 +17,18 @@ use granresp::protocol::{RunError, Tolerances, run_to_equilibrium};
 use granresp::scene::Scene;
 use std::process::Command;
 
-/// The blow-up of a deposited paper-100 layer after `edit`, with the step it started at.
+/// The blow-up of a deposited paper-100 layer after `edit`, with the step it started at; its
+/// `what` prefixed by the grain the error names.
 fn blow_up_after(edit: impl FnOnce(&mut World<Frictional>, &Scene)) -> (u64, u64, String, String) {
     let (scene, mut w) = deposited("paper-100", 1);
     edit(&mut w, &scene);
     let start = w.step_count();
     let tol = Tolerances::deposition(&scene);
     match run_to_equilibrium(&mut w, &tol, 0.0, &mut |_| {}) {
-        Err(RunError::BlowUp { step, what, cause }) => (start, step, what, cause),
+        // The grain the error names, then what was seen there.
+        Err(RunError::BlowUp { step, grain, x, y, what, cause }) => {
+            (start, step, format!("grain {grain} (at x = {x:?}, y = {y:?}): {what}"), cause)
+        }
         other => panic!("expected a blow-up, got {other:?}"),
     }
 }

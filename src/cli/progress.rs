@@ -60,16 +60,7 @@ fn clear(slot: &Mutex<Option<ProgressBar>>) {
 
 /// The criteria of one test, in the words of the progress line.
 fn criteria_line(s: &Status) -> String {
-    let c = &s.criteria;
-    format!(
-        "step {} | changed {} | sliding {} | bottom err {:.1e} | min contacts {} | KE {:.1e}",
-        s.step,
-        c.contacts_changed,
-        c.sliding_contacts,
-        c.bottom_force_rel_error,
-        c.min_contacts,
-        c.kinetic_energy_per_grain
-    )
+    format!("step {} | {}", s.step, s.criteria)
 }
 
 impl StudyObserver for Observer {

@@ -1,4 +1,4 @@
-//! Files: checkpoints, grain, contact, points and ensemble tables, the sweep file, run
+//! Files: checkpoints, the CSV tables (one serde row type each, [`table`]), the sweep file, run
 //! summaries and figures; every write is atomic. Nothing here computes physics.
 
 pub mod append_log;
@@ -18,7 +18,9 @@ pub mod points_table;
 pub mod provenance;
 pub mod run_log;
 pub mod study_file;
+pub mod study_tables;
 pub mod summary;
 pub mod sweep_file;
+pub mod table;
 pub mod vtk;
 pub mod xyz;

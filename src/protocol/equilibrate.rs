@@ -2,7 +2,7 @@
 //! blow-up detection and, when the tolerances ask for it, a static solve that finishes the
 //! relaxation once nothing slips or changes any more.
 
-use crate::engine::{Friction, World};
+use crate::engine::{Contact, Friction, Grains, Tag, World};
 use crate::protocol::criteria::{Criteria, EquilibriumMonitor, Tolerances};
 use crate::protocol::statics::{StaticSolve, solve_static};
 use crate::scene::EquilibriumParams;
@@ -13,10 +13,17 @@ use std::time::Instant;
 pub enum RunError {
     /// The dynamics diverged: a non-finite state, an overlap too large or more kinetic energy
     /// than the layer can hold.
-    #[error("blew up at step {step}: {what}; likely cause: {cause}")]
+    #[error("blew up at step {step}, grain {grain} at (x = {x:.4}, y = {y:.4}): {what}; likely cause: {cause}")]
     BlowUp {
         /// World step at which the blow-up was detected.
         step: u64,
+        /// Tag of the grain where it was seen (the non-finite one, the one of the deepest
+        /// overlap, or the fastest).
+        grain: Tag,
+        /// Its centre's `x` (length units, as the scene's).
+        x: f64,
+        /// Its centre's `y` (length units).
+        y: f64,
         /// What was seen, with the values.
         what: String,
         /// The likely cause and the scene keys to change.
@@ -33,8 +40,8 @@ pub enum RunError {
     NotStatic {
         /// Steps of this run.
         steps: u64,
-        /// The last criteria tested, printed.
-        criteria: String,
+        /// The last criteria tested.
+        criteria: Criteria,
     },
 }
 
@@ -205,29 +212,19 @@ impl RunState {
         let result = loop {
             advance(w, p.check_interval);
             let steps = w.step_count() - self.first_step;
-            if let Some(what) = non_finite(w) {
-                break Err(blow_up(w.step_count(), what, tol.kn));
+            if let Some((row, what)) = non_finite(w) {
+                break Err(blown(w, row, what, stiffness_cause(tol.kn)));
             }
-            if let Some(what) = too_fast(w) {
-                break Err(RunError::BlowUp { step: w.step_count(), what, cause: TOO_FAST.into() });
+            if let Some((row, what)) = too_fast(w) {
+                break Err(blown(w, row, what, TOO_FAST.into()));
             }
             let rebuilds = w.counters().rebuilds - rebuilds_before;
             rebuilds_before = w.counters().rebuilds;
             if let Some(what) = rebuilt_too_often(rebuilds, p.check_interval, w.dynamics().skin) {
-                break Err(RunError::BlowUp { step: w.step_count(), what, cause: TOO_FAST.into() });
+                break Err(blown(w, fastest(w), what, TOO_FAST.into()));
             }
-            let overlap = w.max_overlap_fraction();
-            if overlap > tol.max_overlap_fraction {
-                let what = format!(
-                    "an overlap reached {overlap:.3} of a radius (numerics.max_overlap_fraction = {})",
-                    tol.max_overlap_fraction
-                );
-                break Err(blow_up(w.step_count(), what, tol.kn));
-            }
-            let ke = w.kinetic_energy();
-            if ke > self.energy_bound {
-                let what = format!("kinetic energy {ke:.4e} exceeds the energy available {:.4e}", self.energy_bound);
-                break Err(blow_up(w.step_count(), what, tol.kn));
+            if let Some(blown) = blow_up(w, tol, self.energy_bound) {
+                break Err(blown);
             }
             let criteria = monitor.test(w, p, unit, load);
             let elapsed_s = self.wall_before_s + start.elapsed().as_secs_f64();
@@ -253,7 +250,7 @@ impl RunState {
                 }
             }
             if steps >= p.max_steps {
-                break Err(RunError::NotStatic { steps, criteria: format!("{criteria:?}") });
+                break Err(RunError::NotStatic { steps, criteria });
             }
             if pause(&status) {
                 break Ok(Advance::Paused);
@@ -344,56 +341,73 @@ pub fn run_to_equilibrium_observed<F: Friction, O: FnMut(&World<F>)>(
 /// The first non-finite value of a blown-up world, named: a grain's position, velocity,
 /// angular velocity or force ([`World::first_non_finite`]), then a grain's kinetic energy
 /// `m v^2 / 2 + I omega^2 / 2` (finite velocities of ~1e155 or more overflow it), then the
-/// elastic energy of the contacts. Each names the grain (by tag), its position and the step.
-pub fn non_finite<F: Friction>(w: &World<F>) -> Option<String> {
+/// elastic energy of the contacts (at the grain of the deepest overlap): the grain's storage
+/// row and what was seen.
+pub fn non_finite<F: Friction>(w: &World<F>) -> Option<(usize, String)> {
     let g = w.grains();
-    let at = |row: usize| format!("grain {} (at x = {:?}, y = {:?})", g.tag[row], g.x[row], g.y[row]);
     if let Some(tag) = w.first_non_finite() {
-        let row = g.row_of[tag as usize] as usize;
-        return Some(format!("{} has a NaN or infinite position, velocity or force", at(row)));
+        return Some((g.row_of[tag as usize] as usize, "its position, velocity or force is NaN or infinite".into()));
     }
-    let energy = |row: usize| {
-        let m = g.mass(row);
-        let inertia = if g.inv_inertia[row] > 0.0 { 1.0 / g.inv_inertia[row] } else { 0.0 };
-        0.5 * m * (g.vx[row] * g.vx[row] + g.vy[row] * g.vy[row]) + 0.5 * inertia * g.omega[row] * g.omega[row]
-    };
-    if let Some(row) = (0..g.len()).find(|&row| !g.is_fixed(row) && !energy(row).is_finite()) {
-        return Some(format!(
-            "{} has an infinite kinetic energy (vx = {:?}, vy = {:?})",
-            at(row),
-            g.vx[row],
-            g.vy[row]
-        ));
+    if let Some(row) = (0..g.len()).find(|&row| !g.is_fixed(row) && !grain_kinetic_energy(g, row).is_finite()) {
+        return Some((row, format!("it has an infinite kinetic energy (vx = {:?}, vy = {:?})", g.vx[row], g.vy[row])));
     }
     let elastic = w.elastic_energy();
     if !elastic.is_finite() {
-        let deepest = w.contacts().into_iter().max_by(|a, b| a.force.delta.total_cmp(&b.force.delta));
-        let grain = deepest.map(|c| format!(", deepest overlap at {}", at(c.i))).unwrap_or_default();
-        return Some(format!("the elastic energy of the contacts is {elastic:?}{grain}"));
+        let row = deepest_overlap(w).map_or(0, |(c, _)| c.i);
+        return Some((
+            row,
+            format!("the elastic energy of the contacts is {elastic:?} (this grain's overlap is the deepest)"),
+        ));
     }
     None
 }
 
-/// The first mobile grain whose surface moves more than half the skin in one step, named
-/// with its position, speed and spin: its translation `|v| dt` plus its rotation
+/// The first mobile grain whose surface moves more than half the skin in one step (its
+/// storage row), with its speed and spin: its translation `|v| dt` plus its rotation
 /// `|omega| r dt`. At that speed its neighbour list is stale within a step and a collision
 /// lasts a step or two, so the run is blown up even while its energies are finite (a grain
 /// spinning at 1e14 rad per time unit, say, would slide on its contacts for ever).
-pub fn too_fast<F: Friction>(w: &World<F>) -> Option<String> {
+pub fn too_fast<F: Friction>(w: &World<F>) -> Option<(usize, String)> {
     let g = w.grains();
-    let (dt, half_skin) = (w.dt(), 0.5 * w.dynamics().skin);
-    let per_step = |k: usize| (g.vx[k].hypot(g.vy[k]) + g.omega[k].abs() * g.r[k]) * dt;
+    let half_skin = 0.5 * w.dynamics().skin;
+    let per_step = |k: usize| surface_step(w, k);
     (0..g.len()).find(|&k| !g.is_fixed(k) && per_step(k) > half_skin).map(|k| {
-        format!(
-            "grain {} (at x = {:?}, y = {:?}) moves its surface by {:.3e} per step (speed {:.3e}, spin {:.3e}), more than numerics.skin/2 = {half_skin}",
-            g.tag[k],
-            g.x[k],
-            g.y[k],
+        let what = format!(
+            "it moves its surface by {:.3e} per step (speed {:.3e}, spin {:.3e}), more than numerics.skin/2 = {half_skin}",
             per_step(k),
             g.vx[k].hypot(g.vy[k]),
             g.omega[k]
-        )
+        );
+        (k, what)
     })
+}
+
+/// How far the surface of the grain in storage row `k` moves in one step: `(|v| + |omega| r) dt`.
+fn surface_step<F: Friction>(w: &World<F>, k: usize) -> f64 {
+    let g = w.grains();
+    (g.vx[k].hypot(g.vy[k]) + g.omega[k].abs() * g.r[k]) * w.dt()
+}
+
+/// The storage row of the mobile grain whose surface moves most per step (0 if none is mobile).
+fn fastest<F: Friction>(w: &World<F>) -> usize {
+    let g = w.grains();
+    (0..g.len())
+        .filter(|&k| !g.is_fixed(k))
+        .max_by(|&a, &b| surface_step(w, a).total_cmp(&surface_step(w, b)))
+        .unwrap_or(0)
+}
+
+/// A blow-up seen at the grain in storage row `row` of `w`, at its step.
+fn blown<F: Friction>(w: &World<F>, row: usize, what: String, cause: String) -> RunError {
+    let g = w.grains();
+    RunError::BlowUp { step: w.step_count(), grain: g.tag[row], x: g.x[row], y: g.y[row], what, cause }
+}
+
+/// The likely cause of a blow-up of an overlap, an energy or a non-finite value.
+fn stiffness_cause(kn: f64) -> String {
+    format!(
+        "the time step is too large for the stiffness, or kn = {kn} is too soft for the load (try a smaller numerics.dt or a larger numerics.steps_per_contact)"
+    )
 }
 
 /// Most neighbour-list rebuilds per step of a test interval before a run counts as blown
@@ -420,12 +434,54 @@ pub fn rebuilt_too_often(rebuilds: u64, steps: u64, skin: f64) -> Option<String>
     })
 }
 
-fn blow_up(step: u64, what: String, kn: f64) -> RunError {
-    let cause = format!(
-        "the time step is too large for the stiffness, or kn = {} is too soft for the load (try a smaller numerics.dt or a larger numerics.steps_per_contact)",
-        kn
-    );
-    RunError::BlowUp { step, what, cause }
+/// The blow-up of `w`'s current state, if any: an overlap above `tol.max_overlap_fraction` of
+/// the smaller radius, or kinetic energy above `energy_bound`; the error names the grain (the
+/// mobile grain of the deepest overlap, or the grain with the most kinetic energy) with its
+/// position and the step. Non-finite values are [`non_finite`]'s.
+fn blow_up<F: Friction>(w: &World<F>, tol: &Tolerances, energy_bound: f64) -> Option<RunError> {
+    let g = w.grains();
+    let (row, what) = if let Some((c, overlap)) = deepest_overlap(w).filter(|&(_, o)| o > tol.max_overlap_fraction) {
+        let (mobile, other) = if g.is_fixed(c.i) { (c.j, c.i) } else { (c.i, c.j) };
+        let what = format!(
+            "its overlap with grain {} reached {overlap:.3} of the smaller radius (numerics.max_overlap_fraction = {})",
+            g.tag[other], tol.max_overlap_fraction
+        );
+        (mobile, what)
+    } else {
+        let ke = w.kinetic_energy();
+        if ke <= energy_bound {
+            return None;
+        }
+        let fastest = (0..g.len())
+            .filter(|&k| !g.is_fixed(k))
+            .max_by(|&a, &b| grain_kinetic_energy(g, a).total_cmp(&grain_kinetic_energy(g, b)))?;
+        let what = format!(
+            "the kinetic energy {ke:.4e} exceeds the energy available {energy_bound:.4e}; this grain's is {:.4e}",
+            grain_kinetic_energy(g, fastest)
+        );
+        (fastest, what)
+    };
+    Some(blown(w, row, what, stiffness_cause(tol.kn)))
+}
+
+/// The touching pair with the largest overlap as a fraction of the smaller radius, and that
+/// fraction (the quantity of [`World::max_overlap_fraction`]).
+fn deepest_overlap<F: Friction>(w: &World<F>) -> Option<(Contact, f64)> {
+    let r = &w.grains().r;
+    w.contacts()
+        .into_iter()
+        .map(|c| {
+            let fraction = c.force.delta / r[c.i].min(r[c.j]);
+            (c, fraction)
+        })
+        .max_by(|a, b| a.1.total_cmp(&b.1))
+}
+
+/// Kinetic energy of the grain in storage row `k`, translation + rotation (energy units).
+fn grain_kinetic_energy(g: &Grains, k: usize) -> f64 {
+    let m = g.mass(k);
+    let spin = if g.inv_inertia[k] > 0.0 { g.omega[k] * g.omega[k] / g.inv_inertia[k] } else { 0.0 };
+    0.5 * (m * (g.vx[k] * g.vx[k] + g.vy[k] * g.vy[k]) + spin)
 }
 
 #[cfg(test)]

@@ -19,8 +19,9 @@ use crate::io::grain_table::{grain_table_string, read_grain_table};
 use crate::io::input_file::read_checkpoint_bytes;
 use crate::io::partial::{self, PlainRun};
 use crate::io::provenance::Provenance;
-use crate::io::run_log::RunLog;
+use crate::io::run_log::{EnergyLine, RunLog};
 use crate::io::summary::{RunFacts, RunSummary, summarize};
+use crate::io::table::{Row, append_row};
 use crate::process::cpu_seconds;
 use crate::protocol::grain_check::{check_overlaps, fit_to_scene};
 use crate::protocol::layer::Layer;
@@ -344,7 +345,7 @@ pub fn run_grains(
     let (dt, step) = with_world!(&layer.world, w => (w.dt(), w.step_count()));
     let mut energy = match resumed {
         true => {
-            let (e, kept) = AppendLog::resume(&energy_path, plain.energy_len, ENERGY_HEADER)
+            let (e, kept) = AppendLog::resume(&energy_path, plain.energy_len, &EnergyLine::header())
                 .with_context(|| cannot(&energy_path))?;
             if !kept {
                 observer.aside(&format!(
@@ -354,7 +355,7 @@ pub fn run_grains(
             }
             e
         }
-        false => AppendLog::create(&energy_path, ENERGY_HEADER).with_context(|| cannot(&energy_path))?,
+        false => AppendLog::create(&energy_path, &EnergyLine::header()).with_context(|| cannot(&energy_path))?,
     };
     let files = RunFiles { partial: &partial_path, kind: "run", log: &log_path };
     let mut log = open_log(files, resumed.then_some(plain.log_len), dt, step, observer)?;
@@ -368,9 +369,10 @@ pub fn run_grains(
         with_world!(world, w => {
             type Logs<'a> = (&'a mut AppendLog, &'a mut RunLog);
             let lines = |w: &crate::engine::World<_>, monitor: &mut EquilibriumMonitor, (energy, log): Logs| -> Result<Status> {
-                let t = w.step_count() as f64 * w.dt();
-                let e = format!("{},{t:?},{:?},{:?},{:?}", w.step_count(), w.kinetic_energy(), w.elastic_energy(), w.potential_energy());
-                energy.line(&e).with_context(|| cannot(&energy_path))?;
+                let mut e = String::new();
+                append_row(&mut e, &EnergyLine { step: w.step_count(), time: w.step_count() as f64 * w.dt(),
+                    kinetic: w.kinetic_energy(), elastic: w.elastic_energy(), potential: w.potential_energy() });
+                energy.line(e.trim_end_matches('\n')).with_context(|| cannot(&energy_path))?;
                 let criteria = monitor.test(w, &tol.equilibrium, tol.energy_unit, 0.0);
                 let status = Status { step: w.step_count(), criteria, elapsed_s: start.elapsed().as_secs_f64() };
                 log.line(&status).with_context(|| cannot(&log_path))?;
@@ -433,6 +435,3 @@ pub fn run_grains(
     remove_partials(out)?;
     Ok(outputs)
 }
-
-/// Header of `energy.csv`.
-const ENERGY_HEADER: &str = "step,time,kinetic,elastic,potential";

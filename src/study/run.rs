@@ -229,7 +229,7 @@ pub fn run_plan(
                 return Err(e);
             }
             Err(e) => {
-                let reason = format!("{e:#}").replace('\n', " ");
+                let reason = super::one_line(&e);
                 let failure = TaskFailure { id: task.id.clone(), reason: reason.clone() };
                 write_json(&task_dir(out, task).join("failed.json"), &failure)?;
                 report.failed.push((task.id.clone(), reason));
