@@ -87,3 +87,30 @@ fn a_negative_inverse_inertia_is_refused_naming_the_grain() {
     });
     refused(&out, &["edited.ckpt", "inverse inertia -", "not those of a disk"]);
 }
+
+/// Column 12 (ext_fy) of the grain in storage row `pick(fixed rows, mobile rows)`, set to
+/// `load`: a load that no deposition leaves.
+fn with_load(b: &mut [u8], fields: [usize; 7], fixed: bool, load: f64) {
+    let n_field = fields[1];
+    let n = u64::from_le_bytes(b[n_field..n_field + 8].try_into().unwrap()) as usize;
+    let inv_mass = n_field + 8 + 9 * 8 * n;
+    let ext_fy = n_field + 8 + 12 * 8 * n;
+    let row = (0..n).find(|&k| (b[inv_mass + 8 * k..inv_mass + 8 * k + 8] == [0; 8]) == fixed).unwrap();
+    b[ext_fy + 8 * row..ext_fy + 8 * row + 8].copy_from_slice(&load.to_le_bytes());
+}
+
+#[test]
+fn a_load_on_a_fixed_grain_is_refused_instead_of_a_run_to_the_step_budget() {
+    // Found by the fuzz harness: -4.4e14 on a fixed grain; criterion 3 could never hold and
+    // the reference ran its 2e7 steps.
+    let dir = tempfile::tempdir().unwrap();
+    let out = respond_to_edited(dir.path(), |b, fields| with_load(b, fields, true, -4.4e14));
+    refused(&out, &["edited.ckpt", "a fixed grain carries an external load"]);
+}
+
+#[test]
+fn a_layer_to_respond_that_carries_a_load_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = respond_to_edited(dir.path(), |b, fields| with_load(b, fields, false, -1.0));
+    refused(&out, &["edited.ckpt", "carries an external load", "a layer to respond carries none"]);
+}

@@ -192,8 +192,8 @@ pub fn from_bytes(bytes: &[u8], name: &str) -> Result<Layer, CheckpointError> {
 /// Refuses grains that no run can have made: a non-finite value in any column, a radius
 /// that is not positive, or inverse masses and inertias that are neither zero (a fixed
 /// grain) nor those of a disk of its radius at areal `density`, `1/m = 1/(density pi r^2)`
-/// and `1/I = 2/(m r^2)` (to 1e-9 relative). A negative inverse inertia, say, would make a
-/// rotation grow at every step.
+/// and `1/I = 2/(m r^2)` (to 1e-9 relative), or a fixed grain with an external load. A
+/// negative inverse inertia, say, would make a rotation grow at every step.
 fn physical_grains(g: &Grains, density: f64) -> Result<(), String> {
     let columns: [(&str, &[f64]); 10] = [
         ("x", &g.x),
@@ -222,6 +222,14 @@ fn physical_grains(g: &Grains, density: f64) -> Result<(), String> {
             return Err(format!(
                 "grain {}: radius {r:?}, inverse mass {:?} and inverse inertia {:?} are not those of a disk of density {density} (or zero for a fixed grain)",
                 g.tag[row], g.inv_mass[row], g.inv_inertia[row]
+            ));
+        }
+        // Loads go on mobile grains only: a fixed grain's load would never reach the bottom
+        // force, so criterion 3 could never hold (a run to the step budget).
+        if fixed && (g.ext_fx[row] != 0.0 || g.ext_fy[row] != 0.0) {
+            return Err(format!(
+                "grain {}: a fixed grain carries an external load ({:?}, {:?}); loads act on mobile grains only",
+                g.tag[row], g.ext_fx[row], g.ext_fy[row]
             ));
         }
     }

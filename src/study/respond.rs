@@ -134,6 +134,7 @@ pub fn respond_checkpoint(
     observer: &dyn StudyObserver,
 ) -> Result<ResponseSummary> {
     let layers = [(layer.display().to_string(), checkpoint::load(layer)?)];
+    refuse_loaded(&layers[0].0, &layers[0].1)?;
     // Every option is checked before anything is created.
     let scene = &layers[0].1.scene;
     opts.setup(scene)?;
@@ -146,6 +147,21 @@ pub fn respond_checkpoint(
     let pool = thread_pool(threads)?;
     let cmd = format!("respond --layer {}", layer.display());
     pool.install(|| respond_layers(&layers, opts, ckpt, dump, out, &cmd, threads, provenance, observer))
+}
+
+/// Refuses a layer that carries external loads: a layer to respond is at rest under its
+/// weight alone (its reference could never meet criterion 3 otherwise).
+fn refuse_loaded(name: &str, layer: &Layer) -> Result<()> {
+    crate::with_world!(&layer.world, w => {
+        let g = w.grains();
+        if let Some(k) = (0..g.len()).find(|&k| g.ext_fx[k] != 0.0 || g.ext_fy[k] != 0.0) {
+            bail!(
+                "{name}: grain {} carries an external load ({:?}, {:?}); a layer to respond carries none",
+                g.tag[k], g.ext_fx[k], g.ext_fy[k]
+            );
+        }
+    });
+    Ok(())
 }
 
 /// The partial state of a response study in `out/partial/`: each relaxed reference
