@@ -76,7 +76,7 @@ fn a_list_rebuilt_every_other_step_is_a_blow_up_naming_the_cause() {
     let (start, step, what, cause) = thrown_up(0.3);
     assert_eq!(step, start + 100);
     assert!(what.contains("the neighbour list was rebuilt") && what.contains("times in 100 steps"), "{what}");
-    let rebuilds: u64 = what.split_whitespace().nth(5).unwrap().parse().unwrap();
+    let rebuilds: u64 = what.split("rebuilt ").nth(1).and_then(|r| r.split(' ').next()).unwrap().parse().unwrap();
     assert!((45..=55).contains(&rebuilds), "{what}");
     assert!(cause.contains("faster than the time step"), "{cause}");
 }
