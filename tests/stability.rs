@@ -27,7 +27,7 @@ fn the_quick_grid_writes_its_table_figure_and_summary_with_the_named_causes() {
     }
     // F0 = 1000 weights: the response blows up, named by the overlap it reached.
     assert_eq!((rows[2][deposit], rows[2][response]), ("static", "blew up"), "{:?}", rows[2]);
-    assert!(rows[2][cause].contains("an overlap reached"), "{}", rows[2][cause]);
+    assert!(rows[2][cause].contains("overlap with grain") && rows[2][cause].contains("reached"), "{}", rows[2][cause]);
     // numerics.dt = 1: refused by validation, naming the key and the limit.
     assert_eq!(rows[3][deposit], "refused");
     assert!(rows[3][cause].contains("numerics.dt") && rows[3][cause].contains("stability limit"), "{}", rows[3][cause]);
