@@ -207,6 +207,11 @@ impl Store<'_> {
         self.logs.join(format!("point-{n}.log.csv"))
     }
 
+    /// The layer image of a point's world: the template's scene, seed and stream.
+    fn image(&self, loaded: &AnyWorld) -> Layer {
+        Layer { world: loaded.clone(), ..self.template.clone() }
+    }
+
     fn logs(&self) -> std::sync::MutexGuard<'_, BTreeMap<usize, RunLog>> {
         self.open_logs.lock().unwrap_or_else(|e| e.into_inner())
     }
@@ -261,7 +266,7 @@ impl PointStore for Store<'_> {
             Some(Err(e)) => return self.failed(format!("{}: cannot write: {e}", self.log_path(n).display())),
             None => 0,
         };
-        let layer = Layer { world: loaded.clone(), ..self.template.clone() };
+        let layer = self.image(loaded);
         if let Err(e) = partial::save_run(&path, "point-run", &layer, run, len) {
             self.failed(format!("{}: cannot write: {e}", path.display()));
         }
@@ -272,7 +277,7 @@ impl PointStore for Store<'_> {
         if let Some(Err(e)) = self.logs().remove(&n).map(|mut l| l.sync()) {
             self.failed(format!("{}: cannot write: {e}", self.log_path(n).display()));
         }
-        let layer = Layer { world: loaded.clone(), ..self.template.clone() };
+        let layer = self.image(loaded);
         if let Err(e) = partial::save_point(&path, &layer, tag, outcome) {
             self.failed(format!("{}: cannot write: {e}", path.display()));
         }
