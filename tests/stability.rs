@@ -68,3 +68,20 @@ fn a_frictionless_cell_and_a_monodisperse_cell_are_run_not_refused() {
         assert!(r.deposit.steps > 0, "{r:?}");
     }
 }
+
+/// The paper-400 matrix's two deposition limits (README, Stability matrix): the rain onto a
+/// thicker layer hits harder, and `kn = 1e2` (static on paper-100) or `Rmax/Rmin = 10` on the
+/// paper's `kn = 1e3` drive an overlap past the blow-up fraction of the smaller radius; the
+/// run stops there, named, instead of depositing a layer of interpenetrated grains.
+#[test]
+fn the_paper_400_rain_blows_up_named_at_kn_1e2_and_at_a_radius_ratio_of_10() {
+    let preset = Scene::preset("paper-400").unwrap();
+    for cell in [paper_cell(|c| c.kn = 1e2), paper_cell(|c| c.r_ratio = 10.0)] {
+        let r = run_cell(&preset, &cell, 1);
+        assert_eq!((r.deposit.status.as_str(), r.response.status.as_str()), ("blew up", "skipped"), "{r:?}");
+        let cause = &r.deposit.cause;
+        assert!(cause.contains("overlap with grain") && cause.contains("of the smaller radius"), "{cause}");
+        let reached: f64 = cause.split("reached ").nth(1).unwrap().split(' ').next().unwrap().parse().unwrap();
+        assert!(reached > 0.5, "a blow-up below the 0.5 limit: {cause}");
+    }
+}

@@ -34,6 +34,7 @@ mod stability;
 mod study;
 mod sweep;
 mod validate;
+mod verify;
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};
@@ -92,6 +93,10 @@ enum Command {
     /// Write a layer as a LAMMPS data file (data.lmp) and input script (in.granresp) that
     /// reproduce its scene in LAMMPS, with scene.toml and grains.csv for granresp run.
     Export(export::ExportArgs),
+    /// Check that an output folder holds the complete set of files its last run committed
+    /// (manifest.json, written last): one line, or exit 2 naming the first missing or
+    /// changed file, or the run that did not finish.
+    Verify(verify::VerifyArgs),
     /// Print the complete, commented scene TOML of a preset.
     Scene {
         /// paper-N (N = 100, 400, 1600, 3600, 6400), or another preparation of those sizes:
@@ -138,6 +143,7 @@ pub fn run() -> Result<()> {
         Command::Stability(a) => stability::stability(a),
         Command::Bench(a) => bench::bench(a),
         Command::Import(a) => import::import(a),
+        Command::Verify(a) => verify::verify(a),
         Command::Export(a) => export::export(a),
         Command::Scene { preset } => {
             let scene = Scene::preset(&preset)?;

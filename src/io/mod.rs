@@ -13,6 +13,7 @@ pub mod grain_table;
 pub mod input_file;
 pub mod lammps;
 pub mod out_lock;
+pub mod output_set;
 pub mod partial;
 pub mod points_table;
 pub mod provenance;

@@ -131,7 +131,7 @@ pub fn deposit(
         );
         tol.equilibrium.max_steps = m;
     }
-    let _lock = claim_out_dir(out)?;
+    let claim = claim_out_dir(out, false)?;
     let pool = thread_pool(threads)?;
     let start = Instant::now();
     let partial_path = out.join("partial.ckpt");
@@ -196,6 +196,8 @@ pub fn deposit(
     let mut outputs = write_run_outputs(out, vec![("grains.csv", grains), ("contacts.csv", contacts)], summary)?;
     outputs.files.insert(0, "log.csv");
     remove_partials(out)?;
+    claim.commit("deposit")?;
+    outputs.files.push(crate::io::output_set::MANIFEST);
     Ok(outputs)
 }
 
@@ -337,7 +339,7 @@ pub fn run_grains(
 ) -> Result<RunOutputs> {
     let (mut layer, mut run, mut plain, label) = plain_start(source)?;
     let resumed = matches!(source, RunSource::Resume(_));
-    let _lock = claim_out_dir(out)?;
+    let claim = claim_out_dir(out, false)?;
     let pool = thread_pool(threads)?;
     let start = Instant::now();
     let (energy_path, log_path, partial_path) = (out.join("energy.csv"), out.join("log.csv"), out.join("partial.ckpt"));
@@ -433,5 +435,7 @@ pub fn run_grains(
     let mut outputs = write_run_outputs(out, vec![("final.csv", final_table)], summary)?;
     outputs.files.splice(1..1, ["energy.csv", "log.csv"]);
     remove_partials(out)?;
+    claim.commit("run")?;
+    outputs.files.push(crate::io::output_set::MANIFEST);
     Ok(outputs)
 }

@@ -124,11 +124,32 @@ pub fn make_out_dir(out: &Path) -> Result<()> {
     std::fs::create_dir_all(out).with_context(|| format!("{}: cannot create output directory", out.display()))
 }
 
-/// Creates the output directory and locks it for this run (see [`crate::io::out_lock`]);
-/// keep the returned lock alive while writing.
-pub fn claim_out_dir(out: &Path) -> Result<crate::io::out_lock::OutLock> {
+/// An output folder claimed by one run: its lock (see [`crate::io::out_lock`]) and the set
+/// of outputs the run commits when it has written them all (see [`crate::io::output_set`]).
+/// Dropped without [`Claim::commit`] (a failure, a stop), the folder stays uncommitted.
+pub struct Claim {
+    set: crate::io::output_set::OutputSet,
+    _lock: crate::io::out_lock::OutLock,
+}
+
+impl Claim {
+    /// Commits the run's outputs as one set (`manifest.json`, written last), then releases
+    /// the folder.
+    pub fn commit(self, verb: &str) -> Result<()> {
+        self.set.commit(verb)?;
+        Ok(())
+    }
+}
+
+/// Creates the output directory, locks it for this run and begins its output set (`carry`:
+/// the files of the previous committed set that stay byte-identical remain in it, for a
+/// study that reuses its finished parts); keep the claim alive while writing and commit it
+/// after the last output.
+pub fn claim_out_dir(out: &Path, carry: bool) -> Result<Claim> {
     make_out_dir(out)?;
-    Ok(crate::io::out_lock::OutLock::acquire(out)?)
+    let lock = crate::io::out_lock::OutLock::acquire(out)?;
+    let set = crate::io::output_set::OutputSet::begin(out, carry)?;
+    Ok(Claim { set, _lock: lock })
 }
 
 /// Reads and validates a scene file.

@@ -143,10 +143,13 @@ pub fn respond_checkpoint(
         !dump.is_on() || opts.method == Method::Md,
         "--dump: the linear method has no run to dump (use --method md)"
     );
-    let _lock = claim_out_dir(out)?;
+    let claim = claim_out_dir(out, false)?;
     let pool = thread_pool(threads)?;
     let cmd = format!("respond --layer {}", layer.display());
-    pool.install(|| respond_layers(&layers, opts, ckpt, dump, out, &cmd, threads, provenance, observer))
+    let summary =
+        pool.install(|| respond_layers(&layers, opts, ckpt, dump, out, &cmd, threads, provenance, observer))?;
+    claim.commit("respond")?;
+    Ok(summary)
 }
 
 /// Refuses a layer that carries external loads: a layer to respond is at rest under its

@@ -327,7 +327,7 @@ pub fn run_stability(
 ) -> Result<StabilitySummary> {
     let preset = Scene::preset(preset_name)?;
     let cells = design(quick);
-    let _lock = claim_out_dir(out)?;
+    let claim = claim_out_dir(out, false)?;
     let start = Instant::now();
     observer.items(&format!("stability {preset_name}"), cells.len() as u64);
     let results: Vec<CellResult> = cells
@@ -366,5 +366,6 @@ pub fn run_stability(
         &grid_rows(&summary.cells),
         &["static (both)", "not static", "blew up", "refused"],
     )?;
+    claim.commit("stability")?;
     Ok(summary)
 }

@@ -134,7 +134,7 @@ pub fn sweep(
             Ok(scene)
         })
         .collect::<Result<Vec<Scene>>>()?;
-    let _lock = claim_out_dir(out)?;
+    let claim = claim_out_dir(out, true)?;
     let pool = thread_pool(threads)?;
     let mut reports = Vec::new();
     let mut bottoms: Vec<(usize, Vec<EnsembleRow>)> = Vec::new();
@@ -208,6 +208,7 @@ pub fn sweep(
     }
     write_text(&out.join("sweep.csv"), &sweep_csv(&reports))?;
     write_json(&out.join("sweep.json"), &SweepJson { provenance, sizes: &reports })?;
+    claim.commit("sweep")?;
     Ok(SweepReport { sizes: reports, wall_s: start.elapsed().as_secs_f64(), threads })
 }
 
