@@ -130,7 +130,7 @@ def main() -> int:
         rows.append({"code": label, "seed": "all", "contacts": len(r),
                      "steps_to_rest": int(np.median([x["steps_to_rest"] for x in rows if x["code"] == label])),
                      "mean": float(r.mean()), "above_0.9": float((r > 0.9).mean()), "above_0.99": float((r > 0.99).mean())})
-    with (a.out / "mobilised.csv").open("w", newline="") as f:
+    with (a.out / f"mobilised-{a.size}.csv").open("w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=list(rows[0]))
         w.writeheader()
         w.writerows(rows)
@@ -158,7 +158,7 @@ def plot(out: Path, groups: dict, size: int) -> None:
     ax.legend(fontsize=8)
     fig.tight_layout()
     for ext in ("svg", "png"):
-        fig.savefig(out / f"mobilised.{ext}", dpi=150)
+        fig.savefig(out / f"mobilised-{size}.{ext}", dpi=150)
 
 
 if __name__ == "__main__":
