@@ -14,8 +14,8 @@ fixed bottom), then
     --lammps-data`, which keeps the grid's velocities: a deposition from the same grid) and
     writes contacts.csv.
 For both, the distribution of |f_t| / (mu f_n) over the contacts with f_n > 0: mean, the
-fractions above 0.9 and 0.99, and the steps to rest. Writes <out>/mobilised.csv and
-<out>/mobilised.{svg,png} (cumulative distributions).
+fractions above 0.9 and 0.99, and the steps to rest. Writes <out>/mobilised-N.csv and
+<out>/mobilised-N.{svg,png} (cumulative distributions).
 
 Needs Debian's LAMMPS (`lmp`), numpy and matplotlib. Usage:
   tools/lammps/mobilised.py --size 400 --seeds 1,2,3 --granresp target/release/granresp --out DIR
