@@ -67,7 +67,7 @@ fn options_are_checked_before_out_is_created() {
         (&["compare", "--layer", &ckpt, "--out", os, "--points", "3,300"], "--points"),
         (&["compare", "--layer", &ckpt, "--out", os, "--points", "3,3"], "--points"),
         (&["respond", "--layer", &ckpt, "--out", os, "--checkpoint-every", "-1"], "--checkpoint-every"),
-        (&["convergence", "--layer", &ckpt, "--out", os, "--tolerances", "-1"], "--tolerances"),
+        (&["convergence", "--layer", &ckpt, "--out", os, "--static-tol", "-1"], "--static-tol"),
     ];
     for (args, named) in runs {
         let err = one_line(&granresp(args));

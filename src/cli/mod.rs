@@ -76,8 +76,9 @@ enum Command {
     /// The paper's validity tests of the overload on a layer: linearity in F0,
     /// reversibility (load, unload), additivity (two overloads).
     Validate(validate::ValidateArgs),
-    /// Error of the bottom response against wall time over time steps and equilibrium
-    /// tolerances: convergence.csv, convergence.json, convergence.svg/.png into --out.
+    /// Error of the ensemble bottom peak, FWHM and profiles against wall time over the time
+    /// step, the ramp length and the static solve's tolerance, against a finer reference:
+    /// convergence.csv, summary.json, convergence_peak/_fwhm.svg/.png into --out.
     Convergence(convergence::ConvergenceArgs),
     /// The stability matrix: deposition and one response of paper-100 (or paper-400) with kn,
     /// Rmax/Rmin, mu, zeta and F0 pushed to their extremes; stability.csv, summary.json and a

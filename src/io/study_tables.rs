@@ -1,10 +1,10 @@
 //! The result tables of whole studies, one [`Row`] type each: `sweep.csv` (one line per size
 //! of a sweep), `results.csv` (one line per parameter combination and size of a study, after
-//! the varied keys), `convergence.csv` (one line per time step and tolerance) and
+//! the varied keys), `convergence.csv` (one line per case of the error-against-run-time study) and
 //! `elastic.csv` (the elastic layer's profiles). Owns the formats only; the numbers come
 //! from [`crate::study`].
 
-use crate::io::table::{Column, Row, col, plain, round_trip};
+use crate::io::table::{Column, Row, col, plain, round_trip, round_trip_opt};
 use serde::{Deserialize, Serialize};
 
 /// The peak, width and residual columns shared by `sweep.csv` and `results.csv`.
@@ -129,24 +129,43 @@ impl Row for ResultLine {
     const COLUMNS: &'static [Column] = &RESULT_COLUMNS;
 }
 
-/// One line of `convergence.csv`: one time step and tolerance factor.
+/// One line of `convergence.csv`: one case (an axis moved away from the defaults, or the
+/// defaults), measured against the reference run.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[allow(missing_docs)] // the columns are documented in `Row::COLUMNS`
 pub struct ConvergenceLine {
+    pub axis: String,
+    #[serde(serialize_with = "plain")]
+    pub value: f64,
     #[serde(serialize_with = "plain")]
     pub steps_per_contact: f64,
     #[serde(serialize_with = "round_trip")]
     pub dt: f64,
+    pub ramp_steps: u64,
     #[serde(serialize_with = "plain")]
-    pub tol_factor: f64,
-    #[serde(serialize_with = "round_trip")]
-    pub error: f64,
+    pub static_tol_factor: f64,
+    pub steps: u64,
     #[serde(serialize_with = "round_trip")]
     pub wall_s: f64,
     #[serde(serialize_with = "round_trip")]
     pub cpu_s: f64,
-    pub steps: u64,
-    pub reference_steps: u64,
+    #[serde(serialize_with = "round_trip")]
+    pub peak: f64,
+    #[serde(serialize_with = "round_trip")]
+    pub fwhm_over_h: f64,
+    #[serde(serialize_with = "round_trip")]
+    pub peak_error: f64,
+    #[serde(serialize_with = "round_trip")]
+    pub fwhm_error: f64,
+    #[serde(serialize_with = "round_trip")]
+    pub profile_error: f64,
+    #[serde(serialize_with = "round_trip_opt")]
+    pub peak_order: Option<f64>,
+    #[serde(serialize_with = "round_trip_opt")]
+    pub fwhm_order: Option<f64>,
+    #[serde(serialize_with = "round_trip_opt")]
+    pub profile_order: Option<f64>,
+    pub static_refusals: u64,
     #[serde(serialize_with = "round_trip")]
     pub max_sum_rule_residual: f64,
 }
@@ -154,18 +173,44 @@ pub struct ConvergenceLine {
 impl Row for ConvergenceLine {
     const FILE: &'static str = "convergence.csv";
     const COLUMNS: &'static [Column] = &[
+        col(
+            "axis",
+            "-",
+            "the numerical knob varied: dt (time step), ramp (steps of the F0 ramp) or static_tol (factor on the static solve's force tolerance); the defaults' row is in every axis (one run)",
+        ),
+        col(
+            "value",
+            "1",
+            "the axis's value: t_c / dt, the ramp steps at the layer's time step, or the tolerance factor",
+        ),
         col("steps_per_contact", "1", "s = t_c / dt"),
         col("dt", "T", "the time step"),
-        col("tol_factor", "1", "factor on the response's equilibrium tolerances (1 = the scene's)"),
+        col("ramp_steps", "-", "steps of the F0 ramp at this dt (the ramp lasts the same physical time at every dt)"),
+        col("static_tol_factor", "1", "factor on the static solve's force tolerance (1 = the protocol's)"),
+        col("steps", "-", "steps of the run: every reference relaxation plus every overload run"),
+        col("wall_s", "s", "wall time of the run (every reference relaxation and every overload)"),
+        col("cpu_s", "s", "CPU time of the process during the run, all threads (NaN where unknown)"),
+        col("peak", "1", "peak of the ensemble mean bottom response h delta_sigma_zz / F0 over every point of the set"),
+        col("fwhm_over_h", "h", "its full width at half maximum"),
+        col("peak_error", "1", "abs(peak - peak_ref) / peak_ref against the reference run"),
+        col("fwhm_error", "1", "abs(fwhm - fwhm_ref) / fwhm_ref against the reference run"),
         col(
-            "error",
+            "profile_error",
             "1",
-            "relative L2 difference norm(R - R_ref) / norm(R_ref) of the concatenated bottom responses against the reference case (0 for the reference)",
+            "max abs(R - R_ref) / max abs(R_ref) of the single-point bottom profiles R = delta_sigma_zz(x), concatenated",
         ),
-        col("wall_s", "s", "wall time of the case (reference relaxation and every overload)"),
-        col("cpu_s", "s", "CPU time of the process during the case, all threads (NaN where unknown)"),
-        col("steps", "-", "steps of the case: reference relaxation plus every overload run"),
-        col("reference_steps", "-", "steps of the reference relaxation alone"),
+        col(
+            "peak_order",
+            "1",
+            "observed order ln(e1 / e2) / ln(q2 / q1) of peak_error from the previous case of the axis (q = s, ramp steps, 1 / factor); empty for the first case and where either error is not above 10 times the reference's own error",
+        ),
+        col("fwhm_order", "1", "the same for fwhm_error"),
+        col("profile_order", "1", "the same for profile_error"),
+        col(
+            "static_refusals",
+            "-",
+            "static solves refused (the relaxation went on by MD) over every relaxation of the run",
+        ),
         col(
             "max_sum_rule_residual",
             "1",
