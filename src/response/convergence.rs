@@ -23,10 +23,10 @@
 //! The reference is finer than every case in `dt` and the ramp and at the tightest static
 //! tolerance of the cases ([`Grid::reference`]): `s_ref = 2 max s`, `ramp_ref = 2 max ramp`,
 //! `f_ref = min f`. The tolerance is not tightened further: Newton's iterations end far below
-//! the tolerance (its factor moves the ensemble peak by 1e-7 between 1 and 1e4 on paper-400),
-//! while a tenth of the protocol's tolerance reaches the round-off floor of the residual on
-//! some points, whose solve is then refused and whose relaxation goes on by MD into another
-//! static state (README, "Error against run time"). Its own error is estimated by the
+//! the tolerance (its factor moves the ensemble peak by 2e-7 between 1 and 1e4 on paper-400,
+//! README, "Error against run time"), while on wide layers the protocol's tolerance is
+//! already near the residual's round-off floor, where a solve is refused and the relaxation
+//! goes on by MD. Its own error is estimated by the
 //! *check* run, the finest case of every axis at once ([`Grid::check`]: `max s`, `max ramp`,
 //! `min f`): the estimate of a quantity is `|Q_ref - Q_check|` (relative as the errors are).
 //! For an error that falls by at least 2 per halving this bounds the reference's own error
