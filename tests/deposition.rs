@@ -10,11 +10,14 @@ use granresp::with_world;
 use std::f64::consts::PI;
 
 fn deposit(preset: &str, seed: u64, threads: usize) -> Layer {
-    let scene = Scene::preset(preset).unwrap();
-    let mut layer = Layer::prepare(&scene, seed).unwrap();
+    deposit_scene(&Scene::preset(preset).unwrap(), seed, threads)
+}
+
+fn deposit_scene(scene: &Scene, seed: u64, threads: usize) -> Layer {
+    let mut layer = Layer::prepare(scene, seed).unwrap();
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
     pool.install(|| {
-        with_world!(&mut layer.world, w => run_to_equilibrium(w, &Tolerances::deposition(&scene), 0.0, &mut |_| {}).unwrap());
+        with_world!(&mut layer.world, w => run_to_equilibrium(w, &Tolerances::deposition(scene), 0.0, &mut |_| {}).unwrap());
     });
     layer
 }
@@ -86,4 +89,75 @@ fn too_soft_a_layer_stops_with_a_blow_up_message() {
     let err = layer.deposit(&mut |_| {}).unwrap_err();
     let msg = err.to_string();
     assert!(msg.contains("blew up") && msg.contains("overlap") && msg.contains("likely cause"), "{msg}");
+}
+
+/// Net force on every mobile grain, summed here from the contact forces and the weight: at
+/// most criterion 3's tolerance on the whole weight shared among the grains,
+/// `bottom_force_tol W / N` (a layer whose every grain balances to that carries its weight
+/// to the bottom within criterion 3).
+fn check_balanced(layer: &Layer) {
+    let scene = &layer.scene;
+    let AnyWorld::Frictional(w) = &layer.world else { panic!("paper presets are frictional") };
+    let g = w.grains();
+    let mut net: Vec<(f64, f64)> =
+        (0..g.len()).map(|k| (0.0, -scene.grains.density * PI * g.r[k] * g.r[k] * scene.gravity.g)).collect();
+    for c in w.contacts() {
+        let f = &c.force;
+        let (fx, fy) = (f.f_n * f.nx - f.ft * f.ny, f.f_n * f.ny + f.ft * f.nx);
+        (net[c.i].0, net[c.i].1) = (net[c.i].0 + fx, net[c.i].1 + fy);
+        (net[c.j].0, net[c.j].1) = (net[c.j].0 - fx, net[c.j].1 - fy);
+    }
+    let n = scene.n_mobile() as f64;
+    let tol = scene.equilibrium.bottom_force_tol * scene.mean_weight();
+    for k in (0..g.len()).filter(|&k| !g.is_fixed(k)) {
+        let f = net[k].0.hypot(net[k].1);
+        assert!(f <= tol, "grain {}: net force {f:e} above {tol:e} (bottom_force_tol W / N, N = {n})", g.tag[k]);
+    }
+}
+
+/// What the two protocols are compared on: contacts per mobile grain, the mean height of the
+/// mobile grains' centres (the packing's compaction), and the fraction of contacts within 1%
+/// of the Coulomb limit.
+fn layer_statistics(layer: &Layer) -> [f64; 3] {
+    let AnyWorld::Frictional(w) = &layer.world else { panic!("paper presets are frictional") };
+    let g = w.grains();
+    let mobile: Vec<usize> = (0..g.len()).filter(|&k| !g.is_fixed(k)).collect();
+    let contacts = w.contacts();
+    let ends: usize = contacts.iter().map(|c| !g.is_fixed(c.i) as usize + !g.is_fixed(c.j) as usize).sum();
+    let mu = layer.scene.contact.mu;
+    let near = contacts.iter().filter(|c| c.force.ft.abs() >= 0.99 * mu * c.force.f_n).count();
+    let n = mobile.len() as f64;
+    [ends as f64 / n, mobile.iter().map(|&k| g.y[k]).sum::<f64>() / n, near as f64 / contacts.len() as f64]
+}
+
+/// The static finish of the deposition (the default, `equilibrium.static_solve_quiet_tests =
+/// 10`) against MD to rest (`= 0`, the protocol before it) on paper-100 seeds 1-4: the
+/// static-finished layers meet the five criteria and balance the forces on every grain
+/// (measured here, independently of the solver), and seed by seed their statistics differ
+/// from the MD layers' by less than a tenth of the MD layers' spread over the seeds (measured
+/// over seeds 1-6: contacts per grain 3.27 +- 0.024, identical per seed; the mean height
+/// differs by ~1e-6 of its spread).
+#[test]
+fn static_finished_layers_are_static_and_match_md_to_rest() {
+    let scene = Scene::preset("paper-100").unwrap();
+    assert_eq!(scene.equilibrium.static_solve_quiet_tests, 10, "the static finish is the default");
+    let mut md = scene.clone();
+    md.equilibrium.static_solve_quiet_tests = 0;
+    let (mut by_solve, mut by_md) = (Vec::new(), Vec::new());
+    for seed in 1..=4 {
+        let (a, b) = (deposit_scene(&scene, seed, 1), deposit_scene(&md, seed, 1));
+        check_static(&a);
+        check_balanced(&a);
+        check_static(&b);
+        by_solve.push(layer_statistics(&a));
+        by_md.push(layer_statistics(&b));
+    }
+    for q in 0..3 {
+        let md_values: Vec<f64> = by_md.iter().map(|s| s[q]).collect();
+        let mean = md_values.iter().sum::<f64>() / 4.0;
+        let spread = (md_values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / 3.0).sqrt();
+        for (a, b) in by_solve.iter().zip(&by_md) {
+            assert!((a[q] - b[q]).abs() <= 0.1 * spread, "statistic {q}: {} vs {} (spread {spread})", a[q], b[q]);
+        }
+    }
 }

@@ -227,3 +227,54 @@ fn responses_with_and_without_the_static_solve_agree() {
         assert!(fast.criteria.all_hold && md.criteria.all_hold);
     }
 }
+
+/// A frictionless triangular crystal of equal disks (radius 1/2), spacing 0.999 so that
+/// every neighbour pair overlaps by 1e-3, on a fixed bottom line of the same spacing, 2400
+/// columns wide (W = 2398, eleven times `paper-6400`'s 213) and three rows deep, released at
+/// rest. At this width a contact force is only known to `kn eps W ~ 5e-10`, so a tolerance
+/// of 1e-3 of the round-off floor (what a response's `1e-3 bottom_force_tol weight / N`
+/// becomes on ever wider layers) cannot be met: the solve must stop at the floor and succeed,
+/// with the bottom carrying the weight (summed here from the records) to the floor's size.
+#[test]
+fn a_layer_wider_than_round_off_allows_is_solved_to_the_round_off_floor() {
+    use granresp::engine::Frictionless;
+    use granresp::protocol::statics::{ROUNDOFF_CONTACTS, roundoff_floor};
+    let (r, s, cols, rows) = (0.5, 0.999, 2400usize, 3usize);
+    let width = cols as f64 * s;
+    let mut scene = Scene::default();
+    (scene.grains.r_min, scene.grains.r_max, scene.contact.mu) = (r, r, 0.0);
+    (scene.layer.width, scene.layer.n_rows, scene.layer.n_cols) = (width, rows, cols);
+    let grain =
+        |tag, x: f64, y, fixed| GrainRecord { tag, x: x.rem_euclid(width), y, r, vx: 0.0, vy: 0.0, omega: 0.0, fixed };
+    let mut recs = Vec::new();
+    for k in 0..rows {
+        let shift = if k % 2 == 0 { 0.5 * s } else { 0.0 };
+        for c in 0..cols {
+            let y = (k + 1) as f64 * s * 3f64.sqrt() / 2.0;
+            recs.push(grain(recs.len() as u32, (c as f64 + 0.5) * s + shift, y, false));
+        }
+    }
+    for c in 0..cols {
+        recs.push(grain(recs.len() as u32, (c as f64 + 0.5) * s, 0.0, true));
+    }
+    let AnyWorld::Frictionless(mut w): AnyWorld =
+        Layer::from_records(&scene, 0, realization_rng(0), &recs).unwrap().world
+    else {
+        unreachable!("mu = 0")
+    };
+    let _: &World<Frictionless> = &w;
+    let floor = roundoff_floor(&w);
+    // The floor from the coordinates' largest magnitude (x just below W).
+    let by_hand = ROUNDOFF_CONTACTS * scene.contact.kn * f64::EPSILON * width;
+    assert!(floor <= by_hand && floor > 0.999 * by_hand, "floor {floor:e}, by hand {by_hand:e}");
+    let mg = scene.grains.density * std::f64::consts::PI * r * r * scene.gravity.g;
+    let asked = 1e-3 * floor;
+    let solve = solve_static(&mut w, asked, 12).unwrap_or_else(|e| panic!("refused: {e}"));
+    eprintln!("floor {floor:e} ({:e} m g); {solve:?}", floor / mg);
+    assert!(solve.residual_before > 0.1 * mg, "the released crystal is far from rest");
+    assert!(solve.residual_after <= floor, "the solve stops at the floor");
+    assert!(solve.residual_after > asked, "the tolerance asked is below round-off: the floor was used");
+    let weight = (rows * cols) as f64 * mg;
+    let (bx, by) = w.bottom_force_vector();
+    assert!(bx.hypot(by - weight) < (rows * cols) as f64 * floor, "bottom ({bx:e}, {by}) against weight {weight}");
+}

@@ -112,22 +112,45 @@ fn displace<F: Friction>(w: &mut World<F>, net: &LinearNetwork, u: &Mat<f64>) ->
     w.displace(&du)
 }
 
+/// Contacts whose round-off errors add up in one grain's net force, in [`roundoff_floor`]
+/// (a disk in 2D touches at most six equal neighbours; two more for margin).
+pub const ROUNDOFF_CONTACTS: f64 = 8.0;
+
+/// The smallest net force a static solve can be asked to reach on `w` (force units):
+/// `ROUNDOFF_CONTACTS kn eps max(|x|, |y|)`. A contact's overlap `r_i + r_j - |x_i - x_j|` is
+/// computed from coordinates stored to a relative `eps = 2.2e-16`, so its force carries a
+/// round-off of `kn eps max|x|`, and a grain's net force the sum of its contacts'. Below
+/// that no iterate can land, whatever the solver (on a layer ten times wider than
+/// `paper-6400`, `W = 2133`: `3.8e-9` force units against a response's `~1e-10` asked).
+pub fn roundoff_floor<F: Friction>(w: &World<F>) -> f64 {
+    let g = w.grains();
+    let extent = g.x.iter().chain(&g.y).fold(0.0f64, |m, v| m.max(v.abs()));
+    ROUNDOFF_CONTACTS * w.dynamics().law.kn * f64::EPSILON * extent
+}
+
 /// Brings `w` to the static equilibrium of its current contact network by Newton iterations,
 /// until the largest net force on a mobile grain is at most `force_tol` (force units), within
-/// `max_iterations` solves. On success every velocity is zero and the forces are evaluated;
-/// on a [`Refusal`] `w` is unchanged.
+/// `max_iterations` solves. When `force_tol` is below the round-off floor [`roundoff_floor`],
+/// a residual at or below the floor that an iteration no longer halves (or that the last
+/// iteration allowed leaves) is accepted: the iterates have reached round-off. On success
+/// every velocity is zero and the forces are evaluated; on a [`Refusal`] `w` is unchanged.
 pub fn solve_static<F: Friction>(
     w: &mut World<F>,
     force_tol: f64,
     max_iterations: u32,
 ) -> Result<StaticSolve, Refusal> {
     let mut trial = w.clone();
-    let out = iterate(&mut trial, force_tol, max_iterations)?;
+    let out = iterate(&mut trial, force_tol, roundoff_floor(w), max_iterations)?;
     *w = trial;
     Ok(out)
 }
 
-fn iterate<F: Friction>(w: &mut World<F>, force_tol: f64, max_iterations: u32) -> Result<StaticSolve, Refusal> {
+fn iterate<F: Friction>(
+    w: &mut World<F>,
+    force_tol: f64,
+    floor: f64,
+    max_iterations: u32,
+) -> Result<StaticSolve, Refusal> {
     at_rest(w);
     let slides = |w: &World<F>| -> Result<(), Refusal> {
         if w.last_counts().sliding > 0 {
@@ -172,6 +195,10 @@ fn iterate<F: Friction>(w: &mut World<F>, force_tol: f64, max_iterations: u32) -
         slides(w)?;
         let previous = residual_now;
         residual_now = max_residual(w);
+        if residual_now <= floor && (residual_now > 0.5 * previous || out.iterations == max_iterations) {
+            // At round-off: no iterate can do better.
+            break;
+        }
         if w.last_counts().touching != touching {
             // A contact formed or opened: the next iteration assembles the new network.
             touching = w.last_counts().touching;

@@ -86,7 +86,7 @@ impl Scene {
             &mut out,
             "static_solve_quiet_tests",
             e.static_solve_quiet_tests.to_string(),
-            "static solve after this many quiet tests (0 = MD to the end)",
+            "deposition: static solve after this many quiet tests (0 = MD to the end, the old protocol)",
         );
         kv(
             &mut out,

@@ -171,11 +171,16 @@ pub struct EquilibriumParams {
     pub min_contacts: u32,
     /// Give up (an error of the run) after this many steps without equilibrium.
     pub max_steps: u64,
-    /// Finish the relaxation with a static solve ([`crate::protocol::statics`]) once criteria 1, 2 and 4
-    /// have held at this many consecutive tests and criterion 5 at
-    /// `static_solve_kinetic_energy`; 0: never (the relaxation is MD to the end).
+    /// Finish the deposition with a static solve ([`crate::protocol::statics`]) once criteria
+    /// 1, 2 and 4 have held at this many consecutive tests (default 10: 1,000 steps without a
+    /// contact made, broken or at the Coulomb limit) and the kinetic energy per grain is
+    /// below `static_solve_kinetic_energy`; the MD then checks all five criteria on the
+    /// solved state. 0: never, the deposition is MD to the end (the protocol before
+    /// session 6, bit for bit).
     pub static_solve_quiet_tests: u32,
-    /// Kinetic energy per grain (`<m> g <D>`) below which a static solve may be tried.
+    /// Kinetic energy per grain (`<m> g <D>`) below which a deposition's static solve may be
+    /// tried (default `1e-5`: the layer has stopped slipping and only rings elastically; the
+    /// solve itself refuses a state that still slides, README, Model choices).
     pub static_solve_kinetic_energy: f64,
 }
 
@@ -234,8 +239,8 @@ impl Default for EquilibriumParams {
             kinetic_energy_tol: 1e-8,
             min_contacts: 2,
             max_steps: 20_000_000,
-            static_solve_quiet_tests: 0,
-            static_solve_kinetic_energy: 1e-8,
+            static_solve_quiet_tests: 10,
+            static_solve_kinetic_energy: 1e-5,
         }
     }
 }
