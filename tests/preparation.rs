@@ -119,8 +119,12 @@ fn oblique_rain_tilts_the_fabric_in_the_sign_of_its_velocity() {
 #[test]
 fn the_default_rain_keeps_its_bytes() {
     // sha256 of the layer.ckpt of `granresp deposit --preset paper-100 --seed 3` written by
-    // main at a2d8d3b, before `[preparation]` existed.
-    let mut layer = Layer::prepare(&Scene::preset("paper-100").unwrap(), 3).unwrap();
+    // main at a2d8d3b, before `[preparation]` existed, and before the deposition ended with
+    // the static solve: the old protocol (MD to rest) with the old scene values keeps it.
+    let mut scene = Scene::preset("paper-100").unwrap();
+    scene.equilibrium.static_solve_quiet_tests = 0;
+    scene.equilibrium.static_solve_kinetic_energy = 1e-8;
+    let mut layer = Layer::prepare(&scene, 3).unwrap();
     layer.deposit(&mut |_| {}).unwrap();
     let hash: String = Sha256::digest(checkpoint::to_bytes(&layer)).iter().map(|b| format!("{b:02x}")).collect();
     assert_eq!(hash, "abc2deaef2317a15e6828222981d1dff4b1f18208034ec8b8b94cbc90a7e0994");
