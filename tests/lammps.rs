@@ -165,7 +165,11 @@ fn lammps_runs_the_export_and_its_result_imports_with_the_same_energies() {
     assert!(rel(k0, first.1) < 1e-12 && rel(p0, first.2) < 1e-12, "start: {k0} {p0} vs LAMMPS {first:?}");
     assert!(rel(k1, last.1) < 1e-12 && rel(p1, last.2) < 1e-12, "after 500: {k1} {p1} vs LAMMPS {last:?}");
     assert!(k1 > 1e3 * k0, "the layer moved in LAMMPS (its tangential springs start at zero)");
-    assert_eq!(p0, energies(&layer).1, "the export starts from the layer's own heights");
+    // Bit for bit, grain by grain (the energy sums themselves run in storage order, which
+    // the import does not keep, and so may differ in the last digit).
+    let heights = |l: &Layer| with_world!(&l.world, w => w.grains().records_by_tag().iter().map(|r| (r.tag, r.y)).collect::<Vec<_>>());
+    assert_eq!(heights(&start), heights(&layer), "the export starts from the layer's own heights");
+    assert!(rel(p0, energies(&layer).1) < 1e-14, "potential energy {p0} vs the layer's {}", energies(&layer).1);
 
     // The imported result relaxes to the deposition criteria and responds.
     let l2 = tmp.path().join("imported");
