@@ -208,8 +208,9 @@ pub struct Permutation {
 }
 
 impl Permutation {
-    /// Applies the permutation to one column, using `scratch` to avoid an allocation.
-    pub fn apply(&self, col: &mut Vec<f64>, scratch: &mut Vec<f64>) {
+    /// Applies the permutation to one column (of any per-grain store), using `scratch` to
+    /// avoid an allocation.
+    pub fn apply<T: Copy>(&self, col: &mut Vec<T>, scratch: &mut Vec<T>) {
         scratch.clear();
         scratch.extend(self.new_to_old.iter().map(|&old| col[old as usize]));
         std::mem::swap(col, scratch);

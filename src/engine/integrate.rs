@@ -37,8 +37,8 @@ impl Derived {
         self.weight.extend(g.inv_mass.iter().map(|&im| if im > 0.0 { gravity / im } else { 0.0 }));
     }
 
-    /// Re-packs every record from the grains in the middle of a step (after a re-sort),
-    /// exactly as the integrator packed them: `v(n+1/2)` plus `h a(n)`.
+    /// Packs every record from the grains, the dashpots' velocities `v + h a` with the
+    /// grains' last forces (`h = 0`: a force evaluation of the current state).
     pub fn repack<F: Friction>(&mut self, g: &Grains, h: f64) {
         for (k, p) in self.pack.iter_mut().enumerate() {
             let im = g.inv_mass[k];
@@ -71,11 +71,12 @@ pub struct Rows<'a> {
     pub vy: &'a mut [f64],
     /// Angular velocity (counter-clockwise positive).
     pub omega: &'a mut [f64],
-    /// Total force x, written by `CLOSE` (contacts + external - weight).
+    /// Total force x (contacts + external - weight), written by a `CLOSE` without `OPEN`
+    /// (the end of a run): inside a run the forces live in the chunk buffers only.
     pub fx: &'a mut [f64],
-    /// Total force y, written by `CLOSE` (contacts + external - weight).
+    /// Total force y (contacts + external - weight), written as `fx`.
     pub fy: &'a mut [f64],
-    /// Total torque, written by `CLOSE`.
+    /// Total torque, written as `fx`.
     pub torque: &'a mut [f64],
     /// The kernels' record of each grain, written by `OPEN`.
     pub pack: &'a mut [PackedGrain],
@@ -101,7 +102,8 @@ pub struct Rows<'a> {
 
 /// What a step's integration does to each grain of `rows`, in this order:
 /// - `CLOSE` (end of the previous step): total force `f = sum_c buf_c + f_ext - (0, m g)`
-///   (chunk buffers cleared), then the half kick `v += h f/m`, `w += h tau/I`;
+///   (chunk buffers cleared; stored into `fx, fy, torque` only without `OPEN`, i.e. at the
+///   end of a run), then the half kick `v += h f/m`, `w += h tau/I`;
 /// - `OPEN` (start of the next step): half kick `v += h f/m`, drift `x += dt v` (x wrapped
 ///   into `[0, W)`), and the kernels' record of the grain ([`PackedGrain`]: the dashpots
 ///   see `v + h f/m`, `w + h tau/I`).
@@ -158,12 +160,16 @@ fn integrate_lanes<F: Friction, L: Lane, const CLOSE: bool, const OPEN: bool>(
         for a in r.acc.iter_mut() {
             a[k..k + L::WIDTH].fill(Accum::default());
         }
-        fx.store(r.fx, k);
-        fy.store(r.fy, k);
+        if !OPEN {
+            fx.store(r.fx, k);
+            fy.store(r.fy, k);
+            if F::ON {
+                tq.store(r.torque, k);
+            }
+        }
         vx = vx + hv * fx * im;
         vy = vy + hv * fy * im;
         if F::ON {
-            tq.store(r.torque, k);
             omega = omega + hv * tq * ii;
         }
     }

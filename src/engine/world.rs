@@ -451,9 +451,6 @@ impl<F: Friction> World<F> {
                     w.rebuild_end();
                     w.counters.t_neighbor += t.elapsed();
                     w.refresh_derived();
-                    if sort {
-                        w.scratch_state.derived.repack::<F>(&w.grains, 0.5 * w.dynamics.time_step.dt);
-                    }
                     // SAFETY: between phases, the helper holds no part.
                     unsafe { *view_ptr.get() = w.view() };
                 }
@@ -508,6 +505,15 @@ impl<F: Friction> World<F> {
             grid.morton_keys(&self.grains, keys);
             self.perm.sort_by_morton(keys, &self.grains.tag);
             self.grains.permute(&self.perm, &mut self.scratch, &mut self.tag_scratch);
+            // In a run the records of this step are packed already (the grains' force
+            // columns are only written at its end): they move with their grains.
+            let pack = &mut self.scratch_state.derived.pack;
+            if pack.len() == self.grains.len() {
+                let old = arena.alloc_slice_copy(pack);
+                for (p, &o) in pack.iter_mut().zip(&self.perm.new_to_old) {
+                    *p = old[o as usize];
+                }
+            }
             self.counters.sorts += 1;
             self.counters.rebuilds_since_sort = 0;
         } else {
