@@ -6,7 +6,8 @@
 //! grains (one aligned cache line each) are loaded as vectors and transposed into one vector
 //! per field (`wide` has no gather), the law runs in lanes with the contact test as a mask, the
 //! histories `s`, `f_n` and the sliding flags are written back by slot, and the forces are
-//! scattered onto the grains lane by lane in slot order, touching lanes only. The slots left
+//! scattered onto the grains lane by lane in slot order, touching lanes only (one 4-wide
+//! addition per grain with AVX-512). The slots left
 //! over (fewer than [`LANES`]) go through the scalar reference.
 //!
 //! The lanes perform exactly the operations of [`ContactLaw::apply`] in the same order, with
@@ -114,14 +115,14 @@ pub struct KernelInput<'a> {
 /// Adds the force `(px, py)` of one touching pair onto `i` (opposite onto `j`) and the
 /// torques `-r_i f_t`, `-r_j f_t`, in the reference's order.
 #[inline(always)]
-fn deposit<F: Friction>(out: &mut KernelOut, r: &[f64], i: usize, j: usize, px: f64, py: f64, ft: f64) {
-    let a = &mut out.acc[i].0;
+fn deposit<F: Friction>(acc: &mut [Accum], r: &[f64], i: usize, j: usize, px: f64, py: f64, ft: f64) {
+    let a = &mut acc[i].0;
     a[0] += px;
     a[1] += py;
     if F::ON {
         a[2] -= r[i] * ft;
     }
-    let b = &mut out.acc[j].0;
+    let b = &mut acc[j].0;
     b[0] -= px;
     b[1] -= py;
     if F::ON {
@@ -153,7 +154,7 @@ pub fn scalar_pairs<F: Friction>(
         };
         let px = f.f_n * f.nx + f.ft * -f.ny;
         let py = f.f_n * f.ny + f.ft * f.nx;
-        deposit::<F>(out, inp.r, i, j, px, py, f.ft);
+        deposit::<F>(out.acc, inp.r, i, j, px, py, f.ft);
         if F::ON {
             out.sliding[local] = f.sliding as u8;
             out.f_n[local] = f.f_n;
@@ -235,17 +236,73 @@ pub fn simd_pairs<F: Friction>(
             slide_bits = slide.to_bitmask();
             out.sliding[local..local + LANES].copy_from_slice(&LANE_FLAGS[slide_bits as usize]);
         }
-        let px = (f_n * nx + ft * -ny).to_array();
-        let py = (f_n * ny + ft * nx).to_array();
-        let fts = ft.to_array();
-        let mut bits = touch_bits;
-        while bits != 0 {
-            let l = bits.trailing_zeros() as usize;
-            deposit::<F>(out, inp.r, ri[l], rj[l], px[l], py[l], fts[l]);
-            bits &= bits - 1;
-        }
+        let px = f_n * nx + ft * -ny;
+        let py = f_n * ny + ft * nx;
+        scatter::<F>(out.acc, inp.r, &ri, &rj, [px, py, ft], touch_bits);
         counts.touching += touch_bits.count_ones();
         counts.sliding += slide_bits.count_ones();
     }
     counts.merge(scalar_pairs::<F>(inp, full..slots.end, slot0, out))
+}
+
+/// Adds the forces `[px, py, ft]` of the lanes set in `bits` onto their grains, lane by lane
+/// in slot order, as [`deposit`] does: one 4-wide addition per grain, `[px, py, -r_i f_t, 0]`
+/// onto `i` and `[-px, -py, -r_j f_t, 0]` onto `j` (the same values, since `a - b` is `a + (-b)`
+/// exactly in IEEE arithmetic), the lanes' vectors made by one 8x8 transpose.
+#[cfg(target_feature = "avx512f")]
+#[inline(always)]
+fn scatter<F: Friction>(
+    acc: &mut [Accum],
+    r: &[f64],
+    ri: &[usize; LANES],
+    rj: &[usize; LANES],
+    [px, py, ft]: [V; 3],
+    bits: u32,
+) {
+    use crate::engine::force::lanes::transpose_m512;
+    use std::arch::x86_64::*;
+    let (ti, tj) = if F::ON {
+        let radii = |rows: &[usize; LANES]| V::from(std::array::from_fn::<f64, LANES, _>(|l| r[rows[l]]));
+        (-(radii(ri) * ft), -(radii(rj) * ft))
+    } else {
+        (V::ZERO, V::ZERO)
+    };
+    let rows = [px, py, ti, V::ZERO, -px, -py, tj, V::ZERO];
+    // SAFETY: AVX-512F is enabled at compile time (this item's cfg); every load and store
+    // touches one whole `Accum` (32 bytes, 32-aligned) of a grain in bounds (checked by the
+    // slice index).
+    unsafe {
+        let lanes = transpose_m512(rows.map(|v| _mm512_loadu_pd(v.as_array().as_ptr())));
+        let mut bits = bits;
+        while bits != 0 {
+            let l = bits.trailing_zeros() as usize;
+            let add = |a: &mut Accum, v: __m256d| {
+                let p = a.0.as_mut_ptr();
+                _mm256_store_pd(p, _mm256_add_pd(_mm256_load_pd(p), v));
+            };
+            add(&mut acc[ri[l]], _mm512_castpd512_pd256(lanes[l]));
+            add(&mut acc[rj[l]], _mm512_extractf64x4_pd::<1>(lanes[l]));
+            bits &= bits - 1;
+        }
+    }
+}
+
+/// [`scatter`] without AVX-512: [`deposit`] lane by lane.
+#[cfg(not(target_feature = "avx512f"))]
+#[inline(always)]
+fn scatter<F: Friction>(
+    acc: &mut [Accum],
+    r: &[f64],
+    ri: &[usize; LANES],
+    rj: &[usize; LANES],
+    [px, py, ft]: [V; 3],
+    bits: u32,
+) {
+    let (px, py, ft) = (px.to_array(), py.to_array(), ft.to_array());
+    let mut bits = bits;
+    while bits != 0 {
+        let l = bits.trailing_zeros() as usize;
+        deposit::<F>(acc, r, ri[l], rj[l], px[l], py[l], ft[l]);
+        bits &= bits - 1;
+    }
 }

@@ -136,10 +136,10 @@ pub fn transpose8(rows: [f64x8; 8]) -> [f64x8; 8] {
     }
 }
 
-/// The register transpose behind [`transpose8`].
+/// The register transpose behind [`transpose8`]: `out[f]` lane `l` = `r[l]` lane `f`.
 #[cfg(target_feature = "avx512f")]
 #[inline(always)]
-fn transpose_m512(r: [std::arch::x86_64::__m512d; 8]) -> [std::arch::x86_64::__m512d; 8] {
+pub fn transpose_m512(r: [std::arch::x86_64::__m512d; 8]) -> [std::arch::x86_64::__m512d; 8] {
     use std::arch::x86_64::*;
     // Two selectors of `_mm512_shuffle_f64x2`: 128-bit lanes (0, 2) or (1, 3) of each input.
     const EVEN: i32 = 0b10_00_10_00;
