@@ -47,10 +47,12 @@ fn unpack(s: u64) -> (u64, u64, u64, u64) {
 }
 
 /// Waits politely: spins first, then yields the core.
-struct Backoff(u32);
+#[derive(Default)]
+pub struct Backoff(u32);
 
 impl Backoff {
-    fn snooze(&mut self) {
+    /// One wait: a spin-loop hint for the first [`SPINS_BEFORE_YIELD`] calls, then a yield.
+    pub fn snooze(&mut self) {
         if self.0 < SPINS_BEFORE_YIELD {
             self.0 += 1;
             std::hint::spin_loop();

@@ -19,7 +19,7 @@ use crate::engine::force::{chunk_forces, chunk_slots};
 use crate::engine::grains::{Grains, Permutation, Tag};
 use crate::engine::integrate::{Derived, Rows, integrate_rows};
 use crate::engine::neighbors::{CellGrid, NeighborList, SEARCH_PARTS, wrap_delta};
-use crate::engine::team::with_crew;
+use crate::engine::team::{Backoff, with_crew};
 use crate::engine::time_step::TimeStep;
 use bumpalo::Bump;
 use std::cell::UnsafeCell;
@@ -124,6 +124,9 @@ struct StepScratch {
     slot: SlotConstants,
     /// Slot starts of the force chunks.
     chunks: [usize; CHUNKS + 1],
+    /// First storage row each chunk touches (the row of its first slot; `n` for an empty
+    /// chunk): the pairs of a chunk have `j > i >=` this row.
+    chunk_rows: [usize; CHUNKS],
     /// The list build and law the slot constants were derived for.
     slots_for: Option<(u64, usize, ContactLaw)>,
     /// The re-sort count, grain count and gravity the weights were derived for.
@@ -154,6 +157,15 @@ const CLOSE: u8 = 3;
 const REDUCE: u8 = 4;
 /// The pair search of a neighbour build.
 const NEIGHBORS: u8 = 5;
+/// `FORCES` then `CLOSE_OPEN` in one phase, part `c` = chunk `c`'s forces then its rows
+/// ([`PhaseView::fused_rows`]): rows below the second chunk's first row receive forces from
+/// the first chunk only, so part 0 integrates them as soon as its own chunk is done, and
+/// part 1 waits only for chunk 0 (not for a whole phase) before integrating the rest. One
+/// hand-over per step instead of two; every value is computed as in the two phases.
+const FORCES_CLOSE_OPEN: u8 = 6;
+
+// The fused phase is written for two chunks.
+const _: () = assert!(CHUNKS == 2);
 
 /// Parts of the integration phases: halves of the rows.
 const ROW_PARTS: usize = 2;
@@ -173,6 +185,12 @@ struct PhaseView<F: Friction> {
     max_sq: [AtomicU64; ROW_PARTS],
     touching: [AtomicU32; CHUNKS],
     sliding: [AtomicU32; CHUNKS],
+    /// Fused phases published since the view was made (written by the leader between phases).
+    fused: u64,
+    /// The last fused phase whose chunk 0 forces are done.
+    chunk0_done: AtomicU64,
+    /// Nanoseconds of force and integration work of each part of the last fused phase.
+    fused_ns: [[AtomicU64; 2]; CHUNKS],
 }
 
 // SAFETY: see the type's documentation; the pointee outlives every use (the view lives in
@@ -186,6 +204,14 @@ unsafe impl<F: Friction> Send for PhaseView<F> {}
 /// No other live reference may overlap these rows while the slice is used.
 unsafe fn rows_of<'a, T>(col: *mut Vec<T>, r: &std::ops::Range<usize>) -> &'a mut [T] {
     unsafe { std::slice::from_raw_parts_mut((*col).as_mut_ptr().add(r.start), r.len()) }
+}
+
+/// Shared slice of rows `r` of a column reached through a raw world pointer.
+///
+/// # Safety
+/// No live mutable reference may overlap these rows while the slice is used.
+unsafe fn rows_ref<'a, T>(col: *const Vec<T>, r: &std::ops::Range<usize>) -> &'a [T] {
+    unsafe { std::slice::from_raw_parts((*col).as_ptr().add(r.start), r.len()) }
 }
 
 /// The view's cell, shared with the helper.
@@ -215,6 +241,18 @@ impl<F: Friction> PhaseView<F> {
         (self.n * part / ROW_PARTS)..(self.n * (part + 1) / ROW_PARTS)
     }
 
+    /// Rows integrated by part `part` of [`FORCES_CLOSE_OPEN`]: the halves, the cut moved
+    /// down to chunk 1's first row when that is lower (part 0's rows get no force from
+    /// chunk 1).
+    ///
+    /// # Safety
+    /// Called during a phase (the list and its chunks are not written).
+    unsafe fn fused_rows(&self, part: usize) -> std::ops::Range<usize> {
+        // SAFETY: see above.
+        let cut = (self.n / 2).min(unsafe { (*self.world).scratch_state.chunk_rows[1] });
+        if part == 0 { 0..cut } else { cut..self.n }
+    }
+
     /// Runs part `part` of phase `phase`.
     ///
     /// # Safety
@@ -224,6 +262,9 @@ impl<F: Friction> PhaseView<F> {
         if phase == FORCES {
             return unsafe { self.forces(part) };
         }
+        if phase == FORCES_CLOSE_OPEN {
+            return unsafe { self.forces_close_open(part) };
+        }
         if phase == NEIGHBORS {
             // SAFETY: nothing writes the grains or the binning during the search; part `p`
             // alone writes its output.
@@ -232,7 +273,42 @@ impl<F: Friction> PhaseView<F> {
                 (*nl).bins.search(&(*w).grains, part, &mut (*nl).parts[part]);
             };
         }
-        let r = self.rows(part);
+        unsafe { self.integrate(phase, part, self.rows(part)) }
+    }
+
+    /// Part `part` of [`FORCES_CLOSE_OPEN`]: chunk `part`'s forces, then (part 1 after
+    /// chunk 0 is done) the closing and opening integration of [`PhaseView::fused_rows`].
+    ///
+    /// # Safety
+    /// As [`PhaseView::execute`]. While part 0 integrates its rows, chunk 1 may still be
+    /// running: it reads and writes only rows from its first row on, which part 0's rows
+    /// are below.
+    unsafe fn forces_close_open(&self, part: usize) {
+        let t0 = Instant::now();
+        unsafe { self.forces(part) };
+        let t1 = Instant::now();
+        if part == 0 {
+            self.chunk0_done.store(self.fused, Ordering::Release);
+        } else {
+            let mut b = Backoff::default();
+            while self.chunk0_done.load(Ordering::Acquire) != self.fused {
+                b.snooze();
+            }
+        }
+        let t2 = Instant::now();
+        unsafe { self.integrate(CLOSE_OPEN, part, self.fused_rows(part)) };
+        let ns = |d: Duration| d.as_nanos() as u64;
+        self.fused_ns[part][0].store(ns(t1 - t0), Ordering::Relaxed);
+        self.fused_ns[part][1].store(ns(t2.elapsed()), Ordering::Relaxed);
+    }
+
+    /// Integration phase `phase` over rows `r`, its displacement into `max_sq[part]`.
+    ///
+    /// # Safety
+    /// No other part touches rows `r` of any column, or reads the records of rows `r`,
+    /// while this runs.
+    unsafe fn integrate(&self, phase: u8, part: usize, r: std::ops::Range<usize>) {
+        let w = self.world;
         // SAFETY: each part owns rows `r` of every column it writes.
         let rows = unsafe {
             let g = &raw mut (*w).grains;
@@ -249,14 +325,14 @@ impl<F: Friction> PhaseView<F> {
                 torque: rows_of(&raw mut (*g).torque, &r),
                 pack: rows_of(&raw mut (*d).pack, &r),
                 acc: [rows_of(&raw mut (*b).acc[0], &r), rows_of(&raw mut (*b).acc[1], &r)],
-                r: rows_of(&raw mut (*g).r, &r),
-                inv_mass: rows_of(&raw mut (*g).inv_mass, &r),
-                inv_inertia: rows_of(&raw mut (*g).inv_inertia, &r),
-                ext_fx: rows_of(&raw mut (*g).ext_fx, &r),
-                ext_fy: rows_of(&raw mut (*g).ext_fy, &r),
-                weight: rows_of(&raw mut (*d).weight, &r),
-                x_build: rows_of(&raw mut (*g).x_build, &r),
-                y_build: rows_of(&raw mut (*g).y_build, &r),
+                r: rows_ref(&raw const (*g).r, &r),
+                inv_mass: rows_ref(&raw const (*g).inv_mass, &r),
+                inv_inertia: rows_ref(&raw const (*g).inv_inertia, &r),
+                ext_fx: rows_ref(&raw const (*g).ext_fx, &r),
+                ext_fy: rows_ref(&raw const (*g).ext_fy, &r),
+                weight: rows_ref(&raw const (*d).weight, &r),
+                x_build: rows_ref(&raw const (*g).x_build, &r),
+                y_build: rows_ref(&raw const (*g).y_build, &r),
             }
         };
         // SAFETY: the dynamics are not written during a phase.
@@ -275,24 +351,27 @@ impl<F: Friction> PhaseView<F> {
     /// Forces of chunk `c` into its own buffers and slots.
     unsafe fn forces(&self, c: usize) {
         let w = self.world;
-        // SAFETY: during the force phase nothing writes the grains, the derived columns, the
-        // list or the slot coefficients; chunk `c` alone writes its buffers and its slots.
+        // SAFETY: during the force phase nothing writes the list or the slot coefficients,
+        // nor the records, radii and buffers of the rows from the chunk's first row on (in
+        // the fused phase, part 0 integrates only rows below chunk 1's first row); chunk `c`
+        // alone writes its buffers and its slots.
         let (counts, slots) = unsafe {
             let st = &raw mut (*w).scratch_state;
             let chunks = (*st).chunks;
             let slots = chunks[c]..chunks[c + 1];
+            let touched = (*st).chunk_rows[c]..self.n;
             let inp = KernelInput {
-                pack: &(*st).derived.pack,
-                r: &(*w).grains.r,
+                row0: touched.start,
+                pack: rows_ref(&raw const (*st).derived.pack, &touched),
+                r: rows_ref(&raw const (*w).grains.r, &touched),
                 nl: &(*w).neighbors,
                 slot: &(*st).slot,
                 law: &(*w).dynamics.law,
                 dt: (*w).dynamics.time_step.dt,
                 width: (*w).dynamics.width,
             };
-            let all = 0..self.n;
             let b = &raw mut (*st).buffers;
-            let acc = rows_of(&raw mut (*b).acc[c], &all);
+            let acc = rows_of(&raw mut (*b).acc[c], &touched);
             let p = &raw mut (*w).pairs;
             let hist = if F::ON {
                 (
@@ -408,6 +487,8 @@ impl<F: Friction> World<F> {
         if st.slots_for != Some(slot_key) {
             st.slot.derive(&self.dynamics.law, &self.grains, &self.neighbors);
             st.chunks = chunk_slots(self.neighbors.len());
+            let nl = &self.neighbors;
+            st.chunk_rows = std::array::from_fn(|c| nl.rows.get(st.chunks[c]).map_or(n, |&r| r as usize));
             st.slots_for = Some(slot_key);
         }
     }
@@ -435,10 +516,12 @@ impl<F: Friction> World<F> {
                 w.counters.t_force += t.elapsed();
             }
             let half_skin = 0.5 * w.dynamics.skin;
-            for s in 0..n {
+            if n > 0 {
                 let t = Instant::now();
-                crew.run_phase(if s == 0 { OPEN } else { CLOSE_OPEN }, ROW_PARTS as u8, &work);
+                crew.run_phase(OPEN, ROW_PARTS as u8, &work);
                 t_int(w, t);
+            }
+            for s in 0..n {
                 // SAFETY: between phases.
                 let v = unsafe { &*view_ptr.get() };
                 let max_sq = v.max_sq.iter().map(|m| f64::from_bits(m.load(Ordering::Relaxed))).fold(0.0, f64::max);
@@ -455,14 +538,26 @@ impl<F: Friction> World<F> {
                     unsafe { *view_ptr.get() = w.view() };
                 }
                 let t = Instant::now();
-                crew.run_phase(FORCES, CHUNKS as u8, &work);
-                w.counters.t_force += t.elapsed();
+                if s + 1 < n {
+                    // SAFETY: between phases, the helper holds no part.
+                    unsafe { (*view_ptr.get()).fused += 1 };
+                    crew.run_phase(FORCES_CLOSE_OPEN, CHUNKS as u8, &work);
+                    let wall = t.elapsed();
+                    // SAFETY: between phases.
+                    let v = unsafe { &*view_ptr.get() };
+                    let sum = |k: usize| v.fused_ns.iter().map(|p| p[k].load(Ordering::Relaxed)).sum::<u64>();
+                    let (f, i) = (sum(0), sum(1));
+                    let force = wall.mul_f64(if f + i > 0 { f as f64 / (f + i) as f64 } else { 1.0 });
+                    w.counters.t_force += force;
+                    w.counters.t_integrate += wall.saturating_sub(force);
+                } else {
+                    crew.run_phase(FORCES, CHUNKS as u8, &work);
+                    w.counters.t_force += t.elapsed();
+                    let t = Instant::now();
+                    crew.run_phase(CLOSE, ROW_PARTS as u8, &work);
+                    t_int(w, t);
+                }
                 w.step += 1;
-            }
-            if n > 0 {
-                let t = Instant::now();
-                crew.run_phase(CLOSE, ROW_PARTS as u8, &work);
-                t_int(w, t);
             }
             let v = unsafe { &*view_ptr.get() };
             let load = |a: &[AtomicU32; CHUNKS]| a.iter().map(|x| x.load(Ordering::Relaxed)).sum();
@@ -477,6 +572,9 @@ impl<F: Friction> World<F> {
             max_sq: Default::default(),
             touching: Default::default(),
             sliding: Default::default(),
+            fused: 0,
+            chunk0_done: AtomicU64::new(0),
+            fused_ns: Default::default(),
         }
     }
 

@@ -42,11 +42,11 @@ static LANE_FLAGS: [[u8; LANES]; 1 << LANES] = {
 };
 type V = f64x8;
 
-/// What a kernel writes for its slots: force and torque accumulators over all grains (one
-/// buffer set per chunk), and the per-slot history, indexed from the chunk's first slot.
-/// The history slices are empty in a frictionless scene.
+/// What a kernel writes for its slots: force and torque accumulators over the grains from
+/// [`KernelInput::row0`] on (one buffer set per chunk), and the per-slot history, indexed
+/// from the chunk's first slot. The history slices are empty in a frictionless scene.
 pub struct KernelOut<'a> {
-    /// `[fx, fy, torque]` per grain.
+    /// `[fx, fy, torque]` per grain, from row `row0` on.
     pub acc: &'a mut [Accum],
     /// Tangential elastic displacement `s` per slot (length units).
     pub s: &'a mut [f64],
@@ -96,9 +96,13 @@ impl SlotConstants {
 /// slot constants, the law, the time step and the periodic width.
 #[derive(Clone, Copy)]
 pub struct KernelInput<'a> {
-    /// Packed record of every grain (position and the velocities the law reads), by storage row.
+    /// First storage row of `pack`, `r` and the output accumulators: row `k` is at index
+    /// `k - row0` (a run of slots touches only rows from its first slot's row on, so a
+    /// chunk may be handed the rows it touches and nothing else).
+    pub row0: usize,
+    /// Packed record of every grain from `row0` on (position and the velocities the law reads).
     pub pack: &'a [PackedGrain],
-    /// Radius of every grain, by storage row (length units).
+    /// Radius of every grain from `row0` on (length units).
     pub r: &'a [f64],
     /// The half neighbour list whose slots are evaluated.
     pub nl: &'a NeighborList,
@@ -141,7 +145,7 @@ pub fn scalar_pairs<F: Friction>(
     let mut counts = KernelCounts::default();
     let mut no_history = 0.0;
     for slot in slots {
-        let (i, j) = (nl.rows[slot] as usize, nl.partner[slot] as usize);
+        let (i, j) = (nl.rows[slot] as usize - inp.row0, nl.partner[slot] as usize - inp.row0);
         let k = PairKinematics::of(&inp.pack[i], &inp.pack[j], inp.r[i], inp.r[j], inp.width, inp.slot.gn[slot]);
         let local = slot - slot0;
         let hist = if F::ON { &mut out.s[local] } else { &mut no_history };
@@ -187,8 +191,8 @@ pub fn simd_pairs<F: Friction>(
     let mut counts = KernelCounts::default();
     let full = slots.start + (slots.len() / LANES) * LANES;
     for base in (slots.start..full).step_by(LANES) {
-        let ri: [usize; LANES] = std::array::from_fn(|l| nl.rows[base + l] as usize);
-        let rj: [usize; LANES] = std::array::from_fn(|l| nl.partner[base + l] as usize);
+        let ri: [usize; LANES] = std::array::from_fn(|l| nl.rows[base + l] as usize - inp.row0);
+        let rj: [usize; LANES] = std::array::from_fn(|l| nl.partner[base + l] as usize - inp.row0);
         let [xi, yi, vxi, vyi, ui, vxdi, vydi, udi] = fields(inp.pack, ri);
         let [xj, yj, vxj, vyj, uj, vxdj, vydj, udj] = fields(inp.pack, rj);
         let local = base - slot0;
