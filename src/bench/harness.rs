@@ -43,7 +43,7 @@ const QUICK_REPEAT: usize = 3;
 pub struct BenchOptions {
     /// Directory of the cached bench layers (a missing one is deposited there first).
     pub layers: PathBuf,
-    /// Layer sizes: `N` of the `paper-N` presets.
+    /// Layer sizes: `N` of the `paper-N` presets, or a size of [`layers::TILED`].
     pub sizes: Vec<usize>,
     /// Thread counts of the step and rebuild measurements.
     pub threads: Vec<usize>,
@@ -161,7 +161,7 @@ pub fn run_bench(a: &BenchOptions, observer: &dyn StudyObserver) -> Result<Repor
         ensure!(t >= 1, "--threads: must be at least 1, got {t}");
     }
     for &n in &a.sizes {
-        let name = layers::preset_name(n);
+        let name = layers::preset_name(layers::layer_recipe(n).0);
         Scene::preset(&name).with_context(|| format!("--sizes: no preset for {n} grains"))?;
     }
     let repeat = a.repeat.unwrap_or(if a.quick { QUICK_REPEAT } else { REPEAT });
@@ -184,8 +184,11 @@ pub fn run_bench(a: &BenchOptions, observer: &dyn StudyObserver) -> Result<Repor
         .unwrap_or_else(|_| "unknown".into());
     let mut rows = Vec::new();
     for &n in &a.sizes {
-        let preset = layers::preset_name(n);
-        let w = load_layer(&a.layers, &preset, &pools.iter().find(|p| p.0 == t_max).expect("listed").1, observer)?;
+        let preset = layers::layer_label(n);
+        let (base, copies) = layers::layer_recipe(n);
+        let pool = &pools.iter().find(|p| p.0 == t_max).expect("listed").1;
+        let w = load_layer(&a.layers, &layers::preset_name(base), pool, observer)?;
+        let w = if copies > 1 { layers::tiled(&w, copies)? } else { w };
         let grains = w.grains().len();
 
         // Full steps.
@@ -224,8 +227,11 @@ pub fn run_bench(a: &BenchOptions, observer: &dyn StudyObserver) -> Result<Repor
             }
         }
 
-        // Linear response, one thread, faer sequential.
-        rows.extend(serial.install(|| linear_rows(&w, &preset, repeat))?);
+        // Linear response, one thread, faer sequential (deposited layers only: a tiled one
+        // is the same system repeated, and its all-surface solve would take minutes).
+        if copies == 1 {
+            rows.extend(serial.install(|| linear_rows(&w, &preset, repeat))?);
+        }
 
         // Memory of the state, after a sort + rebuild and a step (steady-state capacities).
         let mut c = w.clone();

@@ -9,7 +9,7 @@
 
 use crate::engine::Frictional;
 use crate::engine::Tag;
-use crate::engine::{AnyWorld, World};
+use crate::engine::{AnyWorld, BadState, Dynamics, World, WorldState, pair_key};
 use crate::io::checkpoint::{self, CheckpointError};
 use crate::protocol::layer::Layer;
 use crate::protocol::{RunError, Status};
@@ -17,6 +17,7 @@ use crate::response::surface::surface_grains;
 use crate::scene::{Scene, SceneError};
 use crate::stress::stiffness::{Dof, LinearNetwork, StiffnessError};
 use faer::Mat;
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 /// Seed of every bench layer.
@@ -66,6 +67,81 @@ pub enum BenchLayerError {
 /// Name of the preset of `n` grains, `paper-N`.
 pub fn preset_name(n: usize) -> String {
     format!("paper-{n}")
+}
+
+/// Sizes of the tiled bench layers and their number of copies of the deposited
+/// [`TILE_BASE`] layer side by side in x: layers past the L2 cache without a deposition of
+/// hours.
+pub const TILED: [(usize, usize); 2] = [(25_600, 4), (102_400, 16)];
+
+/// The preset size the tiled bench layers repeat.
+pub const TILE_BASE: usize = 6400;
+
+/// How the bench layer of size `n` is made: `(N, copies)`, the deposited `paper-N` layer
+/// repeated `copies` times in x (1: the deposited layer itself).
+pub fn layer_recipe(n: usize) -> (usize, usize) {
+    TILED.iter().find(|t| t.0 == n).map_or((n, 1), |&(_, copies)| (TILE_BASE, copies))
+}
+
+/// Label of the bench layer of size `n` in the tables: `paper-N`, or `paper-6400x4` for a
+/// tiled one.
+pub fn layer_label(n: usize) -> String {
+    match layer_recipe(n) {
+        (base, 1) => preset_name(base),
+        (base, copies) => format!("{}x{copies}", preset_name(base)),
+    }
+}
+
+/// `copies` copies of the static layer `w` side by side in x, a static layer of width
+/// `copies * W`: the layer is periodic in x, so the copy `k` at offset `k W` touches the
+/// copies `k +- 1` exactly where the original touches its own periodic image. Grain
+/// `t + k N` of the result is grain `t` of copy `k`; every listed pair carries the tangential
+/// history, sliding flag and normal force of its original pair, and the forces are evaluated
+/// once (as after a load), so each grain carries its original's force up to the order of the
+/// additions. The result is Morton-sorted as a whole (a new world's first build).
+pub fn tiled(w: &World<Frictional>, copies: usize) -> Result<World<Frictional>, BadState> {
+    let n = w.grains().len();
+    let width = w.width();
+    let mut g = w.grains().clone();
+    for col in g.f64_columns_mut() {
+        let one = std::mem::take(col);
+        col.extend((0..copies).flat_map(|_| one.iter().copied()));
+    }
+    for k in 1..copies {
+        let shift = k as f64 * width;
+        for row in k * n..(k + 1) * n {
+            g.x[row] += shift;
+            g.x_build[row] += shift;
+        }
+    }
+    let copy_tags = |col: &[u32]| -> Vec<u32> {
+        (0..copies).flat_map(|k| col.iter().map(move |&t| t + (k * n) as u32)).collect()
+    };
+    g.tag = copy_tags(&g.tag[..n]);
+    g.row_of = copy_tags(&g.row_of[..n]);
+    let dynamics = Dynamics { width: copies as f64 * width, ..*w.dynamics() };
+    let original = w.to_state();
+    let mut by_pair = HashMap::new();
+    for (slot, i, j) in slots(&original) {
+        by_pair.insert(pair_key(original.tag[i], original.tag[j]), (original.s[slot], original.sliding[slot], original.f_n[slot]));
+    }
+    let mut st = World::<Frictional>::new(g, dynamics).to_state();
+    let base_tag = |t: u32| t % n as u32;
+    for (slot, i, j) in slots(&st) {
+        let (s, sliding, f_n) =
+            by_pair.get(&pair_key(base_tag(st.tag[i]), base_tag(st.tag[j]))).copied().unwrap_or((0.0, 0, 0.0));
+        (st.s[slot], st.sliding[slot], st.f_n[slot]) = (s, sliding, f_n);
+    }
+    let mut t = World::from_state(st, dynamics)?;
+    t.evaluate_forces();
+    Ok(t)
+}
+
+/// `(slot, i, j)` of every pair of a saved half list, `i`, `j` storage rows.
+fn slots(st: &WorldState) -> Vec<(usize, usize, usize)> {
+    (0..st.tag.len())
+        .flat_map(|i| (st.offsets[i] as usize..st.offsets[i + 1] as usize).map(move |s| (s, i, st.partner[s] as usize)))
+        .collect()
 }
 
 /// Where the bench layer of `preset` is cached under `dir`.

@@ -12,7 +12,8 @@ pub struct BenchArgs {
     /// is deposited there first (minutes for the large presets).
     #[arg(long, default_value = "target/bench-layers")]
     layers: PathBuf,
-    /// Layer sizes: `N` of the `paper-N` presets (100, 400, 1600, 3600, 6400), comma separated.
+    /// Layer sizes: `N` of the `paper-N` presets (100, 400, 1600, 3600, 6400), or 25600 and
+    /// 102400 (the paper-6400 layer tiled 4 and 16 times in x), comma separated.
     #[arg(long, value_delimiter = ',', default_values_t = [1600, 6400])]
     sizes: Vec<usize>,
     /// Thread counts of the step and rebuild measurements, comma separated.
