@@ -80,12 +80,19 @@ impl Crew {
     }
 
     /// Leader: runs phase `phase` (`< 255`) in `parts` parts with `work(phase, part)`, and
-    /// returns once every part is finished (by either thread).
+    /// returns once every part is finished (by either thread). The leader always runs part
+    /// 0 itself (published as claimed), so with a helper present each thread keeps the same
+    /// part, and its rows in its own cache, from phase to phase.
     pub fn run_phase(&self, phase: u8, parts: u8, work: &(dyn Fn(u8, usize) + Sync)) {
         debug_assert!((phase as u64) < QUIT);
         let generation = (self.state.load(Ordering::Relaxed) >> 24) + 1;
         self.finished.store(0, Ordering::Relaxed);
-        self.state.store(generation << 24 | (phase as u64) << 16 | (parts as u64) << 8, Ordering::Release);
+        let first = (parts > 0) as u64;
+        self.state.store(generation << 24 | (phase as u64) << 16 | (parts as u64) << 8 | first, Ordering::Release);
+        if parts > 0 {
+            work(phase, 0);
+            self.finished.fetch_add(1, Ordering::AcqRel);
+        }
         while let Some((ph, part)) = self.claim(self.state.load(Ordering::Acquire)) {
             work(ph as u8, part);
             self.finished.fetch_add(1, Ordering::AcqRel);
