@@ -114,16 +114,18 @@ pub fn tiled(w: &World<Frictional>, copies: usize) -> Result<World<Frictional>, 
             g.x_build[row] += shift;
         }
     }
-    let copy_tags = |col: &[u32]| -> Vec<u32> {
-        (0..copies).flat_map(|k| col.iter().map(move |&t| t + (k * n) as u32)).collect()
-    };
+    let copy_tags =
+        |col: &[u32]| -> Vec<u32> { (0..copies).flat_map(|k| col.iter().map(move |&t| t + (k * n) as u32)).collect() };
     g.tag = copy_tags(&g.tag[..n]);
     g.row_of = copy_tags(&g.row_of[..n]);
     let dynamics = Dynamics { width: copies as f64 * width, ..*w.dynamics() };
     let original = w.to_state();
     let mut by_pair = HashMap::new();
     for (slot, i, j) in slots(&original) {
-        by_pair.insert(pair_key(original.tag[i], original.tag[j]), (original.s[slot], original.sliding[slot], original.f_n[slot]));
+        by_pair.insert(
+            pair_key(original.tag[i], original.tag[j]),
+            (original.s[slot], original.sliding[slot], original.f_n[slot]),
+        );
     }
     let mut st = World::<Frictional>::new(g, dynamics).to_state();
     let base_tag = |t: u32| t % n as u32;

@@ -6,8 +6,11 @@
 //!
 //! `World::run` is a short, linear list of phases per step (close the previous step and open
 //! this one: sum forces, half kick, half kick, drift -> maybe rebuild -> forces), each timed,
-//! run in fixed parts by one or two threads ([`crate::engine::team`]). Generic over
-//! [`Friction`], so a frictionless scene compiles without history, pair table or rotation.
+//! run in fixed parts by one or two threads ([`crate::engine::team`]); inside a run the
+//! forces of one step and the integration that closes it and opens the next are one phase
+//! (`FORCES_CLOSE_OPEN`), and the grains' `fx, fy, torque` columns are written only at its
+//! end. Generic over [`Friction`], so a frictionless scene compiles without history, pair
+//! table or rotation.
 
 use crate::engine::contact::friction::Friction;
 use crate::engine::contact::history::{PairStates, PairTable, pair_key};
