@@ -1,13 +1,15 @@
 //! Preparation histories: every `[preparation]` kind deposits a small layer that ends static
 //! with the five criteria met; the crystal has the triangular packing's analytic area
 //! fraction; the oblique rain tilts the contact fabric in the sign of its horizontal
-//! velocity; the default rain keeps its bytes.
+//! velocity; a sheared layer's fabric tilts towards the compressive axis of its shear and
+//! keeps most of the strain; the default rain keeps its bytes.
 
 mod common;
 
 use granresp::engine::Grains;
 use granresp::io::checkpoint;
-use granresp::protocol::Layer;
+use granresp::protocol::shear::shear;
+use granresp::protocol::{Layer, Tolerances};
 use granresp::scene::{PreparationKind, Scene};
 use granresp::stress::fabric::{FabricPair, fabric};
 use granresp::with_world;
@@ -116,6 +118,49 @@ fn oblique_rain_tilts_the_fabric_in_the_sign_of_its_velocity() {
     eprintln!("fabric angles at vx = +-2 sqrt(g<D>): {angles:?}");
 }
 
+/// Simple shear `x += gamma y` (y up, the bottom fixed) stretches the diagonal `(1, 1)` and
+/// shortens `(1, -1)`: for `gamma > 0` the compressive axis points down and towards `+x`, at
+/// +45 degrees from the depth axis `z` (down) towards `+x`, where `n_x n_z = +1/2`. Contacts
+/// gather along the compressive axis, so `F_xz` takes the sign of `gamma` and the major
+/// axis lies between gravity's (0) and the compressive axis (45 degrees); all from the
+/// geometry, not from the code.
+#[test]
+fn a_sheared_layer_tilts_its_fabric_towards_the_compressive_axis() {
+    for gamma in [0.3, -0.3] {
+        let mut scene = Scene::preset("paper-100-sheared").unwrap();
+        scene.preparation.shear_strain = gamma;
+        let mut layer = Layer::prepare(&scene, 1).unwrap();
+        layer.settle(&Tolerances::deposition(&scene), &mut |_| {}).unwrap();
+        let before = with_world!(&layer.world, w => w.grains().records_by_tag());
+        let s = &scene;
+        let record = with_world!(&mut layer.world, w =>
+            shear(w, gamma, s.layer.n_cols, s.mean_diameter(), s.grains.density));
+        // The plate's displacement is the strain asked for, to a step's motion.
+        assert!((record.displacement - gamma * record.height).abs() < 1e-3, "{record:?}");
+        let f = record.under_shear.unwrap();
+        for (what, fab) in [("contacts", f.contacts), ("force-weighted", f.force_weighted)] {
+            assert!(fab.f_xz * gamma > 0.0, "gamma {gamma}, {what}: {fab:?}");
+            let tilt = fab.angle_deg * gamma.signum();
+            assert!(tilt > 5.0 && tilt < 60.0, "gamma {gamma}, {what}: {fab:?}");
+        }
+        // Relaxed to the criteria with the top freed: a static layer that keeps most of the
+        // strain (least-squares slope of the grains' displacement against their height).
+        let out = layer.deposit(&mut |_| {}).unwrap();
+        assert!(out.criteria.all_hold && out.criteria.sliding_contacts == 0, "{:?}", out.criteria);
+        let after = with_world!(&layer.world, w => w.grains().records_by_tag());
+        let width = scene.width();
+        let (mut sxy, mut syy) = (0.0, 0.0);
+        for (a, b) in before.iter().zip(&after).filter(|(a, _)| !a.fixed) {
+            let dx = b.x - a.x;
+            sxy += (dx - width * (dx / width).round()) * a.y;
+            syy += a.y * a.y;
+        }
+        let kept = sxy / syy / gamma;
+        assert!(kept > 0.5 && kept <= 1.0, "gamma {gamma}: kept a fraction {kept} of the strain");
+        eprintln!("gamma {gamma}: fabric under shear {f:?}; strain kept {kept:.3}; relaxed {:?}", layer_fabric(&layer));
+    }
+}
+
 #[test]
 fn the_default_rain_keeps_its_bytes() {
     // sha256 of the layer.ckpt of `granresp deposit --preset paper-100 --seed 3` written by
@@ -157,8 +202,19 @@ fn preparation_keys_are_refused_out_of_range_or_out_of_place() {
         })
         .starts_with("preparation.vx_over_sqrt_gd: must be a number in [-10, 10], got 11.0")
     );
-    let e = Scene::from_toml("version = 1\n[preparation]\nkind = \"sheared\"\n").unwrap_err().to_string();
-    assert!(e.starts_with("preparation.kind: unknown variant `sheared`"), "{e}");
+    let e = Scene::from_toml("version = 1\n[preparation]\nkind = \"shaken\"\n").unwrap_err().to_string();
+    assert!(e.starts_with("preparation.kind: unknown variant `shaken`"), "{e}");
+    assert!(refusal(&|s| s.preparation.shear_strain = 0.3).contains("applies only to preparation.kind = \"sheared\""));
+    let sheared = |gamma: f64| {
+        let mut s = Scene::preset("paper-100-sheared").unwrap();
+        s.preparation.shear_strain = gamma;
+        s.validate().err().map(|e| e.to_string())
+    };
+    assert_eq!(sheared(-1.0), None);
+    for gamma in [0.0, 1.5, -1.01, f64::NAN] {
+        let e = sheared(gamma).unwrap();
+        assert!(e.starts_with("preparation.shear_strain: must be a number in [-1, 1] other than 0"), "{e}");
+    }
     let e = Scene::from_toml("version = 1\n[preparation]\nkindd = \"crystal\"\n").unwrap_err().to_string();
     assert!(e.starts_with("preparation.kindd: unknown key"), "{e}");
     // The CLI: exit 2, one line naming the key.

@@ -14,7 +14,7 @@ use std::path::{Path, PathBuf};
 #[derive(clap::Args)]
 pub struct DepositArgs {
     /// A preset scene: paper-N (N = 100, 400, 1600, 3600, 6400), or another preparation of those sizes:
-    /// paper-N-oblique (oblique rain), crystal-N, crystal-N-frictionless, crystal-N-disordered,
+    /// paper-N-oblique (oblique rain), paper-N-sheared, crystal-N, crystal-N-frictionless, crystal-N-disordered,
     /// crystal-N-disordered-frictionless (README, Preparation histories).
     #[arg(long, conflicts_with_all = ["scene", "resume"])]
     preset: Option<String>,

@@ -100,7 +100,7 @@ enum Command {
     /// Print the complete, commented scene TOML of a preset.
     Scene {
         /// paper-N (N = 100, 400, 1600, 3600, 6400), or another preparation of those sizes:
-        /// paper-N-oblique (oblique rain), crystal-N, crystal-N-frictionless, crystal-N-disordered,
+        /// paper-N-oblique (oblique rain), paper-N-sheared, crystal-N, crystal-N-frictionless, crystal-N-disordered,
         /// crystal-N-disordered-frictionless (README, Preparation histories).
         #[arg(long)]
         preset: String,

@@ -5,7 +5,8 @@ use crate::engine::{AnyWorld, GrainRecord, Grains};
 use crate::protocol::criteria::Tolerances;
 use crate::protocol::equilibrate::{Outcome, RunError, Status, run_to_equilibrium};
 use crate::protocol::prepare::{check_preparable, prepare, realization_rng};
-use crate::scene::{Params, Scene, SceneError};
+use crate::protocol::shear::shear;
+use crate::scene::{Params, PreparationKind, Scene, SceneError};
 use rand_chacha::ChaCha8Rng;
 
 /// Scene, seed, random stream and dynamic state of one realization.
@@ -56,9 +57,31 @@ impl Layer {
         crate::with_world!(&mut self.world, w => run_to_equilibrium(w, tol, 0.0, progress))
     }
 
-    /// The deposition: [`Layer::settle`] with the tolerances of the layer's own scene.
+    /// The deposition: [`Layer::prepare_history`], then [`Layer::settle`] with the
+    /// tolerances of the layer's own scene.
     pub fn deposit(&mut self, progress: &mut dyn FnMut(&Status)) -> Result<Outcome, RunError> {
+        self.prepare_history(progress)?;
         let tol = Tolerances::deposition(&self.scene);
         self.settle(&tol, progress)
+    }
+
+    /// The stages of the preparation that come before the deposition's run to equilibrium,
+    /// on a prepared layer at step 0: for a `sheared` scene, the rain brought to rest (the
+    /// five criteria of the deposition, progress reported) and sheared by
+    /// `preparation.shear_strain` ([`shear`]); nothing for the other kinds, or once the layer
+    /// has stepped (a resumed deposition is past these stages). The stages write no partial
+    /// checkpoint: a run killed inside them starts them again from step 0 (they are
+    /// deterministic, so it ends with the same layer).
+    pub fn prepare_history(&mut self, progress: &mut dyn FnMut(&Status)) -> Result<(), RunError> {
+        let step = crate::with_world!(&self.world, w => w.step_count());
+        if self.scene.preparation.kind != PreparationKind::Sheared || step != 0 {
+            return Ok(());
+        }
+        let tol = Tolerances::deposition(&self.scene);
+        self.settle(&tol, progress)?;
+        let s = &self.scene;
+        let (gamma, cols, d, rho) = (s.preparation.shear_strain, s.layer.n_cols, s.mean_diameter(), s.grains.density);
+        crate::with_world!(&mut self.world, w => shear(w, gamma, cols, d, rho));
+        Ok(())
     }
 }

@@ -9,6 +9,7 @@ pub mod equilibrate;
 pub mod grain_check;
 pub mod layer;
 pub mod prepare;
+pub mod shear;
 pub mod statics;
 
 pub use criteria::{Criteria, EquilibriumMonitor, Tolerances};

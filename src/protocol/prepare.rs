@@ -1,7 +1,8 @@
 //! Preparation of a layer (SPEC section 4): the fixed bottom line and the grid of mobile
 //! grains with random radii and velocities, drawn from one ChaCha8 stream per realization;
 //! the scene's `[preparation]` kind chooses the rain (SPEC), the oblique rain (the same grid
-//! with a mean horizontal velocity) or the crystal ([`crate::protocol::crystal`]).
+//! with a mean horizontal velocity), the crystal ([`crate::protocol::crystal`]) or the rain
+//! of a sheared layer ([`crate::protocol::shear`]).
 
 use crate::engine::GrainRecord;
 use crate::protocol::crystal::crystal;
@@ -46,7 +47,9 @@ pub fn check_preparable(scene: &Scene) -> Result<(), SceneError> {
 pub fn prepare(scene: &Scene, rng: &mut ChaCha8Rng) -> Vec<GrainRecord> {
     let p = &scene.preparation;
     match p.kind {
-        PreparationKind::Rain => rain(scene, 0.0, rng),
+        // The sheared layer starts as the rain; its shear comes after the rain is at rest
+        // (crate::protocol::layer::Layer::prepare_history).
+        PreparationKind::Rain | PreparationKind::Sheared => rain(scene, 0.0, rng),
         PreparationKind::ObliqueRain => {
             let sqrt_gd = (scene.gravity.g * scene.mean_diameter()).sqrt();
             rain(scene, p.vx_over_sqrt_gd * sqrt_gd, rng)

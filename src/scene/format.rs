@@ -57,13 +57,17 @@ pub enum PreparationKind {
     /// other row shifted by `Rmax`, on a matching bottom line of `n_cols` grains `2 Rmax` apart;
     /// a fraction `vacancies` of the sites left empty. Equal disks when `Rmin = Rmax`.
     Crystal,
+    /// The rain brought to rest, then sheared quasi-statically by `shear_strain` in affine
+    /// increments `x += d_gamma y` of the mobile grains over the fixed bottom line
+    /// ([`crate::protocol::shear`]), the shear not reversed.
+    Sheared,
 }
 
 /// The `[preparation]` section.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct PreparationParams {
-    /// Which preparation: `rain` (default), `oblique-rain`, `crystal`.
+    /// Which preparation: `rain` (default), `oblique-rain`, `crystal`, `sheared`.
     pub kind: PreparationKind,
     /// `oblique-rain`: mean horizontal velocity of the falling grains in units of
     /// `sqrt(g <D>)` (positive: towards +x).
@@ -71,11 +75,21 @@ pub struct PreparationParams {
     /// `crystal`: fraction of the lattice sites left empty, in `[0, 0.25]`; the number of
     /// vacancies is `round(vacancies * n_rows * n_cols)`, their sites drawn at random.
     pub vacancies: f64,
+    /// `sheared`: the simple shear strain `gamma` applied to the rested rain (positive: the
+    /// top moves towards +x relative to the bottom), `0 < |gamma| <= 1`. Left out of the
+    /// serialized scene when 0, so that the other kinds' scenes keep their bytes.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub shear_strain: f64,
+}
+
+/// True for `0.0` (a key left out of the serialized scene at its default).
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
 }
 
 impl Default for PreparationParams {
     fn default() -> Self {
-        Self { kind: PreparationKind::Rain, vx_over_sqrt_gd: 0.0, vacancies: 0.0 }
+        Self { kind: PreparationKind::Rain, vx_over_sqrt_gd: 0.0, vacancies: 0.0, shear_strain: 0.0 }
     }
 }
 
@@ -355,14 +369,20 @@ pub const PRESETS: [(&str, usize); 5] =
 
 /// The preparation presets, `SIZE` being `N` of a paper preset (100 ... 6400): each is the
 /// paper preset of that size with another `[preparation]` (README, Preparation histories).
-pub const PREPARATION_PRESETS: [(&str, &str); 5] = [
+pub const PREPARATION_PRESETS: [(&str, &str); 6] = [
     ("paper-SIZE-oblique", "the rain with a mean horizontal velocity sqrt(g <D>) (preparation.vx_over_sqrt_gd = 1)"),
+    (
+        "paper-SIZE-sheared",
+        "the rain at rest, then sheared by gamma = 0.3, top towards +x (preparation.shear_strain = 0.3)",
+    ),
     ("crystal-SIZE", "a triangular crystal of equal disks (Rmin = Rmax = <D>/2), at rest, mu = 0.5"),
     ("crystal-SIZE-frictionless", "the same crystal with mu = 0"),
     ("crystal-SIZE-disordered", "the crystal with 3% polydispersity (Rmin, Rmax = <D>/2 (1 -+ 0.03)) and 2% vacancies"),
     ("crystal-SIZE-disordered-frictionless", "the disordered crystal with mu = 0"),
 ];
 
+/// Shear strain of the `paper-SIZE-sheared` presets.
+const PRESET_SHEAR_STRAIN: f64 = 0.3;
 /// Polydispersity `(Rmax - Rmin) / (Rmax + Rmin)` of the disordered crystal presets.
 const DISORDERED_POLYDISPERSITY: f64 = 0.03;
 /// Vacancy fraction of the disordered crystal presets.
@@ -387,9 +407,14 @@ impl Scene {
             let mut s = Scene::default();
             s.layer.n_rows = rows;
             s.layer.n_cols = 4 * rows;
-            if head == "paper-" {
+            if tail == "-oblique" {
                 s.preparation.kind = PreparationKind::ObliqueRain;
                 s.preparation.vx_over_sqrt_gd = 1.0;
+                return Ok(s);
+            }
+            if tail == "-sheared" {
+                s.preparation.kind = PreparationKind::Sheared;
+                s.preparation.shear_strain = PRESET_SHEAR_STRAIN;
                 return Ok(s);
             }
             s.preparation.kind = PreparationKind::Crystal;
@@ -465,7 +490,10 @@ impl Scene {
     /// table, the `[preparation]` section included (it is left out of serialized rain scenes).
     pub fn schema() -> toml::Table {
         let mut schema = toml::Table::try_from(Scene::default()).expect("the default scene serializes to a TOML table");
-        let prep = toml::Table::try_from(PreparationParams::default()).expect("the preparation serializes to a table");
+        let mut prep =
+            toml::Table::try_from(PreparationParams::default()).expect("the preparation serializes to a table");
+        // Left out of a serialized scene at 0, but a key all the same.
+        prep.insert("shear_strain".into(), toml::Value::Float(0.0));
         schema.insert("preparation".into(), toml::Value::Table(prep));
         schema
     }

@@ -251,6 +251,9 @@ pub fn memory_limit() -> u64 {
 pub const MAX_OBLIQUE_VX: f64 = 10.0;
 /// Largest `preparation.vacancies` accepted (beyond it the "crystal" is a loose pile).
 pub const MAX_VACANCIES: f64 = 0.25;
+/// Largest `|preparation.shear_strain|` accepted: beyond a strain of order 1 the "sheared
+/// layer" is a steady granular flow, not a shear history of the rained layer.
+pub const MAX_SHEAR_STRAIN: f64 = 1.0;
 
 impl Scene {
     /// Checks the `[preparation]` keys: each in its range, set only for the kind it applies
@@ -275,6 +278,19 @@ impl Scene {
         }
         if p.vacancies != 0.0 && p.kind != PreparationKind::Crystal {
             return Err(only_for("preparation.vacancies", "crystal"));
+        }
+        if p.shear_strain != 0.0 && p.kind != PreparationKind::Sheared {
+            return Err(only_for("preparation.shear_strain", "sheared"));
+        }
+        let gamma = p.shear_strain.abs();
+        if p.kind == PreparationKind::Sheared && !(gamma > 0.0 && gamma <= MAX_SHEAR_STRAIN) {
+            return Err(refuse(
+                "preparation.shear_strain",
+                format!(
+                    "must be a number in [-{MAX_SHEAR_STRAIN}, {MAX_SHEAR_STRAIN}] other than 0 for preparation.kind = \"sheared\", got {:?}",
+                    p.shear_strain
+                ),
+            ));
         }
         if p.kind == PreparationKind::Crystal {
             let lattice = self.layer.n_cols as f64 * 2.0 * self.grains.r_max;

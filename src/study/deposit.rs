@@ -141,7 +141,11 @@ pub fn deposit(
     let (dt, step) = with_world!(&layer.world, w => (w.dt(), w.step_count()));
     let (mut run, log_len) = match state {
         Some((run, len)) => (run, Some(len)),
-        None => (with_world!(&layer.world, w => RunState::start(w, &tol, 0.0)), None),
+        None => {
+            // A sheared layer's rain and shear (not resumable mid-way: a kill restarts them).
+            layer.prepare_history(&mut |s| observer.relaxing(&label, 0, s))?;
+            (with_world!(&layer.world, w => RunState::start(w, &tol, 0.0)), None)
+        }
     };
     let mut log = open_log(files, log_len, dt, step, observer)?;
     let mut dumper = with_world!(&layer.world, w => Dumper::start(dump, out, w, None))?;
@@ -236,7 +240,8 @@ pub fn deposited_layer(
             (p.layer, p.run, Some(p.log_len))
         }
         _ => {
-            let layer = Layer::prepare(scene, seed)?;
+            let mut layer = Layer::prepare(scene, seed)?;
+            layer.prepare_history(&mut |s| observer.relaxing(&format!("prepare seed {seed}"), index, s))?;
             let run = with_world!(&layer.world, w => RunState::start(w, &tol, 0.0));
             (layer, run, None)
         }
