@@ -61,8 +61,8 @@ pub struct ShearRecord {
 ///
 /// The top plate ([`plate_grains`]) is pressed down by `P = PLATE_LOAD_OVER_WEIGHT M g / W`
 /// shared equally among its grains, and after every step each plate grain's horizontal
-/// velocity is set to `V` and its spin to 0 (a rough plate whose grains move together
-/// horizontally and freely vertically, so that the layer may dilate); `V = gamma_dot H` with
+/// velocity is set to `V` and its spin to 0 (a rough plate whose grains are dragged at one
+/// horizontal velocity and move freely vertically, so that the layer may dilate); `V = gamma_dot H` with
 /// `gamma_dot = INERTIAL_NUMBER sqrt(P / rho) / mean_d` and `H` the plate's height above the
 /// bottom line. It stops when the plate's mean displacement (unwrapped) reaches `gamma H`,
 /// records the fabric, then releases: the load goes down linearly to 0 over
@@ -112,8 +112,10 @@ pub fn shear<F: Friction>(w: &mut World<F>, gamma: f64, n_cols: usize, mean_d: f
         }
         w.step();
     }
+    // The plate grains are free again, without external force (`+0.0`, as a rain's grains:
+    // the release's last load `-(load * 0.0)` is `-0.0`).
     for &t in &plate {
-        w.set_vertical_load(t, 0.0);
+        w.set_external_force(t, 0.0, 0.0);
     }
     ShearRecord {
         plate_grains: plate.len(),
