@@ -20,11 +20,12 @@
 use super::layers::{self, Kernel, LinearBench};
 use crate::engine::Frictional;
 use crate::engine::World;
+use crate::io::provenance::Provenance;
 use crate::scene::Scene;
 use crate::stress::stiffness::LinearNetwork;
 use crate::study::{StudyObserver, thread_pool};
 use anyhow::{Context, Result, ensure};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::hint::black_box;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -33,6 +34,10 @@ use std::time::Instant;
 const TARGET_S: f64 = 1.0;
 /// The same with `quick`.
 const QUICK_TARGET_S: f64 = 0.02;
+/// The measurement name of the step rate rows (M particle-steps/s of [`Kernel::Run`]).
+pub const STEP_FIGURE: &str = "step (World::run)";
+/// Hex digits of an abbreviated commit hash (git's own minimum abbreviation).
+pub const SHORT_COMMIT: usize = 7;
 /// Runs per measurement without `repeat`.
 const REPEAT: usize = 5;
 /// The same with `quick`.
@@ -58,7 +63,7 @@ pub struct BenchOptions {
 }
 
 /// One line of the table.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Row {
     /// Preset of the bench layer, `paper-N`.
     pub layer: String,
@@ -82,12 +87,16 @@ pub struct Row {
     pub samples: Vec<f64>,
 }
 
-/// Everything `granresp bench` measured, as written by `--json`.
-#[derive(Debug, Serialize)]
+/// Everything `granresp bench` measured, as written by `--json` (and read back by the
+/// benchmark history, [`super::history`]).
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Report {
     /// UTC date, `YYYY-MM-DD`.
     pub date: String,
-    /// `git rev-parse --short HEAD`, `+dirty` with modified tracked files.
+    /// The commit the binary was built from, abbreviated to [`SHORT_COMMIT`] hex digits,
+    /// `+dirty` when tracked files differed from it at build time; `unknown` outside a git
+    /// checkout. (Before the benchmark history, the commit of the working directory at run
+    /// time, `git rev-parse --short HEAD`, in the same form.)
     pub commit: String,
     /// CPU model and logical CPUs.
     pub cpu: String,
@@ -109,13 +118,14 @@ pub struct Report {
 
 /// Median, min and max of samples.
 #[derive(Clone, Copy, Debug)]
-struct Stats {
-    median: f64,
-    min: f64,
-    max: f64,
+pub(super) struct Stats {
+    pub(super) median: f64,
+    pub(super) min: f64,
+    pub(super) max: f64,
 }
 
-fn stats(samples: &[f64]) -> Stats {
+/// Median (mean of the middle two for an even count), min and max of non-empty `samples`.
+pub(super) fn stats(samples: &[f64]) -> Stats {
     let mut s = samples.to_vec();
     s.sort_by(f64::total_cmp);
     let n = s.len();
@@ -140,7 +150,7 @@ impl Row {
     }
 
     /// Sets the samples and their statistics.
-    fn with_samples(mut self, samples: Vec<f64>) -> Row {
+    pub(super) fn with_samples(mut self, samples: Vec<f64>) -> Row {
         let s = stats(&samples);
         (self.median, self.min, self.max) = (s.median, s.min, s.max);
         self.samples = samples;
@@ -195,7 +205,7 @@ pub fn run_bench(a: &BenchOptions, observer: &dyn StudyObserver) -> Result<Repor
         for (t, pool) in &pools {
             let secs = samples(pool, &w, repeat, 1, &mut |c| Kernel::Run(steps).apply(c));
             let rate: Vec<f64> = secs.iter().map(|s| grains as f64 * steps as f64 / s / 1e6).collect();
-            let row = Row::new(&preset, grains, "step (World::run)", Some(*t), "M particle-steps/s")
+            let row = Row::new(&preset, grains, STEP_FIGURE, Some(*t), "M particle-steps/s")
                 .with_samples(rate)
                 .with_notes(format!("{steps} steps per run"));
             rates.push((*t, row));
@@ -243,7 +253,7 @@ pub fn run_bench(a: &BenchOptions, observer: &dyn StudyObserver) -> Result<Repor
 
     let report = Report {
         date: utc_date(),
-        commit: git_commit(),
+        commit: build_commit(),
         cpu: cpu_model(),
         logical_cpus: std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1),
         target_features: target_features(),
@@ -426,24 +436,15 @@ fn utc_date() -> String {
     format!("{year:04}-{month:02}-{day:02}")
 }
 
-/// `git rev-parse --short HEAD` of the working directory, `+dirty` when tracked files are
-/// modified; "unknown" without git or outside a repository.
-fn git_commit() -> String {
-    let git = |args: &[&str]| {
-        std::process::Command::new("git")
-            .args(args)
-            .output()
-            .ok()
-            .filter(|o| o.status.success())
-            .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
-    };
-    match git(&["rev-parse", "--short", "HEAD"]) {
-        Some(c) if !c.is_empty() => {
-            let dirty = git(&["status", "--porcelain", "--untracked-files=no"]).is_some_and(|s| !s.is_empty());
-            if dirty { format!("{c}+dirty") } else { c }
-        }
-        _ => "unknown".to_string(),
+/// The commit this binary was built from (the build facts of [`Provenance`]), abbreviated,
+/// `+dirty` when tracked files differed from it at build time; "unknown" outside a checkout.
+fn build_commit() -> String {
+    let p = Provenance::start(1);
+    if p.git_commit == "unknown" {
+        return p.git_commit;
     }
+    let short: String = p.git_commit.chars().take(SHORT_COMMIT).collect();
+    if p.git_dirty == Some(true) { format!("{short}+dirty") } else { short }
 }
 
 /// The first `model name` of /proc/cpuinfo, "unknown" elsewhere.

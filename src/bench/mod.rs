@@ -1,7 +1,9 @@
 //! Benchmarks as library code, shared by `granresp bench` and the criterion benches in
 //! `benches/`: [`layers`] holds the dense static layers and the operations timed on them,
-//! [`harness`] the timing loops, statistics, table rows and report of `granresp bench`.
+//! [`harness`] the timing loops, statistics, table rows and report of `granresp bench`,
+//! [`history`] the benchmark history file (`--record`) and its plot.
 //! Nothing here prints; nothing outside benchmarks uses it.
 
 pub mod harness;
+pub mod history;
 pub mod layers;

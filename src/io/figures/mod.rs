@@ -1,6 +1,7 @@
 //! Figures as files: every figure is an SVG and a PNG of the same pixel size, written
 //! atomically; this module owns the shared rendering and the errors, [`network`] the grain and
-//! contact-network pictures (paper Fig. 2), [`profile`] the profile curves (paper Fig. 3, 4).
+//! contact-network pictures (paper Fig. 2), [`profile`] the profile curves (paper Fig. 3, 4),
+//! [`history`] values over a sequence of commits (the benchmark history).
 //! Nothing here computes physics: the callers hand over grains, segments and curves.
 //!
 //! Every figure is rendered to temporaries unique to the process (`.<name>.<random>.tmp.svg`,
@@ -15,6 +16,7 @@
 //! and reported as [`FigureError::Render`].
 
 pub mod grid;
+pub mod history;
 pub mod network;
 pub mod profile;
 pub mod render;

@@ -67,8 +67,8 @@ pub fn profiles_on(
     write_both(stem, &plan)
 }
 
-/// Colour-blind friendly qualitative palette (Tableau 10).
-const PALETTE: [RGBColor; 10] = [
+/// Colour-blind friendly qualitative palette (Tableau 10), shared by the line figures.
+pub(super) const PALETTE: [RGBColor; 10] = [
     RGBColor(31, 119, 180),
     RGBColor(255, 127, 14),
     RGBColor(44, 160, 44),
@@ -104,7 +104,7 @@ const LEGEND_FRAME_PX: f64 = 34.0;
 
 /// `(lo, hi)` with room added above `hi` for a legend of `entries` lines, so that the legend
 /// box (at the top of the plot) covers no data: the top `f` of the plot stays empty.
-fn with_legend_room(lo: f64, hi: f64, entries: usize) -> (f64, f64) {
+pub(super) fn with_legend_room(lo: f64, hi: f64, entries: usize) -> (f64, f64) {
     if entries == 0 {
         return (lo, hi);
     }
