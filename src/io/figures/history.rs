@@ -3,7 +3,7 @@
 //! its particle-steps/s with it. Nothing here reads a history: the caller hands over the
 //! labels of the x axis and the tracks.
 
-use crate::io::figures::profile::{PALETTE, with_legend_room};
+use crate::io::figures::profile::{PALETTE, draw_legend, house_mesh, with_legend_room};
 use crate::io::figures::render::{FONT_FAMILY, Figure, FigureError, empty, invalid, nonfinite, write_both};
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -132,16 +132,10 @@ impl Figure for HistoryPlan<'_> {
             }
             SegmentValue::Last => String::new(),
         };
-        chart
-            .configure_mesh()
+        let x_desc = "commit (oldest run left; * built from a modified tree)";
+        house_mesh(chart.configure_mesh().x_desc(x_desc).y_desc(self.y_label))
             .x_labels(self.x_labels.len().min(24))
             .x_label_formatter(&label)
-            .y_desc(self.y_label)
-            .x_desc("commit (oldest run left; * built from a modified tree)")
-            .label_style((FONT_FAMILY, 15))
-            .axis_desc_style((FONT_FAMILY, 18))
-            .light_line_style(RGBColor(238, 238, 238))
-            .bold_line_style(RGBColor(215, 215, 215))
             .draw()
             .map_err(e)?;
         for (k, t) in self.tracks.iter().enumerate() {
@@ -169,16 +163,7 @@ impl Figure for HistoryPlan<'_> {
                 .draw_series((0..t.x.len()).map(|i| Circle::new((at(i), t.median[i]), 4, color.filled())))
                 .map_err(e)?;
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperLeft)
-            .margin(12)
-            .legend_area_size(34)
-            .label_font((FONT_FAMILY, 17))
-            .background_style(WHITE.mix(0.9))
-            .border_style(RGBColor(150, 150, 150))
-            .draw()
-            .map_err(e)
+        draw_legend(&mut chart, SeriesLabelPosition::UpperLeft)
     }
 }
 

@@ -4,6 +4,7 @@
 
 use std::path::{Path, PathBuf};
 
+use plotters::chart::MeshStyle;
 use plotters::coord::Shift;
 use plotters::coord::ranged1d::{Ranged, ValueFormatter};
 use plotters::prelude::*;
@@ -279,16 +280,9 @@ impl ProfilePlan<'_> {
         let (x_log, y_log) = (self.axes.x_log, self.axes.y_log);
         let x_fmt = move |v: &f64| tick(*v, x_log, x_step);
         let y_fmt = move |v: &f64| tick(*v, y_log, y_step);
-        chart
-            .configure_mesh()
-            .x_desc(self.x_label)
-            .y_desc(self.y_label)
+        house_mesh(chart.configure_mesh().x_desc(self.x_label).y_desc(self.y_label))
             .x_label_formatter(&x_fmt)
             .y_label_formatter(&y_fmt)
-            .label_style((FONT_FAMILY, 17))
-            .axis_desc_style((FONT_FAMILY, 20))
-            .light_line_style(RGBColor(238, 238, 238))
-            .bold_line_style(RGBColor(215, 215, 215))
             .draw()
             .map_err(e)?;
 
@@ -343,23 +337,39 @@ impl ProfilePlan<'_> {
         }
 
         if labelled {
-            chart
-                .configure_series_labels()
-                .position(if self.legend_left {
-                    SeriesLabelPosition::UpperLeft
-                } else {
-                    SeriesLabelPosition::UpperRight
-                })
-                .margin(12)
-                .legend_area_size(34)
-                .label_font((FONT_FAMILY, 17))
-                .background_style(WHITE.mix(0.9))
-                .border_style(RGBColor(150, 150, 150))
-                .draw()
-                .map_err(e)?;
+            let corner =
+                if self.legend_left { SeriesLabelPosition::UpperLeft } else { SeriesLabelPosition::UpperRight };
+            draw_legend(chart, corner)?;
         }
         Ok(())
     }
+}
+
+/// The grid and fonts of every line figure (profiles, history) on `mesh`.
+pub(super) fn house_mesh<'m, 'a, 'b, X: Ranged, Y: Ranged, DB: DrawingBackend>(
+    mesh: &'m mut MeshStyle<'a, 'b, X, Y, DB>,
+) -> &'m mut MeshStyle<'a, 'b, X, Y, DB> {
+    mesh.label_style((FONT_FAMILY, 17))
+        .axis_desc_style((FONT_FAMILY, 20))
+        .light_line_style(RGBColor(238, 238, 238))
+        .bold_line_style(RGBColor(215, 215, 215))
+}
+
+/// The legend of a line figure's labelled series, framed, in the upper `corner`.
+pub(super) fn draw_legend<'a, DB: DrawingBackend + 'a, CT: CoordTranslate>(
+    chart: &mut ChartContext<'a, DB, CT>,
+    corner: SeriesLabelPosition,
+) -> Result<(), String> {
+    chart
+        .configure_series_labels()
+        .position(corner)
+        .margin(12)
+        .legend_area_size(34)
+        .label_font((FONT_FAMILY, 17))
+        .background_style(WHITE.mix(0.9))
+        .border_style(RGBColor(150, 150, 150))
+        .draw()
+        .map_err(|e| e.to_string())
 }
 
 /// The component's name with a Greek sigma: `σ_zz`, `σ_xz`, `σ_xx`, `cg σ_zz`, ...
