@@ -189,7 +189,8 @@ mod tests {
         let five: Vec<String> = (0..5).map(|i| format!("c{i}")).collect();
         history(&dir.path().join("five"), "t", "y", &five, &[track(vec![0, 2, 4], vec![5.0, 6.0, 4.0])]).unwrap();
         let svg = std::fs::read_to_string(dir.path().join("five.svg")).unwrap();
-        assert!(svg.contains(">c0<") && svg.contains(">c4<"), "{svg}");
+        // Every text of the SVG stands on a line of its own.
+        assert!(svg.lines().any(|l| l.trim() == "c0") && svg.lines().any(|l| l.trim() == "c4"), "{svg}");
         let p = Path::new("p");
         assert!(matches!(
             HistoryPlan::new(p, "", "", &five, &[track(vec![0, 5], vec![1.0, 2.0])]),
