@@ -189,11 +189,12 @@ fn killed_sheared_deposition_restarts_its_shear_and_resumes_its_relaxation() {
 fn sigint_stops_at_a_test_boundary_and_resumes() {
     let d = tmp("sigint");
     let reference = d.join("reference");
-    let out = run(&["deposit", "--preset", "paper-400", "--seed", "1", "--out", s(&reference), "--quiet"]);
+    // paper-1600: its deposition takes seconds, so the signal at 0.4 s lands inside it.
+    let out = run(&["deposit", "--preset", "paper-1600", "--seed", "1", "--out", s(&reference), "--quiet"]);
     assert!(out.status.success());
     let k = d.join("interrupted");
     let child = bin()
-        .args(["deposit", "--preset", "paper-400", "--seed", "1", "--out", s(&k), "--quiet"])
+        .args(["deposit", "--preset", "paper-1600", "--seed", "1", "--out", s(&k), "--quiet"])
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
         .spawn()
