@@ -4,6 +4,7 @@
 use crate::engine::{AnyWorld, GrainRecord, Grains};
 use crate::protocol::criteria::Tolerances;
 use crate::protocol::equilibrate::{Outcome, RunError, Status, run_to_equilibrium};
+use crate::protocol::fall::capped_fall;
 use crate::protocol::prepare::{check_preparable, prepare, realization_rng};
 use crate::protocol::shear::shear;
 use crate::scene::{Params, PreparationKind, Scene, SceneError};
@@ -66,15 +67,25 @@ impl Layer {
     }
 
     /// The stages of the preparation that come before the deposition's run to equilibrium,
-    /// on a prepared layer at step 0: for a `sheared` scene, the rain brought to rest (the
-    /// five criteria of the deposition, progress reported) and sheared by
-    /// `preparation.shear_strain` ([`shear`]); nothing for the other kinds, or once the layer
+    /// on a prepared layer at step 0: with `preparation.max_fall_speed` set, the capped fall
+    /// ([`capped_fall`]); then, for a `sheared` scene, the rain brought to rest (the five
+    /// criteria of the deposition, progress reported) and sheared by
+    /// `preparation.shear_strain` ([`shear`]). Nothing for the other kinds, or once the layer
     /// has stepped (a resumed deposition is past these stages). The stages write no partial
     /// checkpoint: a run killed inside them starts them again from step 0 (they are
     /// deterministic, so it ends with the same layer).
     pub fn prepare_history(&mut self, progress: &mut dyn FnMut(&Status)) -> Result<(), RunError> {
         let step = crate::with_world!(&self.world, w => w.step_count());
-        if self.scene.preparation.kind != PreparationKind::Sheared || step != 0 {
+        if step != 0 {
+            return Ok(());
+        }
+        let s = &self.scene;
+        if s.preparation.max_fall_speed > 0.0 {
+            let (g, d) = (s.gravity.g, s.mean_diameter());
+            let v_max = s.preparation.max_fall_speed * (g * d).sqrt();
+            crate::with_world!(&mut self.world, w => capped_fall(w, v_max, g));
+        }
+        if self.scene.preparation.kind != PreparationKind::Sheared {
             return Ok(());
         }
         let tol = Tolerances::deposition(&self.scene);

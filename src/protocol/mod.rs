@@ -6,6 +6,7 @@ pub mod criteria;
 pub mod crystal;
 pub mod draws;
 pub mod equilibrate;
+pub mod fall;
 pub mod grain_check;
 pub mod layer;
 pub mod prepare;

@@ -175,16 +175,32 @@ pub struct PeakStats {
 }
 
 /// Peak and width of the mean bottom response, with jackknife standard errors over points.
+///
+/// The bottom `h delta sigma_zz / F0` of every sample is gathered once per grid index, in
+/// sample order; the mean profile and each leave-one-out profile are sums over those values in
+/// that order (the same sums, bit for bit, as [`ensemble`] of the kept samples), so the
+/// jackknife costs `O(points^2 grid)` additions instead of `points` whole ensembles.
 pub fn bottom_peak(samples: &[Sample]) -> Option<PeakStats> {
+    // Per grid index: (sample index, value) in sample order.
+    let mut bottom: BTreeMap<i32, Vec<(usize, f64)>> = BTreeMap::new();
+    for (i, s) in samples.iter().enumerate() {
+        for d in s.point.depths.iter().filter(|d| depth_key(d.depth_over_h) == depth_key(1.0)) {
+            for (n, &k) in d.grid.iter().enumerate() {
+                bottom.entry(k).or_default().push((i, s.h / s.f0 * (d.szz_loaded[n] - d.szz_unloaded[n])));
+            }
+        }
+    }
     let mean_profile = |skip: Option<usize>| -> (Vec<f64>, Vec<f64>) {
-        let kept: Vec<&Sample> = samples.iter().enumerate().filter(|(i, _)| Some(*i) != skip).map(|(_, s)| s).collect();
-        let rows: Vec<Sample> = kept.iter().map(|s| Sample { h: s.h, f0: s.f0, point: s.point }).collect();
-        let e = ensemble(&rows);
-        let bottom: Vec<&EnsembleRow> = e
-            .iter()
-            .filter(|r| r.component == Component::SigmaZz && depth_key(r.depth_over_h) == depth_key(1.0))
-            .collect();
-        (bottom.iter().map(|r| r.x_over_h).collect(), bottom.iter().map(|r| r.mean).collect())
+        let (mut xs, mut ys) = (Vec::new(), Vec::new());
+        for (&k, values) in &bottom {
+            let kept = values.iter().filter(|(i, _)| Some(*i) != skip);
+            let count = kept.clone().count();
+            if count > 0 {
+                xs.push(k as f64 * DX_OVER_H);
+                ys.push(kept.map(|(_, v)| v).sum::<f64>() / count as f64);
+            }
+        }
+        (xs, ys)
     };
     let (xs, ys) = mean_profile(None);
     if xs.is_empty() {

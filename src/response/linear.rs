@@ -13,6 +13,7 @@ use crate::stress::probe::total_down;
 use crate::stress::profiles::{DepthProfile, coarse_pair};
 use crate::stress::stiffness::{LinearNetwork, StiffnessError};
 use faer::Mat;
+use rayon::prelude::*;
 use std::time::Instant;
 
 /// Timings and sizes of one linear solve, for reports.
@@ -51,8 +52,9 @@ pub fn linear_responses<F: Friction>(
     let g = reference.world.grains();
     let h = frame.geometry.h;
     let base = force_columns(&frame.contacts);
+    // Points are independent: measured on the current rayon pool, collected in tag order.
     let points = tags
-        .iter()
+        .par_iter()
         .zip(&unit)
         .map(|(&tag, resp)| {
             let x0 = g.x[g.row_of[tag as usize] as usize];

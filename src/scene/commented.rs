@@ -118,6 +118,7 @@ impl Scene {
         kv(&mut out, "vx_over_sqrt_gd", f(p.vx_over_sqrt_gd), "oblique-rain: mean horizontal velocity / sqrt(g <D>)");
         kv(&mut out, "vacancies", f(p.vacancies), "crystal: fraction of empty lattice sites");
         kv(&mut out, "shear_strain", f(p.shear_strain), "sheared: simple shear gamma, top towards +x if > 0");
+        kv(&mut out, "max_fall_speed", f(p.max_fall_speed), "rain kinds: fall speed cap / sqrt(g <D>), 0 = free fall");
         out
     }
 }

@@ -80,6 +80,13 @@ pub struct PreparationParams {
     /// serialized scene when 0, so that the other kinds' scenes keep their bytes.
     #[serde(skip_serializing_if = "is_zero")]
     pub shear_strain: f64,
+    /// The rain kinds (`rain`, `oblique-rain`, `sheared`): the largest speed of a falling
+    /// grain in units of `sqrt(g <D>)`, `0` for none (SPEC's free fall). Above it a grain's
+    /// velocity is scaled down to it during the fall ([`crate::protocol::fall`]), as a
+    /// terminal velocity would; a tall grid then lands at the impact speeds of a lower one.
+    /// Left out of the serialized scene when 0.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub max_fall_speed: f64,
 }
 
 /// True for `0.0` (a key left out of the serialized scene at its default).
@@ -89,7 +96,13 @@ fn is_zero(v: &f64) -> bool {
 
 impl Default for PreparationParams {
     fn default() -> Self {
-        Self { kind: PreparationKind::Rain, vx_over_sqrt_gd: 0.0, vacancies: 0.0, shear_strain: 0.0 }
+        Self {
+            kind: PreparationKind::Rain,
+            vx_over_sqrt_gd: 0.0,
+            vacancies: 0.0,
+            shear_strain: 0.0,
+            max_fall_speed: 0.0,
+        }
     }
 }
 
@@ -499,6 +512,7 @@ impl Scene {
             toml::Table::try_from(PreparationParams::default()).expect("the preparation serializes to a table");
         // Left out of a serialized scene at 0, but a key all the same.
         prep.insert("shear_strain".into(), toml::Value::Float(0.0));
+        prep.insert("max_fall_speed".into(), toml::Value::Float(0.0));
         schema.insert("preparation".into(), toml::Value::Table(prep));
         schema
     }

@@ -251,6 +251,10 @@ pub fn memory_limit() -> u64 {
 pub const MAX_OBLIQUE_VX: f64 = 10.0;
 /// Largest `preparation.vacancies` accepted (beyond it the "crystal" is a loose pile).
 pub const MAX_VACANCIES: f64 = 0.25;
+/// Largest `preparation.max_fall_speed` accepted: `1e3 sqrt(g <D>)` is the free-fall speed
+/// from `5e5 <D>`, higher than the top of any grid the memory limit allows (a 1:4 grid that
+/// tall holds about 1e11 grains), so a larger cap would cap nothing.
+pub const MAX_FALL_SPEED: f64 = 1e3;
 /// Largest `|preparation.shear_strain|` accepted: beyond a strain of order 1 the "sheared
 /// layer" is a steady granular flow, not a shear history of the rained layer.
 pub const MAX_SHEAR_STRAIN: f64 = 1.0;
@@ -281,6 +285,23 @@ impl Scene {
         }
         if p.shear_strain != 0.0 && p.kind != PreparationKind::Sheared {
             return Err(only_for("preparation.shear_strain", "sheared"));
+        }
+        finite_in("preparation.max_fall_speed", p.max_fall_speed, Range::Between(0.0, MAX_FALL_SPEED))?;
+        if p.max_fall_speed != 0.0 && p.kind == PreparationKind::Crystal {
+            return Err(refuse(
+                "preparation.max_fall_speed",
+                "applies only to the rain kinds (rain, oblique-rain, sheared); a crystal does not fall".to_string(),
+            ));
+        }
+        if p.max_fall_speed != 0.0 && p.max_fall_speed <= p.vx_over_sqrt_gd.abs() {
+            return Err(refuse(
+                "preparation.max_fall_speed",
+                format!(
+                    "{} must exceed |preparation.vx_over_sqrt_gd| = {} (the cap would slow the oblique rain's mean drift)",
+                    p.max_fall_speed,
+                    p.vx_over_sqrt_gd.abs()
+                ),
+            ));
         }
         let gamma = p.shear_strain.abs();
         if p.kind == PreparationKind::Sheared && !(gamma > 0.0 && gamma <= MAX_SHEAR_STRAIN) {

@@ -91,42 +91,53 @@ pub struct CoarseGrainOperator {
 impl CoarseGrainOperator {
     /// Builds the operator for the contacts of `g` in a periodic width `w_box`, kernel width `w`.
     pub fn build(g: &Grains, contacts: &[Contact], w_box: f64, grid: FieldGrid, w: f64) -> CoarseGrainOperator {
-        let cut = CUT * w;
         let npts = grid.len();
         let mut trip: Vec<Triplet<usize, usize, f64>> = Vec::new();
-        let mut touched: Vec<(usize, f64)> = Vec::new();
-        for (c_idx, c) in contacts.iter().enumerate() {
-            // Branch from x_i to x_j: points x_i - s b, b = x_i - x_j (minimum image).
-            let bx = wrap_delta(g.x[c.i] - g.x[c.j], w_box);
-            let by = g.y[c.i] - g.y[c.j];
-            let (xi, yi) = (g.x[c.i], g.y[c.i]);
-            let (ylo, yhi) = (yi.min(yi - by) - cut, yi.max(yi - by) + cut);
-            let (xlo, xhi) = (xi.min(xi - bx) - cut, xi.max(xi - bx) + cut);
-            for (iy, &y) in grid.ys.iter().enumerate() {
-                if y < ylo || y > yhi {
-                    continue;
-                }
-                for ix in grid.columns_in(xlo, xhi, w_box) {
-                    let ax = wrap_delta(grid.x0 + ix as f64 * grid.dx - xi, w_box);
-                    // phi(r - (x_i - s b)) = phi(a + s b) with a = r - x_i.
-                    let v = line_integral(ax, y - yi, bx, by, w);
-                    if v > 0.0 {
-                        touched.push((grid.index(ix, iy), v));
-                    }
-                }
-            }
+        for_each_branch_weight(g, contacts, w_box, &grid, w, |c_idx, k, v, bx, by| {
             let (cx, cy) = (2 * c_idx, 2 * c_idx + 1);
-            for &(k, v) in &touched {
-                trip.push(Triplet::new(k, cx, v * bx)); // sigma_xx = F_x b_x
-                trip.push(Triplet::new(npts + k, cy, v * by)); // sigma_yy = F_y b_y
-                trip.push(Triplet::new(2 * npts + k, cx, 0.5 * v * by)); // sigma_xy, symmetrised
-                trip.push(Triplet::new(2 * npts + k, cy, 0.5 * v * bx));
-            }
-            touched.clear();
-        }
+            trip.push(Triplet::new(k, cx, v * bx)); // sigma_xx = F_x b_x
+            trip.push(Triplet::new(npts + k, cy, v * by)); // sigma_yy = F_y b_y
+            trip.push(Triplet::new(2 * npts + k, cx, 0.5 * v * by)); // sigma_xy, symmetrised
+            trip.push(Triplet::new(2 * npts + k, cy, 0.5 * v * bx));
+        });
         let matrix = SparseColMat::try_new_from_triplets(3 * npts, 2 * contacts.len(), &trip)
             .expect("triplet indices are within the operator's shape");
         CoarseGrainOperator { matrix, grid, width: w }
+    }
+}
+
+/// Calls `visit(c, k, v, b_x, b_y)` for every contact `c` (in order) and every grid point `k`
+/// its branch reaches, with `v = int_0^1 phi(r_k - x_i + s b) ds > 0` the kernel's line
+/// integral along the branch `b = x_i - x_j` (minimum image) of contact `c`.
+fn for_each_branch_weight(
+    g: &Grains,
+    contacts: &[Contact],
+    w_box: f64,
+    grid: &FieldGrid,
+    w: f64,
+    mut visit: impl FnMut(usize, usize, f64, f64, f64),
+) {
+    let cut = CUT * w;
+    for (c_idx, c) in contacts.iter().enumerate() {
+        // Branch from x_i to x_j: points x_i - s b, b = x_i - x_j (minimum image).
+        let bx = wrap_delta(g.x[c.i] - g.x[c.j], w_box);
+        let by = g.y[c.i] - g.y[c.j];
+        let (xi, yi) = (g.x[c.i], g.y[c.i]);
+        let (ylo, yhi) = (yi.min(yi - by) - cut, yi.max(yi - by) + cut);
+        let (xlo, xhi) = (xi.min(xi - bx) - cut, xi.max(xi - bx) + cut);
+        for (iy, &y) in grid.ys.iter().enumerate() {
+            if y < ylo || y > yhi {
+                continue;
+            }
+            for ix in grid.columns_in(xlo, xhi, w_box) {
+                let ax = wrap_delta(grid.x0 + ix as f64 * grid.dx - xi, w_box);
+                // phi(r - (x_i - s b)) = phi(a + s b) with a = r - x_i.
+                let v = line_integral(ax, y - yi, bx, by, w);
+                if v > 0.0 {
+                    visit(c_idx, grid.index(ix, iy), v, bx, by);
+                }
+            }
+        }
     }
 }
 
@@ -135,7 +146,8 @@ pub fn kinetic_stress(g: &Grains, w_box: f64, grid: &FieldGrid, w: f64) -> Vec<f
     let npts = grid.len();
     let mut out = vec![0.0; 3 * npts];
     let norm = 1.0 / (2.0 * std::f64::consts::PI * w * w);
-    for k in (0..g.len()).filter(|&k| !g.is_fixed(k)) {
+    // A grain at rest adds exactly +0 to every point: skipped (static layers cost nothing).
+    for k in (0..g.len()).filter(|&k| !g.is_fixed(k) && (g.vx[k] != 0.0 || g.vy[k] != 0.0)) {
         let m = 1.0 / g.inv_mass[k];
         for (iy, &y) in grid.ys.iter().enumerate() {
             let dy = y - g.y[k];
@@ -171,10 +183,18 @@ pub fn paper_profile(
 ) -> [Vec<f64>; 3] {
     let grid = FieldGrid { x0, dx, nx, ys: vec![y] };
     let kin = kinetic_stress(g, w_box, &grid, w);
-    let op = CoarseGrainOperator::build(g, contacts, w_box, grid, w);
+    // The operator's product with the one force column, accumulated directly (each row's
+    // terms in the operator's column order) instead of building the matrix for one product.
     let f = crate::stress::forces::force_columns(contacts);
-    let s = &op.matrix * faer::MatRef::from_column_major_slice(&f, f.len(), 1);
-    let comp = |b: usize| (0..nx).map(|k| s[(b * nx + k, 0)] + kin[b * nx + k]).collect::<Vec<f64>>();
+    let mut s = vec![0.0; 3 * nx];
+    for_each_branch_weight(g, contacts, w_box, &grid, w, |c, k, v, bx, by| {
+        let (fx, fy) = (f[2 * c], f[2 * c + 1]);
+        s[k] += v * bx * fx;
+        s[nx + k] += v * by * fy;
+        s[2 * nx + k] += 0.5 * v * by * fx;
+        s[2 * nx + k] += 0.5 * v * bx * fy;
+    });
+    let comp = |b: usize| (0..nx).map(|k| s[b * nx + k] + kin[b * nx + k]).collect::<Vec<f64>>();
     let (xx, yy, xy) = (comp(0), comp(1), comp(2));
     [yy, xy.into_iter().map(|v| -v).collect(), xx]
 }

@@ -155,10 +155,12 @@ fi
 
 # Requeue safety: an array element requeued (killed) while it deposits its layer runs again
 # and continues from the checkpoint its first run left; the results equal a local run's.
+# A paper-1600 layer (about 10 s of deposition on 2 threads): paper-400, which ends its
+# deposition with the static solve, deposits in well under a second and was often past it.
 cat >"$T/requeue.toml" <<STUDY
 version = 1
-preset = "paper-400"
-sizes = [400]
+preset = "paper-1600"
+sizes = [1600]
 realizations = [1]
 [response]
 depths = [1.0]
