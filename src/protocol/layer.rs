@@ -85,7 +85,7 @@ impl Layer {
             let v_max = s.preparation.max_fall_speed * (g * d).sqrt();
             crate::with_world!(&mut self.world, w => capped_fall(w, v_max, g));
         }
-        if self.scene.preparation.kind != PreparationKind::Sheared {
+        if s.preparation.kind != PreparationKind::Sheared {
             return Ok(());
         }
         let tol = Tolerances::deposition(&self.scene);
