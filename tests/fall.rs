@@ -89,10 +89,11 @@ fn a_tall_grid_blows_up_in_free_fall_and_lands_with_the_cap() {
 #[test]
 fn a_fall_speed_cap_is_refused_where_it_cannot_apply() {
     let dir = tempfile::tempdir().unwrap();
-    let cases: [(&str, f64, &[&str]); 4] = [
+    let cases: [(&str, f64, &[&str]); 5] = [
         ("paper-100", -1.0, &["preparation.max_fall_speed", "-1"]),
         ("paper-100", f64::NAN, &["preparation.max_fall_speed", "NaN"]),
         ("crystal-100", 5.0, &["preparation.max_fall_speed", "crystal"]),
+        ("paper-100-compressed", 5.0, &["preparation.max_fall_speed", "compressed"]),
         ("paper-100-oblique", 0.5, &["preparation.max_fall_speed", "vx_over_sqrt_gd"]),
     ];
     for (k, &(preset, cap, named)) in cases.iter().enumerate() {

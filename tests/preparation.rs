@@ -8,6 +8,7 @@ mod common;
 
 use granresp::engine::Grains;
 use granresp::io::checkpoint;
+use granresp::protocol::compress::compress;
 use granresp::protocol::shear::shear;
 use granresp::protocol::{Layer, Tolerances};
 use granresp::scene::{PreparationKind, Scene};
@@ -31,11 +32,17 @@ fn strip_area_fraction(g: &Grains, w: f64, lo: f64, hi: f64) -> f64 {
     covered / (w * (hi - lo))
 }
 
-/// Deposits `scene` (seed 1) and returns the layer, checking that the run ended with all five
-/// criteria and that the bottom carries the weight (recomputed from the state).
+/// Deposits `scene` (seed `seed`) and returns the layer, checked by [`check_static`].
 fn deposited(scene: &Scene, seed: u64) -> Layer {
     let mut layer = Layer::prepare(scene, seed).unwrap();
     let out = layer.deposit(&mut |_| {}).unwrap();
+    check_static(&layer, &out, scene);
+    layer
+}
+
+/// Checks that a deposition ended with all five criteria and that the bottom carries the
+/// weight (recomputed from the state).
+fn check_static(layer: &Layer, out: &granresp::protocol::Outcome, scene: &Scene) {
     assert!(out.criteria.all_hold, "{:?}", out.criteria);
     assert_eq!(out.criteria.sliding_contacts, 0);
     assert!(out.criteria.min_contacts >= 2);
@@ -45,7 +52,6 @@ fn deposited(scene: &Scene, seed: u64) -> Layer {
     });
     assert_eq!(n_mobile, scene.n_mobile());
     assert!((bottom - weight).abs() <= 1e-4 * weight, "bottom {bottom} weight {weight}");
-    layer
 }
 
 fn layer_fabric(layer: &Layer) -> FabricPair {
@@ -240,4 +246,56 @@ fn preparation_keys_are_refused_out_of_range_or_out_of_place() {
     assert_eq!(err.lines().count(), 1, "{err}");
     assert!(err.contains("preparation.vacancies: must be a number in [0, 0.25], got -0.1"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn an_isotropic_compression_loads_the_packing_isotropically_and_relaxes_to_a_static_layer() {
+    let scene = Scene::preset("paper-400-compressed").unwrap();
+    let mut layer = Layer::prepare(&scene, 1).unwrap();
+    let Layer { scene: s, rng, world, .. } = &mut layer;
+    let r = with_world!(world, w => compress(w, s, rng));
+    eprintln!("{r:?}");
+    // The servo ended with both normal stresses at the pressure asked for.
+    assert!(r.reached, "{r:?}");
+    for sigma in [r.stress.sigma_xx, r.stress.sigma_zz] {
+        assert!((sigma / r.pressure_target - 1.0).abs() <= 0.05, "{r:?}");
+    }
+    // Sum rule of a static box: the virial's sigma_zz is the top wall's force per width.
+    assert!((r.stress.sigma_zz - r.wall_pressure).abs() <= 1e-3 * r.wall_pressure, "{r:?}");
+    let out = layer.deposit(&mut |_| {}).unwrap();
+    check_static(&layer, &out, &scene);
+    // The released layer keeps its narrower box, on a fresh bottom line of the rain's rule at
+    // y = 0: side by side with equal gaps below 2 Rmin, spanning the width.
+    let (width, mut line) = with_world!(&layer.world, w => {
+        let g = w.grains();
+        (w.width(), (0..g.len()).filter(|&k| g.is_fixed(k)).map(|k| (g.x[k], g.y[k], g.r[k])).collect::<Vec<_>>())
+    });
+    assert_eq!(width.to_bits(), r.width_end.to_bits());
+    assert!(width < 0.9 * scene.width(), "width {width} against the grid's {}", scene.width());
+    line.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let gaps: Vec<f64> = line.windows(2).map(|p| p[1].0 - p[0].0 - p[0].2 - p[1].2).collect();
+    let spanned: f64 = line.iter().map(|b| 2.0 * b.2).sum::<f64>() + gaps[0] * line.len() as f64;
+    assert!(line.iter().all(|b| b.1 == 0.0), "{line:?}");
+    assert!(
+        gaps.iter().all(|&g| (g - gaps[0]).abs() < 1e-9 && (0.0..2.0 * scene.grains.r_min).contains(&g)),
+        "{gaps:?}"
+    );
+    assert!((spanned - width).abs() < 1e-9 * width, "{spanned} against {width}");
+    // A dense frictional packing: jammed disks lie between random loose and random close packing.
+    let (h, phi) = with_world!(&layer.world, w => {
+        let h = w.grains().y.iter().cloned().fold(0.0, f64::max);
+        (h, strip_area_fraction(w.grains(), width, 0.25 * h, 0.75 * h))
+    });
+    let rain = deposited(&Scene::preset("paper-400").unwrap(), 1);
+    let phi_rain = with_world!(&rain.world, w => {
+        let h = w.grains().y.iter().cloned().fold(0.0, f64::max);
+        strip_area_fraction(w.grains(), w.width(), 0.25 * h, 0.75 * h)
+    });
+    eprintln!("area fraction {phi} (rain {phi_rain}), h {h}, fabric {:?}", layer_fabric(&layer));
+    assert!((0.76..0.86).contains(&phi), "area fraction {phi}");
+    // The checkpoint keeps the box: loaded, it has the same width and writes the same bytes.
+    let bytes = checkpoint::to_bytes(&layer);
+    let back = checkpoint::from_bytes(&bytes, "compressed").unwrap();
+    assert_eq!(with_world!(&back.world, w => w.width()).to_bits(), width.to_bits());
+    assert_eq!(checkpoint::to_bytes(&back), bytes);
 }

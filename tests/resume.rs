@@ -155,34 +155,37 @@ fn killed_deposition_resumes_bit_identically() {
     assert!(!again.join("layer.ckpt").exists());
 }
 
-/// A sheared deposition killed inside its shear stage (which saves no partial checkpoint)
-/// starts again from step 0 when rerun; killed in its final relaxation, it resumes from the
-/// partial checkpoint; either way it ends with the uninterrupted run's bytes.
+/// A sheared or compressed deposition killed inside its preparation stage (the shear, the
+/// compression, which save no partial checkpoint) starts again from step 0 when rerun;
+/// killed in its final relaxation, it resumes from the partial checkpoint (the compressed
+/// layer's carries its narrower box); either way it ends with the uninterrupted run's bytes.
 #[test]
-fn killed_sheared_deposition_restarts_its_shear_and_resumes_its_relaxation() {
-    let d = tmp("sheared");
-    let reference = d.join("reference");
-    let base = ["deposit", "--preset", "paper-100-sheared", "--seed", "1", "--quiet"];
-    let mut args: Vec<String> = base.iter().map(|a| a.to_string()).collect();
-    args.extend(["--out".into(), s(&reference).into()]);
-    let out = bin().args(&args).output().unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+fn killed_deposition_restarts_its_preparation_stage_and_resumes_its_relaxation() {
+    for preset in ["paper-100-sheared", "paper-100-compressed"] {
+        let d = tmp(preset);
+        let reference = d.join("reference");
+        let base = ["deposit", "--preset", preset, "--seed", "1", "--quiet"];
+        let mut args: Vec<String> = base.iter().map(|a| a.to_string()).collect();
+        args.extend(["--out".into(), s(&reference).into()]);
+        let out = bin().args(&args).output().unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
 
-    let k = d.join("killed");
-    let partial = k.join("partial.ckpt");
-    let mut fresh: Vec<String> = base.iter().map(|a| a.to_string()).collect();
-    fresh.extend(["--out".into(), s(&k).into(), "--checkpoint-every".into(), "0.05".into()]);
-    // The rain settles in ~0.1 s and the shear takes seconds: this kill lands in the shear.
-    assert!(!kill_after(&fresh, 0.5), "the sheared deposition finished within 0.5 s");
-    assert!(!partial.exists(), "the shear stage writes no partial checkpoint");
-    // Rerun from the start, killed in the final relaxation after a checkpoint, then resumed.
-    let resume: Vec<String> =
-        ["deposit", "--resume", s(&partial), "--out", s(&k), "--quiet"].iter().map(|a| a.to_string()).collect();
-    assert!(!kill_after_checkpoint(&fresh, &partial, 0.0), "finished before its first checkpoint");
-    let out = bin().args(&resume).output().unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    same(&reference, &k, &DEPOSIT_FILES);
-    assert!(!partial.exists());
+        let k = d.join("killed");
+        let partial = k.join("partial.ckpt");
+        let mut fresh: Vec<String> = base.iter().map(|a| a.to_string()).collect();
+        fresh.extend(["--out".into(), s(&k).into(), "--checkpoint-every".into(), "0.05".into()]);
+        // The shear and the compression take about a second: this kill lands in them.
+        assert!(!kill_after(&fresh, 0.5), "{preset}: the deposition finished within 0.5 s");
+        assert!(!partial.exists(), "{preset}: the preparation stage writes no partial checkpoint");
+        // Rerun from the start, killed in the final relaxation after a checkpoint, then resumed.
+        let resume: Vec<String> =
+            ["deposit", "--resume", s(&partial), "--out", s(&k), "--quiet"].iter().map(|a| a.to_string()).collect();
+        assert!(!kill_after_checkpoint(&fresh, &partial, 0.0), "{preset}: finished before its first checkpoint");
+        let out = bin().args(&resume).output().unwrap();
+        assert!(out.status.success(), "{preset}: {}", String::from_utf8_lossy(&out.stderr));
+        same(&reference, &k, &DEPOSIT_FILES);
+        assert!(!partial.exists());
+    }
 }
 
 #[test]

@@ -2,7 +2,8 @@
 //! protocol and the measurements read it through accessors ([`World::grains`],
 //! [`World::contacts`], the energies) and change it only through the named mutators
 //! ([`World::set_external_force`], [`World::set_velocity`], [`World::stop_motion`],
-//! [`World::displace`], [`World::set_time_step`]).
+//! [`World::displace`], [`World::set_time_step`]; the box mutators of
+//! [`crate::engine::reshape`]).
 //!
 //! `World::run` is a short, linear list of phases per step (close the previous step and open
 //! this one: sum forces, half kick, half kick, drift -> maybe rebuild -> forces), each timed,
@@ -99,8 +100,8 @@ pub struct World<F: Friction> {
     pub(super) neighbors: NeighborList,
     pub(super) pairs: PairStates,
     /// Histories across rebuilds; stays empty in a frictionless scene.
-    table: PairTable,
-    dynamics: Dynamics,
+    pub(super) table: PairTable,
+    pub(super) dynamics: Dynamics,
     /// Steps done.
     pub(super) step: u64,
     pub(super) counters: Counters,

@@ -110,6 +110,11 @@ pub fn image_bytes<F: Friction>(r: Realization, w: &World<F>) -> Vec<u8> {
     put_f64(&mut p, w.dt());
     p.push(u8::from(F::ON));
     put_world(&mut p, w);
+    // The box width, only where a preparation changed it (an isotropically compressed
+    // layer): every other checkpoint keeps its bytes and takes its width from its scene.
+    if w.width().to_bits() != r.scene.width().to_bits() {
+        put_f64(&mut p, w.width());
+    }
     container(MAGIC, CHECKPOINT_VERSION, &p)
 }
 
@@ -172,7 +177,10 @@ pub fn from_bytes(bytes: &[u8], name: &str) -> Result<Layer, CheckpointError> {
     }
     let frictional = r.take(1).ok_or_else(|| bad("friction flag"))?[0] == 1;
     let state = read_state(&mut r).map_err(|what| bad(&what))?;
-    let dynamics = params.dynamics;
+    let mut dynamics = params.dynamics;
+    if r.at < payload.len() {
+        dynamics.width = box_width(&mut r, &params.scene).map_err(|what| bad(&what))?;
+    }
     let world = if frictional {
         AnyWorld::Frictional(World::from_state(state, dynamics).map_err(|e| bad(&format!("world state: {e}")))?)
     } else {
@@ -187,6 +195,21 @@ pub fn from_bytes(bytes: &[u8], name: &str) -> Result<Layer, CheckpointError> {
     }
     crate::with_world!(&world, w => physical_grains(w.grains(), scene.grains.density)).map_err(|what| bad(&what))?;
     Ok(Layer { scene, seed, rng, world })
+}
+
+/// The optional box width record after the world state (written where a preparation changed
+/// the width): finite, positive, and at most the scene's width (a preparation only
+/// compresses), at least two largest grains plus the skin as the scene's own width must be.
+fn box_width(r: &mut Reader, scene: &Scene) -> Result<f64, String> {
+    let w = r.f64().ok_or("box width")?;
+    let min = 4.0 * scene.grains.r_max + scene.numerics.skin;
+    if !(w.is_finite() && w >= min && w <= scene.width()) {
+        return Err(format!(
+            "box width {w:?} is outside [4 Rmax + skin, the scene's width] = [{min}, {}]",
+            scene.width()
+        ));
+    }
+    Ok(w)
 }
 
 /// Refuses grains that no run can have made: a non-finite value in any column, a radius

@@ -2,6 +2,7 @@
 //! that deposition produces, checkpoints store, and every later stage reads.
 
 use crate::engine::{AnyWorld, GrainRecord, Grains};
+use crate::protocol::compress::compress;
 use crate::protocol::criteria::Tolerances;
 use crate::protocol::equilibrate::{Outcome, RunError, Status, run_to_equilibrium};
 use crate::protocol::fall::capped_fall;
@@ -70,7 +71,9 @@ impl Layer {
     /// on a prepared layer at step 0: with `preparation.max_fall_speed` set, the capped fall
     /// ([`capped_fall`]); then, for a `sheared` scene, the rain brought to rest (the five
     /// criteria of the deposition, progress reported) and sheared by
-    /// `preparation.shear_strain` ([`shear`]). Nothing for the other kinds, or once the layer
+    /// `preparation.shear_strain` ([`shear`]); for a `compressed` scene, the isotropic
+    /// compression and the release onto a fresh bottom line ([`compress`]). Nothing for the
+    /// other kinds, or once the layer
     /// has stepped (a resumed deposition is past these stages). The stages write no partial
     /// checkpoint: a run killed inside them starts them again from step 0 (they are
     /// deterministic, so it ends with the same layer).
@@ -84,6 +87,11 @@ impl Layer {
             let (g, d) = (s.gravity.g, s.mean_diameter());
             let v_max = s.preparation.max_fall_speed * (g * d).sqrt();
             crate::with_world!(&mut self.world, w => capped_fall(w, v_max, g));
+        }
+        if s.preparation.kind == PreparationKind::Compressed {
+            let (scene, rng) = (&self.scene, &mut self.rng);
+            crate::with_world!(&mut self.world, w => compress(w, scene, rng));
+            return Ok(());
         }
         if s.preparation.kind != PreparationKind::Sheared {
             return Ok(());

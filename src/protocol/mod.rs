@@ -2,6 +2,7 @@
 //! criteria, blow-up detection), the static solve that ends relaxations, and the layer that
 //! checkpoints store. Reads the engine only through `World`'s accessors and mutators.
 
+pub mod compress;
 pub mod criteria;
 pub mod crystal;
 pub mod draws;

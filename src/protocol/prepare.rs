@@ -2,7 +2,8 @@
 //! grains with random radii and velocities, drawn from one ChaCha8 stream per realization;
 //! the scene's `[preparation]` kind chooses the rain (SPEC), the oblique rain (the same grid
 //! with a mean horizontal velocity), the crystal ([`crate::protocol::crystal`]) or the rain
-//! of a sheared layer ([`crate::protocol::shear`]).
+//! of a sheared layer ([`crate::protocol::shear`]) or the grid an isotropically compressed
+//! layer is made of ([`crate::protocol::compress`]).
 
 use crate::engine::GrainRecord;
 use crate::protocol::crystal::crystal;
@@ -49,7 +50,8 @@ pub fn prepare(scene: &Scene, rng: &mut ChaCha8Rng) -> Vec<GrainRecord> {
     match p.kind {
         // The sheared layer starts as the rain; its shear comes after the rain is at rest
         // (crate::protocol::layer::Layer::prepare_history).
-        PreparationKind::Rain | PreparationKind::Sheared => rain(scene, 0.0, rng),
+        // So do the compressed layer's (crate::protocol::compress, after the grid is made).
+        PreparationKind::Rain | PreparationKind::Sheared | PreparationKind::Compressed => rain(scene, 0.0, rng),
         PreparationKind::ObliqueRain => {
             let sqrt_gd = (scene.gravity.g * scene.mean_diameter()).sqrt();
             rain(scene, p.vx_over_sqrt_gd * sqrt_gd, rng)
@@ -68,24 +70,11 @@ pub fn prepare(scene: &Scene, rng: &mut ChaCha8Rng) -> Vec<GrainRecord> {
 fn rain(scene: &Scene, mean_vx: f64, rng: &mut ChaCha8Rng) -> Vec<GrainRecord> {
     let rmax = scene.grains.r_max;
     let w = scene.width();
-    let radius = |rng: &mut ChaCha8Rng| draw_radius(scene, rng);
-    // Bottom line: as many grains as fit side by side, then equal gaps g = (W - sum d)/n,
-    // so that the gap is below 2 r_next / n <= 2 Rmin for n >= 2 (no grain passes through).
-    let mut bottom_r = Vec::new();
-    let mut used = 0.0;
-    loop {
-        let r = radius(rng);
-        if used + 2.0 * r > w && bottom_r.len() >= 2 {
-            break;
-        }
-        used += 2.0 * r;
-        bottom_r.push(r);
-    }
-    let gap = ((w - used) / bottom_r.len() as f64).max(0.0);
+    let bottom = bottom_line(scene, w, rng);
     let n = scene.n_mobile();
     let spacing = 2.0 * rmax;
-    let mut recs = Vec::with_capacity(n + bottom_r.len());
-    let mobile_r: Vec<f64> = (0..n).map(|_| radius(rng)).collect();
+    let mut recs = Vec::with_capacity(n + bottom.len());
+    let mobile_r: Vec<f64> = (0..n).map(|_| draw_radius(scene, rng)).collect();
     for (k, &r) in mobile_r.iter().enumerate() {
         let (row, col) = (k / scene.layer.n_cols, k % scene.layer.n_cols);
         let (mut vx, vy) = draw_velocity(scene, rng);
@@ -104,14 +93,37 @@ fn rain(scene: &Scene, mean_vx: f64, rng: &mut ChaCha8Rng) -> Vec<GrainRecord> {
             fixed: false,
         });
     }
+    for (b, &(x, r)) in bottom.iter().enumerate() {
+        recs.push(GrainRecord { tag: (n + b) as u32, x, y: 0.0, r, vx: 0.0, vy: 0.0, omega: 0.0, fixed: true });
+    }
+    recs
+}
+
+/// The rain's bottom line for the periodic width `w`, as `(x, r)` from `x = r` on: radii
+/// drawn from `rng` until no further grain fits side by side, then equal gaps
+/// `g = (W - sum d) / n`, so that the gap is below `2 r_next / n <= 2 Rmin` for `n >= 2` (no
+/// grain passes through).
+pub fn bottom_line(scene: &Scene, w: f64, rng: &mut ChaCha8Rng) -> Vec<(f64, f64)> {
+    let mut bottom_r = Vec::new();
+    let mut used = 0.0;
+    loop {
+        let r = draw_radius(scene, rng);
+        if used + 2.0 * r > w && bottom_r.len() >= 2 {
+            break;
+        }
+        used += 2.0 * r;
+        bottom_r.push(r);
+    }
+    let gap = ((w - used) / bottom_r.len() as f64).max(0.0);
     let mut x = 0.0;
+    let mut line = Vec::with_capacity(bottom_r.len());
     for (b, &r) in bottom_r.iter().enumerate() {
         if b > 0 {
             x += bottom_r[b - 1] + gap + r;
         } else {
             x = r;
         }
-        recs.push(GrainRecord { tag: (n + b) as u32, x, y: 0.0, r, vx: 0.0, vy: 0.0, omega: 0.0, fixed: true });
+        line.push((x, r));
     }
-    recs
+    line
 }

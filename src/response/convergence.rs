@@ -350,8 +350,7 @@ pub fn rescaled_layer(layer: &Layer, n: &Numerics) -> Result<Layer, ConvergenceE
 /// at least `W / (n + 1)` apart ([`overload_points`] keeps the periodic gap too, so spacing
 /// `W / n` would give fewer than `n`).
 pub fn spread_points(layer: &Layer, n: usize) -> Vec<Tag> {
-    let width = layer.scene.width();
-    let mut tags = with_world!(&layer.world, w => overload_points(w.grains(), width, width / (n + 1) as f64));
+    let mut tags = with_world!(&layer.world, w => overload_points(w.grains(), w.width(), w.width() / (n + 1) as f64));
     tags.truncate(n);
     tags
 }

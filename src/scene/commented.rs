@@ -114,7 +114,12 @@ impl Scene {
         let p = &self.preparation;
         section(&mut out, "preparation");
         let kind = toml::Value::try_from(p.kind).expect("a preparation kind serializes to a string").to_string();
-        kv(&mut out, "kind", kind, "rain | oblique-rain | crystal | sheared (README, Preparation histories)");
+        kv(
+            &mut out,
+            "kind",
+            kind,
+            "rain | oblique-rain | crystal | sheared | compressed (README, Preparation histories)",
+        );
         kv(&mut out, "vx_over_sqrt_gd", f(p.vx_over_sqrt_gd), "oblique-rain: mean horizontal velocity / sqrt(g <D>)");
         kv(&mut out, "vacancies", f(p.vacancies), "crystal: fraction of empty lattice sites");
         kv(&mut out, "shear_strain", f(p.shear_strain), "sheared: simple shear gamma, top towards +x if > 0");

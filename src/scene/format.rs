@@ -61,13 +61,17 @@ pub enum PreparationKind {
     /// increments `x += d_gamma y` of the mobile grains over the fixed bottom line
     /// ([`crate::protocol::shear`]), the shear not reversed.
     Sheared,
+    /// The rain's grid without gravity compressed isotropically (periodic width and height
+    /// together) between its bottom line and a top wall to a set pressure, then put on a
+    /// fresh bottom line under gravity with the top freed ([`crate::protocol::compress`]).
+    Compressed,
 }
 
 /// The `[preparation]` section.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct PreparationParams {
-    /// Which preparation: `rain` (default), `oblique-rain`, `crystal`, `sheared`.
+    /// Which preparation: `rain` (default), `oblique-rain`, `crystal`, `sheared`, `compressed`.
     pub kind: PreparationKind,
     /// `oblique-rain`: mean horizontal velocity of the falling grains in units of
     /// `sqrt(g <D>)` (positive: towards +x).
@@ -387,11 +391,15 @@ pub const PRESETS: [(&str, usize); 5] =
 
 /// The preparation presets, `SIZE` being `N` of a paper preset (100 ... 6400): each is the
 /// paper preset of that size with another `[preparation]` (README, Preparation histories).
-pub const PREPARATION_PRESETS: [(&str, &str); 6] = [
+pub const PREPARATION_PRESETS: [(&str, &str); 7] = [
     ("paper-SIZE-oblique", "the rain with a mean horizontal velocity sqrt(g <D>) (preparation.vx_over_sqrt_gd = 1)"),
     (
         "paper-SIZE-sheared",
         "the rain at rest, then sheared by gamma = 0.3, top towards +x (preparation.shear_strain = 0.3)",
+    ),
+    (
+        "paper-SIZE-compressed",
+        "the rain's grid compressed isotropically without gravity to half its weight per width, then freed under gravity",
     ),
     ("crystal-SIZE", "a triangular crystal of equal disks (Rmin = Rmax = <D>/2), at rest, mu = 0.5"),
     ("crystal-SIZE-frictionless", "the same crystal with mu = 0"),
@@ -428,6 +436,10 @@ impl Scene {
             if tail == "-oblique" {
                 s.preparation.kind = PreparationKind::ObliqueRain;
                 s.preparation.vx_over_sqrt_gd = 1.0;
+                return Ok(s);
+            }
+            if tail == "-compressed" {
+                s.preparation.kind = PreparationKind::Compressed;
                 return Ok(s);
             }
             if tail == "-sheared" {

@@ -287,10 +287,13 @@ impl Scene {
             return Err(only_for("preparation.shear_strain", "sheared"));
         }
         finite_in("preparation.max_fall_speed", p.max_fall_speed, Range::Between(0.0, MAX_FALL_SPEED))?;
-        if p.max_fall_speed != 0.0 && p.kind == PreparationKind::Crystal {
+        if p.max_fall_speed != 0.0 && matches!(p.kind, PreparationKind::Crystal | PreparationKind::Compressed) {
             return Err(refuse(
                 "preparation.max_fall_speed",
-                "applies only to the rain kinds (rain, oblique-rain, sheared); a crystal does not fall".to_string(),
+                format!(
+                    "applies only to the rain kinds (rain, oblique-rain, sheared); a {} layer does not fall",
+                    if p.kind == PreparationKind::Crystal { "crystal" } else { "compressed" }
+                ),
             ));
         }
         if p.max_fall_speed != 0.0 && p.max_fall_speed <= p.vx_over_sqrt_gd.abs() {

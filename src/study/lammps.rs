@@ -151,8 +151,9 @@ pub fn export_lammps(source: &ExportSource, pair: LammpsPair, out: &Path) -> Res
         }
     };
     let mut scene = layer.scene.clone();
-    scene.layer.width = scene.width();
-    let (records, dt) = with_world!(&layer.world, w => (w.grains().records_by_tag(), w.dt()));
+    let (records, dt, width) = with_world!(&layer.world, w => (w.grains().records_by_tag(), w.dt(), w.width()));
+    // The box of the layer (a compressed preparation's is narrower than its scene's).
+    scene.layer.width = width;
     let script = input_script(&scene, dt, pair)?;
     let title = format!("granresp export of {name}: type 1 mobile, type 2 fixed, id = granresp id + 1");
     let data = data_string(&records, scene.layer.width, scene.grains.density, &title);

@@ -553,7 +553,7 @@ pub fn respond_layers(
         n_grains: first.scene.n_mobile(),
         h: references.iter().map(|r| r.h()).collect(),
         h_over_mean_d: references.iter().map(|r| r.h() / first.scene.mean_diameter()).collect(),
-        width: first.scene.width(),
+        width: crate::with_world!(&first.world, w => w.width()),
         f0_weights,
         f0: setup.f0,
         depths_over_h: setup.depths_over_h.clone(),

@@ -97,8 +97,11 @@ pub fn validate(layer_path: &Path, opts: &ValidateOptions, out: &Path, threads: 
         let tags = match given {
             Some(tags) => tags,
             None => {
-                let pts =
-                    overload_points(reference.world.grains(), layer.scene.width(), 6.0 * layer.scene.mean_diameter());
+                let pts = overload_points(
+                    reference.world.grains(),
+                    reference.world.width(),
+                    6.0 * layer.scene.mean_diameter(),
+                );
                 anyhow::ensure!(pts.len() >= 2, "{}: fewer than two overload points", layer_path.display());
                 (pts[0], pts[pts.len() / 2])
             }
