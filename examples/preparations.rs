@@ -1,17 +1,19 @@
 //! Compares preparation histories from their sweep folders: the contact fabric of every
-//! layer, the bottom response (peak, FWHM, peak position) and one figure with the mean
-//! bottom profile of each preparation.
+//! layer, the bottom response (peak, FWHM, peak position), the bulk response at `z = h/2`
+//! (peak and FWHM with jackknife errors over the points) and one figure with the mean bottom
+//! profile of each preparation.
 //!
 //! `cargo run --release --example preparations -- OUT_DIR S1 S2 ...`, each `S` the `--out`
-//! of a `granresp sweep` of one size (its `N<size>/seed-*/layer.ckpt`, `N<size>/ensemble.csv`
-//! and `sweep.json`), labelled by its folder name. Prints one markdown row per sweep and
+//! of a `granresp sweep` of one size (its `N<size>/seed-*/layer.ckpt`, `N<size>/ensemble.csv`,
+//! `N<size>/points.csv`, `N<size>/summary.json` and `sweep.json`), labelled by its folder name. Prints one markdown row per sweep and
 //! writes `OUT_DIR/bottom_profiles.svg/.png`.
 
 use anyhow::{Context, Result};
 use granresp::io::checkpoint;
 use granresp::io::ensemble_table::read_ensemble_csv;
 use granresp::io::figures::profile::{Curve, profiles};
-use granresp::response::ensemble::Component;
+use granresp::io::points_table::parse_points_csv;
+use granresp::response::ensemble::{Component, Sample, peak_at};
 use granresp::stress::fabric::fabric;
 use granresp::with_world;
 use std::path::{Path, PathBuf};
@@ -31,9 +33,9 @@ fn main() -> Result<()> {
     std::fs::create_dir_all(&out)?;
     let mut curves = Vec::new();
     println!(
-        "| preparation | layers | h/<D> | fabric anisotropy | fabric angle (deg) | peak h dsigma_zz/F0 | FWHM / h | peak position x/h |"
+        "| preparation | layers | h/<D> | fabric anisotropy | fabric angle (deg) | peak h dsigma_zz/F0 | FWHM / h | peak position x/h | bulk (z = h/2) peak | bulk FWHM / h |"
     );
-    println!("| --- | --- | --- | --- | --- | --- | --- | --- |");
+    println!("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |");
     for dir in &args[1..] {
         let dir = Path::new(dir);
         let label = dir.file_name().context("a sweep folder")?.to_string_lossy().to_string();
@@ -60,8 +62,18 @@ fn main() -> Result<()> {
         let peak = &size["bottom_peak"];
         let (a, ae) = mean_err(&aniso);
         let (t, te) = mean_err(&angle);
+        let points_path = size_dir.join("points.csv");
+        let points = parse_points_csv(&std::fs::read_to_string(&points_path)?, &points_path.display().to_string())
+            .map_err(anyhow::Error::msg)?;
+        let summary: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(size_dir.join("summary.json"))?)?;
+        let f0 = summary["f0"].as_f64().context("summary.json: f0")?;
+        let h: Vec<f64> =
+            summary["h"].as_array().context("summary.json: h")?.iter().filter_map(|v| v.as_f64()).collect();
+        let samples: Vec<Sample> = points.iter().map(|(l, p)| Sample { h: h[*l], f0, point: p }).collect();
+        let bulk = peak_at(&samples, 0.5).context("no point measured at z = h/2")?;
         println!(
-            "| {label} | {} | {:.2} | {a:.3} ± {ae:.3} | {t:+.1} ± {te:.1} | {:.3} ± {:.3} | {:.2} ± {:.2} | {:+.2} |",
+            "| {label} | {} | {:.2} | {a:.3} ± {ae:.3} | {t:+.1} ± {te:.1} | {:.3} ± {:.3} | {:.2} ± {:.2} | {:+.2} | {:.3} ± {:.3} | {:.2} ± {:.2} |",
             seeds.len(),
             size["h_over_mean_d"].as_f64().unwrap_or(f64::NAN),
             peak["peak"].as_f64().unwrap_or(f64::NAN),
@@ -69,6 +81,10 @@ fn main() -> Result<()> {
             peak["fwhm_over_h"].as_f64().unwrap_or(f64::NAN),
             peak["fwhm_stderr"].as_f64().unwrap_or(f64::NAN),
             top.x_over_h,
+            bulk.peak,
+            bulk.peak_stderr,
+            bulk.fwhm_over_h,
+            bulk.fwhm_stderr,
         );
         curves.push(Curve {
             label,

@@ -159,10 +159,11 @@ pub fn peak_and_fwhm(xs: &[f64], ys: &[f64]) -> (f64, f64) {
     (peak, right - left)
 }
 
-/// Bottom-response statistics of a set of points.
+/// Peak statistics of the mean response of a set of points at one depth (the bottom's in
+/// the summaries).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PeakStats {
-    /// Peak of the mean `h delta sigma_zz / F0` at the bottom.
+    /// Peak of the mean `h delta sigma_zz / F0` (at the bottom in the summaries).
     pub peak: f64,
     /// Jackknife standard error of the peak over the points (dimensionless).
     pub peak_stderr: f64,
@@ -174,17 +175,24 @@ pub struct PeakStats {
     pub points: usize,
 }
 
-/// Peak and width of the mean bottom response, with jackknife standard errors over points.
-///
-/// The bottom `h delta sigma_zz / F0` of every sample is gathered once per grid index, in
-/// sample order; the mean profile and each leave-one-out profile are sums over those values in
-/// that order (the same sums, bit for bit, as [`ensemble`] of the kept samples), so the
-/// jackknife costs `O(points^2 grid)` additions instead of `points` whole ensembles.
+/// Peak and width of the mean bottom response, with jackknife standard errors over points:
+/// [`peak_at`] the bottom, `z = h`.
 pub fn bottom_peak(samples: &[Sample]) -> Option<PeakStats> {
+    peak_at(samples, 1.0)
+}
+
+/// Peak and width of the mean response `h delta sigma_zz / F0` at the depth `z = depth_over_h
+/// h`, with jackknife standard errors over points (`None` when no sample has that depth).
+///
+/// The values of every sample at that depth are gathered once per grid index, in sample
+/// order; the mean profile and each leave-one-out profile are sums over those values in that
+/// order (the same sums, bit for bit, as [`ensemble`] of the kept samples), so the jackknife
+/// costs `O(points^2 grid)` additions instead of `points` whole ensembles.
+pub fn peak_at(samples: &[Sample], depth_over_h: f64) -> Option<PeakStats> {
     // Per grid index: (sample index, value) in sample order.
     let mut bottom: BTreeMap<i32, Vec<(usize, f64)>> = BTreeMap::new();
     for (i, s) in samples.iter().enumerate() {
-        for d in s.point.depths.iter().filter(|d| depth_key(d.depth_over_h) == depth_key(1.0)) {
+        for d in s.point.depths.iter().filter(|d| depth_key(d.depth_over_h) == depth_key(depth_over_h)) {
             for (n, &k) in d.grid.iter().enumerate() {
                 bottom.entry(k).or_default().push((i, s.h / s.f0 * (d.szz_loaded[n] - d.szz_unloaded[n])));
             }
