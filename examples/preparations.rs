@@ -1,12 +1,12 @@
 //! Compares preparation histories from their sweep folders: the contact fabric of every
 //! layer, the bottom response (peak, FWHM, peak position), the bulk response at `z = h/2`
 //! (peak and FWHM with jackknife errors over the points) and one figure with the mean bottom
-//! profile of each preparation.
+//! profile of each preparation and one with the bulk profiles.
 //!
 //! `cargo run --release --example preparations -- OUT_DIR S1 S2 ...`, each `S` the `--out`
 //! of a `granresp sweep` of one size (its `N<size>/seed-*/layer.ckpt`, `N<size>/ensemble.csv`,
 //! `N<size>/points.csv`, `N<size>/summary.json` and `sweep.json`), labelled by its folder name. Prints one markdown row per sweep and
-//! writes `OUT_DIR/bottom_profiles.svg/.png`.
+//! writes `OUT_DIR/bottom_profiles.svg/.png` and `OUT_DIR/bulk_profiles.svg/.png`.
 
 use anyhow::{Context, Result};
 use granresp::io::checkpoint;
@@ -31,7 +31,7 @@ fn main() -> Result<()> {
     anyhow::ensure!(args.len() >= 2, "usage: preparations OUT_DIR SWEEP_DIR...");
     let out = PathBuf::from(&args[0]);
     std::fs::create_dir_all(&out)?;
-    let mut curves = Vec::new();
+    let (mut curves, mut bulk_curves) = (Vec::new(), Vec::new());
     println!(
         "| preparation | layers | h/<D> | fabric anisotropy | fabric angle (deg) | peak h dsigma_zz/F0 | FWHM / h | peak position x/h | bulk (z = h/2) peak | bulk FWHM / h |"
     );
@@ -56,8 +56,10 @@ fn main() -> Result<()> {
             angle.push(f.contacts.angle_deg);
         }
         let rows = read_ensemble_csv(&size_dir.join("ensemble.csv"))?;
-        let bottom: Vec<_> =
-            rows.iter().filter(|r| r.component == Component::SigmaZz && (r.depth_over_h - 1.0).abs() < 1e-9).collect();
+        let at = |depth: f64| -> Vec<_> {
+            rows.iter().filter(|r| r.component == Component::SigmaZz && (r.depth_over_h - depth).abs() < 1e-9).collect()
+        };
+        let bottom = at(1.0);
         let top = bottom.iter().max_by(|a, b| a.mean.total_cmp(&b.mean)).context("no bottom sigma_zz rows")?;
         let peak = &size["bottom_peak"];
         let (a, ae) = mean_err(&aniso);
@@ -86,6 +88,13 @@ fn main() -> Result<()> {
             bulk.fwhm_over_h,
             bulk.fwhm_stderr,
         );
+        let bulk_rows = at(0.5);
+        bulk_curves.push(Curve {
+            label: label.clone(),
+            x: bulk_rows.iter().map(|r| r.x_over_h).collect(),
+            y: bulk_rows.iter().map(|r| r.mean).collect(),
+            err: None,
+        });
         curves.push(Curve {
             label,
             x: bottom.iter().map(|r| r.x_over_h).collect(),
@@ -99,6 +108,14 @@ fn main() -> Result<()> {
         "x / h",
         "h dsigma_zz / F0 (bottom)",
         &curves,
+    )?;
+    eprintln!("wrote {} and {}", files[0].display(), files[1].display());
+    let files = profiles(
+        &out.join("bulk_profiles"),
+        "bulk response (z = h/2) per preparation",
+        "x / h",
+        "h dsigma_zz / F0 (z = h/2)",
+        &bulk_curves,
     )?;
     eprintln!("wrote {} and {}", files[0].display(), files[1].display());
     Ok(())
