@@ -161,7 +161,9 @@ fn killed_deposition_resumes_bit_identically() {
 /// layer's carries its narrower box); either way it ends with the uninterrupted run's bytes.
 #[test]
 fn killed_deposition_restarts_its_preparation_stage_and_resumes_its_relaxation() {
-    for preset in ["paper-100-sheared", "paper-100-compressed"] {
+    // paper-400 for the compression: paper-100's final relaxation (~0.1 s) may end before its
+    // first checkpoint; paper-400's takes ~0.4 s of a 3.7 s deposition.
+    for preset in ["paper-100-sheared", "paper-400-compressed"] {
         let d = tmp(preset);
         let reference = d.join("reference");
         let base = ["deposit", "--preset", preset, "--seed", "1", "--quiet"];
