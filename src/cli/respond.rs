@@ -37,6 +37,10 @@ pub struct ResponseArgs {
     /// solve that otherwise finishes each relaxation once contacts stop changing and slipping.
     #[arg(long)]
     md_to_rest: bool,
+    /// Let the static solves finish contacts creeping at the Coulomb limit
+    /// (equilibrium.static_solve_creep = true for the response runs, whatever the layer's scene says).
+    #[arg(long, conflicts_with = "md_to_rest")]
+    static_solve_creep: bool,
     #[command(flatten)]
     pub output: OutputOpts,
 }
@@ -55,6 +59,7 @@ impl ResponseArgs {
                 MethodArg::Linear => Method::Linear,
             },
             md_to_rest: self.md_to_rest,
+            static_solve_creep: self.static_solve_creep,
             figures: !self.output.no_figures,
         }
     }

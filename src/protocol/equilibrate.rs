@@ -4,7 +4,7 @@
 
 use crate::engine::{Contact, Friction, Grains, Tag, World};
 use crate::protocol::criteria::{Criteria, EquilibriumMonitor, Tolerances};
-use crate::protocol::statics::{StaticSolve, solve_static};
+use crate::protocol::statics::{Slips, StaticSolve, solve_static};
 use crate::scene::EquilibriumParams;
 use std::time::Instant;
 
@@ -74,8 +74,10 @@ pub struct Outcome {
 
 /// When a relaxation tries a static solve ([`crate::protocol::statics`]): after
 /// `static_solve_quiet_tests` consecutive tests with criteria 1, 2 and 4 holding and the
-/// kinetic energy below `static_solve_kinetic_energy`. A refused solve doubles the quiet
-/// tests asked for the next try; after [`STATIC_SOLVE_TRIES`] refusals the run stays MD.
+/// kinetic energy below `static_solve_kinetic_energy`; with `static_solve_creep`, criterion 2
+/// is not asked (contacts creeping at the Coulomb limit finish their slip in the solve,
+/// [`Slips::Finish`]). A refused solve doubles the quiet tests asked for the next try; after
+/// [`STATIC_SOLVE_TRIES`] refusals the run stays MD.
 struct StaticSolvePolicy {
     quiet_needed: u32,
     quiet: u32,
@@ -104,9 +106,15 @@ impl StaticSolvePolicy {
         if self.quiet_needed == 0 || self.tries >= STATIC_SOLVE_TRIES {
             return false;
         }
-        let quiet = c.contacts_changed == 0 && c.sliding_contacts == 0 && c.min_contacts >= p.min_contacts;
+        let still = p.static_solve_creep || c.sliding_contacts == 0;
+        let quiet = c.contacts_changed == 0 && still && c.min_contacts >= p.min_contacts;
         self.quiet = if quiet { self.quiet + 1 } else { 0 };
         self.quiet >= self.quiet_needed && c.kinetic_energy_per_grain <= p.static_solve_kinetic_energy
+    }
+
+    /// How the solve treats contacts at the Coulomb limit.
+    fn slips(p: &EquilibriumParams) -> Slips {
+        if p.static_solve_creep { Slips::Finish } else { Slips::Refused }
     }
 
     /// Records a refused solve.
@@ -241,7 +249,7 @@ impl RunState {
                 break Ok(Advance::Done(outcome));
             }
             if self.accepted.is_none() && policy.due(&criteria, p) {
-                match solve_static(w, policy.force_tol, STATIC_SOLVE_ITERATIONS) {
+                match solve_static(w, policy.force_tol, STATIC_SOLVE_ITERATIONS, StaticSolvePolicy::slips(p)) {
                     Ok(solve) => self.accepted = Some(solve),
                     Err(why) => {
                         self.refusals.push((w.step_count(), why.to_string()));

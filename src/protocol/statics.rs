@@ -18,16 +18,64 @@
 //! # Contacts that form or open, and when the result is refused
 //! A pair that comes into contact (or leaves it) at an iterate does so under the engine's own
 //! law, as it would in MD on the way to rest: a new contact starts with no tangential history,
-//! an opened one loses it, and the next iteration assembles the new network. A slip is
-//! different: where it ends depends on the path, which the static solve does not follow. The
-//! solve is therefore refused (and the world left as it was) when a contact slides at an
-//! iterate, when the network has grains it cannot hold (rattlers, one contact), or when the
-//! residual does not fall below the tolerance within the iterations allowed. After a refusal
-//! the relaxation continues by MD.
+//! an opened one loses it, and the next iteration assembles the new network. The solve is
+//! refused (and the world left as it was) when the network has grains it cannot hold
+//! (rattlers, one contact), when the residual does not fall below the tolerance within the
+//! iterations allowed, or, by the [`Slips`] rule, when contacts are at the Coulomb limit.
+//! After a refusal the relaxation continues by MD.
+//!
+//! # Contacts creeping at the Coulomb limit ([`Slips::Finish`])
+//! The engine's law evaluated at rest is a return mapping: the trial force `f_t = -kt s` of a
+//! contact whose `|f_t|` exceeds `mu f_n` is cut to `sign(f_t) mu f_n` and `s` to
+//! `-f_t / kt`, so a contact at the limit at an iterate slips by exactly what the iterate's
+//! displacement asks beyond the cone, as in MD. Its consistent tangent is
+//! `df_t = sign(f_t) mu df_n` while it keeps sliding and `df_t = -kt a_t` once it unloads;
+//! `K` is assembled with `kt` at every contact (the elastic tangent, an initial-stiffness
+//! modified Newton, [`Options::sliding_springs`]): `K` is then the sticking network's,
+//! symmetric and positive definite wherever the solve of a layer that does not slide is, the
+//! step is exact for a contact that unloads into the cone, and the iterates converge linearly
+//! at one that keeps sliding (its spring resists a slip the return mapping then grants).
+//! `kt = 0` at the contacts at the limit (the assembly's default) fails where a grain is held
+//! in some direction by sliding contacts only: `K` has a zero or negative pivot there
+//! (measured on paper-1600 responses). Without a contact at the limit the two assemblies are
+//! the same matrix, so a [`Slips::Refused`] solve is unchanged. The solve is accepted only
+//! when the residual is below the tolerance **and** no contact is within
+//! [`Slips::Finish`]'s margin of the cone at the end (SPEC: a contact at the limit slides):
+//! a state held by a contact at `|f_t| = mu f_n` is refused, and MD goes on.
+//!
+//! Why the end state is MD's (the path assumption). In a quasi-static MD creep (kinetic
+//! energy negligible, as the policy asks) a contact slides while the cone binds and stops at
+//! the moment `t*` it unloads; its end force is `f_t(end) = sign mu f_n(t*) + kt da_t(t* ->
+//! end)`. The Newton iterates are such a path too, with the slip ending at the last iterate
+//! `k*` at which the contact was cut: `f_t(end) = sign mu f_n(k*) + kt da_t(k* -> end)`.
+//! Both paths end in the same equilibrium of the same network when the slip of every contact
+//! keeps one direction and ends once (monotonic loading: the contact slides, then sticks for
+//! good), and then the two end forces differ only through `f_n(t*)` against `f_n(k*)`: by at
+//! most `mu |df_n|`, `df_n` the change of the contact's normal force over the solve, itself
+//! of the order of the residual the solve removes (the first iterate carries most of it, and
+//! the cut happens there). This is why a solve is tried only on a layer whose kinetic energy
+//! and contact set have settled. It is **not** MD's when a slip reverses (a contact slides
+//! one way, then the other), or slides, sticks and slides again along MD's path, or when
+//! MD's inertia carries a contact past the cone the quasi-static path stays inside: those
+//! slips the iterates do not follow, and the two end states differ by their plastic slip.
+//! `tests/statics.rs` checks the end state against MD brought to rest on layers whose old
+//! solve was refused.
 
 use crate::engine::{Friction, World};
-use crate::stress::stiffness::{Dof, LinearNetwork, StiffnessError};
+use crate::stress::stiffness::{Dof, LinearNetwork, Options, StiffnessError};
 use faer::Mat;
+
+/// What a static solve does with contacts at the Coulomb limit (module docs).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Slips {
+    /// Refused as soon as a contact is at the limit, at the start or at any iterate.
+    Refused,
+    /// Contacts at the limit slip inside the solve under the engine's return mapping; the
+    /// end state is refused when a contact has `mu f_n - |f_t|` at or below the force
+    /// tolerance: within the residual the solve leaves, a force change MD still makes could
+    /// put it on the cone.
+    Finish,
+}
 
 /// What a static solve did.
 #[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -54,7 +102,8 @@ pub enum Refusal {
     /// Mobile grains the contact network cannot hold (rattlers, grains with one contact).
     #[error("{0} mobile grains cannot be held by the network (rattlers or one contact)")]
     Unheld(usize),
-    /// Contacts at the Coulomb limit at an iterate: the end of a slip depends on the path.
+    /// Contacts at the Coulomb limit at an iterate ([`Slips::Refused`]) or at the solved
+    /// state ([`Slips::Finish`]): the end of a slip depends on the path.
     #[error("{0} contacts slide at the static state")]
     Slides(u32),
     /// The residual force stayed above the tolerance within the iterations allowed.
@@ -132,17 +181,35 @@ pub fn roundoff_floor<F: Friction>(w: &World<F>) -> f64 {
 /// until the largest net force on a mobile grain is at most `force_tol` (force units), within
 /// `max_iterations` solves. When `force_tol` is below the round-off floor [`roundoff_floor`],
 /// a residual at or below the floor that an iteration no longer halves (or that the last
-/// iteration allowed leaves) is accepted: the iterates have reached round-off. On success
-/// every velocity is zero and the forces are evaluated; on a [`Refusal`] `w` is unchanged.
+/// iteration allowed leaves) is accepted: the iterates have reached round-off. Contacts at
+/// the Coulomb limit are handled by `slips`. On success every velocity is zero and the
+/// forces are evaluated; on a [`Refusal`] `w` is unchanged.
 pub fn solve_static<F: Friction>(
     w: &mut World<F>,
     force_tol: f64,
     max_iterations: u32,
+    slips: Slips,
 ) -> Result<StaticSolve, Refusal> {
     let mut trial = w.clone();
-    let out = iterate(&mut trial, force_tol, roundoff_floor(w), max_iterations)?;
+    let out = iterate(&mut trial, force_tol, roundoff_floor(w), max_iterations, slips)?;
+    if slips == Slips::Finish {
+        match near_the_cone(&trial, force_tol) {
+            0 => {}
+            n => return Err(Refusal::Slides(n)),
+        }
+    }
     *w = trial;
     Ok(out)
+}
+
+/// Contacts of the last force evaluation at the Coulomb limit or within `margin` (force
+/// units) of it: `mu f_n - |f_t| <= margin` (none without friction).
+fn near_the_cone<F: Friction>(w: &World<F>, margin: f64) -> u32 {
+    if !F::ON {
+        return 0;
+    }
+    let mu = w.dynamics().law.mu;
+    w.contacts().iter().filter(|c| c.force.sliding || mu * c.force.f_n - c.force.ft.abs() <= margin).count() as u32
 }
 
 fn iterate<F: Friction>(
@@ -150,13 +217,14 @@ fn iterate<F: Friction>(
     force_tol: f64,
     floor: f64,
     max_iterations: u32,
+    slips: Slips,
 ) -> Result<StaticSolve, Refusal> {
     at_rest(w);
     let slides = |w: &World<F>| -> Result<(), Refusal> {
-        if w.last_counts().sliding > 0 {
-            return Err(Refusal::Slides(w.last_counts().sliding));
+        match (slips, w.last_counts().sliding) {
+            (Slips::Refused, n) if n > 0 => Err(Refusal::Slides(n)),
+            _ => Ok(()),
         }
-        Ok(())
     };
     slides(w)?;
     let mut touching = w.last_counts().touching;
@@ -174,7 +242,8 @@ fn iterate<F: Friction>(
         let network = match net.take() {
             Some(n) => n,
             None => {
-                let n = match LinearNetwork::assemble(w) {
+                let elastic = Options { sliding_springs: true, ..Options::default() };
+                let n = match LinearNetwork::assemble_with(w, elastic) {
                     Err(StiffnessError::Empty) => {
                         let g = w.grains();
                         return Err(Refusal::Unheld((0..g.len()).filter(|&k| !g.is_fixed(k)).count()));

@@ -94,6 +94,12 @@ impl Scene {
             f(e.static_solve_kinetic_energy),
             "... and kinetic energy per grain below this (<m> g <D>)",
         );
+        kv(
+            &mut out,
+            "static_solve_creep",
+            e.static_solve_creep.to_string(),
+            "static solves (deposition and responses) let contacts creeping at the Coulomb limit finish their slip",
+        );
         let ov = &self.overload;
         section(&mut out, "overload");
         kv(&mut out, "f0", f(ov.f0), "overload F0 in mean grain weights <m> g");

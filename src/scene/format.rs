@@ -94,6 +94,11 @@ fn is_zero(v: &f64) -> bool {
     *v == 0.0
 }
 
+/// True for `false` (a key left out of the serialized scene at its old default).
+fn is_false(v: &bool) -> bool {
+    !*v
+}
+
 impl Default for PreparationParams {
     fn default() -> Self {
         Self {
@@ -209,6 +214,16 @@ pub struct EquilibriumParams {
     /// tried (default `1e-5`: the layer has stopped slipping and only rings elastically; the
     /// solve itself refuses a state that still slides, README, Model choices).
     pub static_solve_kinetic_energy: f64,
+    /// The static solves of the deposition and of the response runs accept contacts creeping
+    /// at the Coulomb limit (issue 13): a solve is tried once criteria 1 and 4 (not 2) have
+    /// held at the quiet tests asked and the kinetic energy is low, the creeping contacts
+    /// finish their slip inside the solve under the engine's return mapping, and the solved
+    /// state must have no contact at the limit ([`crate::protocol::statics::Slips::Finish`]).
+    /// False: a solve waits for no contact at the limit and refuses one at any iterate (the
+    /// protocol before, bit for bit). Left out of the serialized scene when false, so the
+    /// scenes (and the checkpoints that hold them) written before the key keep their bytes.
+    #[serde(skip_serializing_if = "is_false")]
+    pub static_solve_creep: bool,
 }
 
 /// The overload of SPEC section 5.
@@ -268,6 +283,7 @@ impl Default for EquilibriumParams {
             max_steps: 20_000_000,
             static_solve_quiet_tests: 10,
             static_solve_kinetic_energy: 1e-5,
+            static_solve_creep: false,
         }
     }
 }
@@ -514,6 +530,10 @@ impl Scene {
         prep.insert("shear_strain".into(), toml::Value::Float(0.0));
         prep.insert("max_fall_speed".into(), toml::Value::Float(0.0));
         schema.insert("preparation".into(), toml::Value::Table(prep));
+        if let Some(toml::Value::Table(e)) = schema.get_mut("equilibrium") {
+            // Left out of a serialized scene when false.
+            e.insert("static_solve_creep".into(), toml::Value::Boolean(false));
+        }
         schema
     }
 

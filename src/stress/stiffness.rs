@@ -128,11 +128,16 @@ pub struct Options {
     /// Cholesky variant: `None` lets faer choose, `Some(true)` forces the supernodal and
     /// `Some(false)` the simplicial factorization (a tuning and testing knob).
     pub supernodal: Option<bool>,
+    /// Sliding contacts keep their tangential spring `kt` (the elastic tangent of the return
+    /// mapping, exact for a contact that unloads into the cone; the static solve's
+    /// initial-stiffness iterations, [`crate::protocol::statics`]) instead of `kt = 0`.
+    /// Default false.
+    pub sliding_springs: bool,
 }
 
 impl Default for Options {
     fn default() -> Self {
-        Options { normal_prestress: true, tangential_prestress: false, supernodal: None }
+        Options { normal_prestress: true, tangential_prestress: false, supernodal: None, sliding_springs: false }
     }
 }
 
@@ -403,7 +408,7 @@ impl LinearNetwork {
         let in_net = |row: usize| kept[row] || g.is_fixed(row);
         let active: Vec<bool> =
             contacts.iter().map(|c| in_net(c.i) && in_net(c.j) && (kept[c.i] || kept[c.j])).collect();
-        let sticks = |c: &Contact| friction && !c.force.sliding;
+        let sticks = |c: &Contact| friction && (options.sliding_springs || !c.force.sliding);
         let mut has_spring = vec![false; n];
         let mut sliding = 0;
         for (c, &a) in contacts.iter().zip(&active) {

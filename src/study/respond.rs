@@ -49,6 +49,9 @@ pub struct ResponseOptions {
     pub method: Method,
     /// Relax every MD response to rest, without the final static solve.
     pub md_to_rest: bool,
+    /// Let the static solves finish contacts creeping at the Coulomb limit
+    /// (`equilibrium.static_solve_creep = true`); false keeps the layer's scene value.
+    pub static_solve_creep: bool,
     /// Draw the figures.
     pub figures: bool,
 }
@@ -64,6 +67,7 @@ impl Default for ResponseOptions {
             points: None,
             method: Method::Md,
             md_to_rest: false,
+            static_solve_creep: false,
             figures: true,
         }
     }
@@ -91,6 +95,7 @@ impl ResponseOptions {
         if self.md_to_rest {
             s.overload.static_solve_quiet_tests = 0;
         }
+        s.equilibrium.static_solve_creep |= self.static_solve_creep;
         s
     }
 
