@@ -229,7 +229,7 @@ fn responses_with_and_without_the_static_solve_agree() {
             assert!(s.iterations >= 1);
         }
         // The creep rule finishes slips on the iterates' path, not MD's (statics module docs):
-        // measured 1.7e-3 on point 80 against the old rule's 1.2e-4 (PERF.md, branch creep).
+        // measured 1.7e-3 on point 80 here, against the old rule's 1.2e-4.
         let bound = if fast_reference.tolerances.equilibrium.static_solve_creep { 3e-3 } else { 1e-3 };
         assert!(diff < bound * norm, "responses differ by {:.2e}", diff / norm);
         assert!(fast.criteria.all_hold && md.criteria.all_hold);
