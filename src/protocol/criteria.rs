@@ -36,7 +36,7 @@ impl Tolerances {
     /// `sum_rule_tol / 10` of `F0` (the deposition's tolerance is relative to the whole
     /// weight, far too loose for a response of a few grain weights), criterion 5 at
     /// `overload.kinetic_energy_tol`, the static solve after `overload.static_solve_quiet_tests`
-    /// quiet tests once the kinetic energy is below the deposition's criterion 5.
+    /// quiet tests once the kinetic energy is below `overload.static_solve_kinetic_energy`.
     pub fn response(scene: &Scene, f0: f64, weight: f64) -> Tolerances {
         let mut t = Tolerances::deposition(scene);
         let e = &mut t.equilibrium;
@@ -44,7 +44,7 @@ impl Tolerances {
         e.bottom_force_tol = scene.equilibrium.bottom_force_tol.min(tol);
         e.kinetic_energy_tol = scene.overload.kinetic_energy_tol;
         e.static_solve_quiet_tests = scene.overload.static_solve_quiet_tests;
-        e.static_solve_kinetic_energy = scene.equilibrium.kinetic_energy_tol;
+        e.static_solve_kinetic_energy = scene.overload.static_solve_kinetic_energy;
         t
     }
 }

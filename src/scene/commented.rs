@@ -117,6 +117,12 @@ impl Scene {
             ov.static_solve_quiet_tests.to_string(),
             "response runs: static solve after this many quiet tests (0 = MD)",
         );
+        kv(
+            &mut out,
+            "static_solve_kinetic_energy",
+            f(ov.static_solve_kinetic_energy),
+            "... and kinetic energy per grain below this (<m> g <D>; 1e-8 before session 8)",
+        );
         let p = &self.preparation;
         section(&mut out, "preparation");
         let kind = toml::Value::try_from(p.kind).expect("a preparation kind serializes to a string").to_string();

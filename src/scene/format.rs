@@ -248,8 +248,24 @@ pub struct OverloadParams {
     pub kinetic_energy_tol: f64,
     /// The response runs (the unloaded reference and every overload) finish with a static
     /// solve once criteria 1, 2 and 4 have held at this many consecutive tests and the kinetic
-    /// energy is below the deposition's criterion 5; 0: MD to the end (the paper's method).
+    /// energy is below `static_solve_kinetic_energy`; 0: MD to the end (the paper's method).
     pub static_solve_quiet_tests: u32,
+    /// Kinetic energy per grain (`<m> g <D>`) below which a response run tries its static
+    /// solve, default [`RESPONSE_STATIC_SOLVE_KE`] = `1e-5` (as the deposition's): the
+    /// contact network has stopped changing and only rings elastically. Before session 8 it
+    /// was the deposition's criterion 5, `1e-8`, which waits for the slowest elastic modes to
+    /// decay (PERF.md, issue 13: 29% fewer steps per point at the same ensemble). Left out of
+    /// the serialized scene at its default, so that scenes and checkpoints keep their bytes.
+    #[serde(skip_serializing_if = "is_response_static_solve_ke")]
+    pub static_solve_kinetic_energy: f64,
+}
+
+/// Default of `overload.static_solve_kinetic_energy`.
+pub const RESPONSE_STATIC_SOLVE_KE: f64 = 1e-5;
+
+/// True at the default of `overload.static_solve_kinetic_energy` (left out of serialized scenes).
+fn is_response_static_solve_ke(v: &f64) -> bool {
+    v.to_bits() == RESPONSE_STATIC_SOLVE_KE.to_bits()
 }
 
 impl Default for GrainParams {
@@ -299,6 +315,7 @@ impl Default for OverloadParams {
             sum_rule_tol: 0.01,
             kinetic_energy_tol: 1e-12,
             static_solve_quiet_tests: 10,
+            static_solve_kinetic_energy: RESPONSE_STATIC_SOLVE_KE,
         }
     }
 }
@@ -545,6 +562,10 @@ impl Scene {
         if let Some(toml::Value::Table(e)) = schema.get_mut("equilibrium") {
             // Left out of a serialized scene when false.
             e.insert("static_solve_creep".into(), toml::Value::Boolean(false));
+        }
+        if let Some(toml::Value::Table(o)) = schema.get_mut("overload") {
+            // Left out of a serialized scene at its default.
+            o.insert("static_solve_kinetic_energy".into(), toml::Value::Float(RESPONSE_STATIC_SOLVE_KE));
         }
         schema
     }

@@ -150,6 +150,7 @@ impl Scene {
         finite_in("overload.f0", o.f0, Range::Positive)?;
         finite_in("overload.sum_rule_tol", o.sum_rule_tol, Range::Between(f64::MIN_POSITIVE, 1.0))?;
         finite_in("overload.kinetic_energy_tol", o.kinetic_energy_tol, Range::Positive)?;
+        finite_in("overload.static_solve_kinetic_energy", o.static_solve_kinetic_energy, Range::Positive)?;
         let params = Params::of(self)?;
         // A grain at the initial speed must not cross half the skin in one step, or the list
         // is rebuilt every step (each velocity component is at most v0).
