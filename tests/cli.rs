@@ -163,3 +163,38 @@ fn respond_reports_the_static_solve_and_md_to_rest_turns_it_off() {
     assert!(!solved[1].0 && solved[1].2.contains("MD to rest (--md-to-rest)"), "{}", solved[1].2);
     assert!(solved[0].1 < solved[1].1, "steps {} vs {}", solved[0].1, solved[1].1);
 }
+
+/// `elastic --theta` turns the orthotropic axes (the profile's peak moves towards the tilt);
+/// bad angles and misplaced `--theta` / `--fit-theta` are refused with one line, exit 2, and
+/// no output folder.
+#[test]
+fn elastic_theta_is_a_rotation_and_bad_angles_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("E");
+    let o_s = out.to_str().unwrap();
+    let ortho = ["elastic", "--medium", "orthotropic", "--c11", "1", "--c33", "2", "--c13", "0.3", "--c55", "0.4"];
+    let with = |extra: &[&str]| -> Vec<String> {
+        ortho.iter().chain(extra).chain(&["--out", o_s]).map(|s| s.to_string()).collect()
+    };
+    let run = |args: &[String]| granresp(&args.iter().map(String::as_str).collect::<Vec<_>>());
+    let o = run(&with(&["--theta", "20"]));
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(text.contains("axes at theta = 20.00 deg") && text.contains("peak 0.8435 at x = 0.142 h"), "{text}");
+    std::fs::remove_dir_all(&out).unwrap();
+    for (extra, want) in [
+        (vec!["--theta", "nan"], "--theta: elastic medium: theta = NaN deg"),
+        (vec!["--theta", "1e300"], "must be finite, in [-180, 180]"),
+        (vec!["--fit-theta"], "--fit-theta: only with --fit"),
+        (vec!["--theta", "10", "--fit", "x.csv"], "--theta: not with --fit"),
+    ] {
+        let o = run(&with(&extra));
+        assert_eq!(o.status.code(), Some(2), "{extra:?}");
+        assert!(stderr_line(&o).contains(want), "{extra:?}: {}", stderr_line(&o));
+        assert!(!out.exists(), "{extra:?} created --out");
+    }
+    let o = granresp(&["elastic", "--theta", "10", "--out", o_s]);
+    assert!(o.status.code() == Some(2) && stderr_line(&o).contains("--theta: only with --medium orthotropic"));
+    let o = granresp(&["elastic", "--fit-theta", "--fit", "x.csv", "--out", o_s]);
+    assert!(o.status.code() == Some(2) && stderr_line(&o).contains("--fit-theta: only with --medium orthotropic"));
+}

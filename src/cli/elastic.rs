@@ -13,7 +13,8 @@ use std::path::PathBuf;
 pub enum MediumArg {
     /// Isotropic 2D medium (--nu).
     Isotropic,
-    /// Orthotropic 2D medium with axes x, z (--c11 --c33 --c13 --c55).
+    /// Orthotropic 2D medium (--c11 --c33 --c13 --c55 in its own axes), axes x, z or turned
+    /// by --theta.
     Orthotropic,
 }
 
@@ -32,7 +33,8 @@ pub enum BottomArg {
 /// compression positive) and `elastic.svg/.png` into `--out`. With `--fit`, fits the medium's
 /// parameters to the measured `sigma_zz` profile at depth `--z-over-h` of an `ensemble.csv`,
 /// prints them with the residual, writes `fit.json` and `fit.svg/.png`, and `elastic.csv` then
-/// holds the best-fit medium.
+/// holds the best-fit medium. `--theta` turns the orthotropic medium's axes; `--fit-theta`
+/// fits the angle with the constants.
 #[derive(clap::Args)]
 pub struct ElasticArgs {
     /// Elastic medium (2D elasticity, i.e. the plane-stress equations with 2D constants).
@@ -54,6 +56,14 @@ pub struct ElasticArgs {
     /// Orthotropic shear stiffness c55 (sigma_xz = 2 c55 e_xz).
     #[arg(long, allow_negative_numbers = true)]
     c55: Option<f64>,
+    /// Angle of the orthotropic medium's axis 3 (the c33 axis) from the depth axis z towards
+    /// +x, degrees in [-180, 180], like the fabric's angle_deg [default: 0, axes x and z].
+    #[arg(long, allow_negative_numbers = true)]
+    theta: Option<f64>,
+    /// With --fit and --medium orthotropic: fit the angle theta of the axes too (reported in
+    /// (-45, 45]: axis 3 is the one nearer the vertical).
+    #[arg(long)]
+    fit_theta: bool,
     /// Condition at the rigid bottom z = h.
     #[arg(long, value_enum, default_value_t = BottomArg::NoSlip)]
     bottom: BottomArg,
@@ -84,9 +94,10 @@ pub struct ElasticArgs {
 pub fn elastic(a: ElasticArgs) -> Result<()> {
     let opts = ElasticOptions {
         medium: given_medium(&a)?,
-        kind: match a.medium {
-            MediumArg::Isotropic => MediumKind::Isotropic,
-            MediumArg::Orthotropic => MediumKind::Orthotropic,
+        kind: match (a.medium, a.fit_theta) {
+            (MediumArg::Isotropic, _) => MediumKind::Isotropic,
+            (MediumArg::Orthotropic, false) => MediumKind::Orthotropic,
+            (MediumArg::Orthotropic, true) => MediumKind::RotatedOrthotropic,
         },
         bottom: match a.bottom {
             BottomArg::NoSlip => Bottom::NoSlip,
@@ -142,9 +153,15 @@ pub fn elastic(a: ElasticArgs) -> Result<()> {
 
 /// The medium of the command line, or None for an orthotropic medium without constants.
 fn given_medium(a: &ElasticArgs) -> Result<Option<Medium>> {
-    let cs = [("--c11", a.c11), ("--c33", a.c33), ("--c13", a.c13), ("--c55", a.c55)];
+    let cs = [("--c11", a.c11), ("--c33", a.c33), ("--c13", a.c13), ("--c55", a.c55), ("--theta", a.theta)];
+    ensure!(!a.fit_theta || a.fit.is_some(), "--fit-theta: only with --fit");
+    ensure!(
+        a.theta.is_none() || a.fit.is_none(),
+        "--theta: not with --fit (the fitted axes are x, z, or with --fit-theta the angle is fitted)"
+    );
     match a.medium {
         MediumArg::Isotropic => {
+            ensure!(!a.fit_theta, "--fit-theta: only with --medium orthotropic");
             if let Some((name, _)) = cs.iter().find(|(_, v)| v.is_some()) {
                 bail!("{name}: only with --medium orthotropic");
             }
@@ -155,15 +172,21 @@ fn given_medium(a: &ElasticArgs) -> Result<Option<Medium>> {
         }
         MediumArg::Orthotropic => {
             ensure!(a.nu.is_none(), "--nu: only with --medium isotropic");
-            if cs.iter().all(|(_, v)| v.is_none()) {
+            let constants = &cs[..4];
+            if constants.iter().all(|(_, v)| v.is_none()) {
+                ensure!(a.theta.is_none(), "--theta: give the constants too (--c11 --c33 --c13 --c55)");
                 return Ok(None);
             }
-            if let Some((name, _)) = cs.iter().find(|(_, v)| v.is_none()) {
+            if let Some((name, _)) = constants.iter().find(|(_, v)| v.is_none()) {
                 bail!("{name}: required with --medium orthotropic (give all of --c11 --c33 --c13 --c55)");
             }
-            let [c11, c33, c13, c55] = cs.map(|(_, v)| v.unwrap_or_default());
-            let m = Medium::Orthotropic { c11, c33, c13, c55 };
-            m.ratios().map_err(|e| anyhow::anyhow!("--c11/--c33/--c13/--c55: {e}"))?;
+            let [c11, c33, c13, c55] = [0, 1, 2, 3].map(|i| cs[i].1.unwrap_or_default());
+            Medium::Orthotropic { c11, c33, c13, c55 }
+                .ratios()
+                .map_err(|e| anyhow::anyhow!("--c11/--c33/--c13/--c55: {e}"))?;
+            let Some(theta_deg) = a.theta else { return Ok(Some(Medium::Orthotropic { c11, c33, c13, c55 })) };
+            let m = Medium::RotatedOrthotropic { c11, c33, c13, c55, theta_deg };
+            m.ratios().map_err(|e| anyhow::anyhow!("--theta: {e}"))?;
             Ok(Some(m))
         }
     }

@@ -3,7 +3,8 @@
 //! The model has no free amplitude: the sum rule fixes `int sigma_zz dx = F0` for both the
 //! grains and the elastic layer, so only the shape is fitted. The parameters are the
 //! dimensionless ratios that the stresses depend on (see the parent module): `nu` for an
-//! isotropic medium, `(c33/c11, c13/c11, c55/c11)` for an orthotropic one (`c11 = 1`).
+//! isotropic medium, `(c33/c11, c13/c11, c55/c11)` for an orthotropic one (`c11 = 1`), and
+//! with the angle `theta_deg` of its axes for a rotated orthotropic one.
 //! With the frictionless bottom the isotropic profile does not depend on `nu` at all (the fit
 //! then reports no standard error), and the orthotropic one only through the characteristic
 //! roots, so one direction of the three is flat.
@@ -23,17 +24,25 @@ pub enum MediumKind {
     Isotropic,
     /// Three parameters `c33/c11`, `c13/c11`, `c55/c11` (positive definite, `c13 + c55 != 0`).
     Orthotropic,
+    /// Four parameters: the orthotropic three in the medium's own axes and the angle
+    /// `theta_deg` of its axis 3 from the depth axis z towards +x
+    /// ([`Medium::RotatedOrthotropic`]). Turning the axes by 90 deg while exchanging `c11` and
+    /// `c33` gives the same medium, and 180 deg is the identity, so the fit reports the
+    /// representative with `theta_deg` in `(-45, 45]`: axis 3 is the one nearer the vertical
+    /// (the stiffer one if `c33/c11 > 1`).
+    RotatedOrthotropic,
 }
 
 /// One fitted parameter.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Param {
-    /// `nu`, `c33_over_c11`, `c13_over_c11` or `c55_over_c11`.
+    /// `nu`, `c33_over_c11`, `c13_over_c11`, `c55_over_c11` or `theta_deg` (degrees).
     pub name: &'static str,
     /// Best value (dimensionless).
     pub value: f64,
     /// One-sigma error from the curvature of `chi2` (`cov = 2 H^-1`, `H` the Hessian of
-    /// `chi2`, by central differences with steps of 1% (0.01 for `nu`); for an unweighted fit
+    /// `chi2`, by central differences with steps of 1% (0.01 for `nu`, 0.5 deg for `theta_deg`);
+    /// for an unweighted fit
     /// scaled by `chi2 / (n - p)`), or None where `chi2` is flat in some direction (changes by
     /// less than `1e-8 (1 + chi2)` over the steps), the best point lies on a search bound, or the
     /// Hessian is not positive definite.
@@ -78,6 +87,11 @@ pub struct Fit {
     pub model: Vec<f64>,
 }
 
+/// The starting angles (degrees) of a rotated orthotropic fit: chi2 has several minima in
+/// theta (a tilted medium and an untilted one of other constants can give nearly the same
+/// bottom profile), so the fit starts on both sides of 0 and at 0.
+pub const THETA_STARTS_DEG: [f64; 3] = [-30.0, 0.0, 30.0];
+
 /// Fits the `bottom` layer of the family `kind` to `measured` = `(x/h, h sigma_zz/F0, stderr)`
 /// at depth `z_over_h` with probe length `l_over_h` (use the measurement's own `l`, e.g. 0.77
 /// for the paper's bottom profile), by minimising `chi2` (see [`Fit::chi2`]).
@@ -85,7 +99,11 @@ pub struct Fit {
 /// Isotropic: a scan of `nu` over 25 values in `[-0.96, 0.96]`, then golden section around the
 /// best (to 1e-7). Orthotropic: Nelder-Mead on `(ln c33/c11, atanh(c13/sqrt(c11 c33)),
 /// ln c55/c11)` (always positive definite), started from the best isotropic medium, within the
-/// bounds (`c33/c11`, `c55/c11` in `[0.01, 100]`, roots `0.1 <= Re q`, `|q| <= 10`).
+/// bounds (`c33/c11`, `c55/c11` in `[0.01, 100]`, roots `0.1 <= Re q`, `|q| <= 10`). Rotated
+/// orthotropic: the orthotropic fit, then Nelder-Mead on the same three and `theta` (radians,
+/// initial step 0.3 rad = 17 deg) started from it at each of [`THETA_STARTS_DEG`], the best
+/// restarted once (step 0.1), the result mapped to `theta_deg` in `(-45, 45]` (see
+/// [`MediumKind::RotatedOrthotropic`]).
 pub fn fit(
     bottom: Bottom,
     kind: MediumKind,
@@ -96,6 +114,7 @@ pub fn fit(
     let n_par = match kind {
         MediumKind::Isotropic => 1,
         MediumKind::Orthotropic => 3,
+        MediumKind::RotatedOrthotropic => 4,
     };
     if measured.len() <= n_par {
         return Err(ElasticError::Data(format!("{} points: need more than {n_par}", measured.len())));
@@ -136,16 +155,44 @@ pub fn fit(
     }
     let (medium, names, values): (Medium, Vec<&'static str>, Vec<f64>) = match kind {
         MediumKind::Isotropic => (Medium::isotropic(nu_best), vec!["nu"], vec![nu_best]),
-        MediumKind::Orthotropic => {
+        MediumKind::Orthotropic | MediumKind::RotatedOrthotropic => {
             let to_medium = |t: &[f64]| {
                 let c33 = t[0].exp();
-                Medium::Orthotropic { c11: 1.0, c33, c13: c33.sqrt() * t[1].tanh(), c55: t[2].exp() }
+                let (c13, c55) = (c33.sqrt() * t[1].tanh(), t[2].exp());
+                match t.get(3) {
+                    None => Medium::Orthotropic { c11: 1.0, c33, c13, c55 },
+                    Some(theta) => {
+                        Medium::RotatedOrthotropic { c11: 1.0, c33, c13, c55, theta_deg: theta.to_degrees() }
+                    }
+                }
             };
             let start = [0.0, nu_best.atanh(), (0.5 * (1.0 - nu_best)).ln()];
-            let (t, _) = nelder_mead(|t| objective(&to_medium(t)), &start, 0.3, 600, 1e-10);
-            let m = to_medium(&t);
-            let Medium::Orthotropic { c33, c13, c55, .. } = m else { unreachable!() };
-            (m, vec!["c33_over_c11", "c13_over_c11", "c55_over_c11"], vec![c33, c13, c55])
+            let (mut t, _) = nelder_mead(|t| objective(&to_medium(t)), &start, 0.3, 600, 1e-10);
+            if kind == MediumKind::RotatedOrthotropic {
+                // chi2 has several minima in theta: one start per angle, then a restart of the best.
+                let best = THETA_STARTS_DEG
+                    .iter()
+                    .map(|th| {
+                        let start: Vec<f64> = t.iter().copied().chain([th.to_radians()]).collect();
+                        nelder_mead(|t| objective(&to_medium(t)), &start, 0.3, 800, 1e-10)
+                    })
+                    .min_by(|a, b| a.1.total_cmp(&b.1))
+                    .map(|(t, _)| t)
+                    .unwrap_or_default();
+                (t, _) = nelder_mead(|t| objective(&to_medium(t)), &best, 0.1, 400, 1e-10);
+            }
+            let m = canonical(&to_medium(&t));
+            match m {
+                Medium::Orthotropic { c33, c13, c55, .. } => {
+                    (m, vec!["c33_over_c11", "c13_over_c11", "c55_over_c11"], vec![c33, c13, c55])
+                }
+                Medium::RotatedOrthotropic { c33, c13, c55, theta_deg, .. } => (
+                    m,
+                    vec!["c33_over_c11", "c13_over_c11", "c55_over_c11", "theta_deg"],
+                    vec![c33, c13, c55, theta_deg],
+                ),
+                Medium::Isotropic { .. } => unreachable!("the orthotropic fits build orthotropic media"),
+            }
         }
     };
     let model = model_of(&medium)
@@ -158,11 +205,17 @@ pub fn fit(
     let from_params = |p: &[f64]| match kind {
         MediumKind::Isotropic => Medium::isotropic(p[0]),
         MediumKind::Orthotropic => Medium::Orthotropic { c11: 1.0, c33: p[0], c13: p[1], c55: p[2] },
+        MediumKind::RotatedOrthotropic => {
+            Medium::RotatedOrthotropic { c11: 1.0, c33: p[0], c13: p[1], c55: p[2], theta_deg: p[3] }
+        }
     };
     // Steps large enough that the chi2 differences stand well above its rounding (~1e-12 relative).
     let steps: Vec<f64> = match kind {
         MediumKind::Isotropic => vec![0.01f64.min(0.5 * (1.0 - values[0].abs()))],
         MediumKind::Orthotropic => values.iter().map(|v| 0.01 * v.abs().max(0.05)).collect(),
+        MediumKind::RotatedOrthotropic => {
+            values[..3].iter().map(|v| 0.01 * v.abs().max(0.05)).chain(std::iter::once(0.5)).collect()
+        }
     };
     let f_at = |d: &[f64]| {
         let p: Vec<f64> = values.iter().zip(d).map(|(v, d)| v + d).collect();
@@ -228,6 +281,20 @@ pub fn fit(
         x_over_h: measured.iter().map(|p| p.0).collect(),
         model,
     })
+}
+
+/// The representative of a rotated orthotropic medium with `theta_deg` in `(-45, 45]`: turning
+/// by 180 deg changes nothing, turning by 90 deg exchanges the axes (`c11 <-> c33`, then every
+/// constant divided by the new `c11` so that it stays 1). Other media are returned as they are.
+fn canonical(m: &Medium) -> Medium {
+    let Medium::RotatedOrthotropic { c11, c33, c13, c55, theta_deg } = *m else { return *m };
+    let turns = ((theta_deg - 45.0) / 90.0).ceil();
+    let theta_deg = theta_deg - 90.0 * turns;
+    if turns.rem_euclid(2.0) == 0.0 {
+        Medium::RotatedOrthotropic { c11, c33, c13, c55, theta_deg }
+    } else {
+        Medium::RotatedOrthotropic { c11: 1.0, c33: c11 / c33, c13: c13 / c33, c55: c55 / c33, theta_deg }
+    }
 }
 
 /// The media a fit may visit: `c33/c11` and `c55/c11` in `[0.01, 100]` and characteristic roots

@@ -4,6 +4,7 @@
 
 use crate::elastic::fourier::{FourierStress, Kernel};
 use crate::elastic::medium::{Bottom, ElasticError, Medium};
+use faer::c64;
 use serde::Serialize;
 
 /// Response profiles, as given `x` (the caller's length unit) and `h sigma / F0`
@@ -12,11 +13,12 @@ use serde::Serialize;
 pub struct Profiles {
     /// The abscissae as given (same unit as `h`).
     pub x: Vec<f64>,
-    /// `h sigma_zz(x, z) / F0`, even in x.
+    /// `h sigma_zz(x, z) / F0` (even in x for an orthotropic medium with axes x, z).
     pub sigma_zz: Vec<f64>,
-    /// `h sigma_xz(x, z) / F0`, odd in x (positive at x > 0: the load spreads outward).
+    /// `h sigma_xz(x, z) / F0` (odd in x for an orthotropic medium with axes x, z; positive at
+    /// x > 0: the load spreads outward).
     pub sigma_xz: Vec<f64>,
-    /// `h sigma_xx(x, z) / F0`, even in x.
+    /// `h sigma_xx(x, z) / F0` (even in x for an orthotropic medium with axes x, z).
     pub sigma_xx: Vec<f64>,
 }
 
@@ -30,8 +32,7 @@ pub fn fourier(medium: &Medium, bottom: Bottom, kh: f64, z_over_h: f64) -> Resul
     if !(0.0..=1.0).contains(&z_over_h) {
         return Err(ElasticError::Geometry(format!("z/h = {z_over_h}: must be in [0, 1]")));
     }
-    let (c33, c13, c55) = medium.ratios()?;
-    let kern = Kernel::new(c33, c13, c55, bottom)?;
+    let kern = Kernel::new(&medium.stiffness()?, bottom)?;
     Ok(kern.stresses(kh, &[z_over_h])?[0])
 }
 
@@ -67,13 +68,16 @@ const MAX_PANELS: usize = 50_000;
 
 /// The sampled spectrum of one (medium, bottom, z, l): quadrature nodes in `k h` with
 /// weights `w / pi` and the windowed transforms, evaluable at any `x / h` up to the
-/// resolution it was built for.
+/// resolution it was built for. A real profile has `f^(-k) = conj f^(k)`, so
+/// `f(x) = (1/pi) int_0^K Re(f^(k) e^{ikx}) dk = (1/pi) int_0^K (Re f^ cos kx - Im f^ sin kx) dk`.
 pub(crate) struct Spectrum {
     k: Vec<f64>,
-    /// `w/pi * sinc * S`, `w/pi * sinc * T`, `w/pi * sinc * X`.
-    s: Vec<f64>,
-    t: Vec<f64>,
-    x: Vec<f64>,
+    /// `w/pi * sinc * f^` for `f = sigma_zz, sigma_xz, sigma_xx` (`sigma_xz^ = i T`).
+    s: Vec<c64>,
+    t: Vec<c64>,
+    x: Vec<c64>,
+    /// The medium is orthotropic with axes x, z: the profiles are even (`sigma_xz` odd) in x.
+    pub(crate) even: bool,
 }
 
 impl Spectrum {
@@ -86,9 +90,11 @@ impl Spectrum {
         if !(l.is_finite() && l >= 0.0) {
             return Err(ElasticError::Geometry(format!("l/h = {l}: the probe length must be finite and >= 0")));
         }
-        let (c33, c13, c55) = medium.ratios()?;
-        let kern = Kernel::new(c33, c13, c55, bottom)?;
-        let (q1, q2) = (kern.q1, kern.q2);
+        let stiffness = medium.stiffness()?;
+        let kern = Kernel::new(&stiffness, bottom)?;
+        // The bottom roots have the same moduli and real parts (they are the top ones or their
+        // conjugates).
+        let [q1, q2] = kern.roots.top;
         let qmin = q1.re.min(q2.re);
         let qabs = q1.norm().max(q2.norm());
         let k_end = 46.0 / (qmin * z);
@@ -129,6 +135,7 @@ impl Spectrum {
             s: Vec::with_capacity(n),
             t: Vec::with_capacity(n),
             x: Vec::with_capacity(n),
+            even: stiffness.is_orthotropic(),
         };
         for e in edges.windows(2) {
             let (c, hw) = (0.5 * (e[0] + e[1]), 0.5 * (e[1] - e[0]));
@@ -137,10 +144,10 @@ impl Spectrum {
                 let f = kern.stresses(k, &[z])?[0];
                 let arg = 0.5 * k * l;
                 let sinc = if arg.abs() < 1e-4 { 1.0 - arg * arg / 6.0 } else { arg.sin() / arg };
-                let ww = hw * w * sinc / std::f64::consts::PI;
+                let ww = c64::new(hw * w * sinc / std::f64::consts::PI, 0.0);
                 sp.k.push(k);
                 sp.s.push(ww * f.szz);
-                sp.t.push(ww * f.txz);
+                sp.t.push(ww * c64::new(-f.txz.im, f.txz.re));
                 sp.x.push(ww * f.sxx);
             }
         }
@@ -152,16 +159,21 @@ impl Spectrum {
         let (mut zz, mut xz, mut xx) = (0.0, 0.0, 0.0);
         for i in 0..self.k.len() {
             let (sn, cs) = (self.k[i] * xi).sin_cos();
-            zz += self.s[i] * cs;
-            xx += self.x[i] * cs;
-            xz -= self.t[i] * sn;
+            zz += self.s[i].re * cs - self.s[i].im * sn;
+            xx += self.x[i].re * cs - self.x[i].im * sn;
+            xz += self.t[i].re * cs - self.t[i].im * sn;
         }
         (zz, xz, xx)
     }
 
-    /// `h sigma_zz / F0` at `x / h = xi`.
+    /// `h sigma_zz / F0` at `x / h = xi` (the sine only where the spectrum is complex).
     pub(crate) fn eval_zz(&self, xi: f64) -> f64 {
-        self.k.iter().zip(&self.s).map(|(k, s)| s * (k * xi).cos()).sum()
+        let k = self.k.iter();
+        if self.even {
+            k.zip(&self.s).map(|(k, s)| s.re * (k * xi).cos()).sum()
+        } else {
+            k.zip(&self.s).map(|(k, s)| s.re * (k * xi).cos() - s.im * (k * xi).sin()).sum()
+        }
     }
 }
 
@@ -209,21 +221,25 @@ pub fn response(medium: &Medium, bottom: Bottom, h: f64, z: f64, l: f64, xs: &[f
 pub struct Peak {
     /// Largest `h sigma_zz / F0`.
     pub height: f64,
-    /// Where it is, `x / h >= 0` (0 for a single central peak; the profile is even).
+    /// Where it is, `x / h` (for an orthotropic medium with axes x, z the profile is even and
+    /// this is `>= 0`: 0 for a single central peak).
     pub x_over_h: f64,
-    /// Full width at half maximum over h: `2 x_half / h`, `x_half` the outermost abscissa where
-    /// the profile falls to `height / 2` (for a double peak this spans both).
+    /// Full width at half maximum over h: `(x_right - x_left) / h`, `x_right` (`x_left`) the
+    /// outermost abscissa right (left) of the peak where the profile falls to `height / 2`
+    /// (for a double peak this spans both; `x_left = -x_right` for an even profile).
     pub fwhm_over_h: f64,
 }
 
 /// Peak height and full width at half maximum of `h sigma_zz(x, z) / F0`, with `z` and `l` in
-/// units of `h`. The profile is scanned on `x/h in [0, 6]` (step 0.01), the peak refined by
-/// golden section and the half-maximum crossing by bisection (to 1e-10 h).
+/// units of `h`. The profile is scanned on `x/h in [-6, 6]` (`[0, 6]` when it is even) with
+/// step 0.01, the peak refined by golden section and the half-maximum crossings by bisection
+/// (to 1e-10 h).
 pub fn peak(medium: &Medium, bottom: Bottom, z_over_h: f64, l_over_h: f64) -> Result<Peak, ElasticError> {
     let x_max = 6.0;
     let sp = Spectrum::new(medium, bottom, z_over_h, l_over_h, x_max)?;
-    let n = 600;
-    let xs: Vec<f64> = (0..=n).map(|i| x_max * i as f64 / n as f64).collect();
+    let x_min = if sp.even { 0.0 } else { -x_max };
+    let n = if sp.even { 600 } else { 1200 };
+    let xs: Vec<f64> = (0..=n).map(|i| x_min + (x_max - x_min) * i as f64 / n as f64).collect();
     let ys: Vec<f64> = xs.iter().map(|&x| sp.eval_zz(x)).collect();
     let imax = (0..ys.len()).fold(0, |b, i| if ys[i] > ys[b] { i } else { b });
     let (mut xp, mut yp) = (xs[imax], ys[imax]);
@@ -234,22 +250,36 @@ pub fn peak(medium: &Medium, bottom: Bottom, z_over_h: f64, l_over_h: f64) -> Re
         }
     }
     let half = 0.5 * yp;
-    let i_out = (0..ys.len()).rev().find(|&i| ys[i] >= half).unwrap_or(0);
-    if i_out == n {
-        return Err(ElasticError::Geometry(format!(
-            "z/h = {z_over_h}: the profile stays above half maximum up to x = {x_max} h"
-        )));
-    }
-    let (mut a, mut b) = (xs[i_out].max(xp), xs[i_out + 1]);
-    while b - a > 1e-10 {
-        let m = 0.5 * (a + b);
-        if sp.eval_zz(m) >= half {
-            a = m;
-        } else {
-            b = m;
+    let wide = || {
+        ElasticError::Geometry(format!("z/h = {z_over_h}: the profile stays above half maximum up to |x| = {x_max} h"))
+    };
+    // The crossing between a (above half) and b (below), by bisection.
+    let crossing = |mut a: f64, mut b: f64| {
+        while (b - a).abs() > 1e-10 {
+            let m = 0.5 * (a + b);
+            if sp.eval_zz(m) >= half {
+                a = m;
+            } else {
+                b = m;
+            }
         }
+        0.5 * (a + b)
+    };
+    let i_right = (0..ys.len()).rev().find(|&i| ys[i] >= half).unwrap_or(0);
+    if i_right == n {
+        return Err(wide());
     }
-    Ok(Peak { height: yp, x_over_h: xp, fwhm_over_h: a + b })
+    let x_right = crossing(xs[i_right].max(xp), xs[i_right + 1]);
+    let x_left = if sp.even {
+        -x_right
+    } else {
+        let i_left = (0..ys.len()).find(|&i| ys[i] >= half).unwrap_or(n);
+        if i_left == 0 {
+            return Err(wide());
+        }
+        crossing(xs[i_left].min(xp), xs[i_left - 1])
+    };
+    Ok(Peak { height: yp, x_over_h: xp, fwhm_over_h: x_right - x_left })
 }
 
 /// Maximum of a unimodal `f` on `[a, b]`: the golden-section minimum of `-f`.

@@ -1,6 +1,7 @@
-//! Elastic media (isotropic, orthotropic 2D constants), the bottom conditions, and the
-//! errors of the elastic solutions.
+//! Elastic media (isotropic, orthotropic and rotated orthotropic 2D constants), the bottom
+//! conditions, and the errors of the elastic solutions.
 
+use crate::elastic::stiffness::Stiffness;
 use serde::Serialize;
 
 /// Condition at the rigid bottom `z = h`.
@@ -48,6 +49,24 @@ pub enum Medium {
         /// Shear stiffness `c55 = sigma_xz / (2 e_xz)`.
         c55: f64,
     },
+    /// The orthotropic medium `(c11, c33, c13, c55)` (same conditions, constants in its own axes
+    /// 1, 3) with its axes turned by `theta_deg` from the lab axes: axis 3 along
+    /// `(sin theta, cos theta)` in `(x, z)`, i.e. measured from the depth axis z towards +x, like
+    /// the fabric's `angle_deg`. In the lab it is a general anisotropic medium
+    /// ([`Stiffness::rotated_orthotropic`]); `theta_deg = 0` is [`Medium::Orthotropic`], 90 the
+    /// orthotropic medium with `c11` and `c33` exchanged, `-theta_deg` the mirror image `x -> -x`.
+    RotatedOrthotropic {
+        /// Stiffness along axis 1.
+        c11: f64,
+        /// Stiffness along axis 3 (vertical at `theta_deg = 0`).
+        c33: f64,
+        /// Cross term `c13`.
+        c13: f64,
+        /// Shear stiffness `c55`.
+        c55: f64,
+        /// Angle of axis 3 from the depth axis z towards +x, degrees.
+        theta_deg: f64,
+    },
 }
 
 impl Medium {
@@ -56,7 +75,8 @@ impl Medium {
         Medium::Isotropic { nu }
     }
 
-    /// Validated constants divided by `c11`: `(c33/c11, c13/c11, c55/c11)`.
+    /// Validated constants divided by `c11`: `(c33/c11, c13/c11, c55/c11)` (in the medium's own
+    /// axes for [`Medium::RotatedOrthotropic`]).
     pub fn ratios(&self) -> Result<(f64, f64, f64), ElasticError> {
         match *self {
             Medium::Isotropic { nu } => {
@@ -65,27 +85,50 @@ impl Medium {
                 }
                 Ok((1.0, nu, 0.5 * (1.0 - nu)))
             }
-            Medium::Orthotropic { c11, c33, c13, c55 } => {
-                if ![c11, c33, c13, c55].iter().all(|v| v.is_finite()) {
+            Medium::Orthotropic { c11, c33, c13, c55 } => orthotropic_ratios(c11, c33, c13, c55),
+            Medium::RotatedOrthotropic { c11, c33, c13, c55, theta_deg } => {
+                if !(theta_deg.is_finite() && theta_deg.abs() <= 180.0) {
                     return Err(ElasticError::Medium(format!(
-                        "c11 = {c11}, c33 = {c33}, c13 = {c13}, c55 = {c55}: constants must be finite"
+                        "theta = {theta_deg} deg: the axes' angle must be finite, in [-180, 180]"
                     )));
                 }
-                if !(c11 > 0.0 && c33 > 0.0 && c55 > 0.0 && c13 * c13 < c11 * c33) {
-                    return Err(ElasticError::Medium(format!(
-                        "c11 = {c11}, c33 = {c33}, c13 = {c13}, c55 = {c55}: not positive definite \
-                         (need c11, c33, c55 > 0 and c13^2 < c11 c33)"
-                    )));
-                }
-                if (c13 + c55).abs() <= 1e-9 * (c11 * c33).sqrt() {
-                    return Err(ElasticError::Medium(format!(
-                        "c13 = {c13}, c55 = {c55}: c13 + c55 = 0 (decoupled medium) is not supported"
-                    )));
-                }
-                Ok((c33 / c11, c13 / c11, c55 / c11))
+                orthotropic_ratios(c11, c33, c13, c55)
             }
         }
     }
+
+    /// The validated stiffness in the lab axes divided by the reference modulus `c11` (of the
+    /// medium's own axes; `E / (1 - nu^2)` for the isotropic medium).
+    pub fn stiffness(&self) -> Result<Stiffness, ElasticError> {
+        let (c33, c13, c55) = self.ratios()?;
+        Ok(match *self {
+            Medium::RotatedOrthotropic { theta_deg, .. } => {
+                Stiffness::rotated_orthotropic(1.0, c33, c13, c55, theta_deg.to_radians())
+            }
+            _ => Stiffness::orthotropic(1.0, c33, c13, c55),
+        })
+    }
+}
+
+/// `(c33/c11, c13/c11, c55/c11)` of valid orthotropic constants.
+fn orthotropic_ratios(c11: f64, c33: f64, c13: f64, c55: f64) -> Result<(f64, f64, f64), ElasticError> {
+    if ![c11, c33, c13, c55].iter().all(|v| v.is_finite()) {
+        return Err(ElasticError::Medium(format!(
+            "c11 = {c11}, c33 = {c33}, c13 = {c13}, c55 = {c55}: constants must be finite"
+        )));
+    }
+    if !(c11 > 0.0 && c33 > 0.0 && c55 > 0.0 && c13 * c13 < c11 * c33) {
+        return Err(ElasticError::Medium(format!(
+            "c11 = {c11}, c33 = {c33}, c13 = {c13}, c55 = {c55}: not positive definite \
+             (need c11, c33, c55 > 0 and c13^2 < c11 c33)"
+        )));
+    }
+    if (c13 + c55).abs() <= 1e-9 * (c11 * c33).sqrt() {
+        return Err(ElasticError::Medium(format!(
+            "c13 = {c13}, c55 = {c55}: c13 + c55 = 0 (decoupled medium) is not supported"
+        )));
+    }
+    Ok((c33 / c11, c13 / c11, c55 / c11))
 }
 
 /// 2D Poisson ratio of the plane-strain medium of 3D Poisson ratio `nu3`: `nu3 / (1 - nu3)`.

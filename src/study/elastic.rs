@@ -107,13 +107,19 @@ pub fn measured_profile(rows: &[EnsembleRow], depth: f64, src: &str) -> Result<(
     Ok((points, dropped))
 }
 
-/// `isotropic nu = ...` or `orthotropic c33/c11 = ...`.
+/// `isotropic nu = ...` or `orthotropic c33/c11 = ...` (`, axes at theta = ...` when rotated).
 fn describe(m: &Medium) -> String {
     match *m {
         Medium::Isotropic { nu } => format!("isotropic nu = {nu:.4}"),
         Medium::Orthotropic { c11, c33, c13, c55 } => {
             format!("orthotropic c33/c11 = {:.4}, c13/c11 = {:.4}, c55/c11 = {:.4}", c33 / c11, c13 / c11, c55 / c11)
         }
+        Medium::RotatedOrthotropic { c11, c33, c13, c55, theta_deg } => format!(
+            "orthotropic c33/c11 = {:.4}, c13/c11 = {:.4}, c55/c11 = {:.4}, axes at theta = {theta_deg:.2} deg",
+            c33 / c11,
+            c13 / c11,
+            c55 / c11
+        ),
     }
 }
 
