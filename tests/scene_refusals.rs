@@ -385,3 +385,17 @@ fn assert_commented(body: &str, field: &str, dotted: &str) {
     let comment = line.split_once('#').map(|(_, c)| c.trim()).unwrap_or("");
     assert!(comment.len() >= 5, "{dotted} has no comment: {line:?}");
 }
+
+#[test]
+fn the_responses_static_solve_threshold_is_refused_unless_positive_and_left_out_at_its_default() {
+    for v in [0.0, -1e-5, f64::NAN, f64::INFINITY] {
+        refused(&with(|s| s.overload.static_solve_kinetic_energy = v), "overload.static_solve_kinetic_energy");
+    }
+    // At its default the key is not serialized (scenes and checkpoints keep their bytes); set,
+    // it is, and it reads back.
+    let plain: toml::Table = toml::from_str(&toml::to_string(&Scene::default()).unwrap()).unwrap();
+    assert!(!plain["overload"].as_table().unwrap().contains_key("static_solve_kinetic_energy"), "{plain:?}");
+    let s = with(|s| s.overload.static_solve_kinetic_energy = 1e-8);
+    let text = toml::to_string(&s).unwrap();
+    assert_eq!(Scene::from_toml(&text).unwrap().scene, s);
+}

@@ -253,8 +253,9 @@ pub struct OverloadParams {
     /// Kinetic energy per grain (`<m> g <D>`) below which a response run tries its static
     /// solve, default [`RESPONSE_STATIC_SOLVE_KE`] = `1e-5` (as the deposition's): the
     /// contact network has stopped changing and only rings elastically. Before session 8 it
-    /// was the deposition's criterion 5, `1e-8`, which waits for the slowest elastic modes to
-    /// decay (PERF.md, issue 13: 29% fewer steps per point at the same ensemble). Left out of
+    /// was the deposition's criterion 5 (`equilibrium.kinetic_energy_tol`, `1e-8`; set to it,
+    /// the old protocol bit for bit), which waits for the slowest elastic modes to decay
+    /// (PERF.md, issue 13: 29% fewer steps per point at the same ensemble). Left out of
     /// the serialized scene at its default, so that scenes and checkpoints keep their bytes.
     #[serde(skip_serializing_if = "is_response_static_solve_ke")]
     pub static_solve_kinetic_energy: f64,
