@@ -16,7 +16,8 @@
 
 use faer::c64;
 use granresp::elastic::{
-    Bottom, ElasticError, Fit, Medium, MediumKind, Stiffness, fit, fourier, peak, plane_strain_to_2d, response,
+    Bottom, ElasticError, Fit, Medium, MediumKind, Profiles, Stiffness, fit, fourier, peak, plane_strain_to_2d,
+    response,
 };
 use std::f64::consts::PI;
 
@@ -316,7 +317,7 @@ fn orthotropic_fit_is_at_least_as_good() {
 #[test]
 fn bad_input_is_refused() {
     let m = Medium::isotropic(0.3);
-    let e = |r: Result<granresp::elastic::Profiles, ElasticError>| r.unwrap_err().to_string();
+    let e = |r: Result<Profiles, ElasticError>| r.unwrap_err().to_string();
     assert!(e(response(&m, Bottom::NoSlip, 1.0, 0.0, 0.0, &[0.0])).contains("z/h = 0"));
     assert!(e(response(&m, Bottom::NoSlip, 1.0, 1.5, 0.0, &[0.0])).contains("z/h = 1.5"));
     assert!(e(response(&m, Bottom::NoSlip, -1.0, 0.5, 0.0, &[0.0])).contains("h = -1"));
@@ -423,6 +424,11 @@ fn max_diff(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).fold(0.0f64, |m, (x, y)| m.max((x - y).abs()))
 }
 
+/// Largest difference of the three stress components of two responses on the same grid.
+fn max_stress_diff(a: &Profiles, b: &Profiles) -> f64 {
+    max_diff(&a.sigma_zz, &b.sigma_zz).max(max_diff(&a.sigma_xz, &b.sigma_xz)).max(max_diff(&a.sigma_xx, &b.sigma_xx))
+}
+
 #[test]
 fn theta_zero_is_the_orthotropic_solution() {
     let (c11, c33, c13, c55) = ORTHO;
@@ -452,9 +458,7 @@ fn rotated_isotropic_medium_is_isotropic() {
         for theta in [17.0, 45.0, -60.0, 90.0] {
             let m = Medium::RotatedOrthotropic { c11: 3.0, c33: 3.0, c13: 1.0, c55: 1.0, theta_deg: theta };
             let r = response(&m, bottom, 1.0, 0.8, 0.3, &xs).unwrap();
-            let d = max_diff(&r.sigma_zz, &i.sigma_zz)
-                .max(max_diff(&r.sigma_xz, &i.sigma_xz))
-                .max(max_diff(&r.sigma_xx, &i.sigma_xx));
+            let d = max_stress_diff(&r, &i);
             assert!(d < 1e-9, "{bottom:?} theta {theta}: differs by {d}");
         }
     }
@@ -469,9 +473,7 @@ fn rotation_by_90_degrees_exchanges_c11_and_c33() {
         for theta in [90.0, -90.0] {
             let r = response(&rotated(theta), bottom, 1.0, 1.0, 0.77, &xs).unwrap();
             let o = response(&exchanged, bottom, 1.0, 1.0, 0.77, &xs).unwrap();
-            let d = max_diff(&r.sigma_zz, &o.sigma_zz)
-                .max(max_diff(&r.sigma_xz, &o.sigma_xz))
-                .max(max_diff(&r.sigma_xx, &o.sigma_xx));
+            let d = max_stress_diff(&r, &o);
             assert!(d < 1e-9, "{bottom:?} theta {theta}: differs by {d}");
         }
     }

@@ -89,8 +89,7 @@ fn box_stress<F: Friction>(w: &World<F>, y_bottom: f64, y_top: f64) -> BoxStress
     let g = w.grains();
     let (mut xx, mut zz, mut xz) = (0.0, 0.0, 0.0);
     for c in w.contacts() {
-        let f = c.force;
-        let (fx, fy) = (f.f_n * f.nx - f.ft * f.ny, f.f_n * f.ny + f.ft * f.nx);
+        let (fx, fy) = c.force.on_i();
         let (lx, ly) = (wrap_delta(g.x[c.i] - g.x[c.j], w.width()), g.y[c.i] - g.y[c.j]);
         xx += fx * lx;
         zz += fy * ly;

@@ -9,8 +9,8 @@ pub fn force_columns(contacts: &[Contact]) -> Vec<f64> {
     contacts
         .iter()
         .flat_map(|c| {
-            let f = &c.force;
-            [f.f_n * f.nx - f.ft * f.ny, f.f_n * f.ny + f.ft * f.nx]
+            let (fx, fy) = c.force.on_i();
+            [fx, fy]
         })
         .collect()
 }

@@ -68,9 +68,7 @@ impl HorizontalProbe {
             if ui == uj {
                 continue;
             }
-            let f = &c.force;
-            // Force on i: fn n + ft t, t = (-n_y, n_x).
-            let (fx_i, fy_i) = (f.f_n * f.nx - f.ft * f.ny, f.f_n * f.ny + f.ft * f.nx);
+            let (fx_i, fy_i) = c.force.on_i();
             // Exerted by the U grain on the other one: on j (= -F_i) if i is in U, else on i.
             let (fx, fy) = if ui { (-fx_i, -fy_i) } else { (fx_i, fy_i) };
             out.push(Crossing { x: c.xc, down: -fy, horizontal: fx });
@@ -130,8 +128,7 @@ pub fn sigma_xx_profile(
         if !(y_line - 0.5 * l..y_line + 0.5 * l).contains(&c.yc) {
             continue;
         }
-        let f = &c.force;
-        let fx_i = f.f_n * f.nx - f.ft * f.ny;
+        let (fx_i, _) = c.force.on_i();
         let (xi, xj) = (ref_x(c.i), ref_x(c.j));
         for (k, &x) in xs.iter().enumerate() {
             let xl = x0 + x;

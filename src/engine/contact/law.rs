@@ -53,6 +53,14 @@ pub struct PairForce {
     pub sliding: bool,
 }
 
+impl PairForce {
+    /// The force on grain `i`, `f_n n + f_t t` with `t = (-n_y, n_x)`: `(F_x, F_y)` (force
+    /// units); grain `j` receives its opposite.
+    pub fn on_i(&self) -> (f64, f64) {
+        (self.f_n * self.nx - self.ft * self.ny, self.f_n * self.ny + self.ft * self.nx)
+    }
+}
+
 /// Relative kinematics of a pair, everything the law reads.
 #[derive(Clone, Copy, Debug)]
 pub struct PairKinematics {
