@@ -70,13 +70,14 @@ fn the_reference_is_finer_than_every_case_and_orders_need_errors_above_its_own()
     let num = |r: &Vec<String>, name: &str| -> f64 { r[col(name)].parse().unwrap() };
     let j: Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
 
-    // The axes are exactly dt, ramp and static_tol, each with the default (50, 10000, 1) and
-    // the value asked for, coarse to fine.
+    // The axes are exactly dt, ramp and static_tol, each with the default (12.5, the response
+    // runs' t_c/dt, overload.time_step_factor = 4 times the layer's t_c/50; 10000; 1) and the
+    // value asked for, coarse to fine.
     let axes: BTreeSet<&str> = rows.iter().map(|r| r[col("axis")].as_str()).collect();
     assert_eq!(axes, BTreeSet::from(["dt", "ramp", "static_tol"]));
     let series =
         |axis: &str| -> Vec<f64> { rows.iter().filter(|r| r[col("axis")] == axis).map(|r| num(r, "value")).collect() };
-    assert_eq!(series("dt"), [25.0, 50.0]);
+    assert_eq!(series("dt"), [12.5, 25.0]);
     assert_eq!(series("ramp"), [5000.0, 10000.0]);
     assert_eq!(series("static_tol"), [10000.0, 1.0]);
     let t_c = contact_time();
@@ -100,7 +101,7 @@ fn the_reference_is_finer_than_every_case_and_orders_need_errors_above_its_own()
         assert!(reference["ramp_steps"].as_u64() > n["ramp_steps"].as_u64(), "{c}");
         assert!(reference["static_tol_factor"].as_f64() <= n["static_tol_factor"].as_f64(), "{c}");
     }
-    assert_eq!(reference["steps_per_contact"], 100.0);
+    assert_eq!(reference["steps_per_contact"], 50.0);
     assert_eq!(reference["ramp_steps"], 20000);
     assert_eq!(reference["static_tol_factor"], 1.0);
     assert_eq!(j["reference"]["static_refusals"], 0, "the reference's static solves are all accepted");
@@ -125,8 +126,8 @@ fn the_reference_is_finer_than_every_case_and_orders_need_errors_above_its_own()
     }
     // The protocol is fixed in physical time: twice the steps at half the dt.
     let steps = |axis: &str, v: f64| rows.iter().find(|r| r[col("axis")] == axis && num(r, "value") == v).unwrap();
-    let ratio = num(steps("dt", 50.0), "steps") / num(steps("dt", 25.0), "steps");
-    assert!(ratio > 1.5 && ratio < 2.5, "steps of t_c/50 over t_c/25: {ratio}");
+    let ratio = num(steps("dt", 25.0), "steps") / num(steps("dt", 12.5), "steps");
+    assert!(ratio > 1.5 && ratio < 2.5, "steps of t_c/25 over t_c/12.5: {ratio}");
 }
 
 /// One grain of radius 1/2 resting on a fixed one of the same size, undamped and

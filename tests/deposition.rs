@@ -130,13 +130,21 @@ fn layer_statistics(layer: &Layer) -> [f64; 3] {
     [ends as f64 / n, mobile.iter().map(|&k| g.y[k]).sum::<f64>() / n, near as f64 / contacts.len() as f64]
 }
 
-/// The static finish of the deposition (the default, `equilibrium.static_solve_quiet_tests =
-/// 10`) against MD to rest (`= 0`, the protocol before it) on paper-100 seeds 1-4: the
-/// static-finished layers meet the five criteria and balance the forces on every grain
-/// (measured here, independently of the solver), and seed by seed their statistics differ
-/// from the MD layers' by less than a tenth of the MD layers' spread over the seeds (measured
-/// over seeds 1-6: contacts per grain 3.27 +- 0.024, identical per seed; the mean height
-/// differs by ~1e-6 of its spread).
+/// The mean over seeds and the spread (standard deviation over the seeds) of each statistic.
+fn mean_and_spread(stats: &[[f64; 3]], q: usize) -> (f64, f64) {
+    let n = stats.len() as f64;
+    let mean = stats.iter().map(|s| s[q]).sum::<f64>() / n;
+    (mean, (stats.iter().map(|s| (s[q] - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt())
+}
+
+/// The static finish of the deposition (`equilibrium.static_solve_quiet_tests = 10`, the
+/// default) against MD to rest (`= 0`, the protocol before it), both at the layer's own `dt`
+/// throughout (`settle_time_step_factor = 1`, the default), on paper-100 seeds 1-4: the static-finished
+/// layers meet the five criteria and balance the forces on every grain (measured here,
+/// independently of the solver), and seed by seed their statistics differ from the MD
+/// layers' by less than a tenth of the MD layers' spread over the seeds (measured over seeds
+/// 1-6: contacts per grain 3.27 +- 0.024, identical per seed; the mean height differs by
+/// ~1e-6 of its spread).
 #[test]
 fn static_finished_layers_are_static_and_match_md_to_rest() {
     let scene = Scene::preset("paper-100").unwrap();
@@ -153,11 +161,55 @@ fn static_finished_layers_are_static_and_match_md_to_rest() {
         by_md.push(layer_statistics(&b));
     }
     for q in 0..3 {
-        let md_values: Vec<f64> = by_md.iter().map(|s| s[q]).collect();
-        let mean = md_values.iter().sum::<f64>() / 4.0;
-        let spread = (md_values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / 3.0).sqrt();
+        let (_, spread) = mean_and_spread(&by_md, q);
         for (a, b) in by_solve.iter().zip(&by_md) {
             assert!((a[q] - b[q]).abs() <= 0.1 * spread, "statistic {q}: {} vs {} (spread {spread})", a[q], b[q]);
         }
+    }
+}
+
+/// The deposition that settles at 4 `dt` once the kinetic energy per grain is below `1e-2`
+/// (`equilibrium.settle_time_step_factor = 4`) and ends with the static solve, against MD
+/// to rest at `dt` throughout (the paper's protocol) on paper-100 seeds 1-6: the settled
+/// layers meet the five criteria and balance every grain, in fewer steps, and the means of
+/// their statistics over the seeds differ from the MD layers' by less than half the MD
+/// layers' spread over the seeds (a coarser settling step that changed the packing, its
+/// compaction or its contact number, by a spread would fail). The path after the switch is
+/// not the MD's, so the layers differ seed by seed (PERF.md, session 9: paper-400 and
+/// paper-1600, mean differences 0.01-0.18 of the spread).
+#[test]
+fn settled_layers_are_static_and_match_md_to_rest_in_the_mean() {
+    let mut scene = Scene::preset("paper-100").unwrap();
+    assert_eq!(scene.equilibrium.settle_time_step_factor, 1.0, "the default never settles at another step");
+    scene.equilibrium.settle_time_step_factor = 4.0;
+    let mut md = scene.clone();
+    md.equilibrium.static_solve_quiet_tests = 0;
+    md.equilibrium.settle_time_step_factor = 1.0;
+    let (mut settled, mut by_md, mut steps) = (Vec::new(), Vec::new(), (0u64, 0u64));
+    for seed in 1..=6 {
+        let (a, b) = (deposit_scene(&scene, seed, 1), deposit_scene(&md, seed, 1));
+        check_static(&a);
+        check_balanced(&a);
+        check_static(&b);
+        for (layer, total) in [(&a, &mut steps.0), (&b, &mut steps.1)] {
+            let AnyWorld::Frictional(w) = &layer.world else { unreachable!() };
+            *total += w.step_count();
+        }
+        // The layer is left at the scene's own dt, its simulated time counted at both steps.
+        let AnyWorld::Frictional(w) = &a.world else { unreachable!() };
+        assert_eq!(w.dt().to_bits(), scene.validate().unwrap().dynamics.dt().to_bits());
+        assert!(w.time() > w.step_count() as f64 * w.dt() * 1.5, "settled at 4 dt: {} {}", w.time(), w.step_count());
+        settled.push(layer_statistics(&a));
+        by_md.push(layer_statistics(&b));
+    }
+    eprintln!("steps: settled {} MD to rest {}", steps.0, steps.1);
+    assert!(steps.0 * 2 < steps.1, "settling at 4 dt takes fewer steps: {steps:?}");
+    for q in 0..3 {
+        let ((a, _), (b, spread)) = (mean_and_spread(&settled, q), mean_and_spread(&by_md, q));
+        eprintln!("statistic {q}: settled {a} MD {b} spread {spread}");
+        // Contacts at the Coulomb limit: none, or nearly none, in a layer at rest (their
+        // spread is 0); at most 1% of the contacts more than MD's.
+        let tol = if q == 2 { 0.01 } else { 0.5 * spread };
+        assert!((a - b).abs() <= tol, "statistic {q}: {a} vs {b} (spread {spread})");
     }
 }

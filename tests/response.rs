@@ -148,3 +148,45 @@ fn linear_responses_satisfy_the_sum_rule_to_1e_9() {
         }
     }
 }
+
+/// The response runs step at `overload.time_step_factor` (4) times the layer's `dt`, their ramp
+/// and test interval divided by it: a quasi-static load ends in a static equilibrium that the
+/// coarser step leaves the same unless the path slips differently. Four paper-100 points at
+/// factors 1 (t_c/50, the protocol before) and 4 (t_c/12.5): each takes a quarter of the
+/// steps (the same physical time); at least half of them end within 1e-4 of their bottom
+/// peak of the t_c/50 state (the same equilibrium, to the solve's tolerance), and none
+/// further than 7% of it, the ensemble's statistical error at N = 100 (README, Results: a
+/// point whose path slips differently lands in a neighbouring equilibrium, measured 1.5%);
+/// the factor-1 run keeps the layer's `dt`.
+#[test]
+fn the_coarser_response_time_step_ends_in_the_same_static_response() {
+    let (scene, w) = common::deposited("paper-100", 1);
+    let setup = common::paper_setup(&scene, 5.0, &[0.5, 1.0]);
+    let mut fine_scene = scene.clone();
+    fine_scene.overload.time_step_factor = 1.0;
+    let coarse = prepare_reference(w.clone(), &scene, &setup).unwrap();
+    let fine = prepare_reference(w.clone(), &fine_scene, &setup).unwrap();
+    assert_eq!(fine.world.dt().to_bits(), w.dt().to_bits());
+    assert!((coarse.world.dt() / w.dt() - 4.0).abs() < 1e-14);
+    assert_eq!((fine.ramp_steps, coarse.ramp_steps), (10_000, 2_500));
+    let points = overload_points(coarse.world.grains(), scene.width(), 6.0);
+    assert_eq!(points.len(), 4);
+    let delta = |d: &granresp::stress::profiles::DepthProfile| -> Vec<f64> {
+        d.szz_loaded.iter().zip(&d.szz_unloaded).map(|(l, u)| l - u).collect()
+    };
+    let mut diffs = Vec::new();
+    for &p in &points {
+        let (a, _) = respond_point(&fine, &setup, p).unwrap();
+        let (b, _) = respond_point(&coarse, &setup, p).unwrap();
+        let (da, db) = (delta(a.depths.last().unwrap()), delta(b.depths.last().unwrap()));
+        let peak = da.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let diff = da.iter().zip(&db).fold(0.0f64, |m, (x, y)| m.max((x - y).abs())) / peak;
+        let ratio = a.steps as f64 / b.steps as f64;
+        eprintln!("point {p}: steps {} / {} = {ratio:.2}, max |diff| / peak = {diff:.2e}", a.steps, b.steps);
+        assert!((3.5..=4.5).contains(&ratio), "point {p}: {ratio}");
+        assert!(diff < 0.07, "point {p}: {diff:e} of the peak");
+        diffs.push(diff);
+    }
+    let same = diffs.iter().filter(|&&d| d < 1e-4).count();
+    assert!(2 * same >= diffs.len(), "{diffs:?}");
+}

@@ -182,11 +182,18 @@ fn dt_above_the_stability_limit_is_refused_and_just_below_passes() {
         assert!(limit.is_finite() && limit > 0.0, "{what}");
         let ts = base.validate().unwrap().dynamics.time_step;
         assert!((ts.limit - limit).abs() <= 1e-12 * limit, "{what}: engine limit {} vs {limit}", ts.limit);
+        // Just below the limit, the layer's dt is valid when the response runs keep it
+        // (overload.time_step_factor = 1); at the default factor 4 they would step above the
+        // limit, and the scene is refused naming that key.
         let below = with(|s| {
             *s = base.clone();
             s.numerics.dt = limit * (1.0 - 1e-9);
+            s.overload.time_step_factor = 1.0;
         });
         below.validate().unwrap_or_else(|e| panic!("{what}: dt just below the limit refused: {e}"));
+        let responses_above = Scene { overload: Scene::default().overload, ..below.clone() };
+        let err = refused(&responses_above, "overload.time_step_factor");
+        assert!(err.reason.contains("stability limit"), "{what}: {err}");
         let back = Scene::from_toml(&below.to_commented_toml(what)).unwrap().scene;
         assert_eq!(back.numerics.dt, below.numerics.dt);
         let above = with(|s| {
@@ -398,4 +405,68 @@ fn the_responses_static_solve_threshold_is_refused_unless_positive_and_left_out_
     let s = with(|s| s.overload.static_solve_kinetic_energy = 1e-8);
     let text = toml::to_string(&s).unwrap();
     assert_eq!(Scene::from_toml(&text).unwrap().scene, s);
+}
+
+#[test]
+fn the_response_time_step_factor_is_refused_out_of_range_or_unstable_and_left_out_at_its_default() {
+    for v in [0.0, -2.0, f64::NAN, f64::INFINITY] {
+        refused(&with(|s| s.overload.time_step_factor = v), "overload.time_step_factor");
+    }
+    // The stability limit of the paper's damped modes is t_c / 3.8 (SPEC section 3): a
+    // response step of t_c / 2 (50 / 25) is refused, naming the factor and the limit; the
+    // default t_c / 12.5 is not.
+    let e = with(|s| s.overload.time_step_factor = 25.0).validate().unwrap_err();
+    assert_eq!(e.key, "overload.time_step_factor", "{e}");
+    assert!(e.to_string().contains("stability limit"), "{e}");
+    assert!(with(|s| s.overload.time_step_factor = 4.0).validate().is_ok());
+    let plain: toml::Table = toml::from_str(&toml::to_string(&Scene::default()).unwrap()).unwrap();
+    assert!(!plain["overload"].as_table().unwrap().contains_key("time_step_factor"), "{plain:?}");
+    let s = with(|s| s.overload.time_step_factor = 1.0);
+    let text = toml::to_string(&s).unwrap();
+    assert_eq!(Scene::from_toml(&text).unwrap().scene, s);
+}
+
+#[test]
+fn the_response_scene_divides_the_protocol_step_counts_and_is_its_own_response_scene() {
+    let s = Scene::default();
+    let r = s.response_scene();
+    assert_eq!(r.numerics.steps_per_contact, 12.5);
+    assert_eq!(r.overload.ramp_steps, 2_500);
+    assert_eq!(r.equilibrium.check_interval, 25);
+    assert_eq!(r.equilibrium.max_steps, 5_000_000);
+    assert_eq!(r.overload.time_step_factor, 1.0);
+    assert_eq!(r.equilibrium.settle_time_step_factor, 1.0);
+    assert_eq!(r.response_scene(), r);
+    // Same physical time: dt x steps is kept (the time step of t_c / 12.5 is 4 x that of t_c / 50).
+    let dt = |s: &Scene| s.validate().unwrap().dynamics.dt();
+    assert!((dt(&r) / dt(&s) - 4.0).abs() < 1e-15);
+    // An explicit dt is multiplied; the factor 1 changes nothing.
+    let given = with(|s| s.numerics.dt = 1e-4);
+    assert_eq!(given.response_scene().numerics.dt, 4e-4);
+    let one = with(|s| s.overload.time_step_factor = 1.0);
+    assert_eq!(one.response_scene(), one);
+}
+
+#[test]
+fn the_settling_step_is_refused_out_of_range_or_unstable_and_left_out_at_its_default() {
+    for v in [0.0, -4.0, f64::NAN, f64::INFINITY] {
+        refused(&with(|s| s.equilibrium.settle_time_step_factor = v), "equilibrium.settle_time_step_factor");
+    }
+    for v in [0.0, -1e-2, f64::NAN] {
+        refused(&with(|s| s.equilibrium.settle_kinetic_energy = v), "equilibrium.settle_kinetic_energy");
+    }
+    // t_c / 2 is above the stability limit t_c / 3.8 of the paper's damped modes.
+    let e = with(|s| s.equilibrium.settle_time_step_factor = 25.0).validate().unwrap_err();
+    assert_eq!(e.key, "equilibrium.settle_time_step_factor", "{e}");
+    assert!(e.to_string().contains("stability limit"), "{e}");
+    // Settling at 4 dt is 4 dt; the default (factor 1) has no settling step.
+    let dt = Scene::default().validate().unwrap().dynamics.dt();
+    let settle = with(|s| s.equilibrium.settle_time_step_factor = 4.0).settle_time_step().unwrap();
+    assert!((settle.dt / dt - 4.0).abs() < 1e-15);
+    assert!(Scene::default().settle_time_step().is_none());
+    let plain: toml::Table = toml::from_str(&toml::to_string(&Scene::default()).unwrap()).unwrap();
+    let e = plain["equilibrium"].as_table().unwrap();
+    assert!(!e.contains_key("settle_time_step_factor") && !e.contains_key("settle_kinetic_energy"), "{plain:?}");
+    let s = with(|s| s.equilibrium.settle_time_step_factor = 4.0);
+    assert_eq!(Scene::from_toml(&toml::to_string(&s).unwrap()).unwrap().scene, s);
 }

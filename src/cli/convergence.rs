@@ -25,7 +25,8 @@ pub struct ConvergenceArgs {
     /// Output directory (convergence.csv, summary.json, convergence_peak/_fwhm.svg/.png).
     #[arg(long, default_value = "convergence-out")]
     out: PathBuf,
-    /// Time steps as t_c / dt (the layer's own is added); the reference runs at twice the largest.
+    /// Time steps as t_c / dt (the response runs' own is added: the layer's divided by
+    /// overload.time_step_factor, t_c/12.5 by default); the reference runs at twice the largest.
     #[arg(long, value_delimiter = ',', default_value = "25,50,100", allow_negative_numbers = true)]
     steps_per_contact: Vec<f64>,
     /// Steps of the F0 ramp at the layer's time step (the scene's overload.ramp_steps is

@@ -41,6 +41,12 @@ pub struct ResponseArgs {
     /// (equilibrium.static_solve_creep = true for the response runs, whatever the layer's scene says).
     #[arg(long, conflicts_with = "md_to_rest")]
     static_solve_creep: bool,
+    /// The overload runs step at this multiple of the layer's time step, their ramp and test
+    /// interval divided by it (overload.time_step_factor for the response runs, whatever the
+    /// layer's scene says; default the scene's, 4: dt = t_c/12.5; 1 is the protocol before
+    /// session 9).
+    #[arg(long, allow_negative_numbers = true)]
+    time_step_factor: Option<f64>,
     #[command(flatten)]
     pub output: OutputOpts,
 }
@@ -60,6 +66,7 @@ impl ResponseArgs {
             },
             md_to_rest: self.md_to_rest,
             static_solve_creep: self.static_solve_creep,
+            time_step_factor: self.time_step_factor,
             figures: !self.output.no_figures,
         }
     }

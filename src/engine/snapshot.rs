@@ -15,6 +15,8 @@ use std::time::Duration;
 pub struct WorldState {
     /// Steps done.
     pub step: u64,
+    /// Simulated time less `step * dt` ([`World::time_offset`]).
+    pub time_offset: f64,
     /// Neighbour rebuilds done.
     pub rebuilds: u64,
     /// Morton re-sorts done.
@@ -50,6 +52,7 @@ impl<F: Friction> World<F> {
         let mut g = self.grains.clone();
         WorldState {
             step: self.step,
+            time_offset: self.time_offset,
             rebuilds: self.counters.rebuilds,
             sorts: self.counters.sorts,
             rebuilds_since_sort: self.counters.rebuilds_since_sort as u64,
@@ -112,6 +115,6 @@ impl<F: Friction> World<F> {
             t_integrate: Duration::ZERO,
         };
         let pairs = PairStates { s: st.s, sliding: st.sliding, f_n: st.f_n };
-        Ok(World::from_parts(g, neighbors, pairs, dynamics, st.step, counters))
+        Ok(World::from_parts(g, neighbors, pairs, dynamics, st.step, counters).with_time_offset(st.time_offset))
     }
 }

@@ -104,6 +104,9 @@ pub struct World<F: Friction> {
     pub(super) dynamics: Dynamics,
     /// Steps done.
     pub(super) step: u64,
+    /// Simulated time less `step * dt` (time units): 0 until the time step is changed
+    /// ([`World::set_time_step`]), so that [`World::time`] is `step * dt` bit for bit until then.
+    pub(super) time_offset: f64,
     pub(super) counters: Counters,
     /// What the last force evaluation saw.
     last: KernelCounts,
@@ -149,6 +152,7 @@ impl<F: Friction> Clone for World<F> {
             self.counters,
         )
         .with_table(self.table.clone(), self.last)
+        .with_time_offset(self.time_offset)
     }
 }
 
@@ -421,6 +425,7 @@ impl<F: Friction> World<F> {
             table: PairTable::default(),
             dynamics,
             step,
+            time_offset: 0.0,
             counters,
             last: KernelCounts::default(),
             scratch_state: StepScratch::default(),
@@ -436,6 +441,22 @@ impl<F: Friction> World<F> {
         self.table = table;
         self.last = last;
         self
+    }
+
+    pub(super) fn with_time_offset(mut self, time_offset: f64) -> World<F> {
+        self.time_offset = time_offset;
+        self
+    }
+
+    /// Simulated time since step 0 (time units): `step * dt` while the time step has never
+    /// changed, else the sum of each stretch's steps times its `dt`.
+    pub fn time(&self) -> f64 {
+        self.step as f64 * self.dt() + self.time_offset
+    }
+
+    /// Simulated time less `step * dt` (0 unless the time step has changed).
+    pub fn time_offset(&self) -> f64 {
+        self.time_offset
     }
 
     /// Time step `dt`.
@@ -838,8 +859,13 @@ impl<F: Friction> World<F> {
         self.grains.omega.fill(0.0);
     }
 
-    /// Replaces the time step (a run at another `dt` from the same state).
+    /// Replaces the time step (a run at another `dt` from the same state); the simulated
+    /// time [`World::time`] goes on from where it is.
     pub fn set_time_step(&mut self, time_step: TimeStep) {
+        let (old, new) = (self.dynamics.time_step.dt, time_step.dt);
+        if old.to_bits() != new.to_bits() {
+            self.time_offset += self.step as f64 * (old - new);
+        }
         self.dynamics.time_step = time_step;
     }
 

@@ -111,9 +111,16 @@ pub fn image_bytes<F: Friction>(r: Realization, w: &World<F>) -> Vec<u8> {
     p.push(u8::from(F::ON));
     put_world(&mut p, w);
     // The box width, only where a preparation changed it (an isotropically compressed
-    // layer): every other checkpoint keeps its bytes and takes its width from its scene.
-    if w.width().to_bits() != r.scene.width().to_bits() {
+    // layer), and after it the simulated time's offset, only where the time step changed
+    // during the run (a deposition that settled at a coarser step, a response's world): every
+    // other checkpoint keeps its bytes and takes its width from its scene and its time from
+    // `step * dt`.
+    let offset = w.time_offset();
+    if w.width().to_bits() != r.scene.width().to_bits() || offset != 0.0 {
         put_f64(&mut p, w.width());
+    }
+    if offset != 0.0 {
+        put_f64(&mut p, offset);
     }
     container(MAGIC, CHECKPOINT_VERSION, &p)
 }
@@ -172,14 +179,20 @@ pub fn from_bytes(bytes: &[u8], name: &str) -> Result<Layer, CheckpointError> {
     rng.set_stream(stream);
     rng.set_word_pos(word_pos);
     let dt = r.f64().ok_or_else(|| bad("dt"))?;
-    if params.dynamics.dt().to_bits() != dt.to_bits() {
-        return Err(bad("the time step differs from the one of its scene"));
+    let mut dynamics = params.dynamics;
+    // A deposition saved while it settles steps at its scene's settling step.
+    match params.scene.settle_time_step() {
+        Some(coarse) if coarse.dt.to_bits() == dt.to_bits() => dynamics.time_step = coarse,
+        _ if params.dynamics.dt().to_bits() == dt.to_bits() => {}
+        _ => return Err(bad("the time step differs from the one of its scene")),
     }
     let frictional = r.take(1).ok_or_else(|| bad("friction flag"))?[0] == 1;
-    let state = read_state(&mut r).map_err(|what| bad(&what))?;
-    let mut dynamics = params.dynamics;
+    let mut state = read_state(&mut r).map_err(|what| bad(&what))?;
     if r.at < payload.len() {
         dynamics.width = box_width(&mut r, &params.scene).map_err(|what| bad(&what))?;
+    }
+    if r.at < payload.len() {
+        state.time_offset = r.f64().filter(|t| t.is_finite()).ok_or_else(|| bad("time offset"))?;
     }
     let world = if frictional {
         AnyWorld::Frictional(World::from_state(state, dynamics).map_err(|e| bad(&format!("world state: {e}")))?)
@@ -329,6 +342,7 @@ fn read_state(r: &mut Reader) -> Result<WorldState, String> {
     let f_n = (0..s.len()).map(|_| r.f64()).collect::<Option<Vec<f64>>>().ok_or_else(end)?;
     Ok(WorldState {
         step,
+        time_offset: 0.0,
         rebuilds,
         sorts,
         rebuilds_since_sort,

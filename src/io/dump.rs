@@ -126,12 +126,16 @@ impl Dumper {
         std::fs::create_dir_all(&dir).map_err(|e| anyhow::anyhow!("{}: cannot create: {e}", dir.display()))?;
         let mut frames = Vec::new();
         if opts.vtk {
+            let listed = listed_times(&dir.join("series.pvd"));
             for entry in std::fs::read_dir(&dir).map_err(|e| anyhow::anyhow!("{}: cannot read: {e}", dir.display()))? {
                 let name = entry?.file_name().to_string_lossy().into_owned();
                 let step =
                     name.strip_prefix("grains-").and_then(|r| r.strip_suffix(".vtp")).and_then(|s| s.parse().ok());
                 if let Some(step) = step.filter(|&s: &u64| s < w.step_count()) {
-                    frames.push((step, step as f64 * w.dt()));
+                    // The time the collection gave it (rewritten at every partial checkpoint);
+                    // a frame it does not list is at the world's present time step.
+                    let time = listed.get(&name).copied().unwrap_or(step as f64 * w.dt() + w.time_offset());
+                    frames.push((step, time));
                 }
             }
             frames.sort_by_key(|f| f.0);
@@ -209,6 +213,14 @@ impl Dumper {
         }
     }
 
+    /// Rewrites `series.pvd` if frames were written since its last rewrite (before a
+    /// partial checkpoint is saved: a resumed run reads its earlier frames' times there).
+    pub fn sync_collection(&mut self) {
+        if self.opts.is_on() && self.error.is_none() && self.frames.len() != self.in_pvd {
+            self.write_collection();
+        }
+    }
+
     /// Writes `series.pvd` with every frame so far.
     fn write_collection(&mut self) {
         if !self.opts.vtk {
@@ -229,6 +241,20 @@ impl Dumper {
             Err(e) => self.error = Some(anyhow::anyhow!("{}: cannot write: {e}", path.display())),
         }
     }
+}
+
+/// The time of every grains frame listed in the collection at `path` (written by
+/// [`crate::io::vtk::collection_pvd`]), by file name; empty when there is none.
+fn listed_times(path: &Path) -> std::collections::HashMap<String, f64> {
+    let text = std::fs::read_to_string(path).unwrap_or_default();
+    let attr = |line: &str, key: &str| -> Option<String> {
+        let start = line.find(&format!("{key}=\""))? + key.len() + 2;
+        Some(line[start..].split('"').next()?.to_string())
+    };
+    text.lines()
+        .filter(|l| attr(l, "part").as_deref() == Some("0"))
+        .filter_map(|l| Some((attr(l, "file")?, attr(l, "timestep")?.parse().ok()?)))
+        .collect()
 }
 
 #[cfg(test)]

@@ -99,7 +99,7 @@ impl Frame {
             .into_iter()
             .map(|record| FrameGrain { record, contacts: count[record.tag as usize] })
             .collect();
-        Frame { step: w.step_count(), time: w.step_count() as f64 * w.dt(), width, grains, contacts: rows }
+        Frame { step: w.step_count(), time: w.time(), width, grains, contacts: rows }
     }
 
     /// The vertical extent `(y_lo, y_hi)` of the grains, `min(y - r)` to `max(y + r)` (a

@@ -28,7 +28,7 @@ impl Row for LogLine {
     const FILE: &'static str = "log.csv";
     const COLUMNS: &'static [Column] = &[
         col("step", "-", "the world's step count at this test (every equilibrium.check_interval steps)"),
-        col("time", "T", "step * dt"),
+        col("time", "T", "simulated time: step * dt, the sum over stretches where the time step changed"),
         col(
             "kinetic_energy_per_grain",
             "<m> g <D>",
@@ -64,7 +64,7 @@ impl Row for EnergyLine {
     const FILE: &'static str = "energy.csv";
     const COLUMNS: &'static [Column] = &[
         col("step", "-", "the world's step count"),
-        col("time", "T", "step * dt"),
+        col("time", "T", "simulated time: step * dt, the sum over stretches where the time step changed"),
         col("kinetic", "F L", "kinetic energy of the mobile grains, translation + rotation"),
         col("elastic", "F L", "elastic energy of the contacts, sum of kn delta^2 / 2 + kt s^2 / 2"),
         col("potential", "F L", "gravitational energy of the mobile grains, sum of m g y"),
@@ -74,21 +74,20 @@ impl Row for EnergyLine {
 /// An open `log.csv`.
 pub struct RunLog {
     log: AppendLog,
-    dt: f64,
 }
 
 impl RunLog {
-    /// A new log at `path` (replacing any older one) of a run of time step `dt`.
-    pub fn create(path: &Path, dt: f64) -> std::io::Result<RunLog> {
-        Ok(RunLog { log: AppendLog::create(path, &LogLine::header())?, dt })
+    /// A new log at `path` (replacing any older one).
+    pub fn create(path: &Path) -> std::io::Result<RunLog> {
+        Ok(RunLog { log: AppendLog::create(path, &LogLine::header())? })
     }
 
     /// The log at `path` cut back to `len` bytes (its length at a checkpoint), to append to;
     /// a new log when the file is missing or shorter (the lines before are then lost, and the
     /// second value is false).
-    pub fn resume(path: &Path, len: u64, dt: f64) -> std::io::Result<(RunLog, bool)> {
+    pub fn resume(path: &Path, len: u64) -> std::io::Result<(RunLog, bool)> {
         let (log, kept) = AppendLog::resume(path, len, &LogLine::header())?;
-        Ok((RunLog { log, dt }, kept))
+        Ok((RunLog { log }, kept))
     }
 
     /// Appends the line of one test.
@@ -99,7 +98,7 @@ impl RunLog {
             &mut line,
             &LogLine {
                 step: s.step,
-                time: s.step as f64 * self.dt,
+                time: s.time,
                 kinetic_energy_per_grain: c.kinetic_energy_per_grain,
                 contacts_changed: c.contacts_changed,
                 sliding_contacts: c.sliding_contacts,

@@ -55,7 +55,8 @@ pub struct RunSummary {
     pub steps: u64,
     /// Steps since the layer was prepared.
     pub total_steps: u64,
-    /// Simulated time since the layer was prepared, `total_steps * dt` (time units of the scene).
+    /// Simulated time since the layer was prepared (time units of the scene): `total_steps * dt`,
+    /// or the sum over the stretches where the time step changed ([`crate::engine::World::time`]).
     pub simulated_time: f64,
     /// Time step (time units of the scene).
     pub dt: f64,
@@ -63,6 +64,11 @@ pub struct RunSummary {
     pub dt_reason: String,
     /// Stability limit of the time step (time units of the scene).
     pub dt_stability_limit: f64,
+    /// Time step of the settling stage of a run to equilibrium,
+    /// `equilibrium.settle_time_step_factor` times `dt`, taken once the kinetic energy per
+    /// grain fell below `equilibrium.settle_kinetic_energy` (absent: no settling stage).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub settle_dt: Option<f64>,
     /// Wall-clock seconds of this run.
     pub wall_s: f64,
     /// CPU seconds of the process (user + system, all threads), where the platform reports them.
@@ -126,6 +132,12 @@ impl RunSummary {
         )];
         v.push(format!("  physics: {}", self.physics));
         v.push(format!("  dt = {:.4e} ({}; stability limit {:.4e})", self.dt, self.dt_reason, self.dt_stability_limit));
+        if let Some(settle) = self.settle_dt {
+            v.push(format!(
+                "  settling at dt = {settle:.4e} ({:.0} x dt) once the kinetic energy fell below equilibrium.settle_kinetic_energy",
+                settle / self.dt
+            ));
+        }
         v.push(format!(
             "  layer: {} mobile + {} fixed grains, h = {:.3} = {:.2} <D> = {:.2} Dmax, W = {:.3} = {:.2} h",
             self.n_grains, self.n_fixed, self.h, self.h_over_mean_d, self.h_over_max_d, self.width, self.width_over_h
@@ -214,10 +226,11 @@ pub fn summarize(layer: &crate::protocol::Layer, facts: RunFacts) -> RunSummary 
             n_fixed,
             steps: facts.steps,
             total_steps: w.step_count(),
-            simulated_time: w.step_count() as f64 * w.dt(),
+            simulated_time: w.time(),
             dt: w.dt(),
             dt_reason: w.time_step().to_string(),
             dt_stability_limit: w.time_step().limit,
+            settle_dt: scene.settle_time_step().filter(|_| facts.criteria.is_some()).map(|t| t.dt),
             wall_s: facts.wall_s,
             cpu_s: facts.cpu_s,
             particle_steps_per_s: g.len() as f64 * facts.steps as f64 / facts.wall_s.max(1e-12),

@@ -2,7 +2,7 @@
 //! and the tolerances of one run to equilibrium (a deposition's, or a response's tightened
 //! ones): values handed to the protocol, never a mutated scene.
 
-use crate::engine::{Friction, World, pair_key};
+use crate::engine::{Friction, TimeStep, World, pair_key};
 use crate::scene::{EquilibriumParams, Scene};
 use serde::{Deserialize, Serialize};
 
@@ -18,6 +18,11 @@ pub struct Tolerances {
     pub energy_unit: f64,
     /// Normal stiffness, named in blow-up diagnoses.
     pub kn: f64,
+    /// The run's time step and its settling step ([`Scene::settle_time_step`]), when the run
+    /// switches to the latter once the kinetic energy per grain is below
+    /// `equilibrium.settle_kinetic_energy` (a deposition with
+    /// `equilibrium.settle_time_step_factor` set; never a response run).
+    pub settle: Option<(TimeStep, TimeStep)>,
 }
 
 impl Tolerances {
@@ -28,6 +33,7 @@ impl Tolerances {
             max_overlap_fraction: scene.numerics.max_overlap_fraction,
             energy_unit: scene.mean_weight() * scene.mean_diameter(),
             kn: scene.contact.kn,
+            settle: scene.settle_time_step().and_then(|c| scene.validate().ok().map(|p| (p.dynamics.time_step, c))),
         }
     }
 
@@ -45,6 +51,7 @@ impl Tolerances {
         e.kinetic_energy_tol = scene.overload.kinetic_energy_tol;
         e.static_solve_quiet_tests = scene.overload.static_solve_quiet_tests;
         e.static_solve_kinetic_energy = scene.overload.static_solve_kinetic_energy;
+        t.settle = None;
         t
     }
 }

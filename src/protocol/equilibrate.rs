@@ -50,6 +50,8 @@ pub enum RunError {
 pub struct Status {
     /// The world's step count at this test.
     pub step: u64,
+    /// The world's simulated time at this test ([`World::time`], time units).
+    pub time: f64,
     /// The five criteria at this test.
     pub criteria: Criteria,
     /// Wall-clock time since the run started (s).
@@ -218,7 +220,10 @@ impl RunState {
         };
         let mut rebuilds_before = w.counters().rebuilds;
         let result = loop {
-            advance(w, p.check_interval);
+            // Settling at the coarser step: tests as often in physical time.
+            let settling = tol.settle.is_some_and(|(_, coarse)| w.dt().to_bits() == coarse.dt.to_bits());
+            let interval = if settling { settle_interval(p) } else { p.check_interval };
+            advance(w, interval);
             let steps = w.step_count() - self.first_step;
             if let Some((row, what)) = non_finite(w) {
                 break Err(blown(w, row, what, stiffness_cause(tol.kn)));
@@ -228,7 +233,7 @@ impl RunState {
             }
             let rebuilds = w.counters().rebuilds - rebuilds_before;
             rebuilds_before = w.counters().rebuilds;
-            if let Some(what) = rebuilt_too_often(rebuilds, p.check_interval, w.dynamics().skin) {
+            if let Some(what) = rebuilt_too_often(rebuilds, interval, w.dynamics().skin) {
                 break Err(blown(w, fastest(w), what, TOO_FAST.into()));
             }
             if let Some(blown) = blow_up(w, tol, self.energy_bound) {
@@ -236,9 +241,12 @@ impl RunState {
             }
             let criteria = monitor.test(w, p, unit, load);
             let elapsed_s = self.wall_before_s + start.elapsed().as_secs_f64();
-            let status = Status { step: w.step_count(), criteria, elapsed_s };
+            let status = Status { step: w.step_count(), time: w.time(), criteria, elapsed_s };
             progress(&status);
             if criteria.all_hold {
+                if let Some((fine, _)) = tol.settle {
+                    w.set_time_step(fine);
+                }
                 let outcome = Outcome {
                     criteria,
                     steps,
@@ -256,6 +264,12 @@ impl RunState {
                         policy.refused();
                     }
                 }
+            }
+            if let Some((_, coarse)) = tol.settle
+                && !settling
+                && criteria.kinetic_energy_per_grain < p.settle_kinetic_energy
+            {
+                w.set_time_step(coarse);
             }
             if steps >= p.max_steps {
                 break Err(RunError::NotStatic { steps, criteria });
@@ -315,6 +329,12 @@ impl RunState {
             Advance::Paused => unreachable!("a run that is never asked to pause does not pause"),
         }
     }
+}
+
+/// Steps between two tests while a deposition settles at `settle_time_step_factor` times
+/// `dt`: `check_interval` divided by the factor (rounded, at least 1).
+fn settle_interval(p: &EquilibriumParams) -> u64 {
+    ((p.check_interval as f64 / p.settle_time_step_factor).round() as u64).max(1)
 }
 
 /// Steps `w` until the five criteria of `tol` hold at a test (every `check_interval` steps),

@@ -341,6 +341,8 @@ pub fn rescaled_layer(layer: &Layer, n: &Numerics) -> Result<Layer, ConvergenceE
     s.overload.ramp_steps = scaled(n.ramp_steps);
     s.equilibrium.check_interval = scaled(s.equilibrium.check_interval);
     s.equilibrium.max_steps = scaled(s.equilibrium.max_steps);
+    // The case's time step is the one its runs use (not a multiple of it).
+    s.overload.time_step_factor = 1.0;
     let time_step = s.validate().map_err(scene_error)?.dynamics.time_step;
     with_world!(&mut l.world, w => w.set_time_step(time_step));
     Ok(l)

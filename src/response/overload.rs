@@ -53,10 +53,23 @@ pub struct Reference<F: Friction> {
 }
 
 impl<F: Friction> Reference<F> {
-    /// The reference of a static layer of `scene`, with the response tolerances `tolerances`.
-    pub fn new(world: World<F>, scene: &Scene, setup: &ResponseSetup, tolerances: Tolerances) -> Reference<F> {
+    /// The reference of a static layer of `scene` (relaxed at the layer's own time step),
+    /// with the response tolerances `tolerances` (at the layer's test interval and step
+    /// budget): the world, ramp and tolerances are put on the response runs' time step
+    /// ([`Scene::response_scene`]), which every overload run of it then uses.
+    ///
+    /// # Panics
+    /// When `scene` is not a validated scene ([`Scene::validate`] checks the response scene).
+    pub fn new(mut world: World<F>, scene: &Scene, setup: &ResponseSetup, mut tolerances: Tolerances) -> Reference<F> {
         let frame = ProbeFrame::new(&world, scene.mean_diameter(), 2.0 * scene.grains.r_max, &setup.depths_over_h);
-        Reference { world, frame, tolerances, ramp_steps: scene.overload.ramp_steps }
+        let rs = scene.response_scene();
+        if rs != *scene {
+            let params = rs.validate().expect("Scene::validate checks the response runs' scene");
+            world.set_time_step(params.dynamics.time_step);
+            tolerances.equilibrium.check_interval = rs.equilibrium.check_interval;
+            tolerances.equilibrium.max_steps = rs.equilibrium.max_steps;
+        }
+        Reference { world, frame, tolerances, ramp_steps: rs.overload.ramp_steps }
     }
 }
 

@@ -116,6 +116,10 @@ pub struct ResponseSummary {
     pub units: Units,
     /// The scene of the layers, with the response options applied.
     pub scene: Scene,
+    /// Time step of the overload runs, `overload.time_step_factor` times the layers' (time
+    /// units; 0 in a summary written before it was recorded, which `sweep` then runs again).
+    #[serde(default)]
+    pub dt: f64,
 }
 
 /// The spacing of overload points when a summary does not say (the CLI default).
@@ -162,6 +166,10 @@ impl ResponseSummary {
                     self.points.len()
                 ),
             });
+            v.push(format!(
+                "  time step of the overload runs: dt = {:.4e} ({} x the layer's, overload.time_step_factor)",
+                self.dt, self.scene.overload.time_step_factor
+            ));
         }
         v.push(format!(
             "  sum rule |int d sigma_zz dx - F0|/F0: max {:.2e}; |int d sigma_xz dx|/F0: max {:.2e} (tol {:.0e}) [{}]",

@@ -100,6 +100,18 @@ impl Scene {
             e.static_solve_creep.to_string(),
             "static solves (deposition and responses) let contacts creeping at the Coulomb limit finish their slip",
         );
+        kv(
+            &mut out,
+            "settle_time_step_factor",
+            f(e.settle_time_step_factor),
+            "deposition: step at this multiple of dt once settling (1 = never, the protocol before session 9)",
+        );
+        kv(
+            &mut out,
+            "settle_kinetic_energy",
+            f(e.settle_kinetic_energy),
+            "... settling: kinetic energy per grain below this (<m> g <D>)",
+        );
         let ov = &self.overload;
         section(&mut out, "overload");
         kv(&mut out, "f0", f(ov.f0), "overload F0 in mean grain weights <m> g");
@@ -122,6 +134,12 @@ impl Scene {
             "static_solve_kinetic_energy",
             f(ov.static_solve_kinetic_energy),
             "... and kinetic energy per grain below this (<m> g <D>; 1e-8 before session 8)",
+        );
+        kv(
+            &mut out,
+            "time_step_factor",
+            f(ov.time_step_factor),
+            "response runs step at this multiple of dt; ramp, test interval and max_steps divided by it (1 before session 9)",
         );
         let p = &self.preparation;
         section(&mut out, "preparation");

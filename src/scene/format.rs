@@ -193,6 +193,20 @@ pub struct NumericsParams {
     pub max_overlap_fraction: f64,
 }
 
+impl NumericsParams {
+    /// The numerics with `f` times the time step: `dt` times `f` when given, else
+    /// `steps_per_contact` divided by it.
+    pub fn time_step_times(&self, f: f64) -> NumericsParams {
+        let mut n = self.clone();
+        if n.dt > 0.0 {
+            n.dt *= f;
+        } else {
+            n.steps_per_contact /= f;
+        }
+        n
+    }
+}
+
 /// The equilibrium criteria (SPEC section 4), tested every `check_interval` steps.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -228,6 +242,42 @@ pub struct EquilibriumParams {
     /// scenes (and the checkpoints that hold them) written before the key keep their bytes.
     #[serde(skip_serializing_if = "is_false")]
     pub static_solve_creep: bool,
+    /// The deposition's runs to equilibrium step at this multiple of `dt` (and test the
+    /// criteria every `check_interval` divided by it, the same physical time) once the
+    /// kinetic energy per grain has fallen below `settle_kinetic_energy`: the rain's
+    /// collisions are resolved at `dt`, the slow creep that follows at the coarser step
+    /// ([`Scene::settle_time_step`]); the layer is saved at `dt` again. Default
+    /// [`SETTLE_TIME_STEP_FACTOR`] = 1, never (the protocol before session 9). 4 (`t_c/12.5`
+    /// at the default `dt`) deposits the paper's rain layers in 3.3-3.9 times fewer steps than
+    /// MD to rest, with the statistics of MD to rest within a fifth of their spread over the
+    /// seeds, but is not the default: it switches at once on a layer that starts at rest (a
+    /// crystal), and a frictionless disordered crystal settled at 4 `dt` does not come to rest
+    /// (PERF.md, session 9). The response runs have their own step
+    /// (`overload.time_step_factor`). Left out of the serialized scene at its default.
+    #[serde(skip_serializing_if = "is_settle_time_step_factor")]
+    pub settle_time_step_factor: f64,
+    /// Kinetic energy per grain (`<m> g <D>`) below which the deposition steps at
+    /// `settle_time_step_factor` times `dt`, default [`SETTLE_KINETIC_ENERGY`] = `1e-2` (the
+    /// rain has landed: rms speed ~0.14 `sqrt(g <D>)`, the layer flows slowly and creeps).
+    /// Left out of the serialized scene at its default.
+    #[serde(skip_serializing_if = "is_settle_kinetic_energy")]
+    pub settle_kinetic_energy: f64,
+}
+
+/// Default of `equilibrium.settle_time_step_factor`.
+pub const SETTLE_TIME_STEP_FACTOR: f64 = 1.0;
+
+/// Default of `equilibrium.settle_kinetic_energy`.
+pub const SETTLE_KINETIC_ENERGY: f64 = 1e-2;
+
+/// True at the default of `equilibrium.settle_time_step_factor` (left out of serialized scenes).
+fn is_settle_time_step_factor(v: &f64) -> bool {
+    v.to_bits() == SETTLE_TIME_STEP_FACTOR.to_bits()
+}
+
+/// True at the default of `equilibrium.settle_kinetic_energy` (left out of serialized scenes).
+fn is_settle_kinetic_energy(v: &f64) -> bool {
+    v.to_bits() == SETTLE_KINETIC_ENERGY.to_bits()
 }
 
 /// The overload of SPEC section 5.
@@ -259,6 +309,17 @@ pub struct OverloadParams {
     /// the serialized scene at its default, so that scenes and checkpoints keep their bytes.
     #[serde(skip_serializing_if = "is_response_static_solve_ke")]
     pub static_solve_kinetic_energy: f64,
+    /// The response runs step at this multiple of the layer's time step, default
+    /// [`RESPONSE_TIME_STEP_FACTOR`] = 4 (`dt = t_c/12.5` at the default
+    /// `numerics.steps_per_contact = 50`); their ramp, test interval and step budget, given in
+    /// steps of the layer's `dt`, are divided by it so that they last the same physical time
+    /// ([`Scene::response_scene`]). The unloaded reference still relaxes at the layer's own
+    /// `dt`, so the linear method is unchanged. A response ends in a static equilibrium
+    /// reached quasi-statically, which the coarser step leaves the same to ~1e-4 (PERF.md,
+    /// session 9); 1 gives the protocol before session 9 bit for bit. Left out of the
+    /// serialized scene at its default, so that scenes and checkpoints keep their bytes.
+    #[serde(skip_serializing_if = "is_response_time_step_factor")]
+    pub time_step_factor: f64,
 }
 
 /// Default of `overload.static_solve_kinetic_energy`.
@@ -267,6 +328,14 @@ pub const RESPONSE_STATIC_SOLVE_KE: f64 = 1e-5;
 /// True at the default of `overload.static_solve_kinetic_energy` (left out of serialized scenes).
 fn is_response_static_solve_ke(v: &f64) -> bool {
     v.to_bits() == RESPONSE_STATIC_SOLVE_KE.to_bits()
+}
+
+/// Default of `overload.time_step_factor`.
+pub const RESPONSE_TIME_STEP_FACTOR: f64 = 4.0;
+
+/// True at the default of `overload.time_step_factor` (left out of serialized scenes).
+fn is_response_time_step_factor(v: &f64) -> bool {
+    v.to_bits() == RESPONSE_TIME_STEP_FACTOR.to_bits()
 }
 
 impl Default for GrainParams {
@@ -305,6 +374,8 @@ impl Default for EquilibriumParams {
             static_solve_quiet_tests: 10,
             static_solve_kinetic_energy: 1e-5,
             static_solve_creep: false,
+            settle_time_step_factor: SETTLE_TIME_STEP_FACTOR,
+            settle_kinetic_energy: SETTLE_KINETIC_ENERGY,
         }
     }
 }
@@ -317,6 +388,7 @@ impl Default for OverloadParams {
             kinetic_energy_tol: 1e-12,
             static_solve_quiet_tests: 10,
             static_solve_kinetic_energy: RESPONSE_STATIC_SOLVE_KE,
+            time_step_factor: RESPONSE_TIME_STEP_FACTOR,
         }
     }
 }
@@ -563,12 +635,39 @@ impl Scene {
         if let Some(toml::Value::Table(e)) = schema.get_mut("equilibrium") {
             // Left out of a serialized scene when false.
             e.insert("static_solve_creep".into(), toml::Value::Boolean(false));
+            e.insert("settle_time_step_factor".into(), toml::Value::Float(SETTLE_TIME_STEP_FACTOR));
+            e.insert("settle_kinetic_energy".into(), toml::Value::Float(SETTLE_KINETIC_ENERGY));
         }
         if let Some(toml::Value::Table(o)) = schema.get_mut("overload") {
             // Left out of a serialized scene at its default.
             o.insert("static_solve_kinetic_energy".into(), toml::Value::Float(RESPONSE_STATIC_SOLVE_KE));
+            o.insert("time_step_factor".into(), toml::Value::Float(RESPONSE_TIME_STEP_FACTOR));
         }
         schema
+    }
+
+    /// The scene of a layer's response runs: the time step `overload.time_step_factor` times
+    /// the layer's (`numerics.dt` times it when given, else `numerics.steps_per_contact`
+    /// divided by it), and the step counts that belong to the response protocol,
+    /// `overload.ramp_steps`, `equilibrium.check_interval` and `equilibrium.max_steps`,
+    /// divided by it (rounded, at least 1) so that they last the same physical time; its own
+    /// factor is 1, so taking it twice changes nothing, and so is its
+    /// `equilibrium.settle_time_step_factor` (the deposition's). The scene itself at factor 1.
+    pub fn response_scene(&self) -> Scene {
+        let f = self.overload.time_step_factor;
+        let mut s = self.clone();
+        if f == 1.0 {
+            return s;
+        }
+        let scaled = |n: u64| ((n as f64 / f).round() as u64).max(1);
+        s.numerics = s.numerics.time_step_times(f);
+        s.overload.ramp_steps = scaled(s.overload.ramp_steps);
+        s.equilibrium.check_interval = scaled(s.equilibrium.check_interval);
+        s.equilibrium.max_steps = scaled(s.equilibrium.max_steps);
+        s.overload.time_step_factor = 1.0;
+        // A response run never settles at a coarser step of its own.
+        s.equilibrium.settle_time_step_factor = 1.0;
+        s
     }
 
     /// Mobile grains of the prepared layer: the `n_rows x n_cols` sites of the initial grid,

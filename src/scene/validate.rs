@@ -146,11 +146,22 @@ impl Scene {
         finite_in("equilibrium.bottom_force_tol", e.bottom_force_tol, Range::Positive)?;
         finite_in("equilibrium.kinetic_energy_tol", e.kinetic_energy_tol, Range::Positive)?;
         finite_in("equilibrium.static_solve_kinetic_energy", e.static_solve_kinetic_energy, Range::Positive)?;
+        finite_in("equilibrium.settle_kinetic_energy", e.settle_kinetic_energy, Range::Positive)?;
+        finite_in(
+            "equilibrium.settle_time_step_factor",
+            e.settle_time_step_factor,
+            Range::Between(MIN_TIME_STEP_FACTOR, MAX_STEPS_PER_CONTACT),
+        )?;
         let o = &self.overload;
         finite_in("overload.f0", o.f0, Range::Positive)?;
         finite_in("overload.sum_rule_tol", o.sum_rule_tol, Range::Between(f64::MIN_POSITIVE, 1.0))?;
         finite_in("overload.kinetic_energy_tol", o.kinetic_energy_tol, Range::Positive)?;
         finite_in("overload.static_solve_kinetic_energy", o.static_solve_kinetic_energy, Range::Positive)?;
+        finite_in(
+            "overload.time_step_factor",
+            o.time_step_factor,
+            Range::Between(MIN_TIME_STEP_FACTOR, MAX_STEPS_PER_CONTACT),
+        )?;
         let params = Params::of(self)?;
         // A grain at the initial speed must not cross half the skin in one step, or the list
         // is rebuilt every step (each velocity component is at most v0).
@@ -167,6 +178,30 @@ impl Scene {
             ));
         }
         self.check_preparation(params.dynamics.dt())?;
+        // Last, once the scene itself is valid: its settling step and its response runs'
+        // scene must be valid too (the latter's checkpoints are read back).
+        let e = &self.equilibrium;
+        if e.settle_time_step_factor != 1.0 {
+            let coarse = Scene { numerics: n.time_step_times(e.settle_time_step_factor), ..self.clone() };
+            Params::of(&coarse).map_err(|err| {
+                refuse(
+                    "equilibrium.settle_time_step_factor",
+                    format!(
+                        "{}: the settling step (dt x {}) is refused: {err}",
+                        e.settle_time_step_factor, e.settle_time_step_factor
+                    ),
+                )
+            })?;
+        }
+        let f = self.overload.time_step_factor;
+        if f != 1.0 {
+            self.response_scene().validate().map_err(|e| {
+                refuse(
+                    "overload.time_step_factor",
+                    format!("{f}: the response runs' scene (time step x {f}) is refused ({e}); lower the factor"),
+                )
+            })?;
+        }
         Ok(params)
     }
 
@@ -202,12 +237,28 @@ impl Scene {
     }
 }
 
+impl Scene {
+    /// The time step of the deposition's settling stage, `equilibrium.settle_time_step_factor`
+    /// times `dt` (None at factor 1, or for a scene that [`Scene::validate`] refuses).
+    pub fn settle_time_step(&self) -> Option<TimeStep> {
+        let f = self.equilibrium.settle_time_step_factor;
+        if f == 1.0 {
+            return None;
+        }
+        let coarse = Scene { numerics: self.numerics.time_step_times(f), ..self.clone() };
+        Params::of(&coarse).ok().map(|p| p.dynamics.time_step)
+    }
+}
+
 /// Largest `Rmax / Rmin` accepted.
 pub const MAX_RADIUS_RATIO: f64 = 100.0;
 /// Largest Coulomb coefficient accepted (beyond it a contact never slides in practice).
 pub const MAX_MU: f64 = 1e3;
 /// Largest normal damping ratio accepted (the damped mode's stability limit falls like `1/zeta`).
 pub const MAX_ZETA: f64 = 100.0;
+/// Smallest `overload.time_step_factor` accepted (a response step a millionth of the layer's
+/// would take a million times the steps).
+pub const MIN_TIME_STEP_FACTOR: f64 = 1e-6;
 /// Largest number of steps per contact duration accepted.
 pub const MAX_STEPS_PER_CONTACT: f64 = 1e6;
 /// Upper bound of the bytes a grain costs (state, list, pair states, step scratch, tables).

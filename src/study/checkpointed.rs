@@ -34,16 +34,15 @@ pub(super) struct RunFiles<'a> {
 pub(super) fn open_log(
     files: RunFiles,
     resumed: Option<u64>,
-    dt: f64,
     step: u64,
     observer: &dyn StudyObserver,
 ) -> Result<RunLog> {
     let path = files.log;
     let cannot = || format!("{}: cannot write", path.display());
     match resumed {
-        None => RunLog::create(path, dt).with_context(cannot),
+        None => RunLog::create(path).with_context(cannot),
         Some(len) => {
-            let (log, kept) = RunLog::resume(path, len, dt).with_context(cannot)?;
+            let (log, kept) = RunLog::resume(path, len).with_context(cannot)?;
             if !kept {
                 observer.aside(&format!(
                     "{}: not the log of this run (missing or shorter); it restarts at step {step}",
@@ -77,6 +76,7 @@ pub(super) fn relax_saving(
     let Layer { scene, seed, rng, world } = layer;
     let real = Realization { scene, seed: *seed, rng };
     let log = RefCell::new(log);
+    let dumper = RefCell::new(dumper);
     let mut log_error = None;
     let every = Duration::from_secs_f64(ckpt.every_s);
     let result: Result<Outcome> = crate::with_world!(&mut *world, w => run.run_saving(
@@ -91,9 +91,14 @@ pub(super) fn relax_saving(
         },
         every,
         stop,
-        &mut |w, run| save(files, real, w, run, &mut log.borrow_mut()),
-        |w, n| dumper.run(w, n),
+        &mut |w, run| {
+            // The collection first: a resumed run takes the times of its earlier frames from it.
+            dumper.borrow_mut().sync_collection();
+            save(files, real, w, run, &mut log.borrow_mut())
+        },
+        |w, n| dumper.borrow_mut().run(w, n),
     ));
+    let dumper = dumper.into_inner();
     let log = log.into_inner();
     if let Some(e) = log_error {
         return Err(e).with_context(|| format!("{}: cannot write", files.log.display()));
@@ -108,6 +113,7 @@ pub(super) fn relax_saving(
                 Err(Interrupted { saved: files.partial.to_path_buf(), resume: None }.into())
             }
             Some(RunError::NotStatic { .. }) => {
+                dumper.sync_collection();
                 crate::with_world!(&*world, w => save(files, real, w, run, log))?;
                 Err(e)
             }

@@ -110,15 +110,17 @@ fn deposited_layer(
     Ok((layer, format!("{label} (saved as {})", path.display())))
 }
 
-/// The grid of `opts` around the defaults of `layer`: its `t_c / dt` (the scene's
-/// `numerics.steps_per_contact` exactly when its `dt` is automatic), its scene's ramp and the
-/// protocol's static tolerance (factor 1).
+/// The grid of `opts` around the defaults of `layer`: the response runs' `t_c / dt` (the
+/// layer's, the scene's `numerics.steps_per_contact` exactly when its `dt` is automatic,
+/// divided by `overload.time_step_factor`), its scene's ramp and the protocol's static
+/// tolerance (factor 1).
 fn grid_of(opts: &ConvergenceOptions, layer: &Layer) -> Grid {
     let ts = with_world!(&layer.world, w => *w.time_step());
     let n = &layer.scene.numerics;
     Grid {
         defaults: Numerics {
-            steps_per_contact: if n.dt == 0.0 { n.steps_per_contact } else { ts.t_c / ts.dt },
+            steps_per_contact: if n.dt == 0.0 { n.steps_per_contact } else { ts.t_c / ts.dt }
+                / layer.scene.overload.time_step_factor,
             ramp_steps: layer.scene.overload.ramp_steps,
             static_tol_factor: 1.0,
         },

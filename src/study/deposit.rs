@@ -138,7 +138,7 @@ pub fn deposit(
     let log_path = out.join("log.csv");
     let files = RunFiles { partial: &partial_path, kind: "deposit", log: &log_path };
     let resume_cmd = format!("granresp deposit --resume {} --out {}", partial_path.display(), out.display());
-    let (dt, step) = with_world!(&layer.world, w => (w.dt(), w.step_count()));
+    let step = with_world!(&layer.world, w => w.step_count());
     let (mut run, log_len) = match state {
         Some((run, len)) => (run, Some(len)),
         None => {
@@ -147,7 +147,7 @@ pub fn deposit(
             (with_world!(&layer.world, w => RunState::start(w, &tol, 0.0)), None)
         }
     };
-    let mut log = open_log(files, log_len, dt, step, observer)?;
+    let mut log = open_log(files, log_len, step, observer)?;
     let mut dumper = with_world!(&layer.world, w => Dumper::start(dump, out, w, None))?;
     let result = pool.install(|| {
         relax_saving(
@@ -246,8 +246,8 @@ pub fn deposited_layer(
             (layer, run, None)
         }
     };
-    let (dt, step) = with_world!(&layer.world, w => (w.dt(), w.step_count()));
-    let mut log = open_log(files, log_len, dt, step, observer)?;
+    let step = with_world!(&layer.world, w => w.step_count());
+    let mut log = open_log(files, log_len, step, observer)?;
     let label = format!("deposit seed {seed}");
     relax_saving(
         &mut layer,
@@ -349,7 +349,7 @@ pub fn run_grains(
     let start = Instant::now();
     let (energy_path, log_path, partial_path) = (out.join("energy.csv"), out.join("log.csv"), out.join("partial.ckpt"));
     let cannot = |p: &Path| format!("{}: cannot write", p.display());
-    let (dt, step) = with_world!(&layer.world, w => (w.dt(), w.step_count()));
+    let step = with_world!(&layer.world, w => w.step_count());
     let mut energy = match resumed {
         true => {
             let (e, kept) = AppendLog::resume(&energy_path, plain.energy_len, &EnergyLine::header())
@@ -365,7 +365,7 @@ pub fn run_grains(
         false => AppendLog::create(&energy_path, &EnergyLine::header()).with_context(|| cannot(&energy_path))?,
     };
     let files = RunFiles { partial: &partial_path, kind: "run", log: &log_path };
-    let mut log = open_log(files, resumed.then_some(plain.log_len), dt, step, observer)?;
+    let mut log = open_log(files, resumed.then_some(plain.log_len), step, observer)?;
     let tol = Tolerances::deposition(&layer.scene);
     let mut monitor = EquilibriumMonitor::with_previous(run.previous_contacts.take());
     let every = Duration::from_secs_f64(ckpt.every_s);
@@ -377,11 +377,12 @@ pub fn run_grains(
             type Logs<'a> = (&'a mut AppendLog, &'a mut RunLog);
             let lines = |w: &crate::engine::World<_>, monitor: &mut EquilibriumMonitor, (energy, log): Logs| -> Result<Status> {
                 let mut e = String::new();
-                append_row(&mut e, &EnergyLine { step: w.step_count(), time: w.step_count() as f64 * w.dt(),
+                append_row(&mut e, &EnergyLine { step: w.step_count(), time: w.time(),
                     kinetic: w.kinetic_energy(), elastic: w.elastic_energy(), potential: w.potential_energy() });
                 energy.line(e.trim_end_matches('\n')).with_context(|| cannot(&energy_path))?;
                 let criteria = monitor.test(w, &tol.equilibrium, tol.energy_unit, 0.0);
-                let status = Status { step: w.step_count(), criteria, elapsed_s: start.elapsed().as_secs_f64() };
+                let status =
+                    Status { step: w.step_count(), time: w.time(), criteria, elapsed_s: start.elapsed().as_secs_f64() };
                 log.line(&status).with_context(|| cannot(&log_path))?;
                 Ok(status)
             };

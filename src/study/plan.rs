@@ -203,6 +203,7 @@ impl Plan {
             method: method(&r.method).map_err(|e| ("response.method".to_string(), e))?,
             md_to_rest: false,
             static_solve_creep: false,
+            time_step_factor: None,
             figures: false,
         };
         for (key, v) in self.params(task).filter(|(k, _)| k.starts_with("response.")) {

@@ -52,6 +52,8 @@ pub struct ResponseOptions {
     /// Let the static solves finish contacts creeping at the Coulomb limit
     /// (`equilibrium.static_solve_creep = true`); false keeps the layer's scene value.
     pub static_solve_creep: bool,
+    /// The overload runs' `overload.time_step_factor` (None: the layer's scene value).
+    pub time_step_factor: Option<f64>,
     /// Draw the figures.
     pub figures: bool,
 }
@@ -68,6 +70,7 @@ impl Default for ResponseOptions {
             method: Method::Md,
             md_to_rest: false,
             static_solve_creep: false,
+            time_step_factor: None,
             figures: true,
         }
     }
@@ -96,6 +99,9 @@ impl ResponseOptions {
             s.overload.static_solve_quiet_tests = 0;
         }
         s.equilibrium.static_solve_creep |= self.static_solve_creep;
+        if let Some(f) = self.time_step_factor {
+            s.overload.time_step_factor = f;
+        }
         s
     }
 
@@ -116,6 +122,9 @@ impl ResponseOptions {
             );
         }
         anyhow::ensure!(self.spacing_over_mean_d > 0.0, "--spacing: must be > 0, got {}", self.spacing_over_mean_d);
+        if let Some(f) = self.time_step_factor {
+            self.scene_for(scene).validate().map_err(|e| anyhow::anyhow!("--time-step-factor {f}: {e}"))?;
+        }
         let setup = ResponseSetup::from_weights(
             f0_weights,
             scene.mean_weight(),
@@ -180,9 +189,9 @@ fn refuse_loaded(name: &str, layer: &Layer) -> Result<()> {
 struct Store<'a> {
     dir: PathBuf,
     logs: PathBuf,
-    /// Scene, seed and stream of the saved layer images (the world is the point's).
+    /// Scene, seed and stream of the saved layer images (the world is the point's): the
+    /// response runs' scene ([`crate::scene::Scene::response_scene`]).
     template: &'a Layer,
-    dt: f64,
     every: Duration,
     observer: &'a dyn StudyObserver,
     /// The logs of the points running now.
@@ -254,7 +263,7 @@ impl PointStore for Store<'_> {
             }
         };
         let log = self.log_path(n);
-        match RunLog::resume(&log, p.log_len, self.dt) {
+        match RunLog::resume(&log, p.log_len) {
             Ok((l, _)) => {
                 self.logs().insert(n, l);
             }
@@ -295,7 +304,7 @@ impl PointStore for Store<'_> {
     fn progress(&self, n: usize) -> Box<dyn FnMut(&Status) + '_> {
         if !self.logs().contains_key(&n) {
             let path = self.log_path(n);
-            match RunLog::create(&path, self.dt) {
+            match RunLog::create(&path) {
                 Ok(l) => {
                     self.logs().insert(n, l);
                 }
@@ -318,7 +327,7 @@ impl PointStore for Store<'_> {
 /// The key of a study's partial state: its options and the bytes of its layers.
 fn study_key(layers: &[(String, Layer)], opts: &ResponseOptions) -> String {
     let crcs: Vec<u32> = layers.iter().map(|(_, l)| crc32fast::hash(&checkpoint::to_bytes(l))).collect();
-    format!("granresp respond partial state 1\n{opts:?}\nlayers {crcs:?}\n")
+    format!("granresp respond partial state 2\n{opts:?}\nlayers {crcs:?}\n")
 }
 
 /// Opens `out/partial/` for the study of `key`: kept when it holds this study's state,
@@ -363,7 +372,7 @@ fn relax_reference(
                 }
             };
             let step = crate::with_world!(&l.world, w => w.step_count());
-            let mut log = open_log(files, log_len, store.dt, step, store.observer)?;
+            let mut log = open_log(files, log_len, step, store.observer)?;
             relax_saving(&mut l, &mut run, &tol, 0.0, files, &mut log, ckpt, &mut Dumper::off(), progress, &|| {
                 store.stop_requested()
             })?;
@@ -394,7 +403,10 @@ pub fn check_sum_rule(summary: &ResponseSummary) -> Result<()> {
 /// these layers and options: the same scene, seeds, method, F0, depths, window and points.
 pub fn summary_matches(s: &ResponseSummary, layers: &[(String, Layer)], opts: &ResponseOptions) -> bool {
     let Some(first) = layers.first() else { return false };
-    s.scene == opts.scene_for(&first.1.scene)
+    let scene = opts.scene_for(&first.1.scene);
+    let dt = scene.response_scene().validate().map(|p| p.dynamics.dt());
+    s.scene == scene
+        && dt.is_ok_and(|dt| dt.to_bits() == s.dt.to_bits())
         && s.seeds == layers.iter().map(|l| l.1.seed).collect::<Vec<_>>()
         && s.method == opts.method.name()
         && s.f0_weights == opts.f0_weights.unwrap_or(first.1.scene.overload.f0)
@@ -478,12 +490,12 @@ pub fn respond_layers(
     let layers = &layers[..];
     let first = &layers.first().context("no layer to respond")?.1;
     let (setup, f0_weights) = opts.setup(&first.scene)?;
+    let point_template = Layer { scene: first.scene.response_scene(), ..first.clone() };
     let label = format!("relaxing the unloaded layer{}", if layers.len() > 1 { "s" } else { "" });
     let store = Store {
         dir: out.join("partial"),
         logs: out.join("logs"),
-        template: first,
-        dt: crate::with_world!(&first.world, w => w.dt()),
+        template: &point_template,
         every: Duration::from_secs_f64(ckpt.every_s),
         observer,
         open_logs: Mutex::new(BTreeMap::new()),
@@ -577,6 +589,7 @@ pub fn respond_layers(
         threads,
         units: Units::of(&first.scene),
         scene: first.scene.clone(),
+        dt: point_template.scene.validate().map(|p| p.dynamics.dt())?,
     };
     summary.judge();
     write_json(&out.join("summary.json"), &WithProvenance { body: &summary, provenance })?;

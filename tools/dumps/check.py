@@ -10,7 +10,8 @@ Readers: VTK's own `vtkXMLPolyDataReader` (PyPI `vtk`) for the .vtp files, the s
 library's XML parser for the .pvd index, and OVITO's `ovito.io.import_file` (PyPI `ovito`)
 for the extended XYZ series. The final frame must equal the tables exactly (the files carry
 round-trip floats), every frame listed in series.pvd must exist with both parts, the times
-must increase and equal step * dt (dt from summary.json). Prints one line per check and
+must increase and equal the run's simulated time (log.csv's, or energy.csv's, at the frame's
+step; step * dt, dt from summary.json, where neither has the step). Prints one line per check and
 exits 1 on the first failure.
 """
 
@@ -70,18 +71,25 @@ def series(dump):
     return out
 
 
-def check_series(dump, dt):
+def check_series(dump, dt, logged):
+    """The series, its times increasing; a frame's time is the run's simulated time at its
+    step: the time `logged` for that step (the log's, which counts a deposition's settling
+    stage at its own step) where there is one, else step * dt."""
     s = series(dump)
     times = [t for t, _, _ in s]
     if times != sorted(times) or len(set(times)) != len(times):
         fail("series.pvd: times do not increase")
+    matched = 0
     for t, g, c in s:
         if not g.is_file() or not c.is_file():
             fail(f"series.pvd lists {g.name} / {c.name}, missing")
         step = int(g.stem.split("-")[1])
-        if not math.isclose(t, step * dt, rel_tol=1e-15, abs_tol=0.0):
-            fail(f"series.pvd: {g.name} at time {t!r}, expected step * dt = {step * dt!r}")
-    ok(f"series.pvd: {len(s)} frames, both parts each, times = step * dt increasing")
+        want = logged.get(step, step * dt)
+        matched += step in logged
+        if not math.isclose(t, want, rel_tol=1e-15, abs_tol=0.0):
+            fail(f"series.pvd: {g.name} at time {t!r}, expected the run's time {want!r}")
+    ok(f"series.pvd: {len(s)} frames, both parts each, times increasing, equal to the log's at "
+       f"{matched} of them and to step * dt at the others")
     return s
 
 
@@ -203,7 +211,9 @@ def main():
     if kind in ("deposit", "run"):
         dt = summary["dt"]
         width = summary["scene"]["layer"]["width"] or summary["scene"]["layer"]["n_cols"] * 2 * summary["scene"]["grains"]["r_max"]
-        s = check_series(dump, dt)
+        log = out / ("log.csv" if kind == "deposit" else "energy.csv")
+        logged = {int(r["step"]): float(r["time"]) for r in read_csv(log)} if log.is_file() else {}
+        s = check_series(dump, dt, logged)
         table = read_csv(out / ("grains.csv" if kind == "deposit" else "final.csv"))
         _, last_g, last_c = s[-1]
         pts, a = grains_of_vtp(last_g)
