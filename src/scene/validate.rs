@@ -181,17 +181,12 @@ impl Scene {
         // Last, once the scene itself is valid: its settling step and its response runs'
         // scene must be valid too (the latter's checkpoints are read back).
         let e = &self.equilibrium;
-        if e.settle_time_step_factor != 1.0 {
-            let coarse = Scene { numerics: n.time_step_times(e.settle_time_step_factor), ..self.clone() };
-            Params::of(&coarse).map_err(|err| {
-                refuse(
-                    "equilibrium.settle_time_step_factor",
-                    format!(
-                        "{}: the settling step (dt x {}) is refused: {err}",
-                        e.settle_time_step_factor, e.settle_time_step_factor
-                    ),
-                )
-            })?;
+        if let Some(Err(err)) = self.settling() {
+            let f = e.settle_time_step_factor;
+            return Err(refuse(
+                "equilibrium.settle_time_step_factor",
+                format!("{f}: the settling step (dt x {f}) is refused: {err}"),
+            ));
         }
         let f = self.overload.time_step_factor;
         if f != 1.0 {
@@ -241,12 +236,13 @@ impl Scene {
     /// The time step of the deposition's settling stage, `equilibrium.settle_time_step_factor`
     /// times `dt` (None at factor 1, or for a scene that [`Scene::validate`] refuses).
     pub fn settle_time_step(&self) -> Option<TimeStep> {
+        self.settling()?.ok().map(|p| p.dynamics.time_step)
+    }
+
+    /// The engine parameters at the settling step (None at factor 1).
+    fn settling(&self) -> Option<Result<Params, SceneError>> {
         let f = self.equilibrium.settle_time_step_factor;
-        if f == 1.0 {
-            return None;
-        }
-        let coarse = Scene { numerics: self.numerics.time_step_times(f), ..self.clone() };
-        Params::of(&coarse).ok().map(|p| p.dynamics.time_step)
+        (f != 1.0).then(|| Params::of(&Scene { numerics: self.numerics.time_step_times(f), ..self.clone() }))
     }
 }
 
