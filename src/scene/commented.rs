@@ -115,7 +115,12 @@ impl Scene {
         let ov = &self.overload;
         section(&mut out, "overload");
         kv(&mut out, "f0", f(ov.f0), "overload F0 in mean grain weights <m> g");
-        kv(&mut out, "ramp_steps", ov.ramp_steps.to_string(), "steps of the linear ramp 0 -> F0");
+        kv(
+            &mut out,
+            "ramp_steps",
+            ov.ramp_steps.to_string(),
+            "steps of the linear ramp 0 -> F0, at the layer's dt (the runs take ramp_steps / time_step_factor)",
+        );
         kv(&mut out, "sum_rule_tol", f(ov.sum_rule_tol), "tolerance of |integral of delta sigma_zz dx - F0| / F0");
         kv(
             &mut out,

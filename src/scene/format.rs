@@ -286,7 +286,9 @@ fn is_settle_kinetic_energy(v: &f64) -> bool {
 pub struct OverloadParams {
     /// Overload `F0` in units of the mean grain weight `<m> g`.
     pub f0: f64,
-    /// Steps of the linear ramp from 0 to `F0`.
+    /// Steps of the linear ramp from 0 to `F0`, counted at the layer's `dt`: the overload
+    /// runs, at `time_step_factor` times it, take `ramp_steps / time_step_factor` steps of
+    /// their own (the same physical time, [`Scene::response_scene`]).
     pub ramp_steps: u64,
     /// Tolerance of the sum rule `|integral of delta sigma_zz dx - F0| / F0` (and of the
     /// horizontal balance); the response runs tighten criterion 3 to a tenth of it, relative
