@@ -18,7 +18,7 @@ pub struct Tolerances {
     pub energy_unit: f64,
     /// Normal stiffness, named in blow-up diagnoses.
     pub kn: f64,
-    /// The run's time step and its settling step ([`Scene::settle_time_step`]), when the run
+    /// The run's time step and its settling step ([`Scene::settle_time_steps`]), when the run
     /// switches to the latter once the kinetic energy per grain is below
     /// `equilibrium.settle_kinetic_energy` (a deposition with
     /// `equilibrium.settle_time_step_factor` set; never a response run).
@@ -33,7 +33,7 @@ impl Tolerances {
             max_overlap_fraction: scene.numerics.max_overlap_fraction,
             energy_unit: scene.mean_weight() * scene.mean_diameter(),
             kn: scene.contact.kn,
-            settle: scene.settle_time_step().and_then(|c| scene.validate().ok().map(|p| (p.dynamics.time_step, c))),
+            settle: scene.settle_time_steps(),
         }
     }
 

@@ -5,7 +5,7 @@
 use crate::engine::{Contact, Friction, Grains, Tag, World};
 use crate::protocol::criteria::{Criteria, EquilibriumMonitor, Tolerances};
 use crate::protocol::statics::{Slips, StaticSolve, solve_static};
-use crate::scene::EquilibriumParams;
+use crate::scene::{EquilibriumParams, steps_at_factor};
 use std::time::Instant;
 
 /// Why a run stopped without reaching equilibrium.
@@ -222,7 +222,8 @@ impl RunState {
         let result = loop {
             // Settling at the coarser step: tests as often in physical time.
             let settling = tol.settle.is_some_and(|(_, coarse)| w.dt().to_bits() == coarse.dt.to_bits());
-            let interval = if settling { settle_interval(p) } else { p.check_interval };
+            let interval =
+                if settling { steps_at_factor(p.check_interval, p.settle_time_step_factor) } else { p.check_interval };
             advance(w, interval);
             let steps = w.step_count() - self.first_step;
             if let Some((row, what)) = non_finite(w) {
@@ -329,12 +330,6 @@ impl RunState {
             Advance::Paused => unreachable!("a run that is never asked to pause does not pause"),
         }
     }
-}
-
-/// Steps between two tests while a deposition settles at `settle_time_step_factor` times
-/// `dt`: `check_interval` divided by the factor (rounded, at least 1).
-fn settle_interval(p: &EquilibriumParams) -> u64 {
-    ((p.check_interval as f64 / p.settle_time_step_factor).round() as u64).max(1)
 }
 
 /// Steps `w` until the five criteria of `tol` hold at a test (every `check_interval` steps),

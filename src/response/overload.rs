@@ -64,8 +64,7 @@ impl<F: Friction> Reference<F> {
         let frame = ProbeFrame::new(&world, scene.mean_diameter(), 2.0 * scene.grains.r_max, &setup.depths_over_h);
         let rs = scene.response_scene();
         if rs != *scene {
-            let params = rs.validate().expect("Scene::validate checks the response runs' scene");
-            world.set_time_step(params.dynamics.time_step);
+            world.set_time_step(scene.response_time_step().expect("Scene::validate checks the response runs' scene"));
             tolerances.equilibrium.check_interval = rs.equilibrium.check_interval;
             tolerances.equilibrium.max_steps = rs.equilibrium.max_steps;
         }

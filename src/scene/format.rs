@@ -193,6 +193,12 @@ pub struct NumericsParams {
     pub max_overlap_fraction: f64,
 }
 
+/// The steps at `factor` times the time step that last as long as `steps` at it:
+/// `steps / factor`, rounded, at least 1.
+pub fn steps_at_factor(steps: u64, factor: f64) -> u64 {
+    ((steps as f64 / factor).round() as u64).max(1)
+}
+
 impl NumericsParams {
     /// The numerics with `f` times the time step: `dt` times `f` when given, else
     /// `steps_per_contact` divided by it.
@@ -661,11 +667,10 @@ impl Scene {
         if f == 1.0 {
             return s;
         }
-        let scaled = |n: u64| ((n as f64 / f).round() as u64).max(1);
         s.numerics = s.numerics.time_step_times(f);
-        s.overload.ramp_steps = scaled(s.overload.ramp_steps);
-        s.equilibrium.check_interval = scaled(s.equilibrium.check_interval);
-        s.equilibrium.max_steps = scaled(s.equilibrium.max_steps);
+        s.overload.ramp_steps = steps_at_factor(s.overload.ramp_steps, f);
+        s.equilibrium.check_interval = steps_at_factor(s.equilibrium.check_interval, f);
+        s.equilibrium.max_steps = steps_at_factor(s.equilibrium.max_steps, f);
         s.overload.time_step_factor = 1.0;
         // A response run never settles at a coarser step of its own.
         s.equilibrium.settle_time_step_factor = 1.0;

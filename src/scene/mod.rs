@@ -15,6 +15,7 @@ pub mod validate;
 pub use format::{
     ContactParams, EquilibriumParams, GrainParams, GravityParams, LayerParams, NumericsParams, OverloadParams,
     PREPARATION_PRESETS, PRESETS, PreparationKind, PreparationParams, SCENE_VERSION, Scene, SceneError,
+    steps_at_factor,
 };
 pub use units::Units;
 pub use validate::Params;

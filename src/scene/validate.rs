@@ -147,21 +147,13 @@ impl Scene {
         finite_in("equilibrium.kinetic_energy_tol", e.kinetic_energy_tol, Range::Positive)?;
         finite_in("equilibrium.static_solve_kinetic_energy", e.static_solve_kinetic_energy, Range::Positive)?;
         finite_in("equilibrium.settle_kinetic_energy", e.settle_kinetic_energy, Range::Positive)?;
-        finite_in(
-            "equilibrium.settle_time_step_factor",
-            e.settle_time_step_factor,
-            Range::Between(MIN_TIME_STEP_FACTOR, MAX_STEPS_PER_CONTACT),
-        )?;
+        finite_in("equilibrium.settle_time_step_factor", e.settle_time_step_factor, TIME_STEP_FACTORS)?;
         let o = &self.overload;
         finite_in("overload.f0", o.f0, Range::Positive)?;
         finite_in("overload.sum_rule_tol", o.sum_rule_tol, Range::Between(f64::MIN_POSITIVE, 1.0))?;
         finite_in("overload.kinetic_energy_tol", o.kinetic_energy_tol, Range::Positive)?;
         finite_in("overload.static_solve_kinetic_energy", o.static_solve_kinetic_energy, Range::Positive)?;
-        finite_in(
-            "overload.time_step_factor",
-            o.time_step_factor,
-            Range::Between(MIN_TIME_STEP_FACTOR, MAX_STEPS_PER_CONTACT),
-        )?;
+        finite_in("overload.time_step_factor", o.time_step_factor, TIME_STEP_FACTORS)?;
         let params = Params::of(self)?;
         // A grain at the initial speed must not cross half the skin in one step, or the list
         // is rebuilt every step (each velocity component is at most v0).
@@ -239,6 +231,17 @@ impl Scene {
         self.settling()?.ok().map(|p| p.dynamics.time_step)
     }
 
+    /// The time step `dt` and the settling step of a scene that settles (None at factor 1, or
+    /// for a scene that [`Scene::validate`] refuses), without validating the rest of it.
+    pub fn settle_time_steps(&self) -> Option<(TimeStep, TimeStep)> {
+        Some((Params::of(self).ok()?.dynamics.time_step, self.settle_time_step()?))
+    }
+
+    /// The time step of the response runs ([`Scene::response_scene`]), refused when unstable.
+    pub fn response_time_step(&self) -> Result<TimeStep, SceneError> {
+        Ok(Params::of(&self.response_scene())?.dynamics.time_step)
+    }
+
     /// The engine parameters at the settling step (None at factor 1).
     fn settling(&self) -> Option<Result<Params, SceneError>> {
         let f = self.equilibrium.settle_time_step_factor;
@@ -257,6 +260,9 @@ pub const MAX_ZETA: f64 = 100.0;
 pub const MIN_TIME_STEP_FACTOR: f64 = 1e-6;
 /// Largest number of steps per contact duration accepted.
 pub const MAX_STEPS_PER_CONTACT: f64 = 1e6;
+/// The range of the time-step factors (`overload.time_step_factor`,
+/// `equilibrium.settle_time_step_factor`).
+const TIME_STEP_FACTORS: Range = Range::Between(MIN_TIME_STEP_FACTOR, MAX_STEPS_PER_CONTACT);
 /// Upper bound of the bytes a grain costs (state, list, pair states, step scratch, tables).
 const BYTES_PER_GRAIN: f64 = 1024.0;
 /// Bytes a neighbour cell costs (start index, fill cursor, key).

@@ -189,9 +189,12 @@ fn refuse_loaded(name: &str, layer: &Layer) -> Result<()> {
 struct Store<'a> {
     dir: PathBuf,
     logs: PathBuf,
-    /// Scene, seed and stream of the saved layer images (the world is the point's): the
-    /// response runs' scene ([`crate::scene::Scene::response_scene`]).
-    template: &'a Layer,
+    /// Scene of the saved layer images: the response runs' scene
+    /// ([`crate::scene::Scene::response_scene`]).
+    scene: Scene,
+    /// Seed and stream of the saved layer images (the first layer's; the world is the point's).
+    seed: u64,
+    rng: &'a rand_chacha::ChaCha8Rng,
     every: Duration,
     observer: &'a dyn StudyObserver,
     /// The logs of the points running now.
@@ -224,9 +227,9 @@ impl Store<'_> {
         self.logs.join(format!("point-{n}.log.csv"))
     }
 
-    /// The layer image of a point's world: the template's scene, seed and stream.
+    /// The layer image of a point's world: the response scene, the first layer's seed and stream.
     fn image(&self, loaded: &AnyWorld) -> Layer {
-        Layer { world: loaded.clone(), ..self.template.clone() }
+        Layer { scene: self.scene.clone(), seed: self.seed, rng: self.rng.clone(), world: loaded.clone() }
     }
 
     fn logs(&self) -> std::sync::MutexGuard<'_, BTreeMap<usize, RunLog>> {
@@ -404,9 +407,8 @@ pub fn check_sum_rule(summary: &ResponseSummary) -> Result<()> {
 pub fn summary_matches(s: &ResponseSummary, layers: &[(String, Layer)], opts: &ResponseOptions) -> bool {
     let Some(first) = layers.first() else { return false };
     let scene = opts.scene_for(&first.1.scene);
-    let dt = scene.response_scene().validate().map(|p| p.dynamics.dt());
     s.scene == scene
-        && dt.is_ok_and(|dt| dt.to_bits() == s.dt.to_bits())
+        && scene.response_time_step().is_ok_and(|t| t.dt.to_bits() == s.dt.to_bits())
         && s.seeds == layers.iter().map(|l| l.1.seed).collect::<Vec<_>>()
         && s.method == opts.method.name()
         && s.f0_weights == opts.f0_weights.unwrap_or(first.1.scene.overload.f0)
@@ -490,12 +492,13 @@ pub fn respond_layers(
     let layers = &layers[..];
     let first = &layers.first().context("no layer to respond")?.1;
     let (setup, f0_weights) = opts.setup(&first.scene)?;
-    let point_template = Layer { scene: first.scene.response_scene(), ..first.clone() };
     let label = format!("relaxing the unloaded layer{}", if layers.len() > 1 { "s" } else { "" });
     let store = Store {
         dir: out.join("partial"),
         logs: out.join("logs"),
-        template: &point_template,
+        scene: first.scene.response_scene(),
+        seed: first.seed,
+        rng: &first.rng,
         every: Duration::from_secs_f64(ckpt.every_s),
         observer,
         open_logs: Mutex::new(BTreeMap::new()),
@@ -589,7 +592,7 @@ pub fn respond_layers(
         threads,
         units: Units::of(&first.scene),
         scene: first.scene.clone(),
-        dt: point_template.scene.validate().map(|p| p.dynamics.dt())?,
+        dt: first.scene.response_time_step()?.dt,
     };
     summary.judge();
     write_json(&out.join("summary.json"), &WithProvenance { body: &summary, provenance })?;
