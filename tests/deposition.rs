@@ -213,3 +213,39 @@ fn settled_layers_are_static_and_match_md_to_rest_in_the_mean() {
         assert!((a - b).abs() <= tol, "statistic {q}: {a} vs {b} (spread {spread})");
     }
 }
+
+/// Every crystal preparation settles with `equilibrium.settle_time_step_factor = 4` to the
+/// equilibrium it reaches at `dt` throughout. A crystal of equal disks is stiffer as a
+/// network than one pair: the disordered frictionless one is unstable at 4 `dt` (its network
+/// limit is `t_c/16.5`; before the settling step was checked against the network, it never
+/// came to rest in 20 million steps, session 9). The settling stage now takes the largest
+/// step below 0.8 of the network's limit, and each crystal ends where the fine run ends, to
+/// 1e-3 `<D>` for every grain, with the same contacts, in fewer steps.
+#[test]
+fn every_crystal_settles_at_its_networks_step_to_the_fine_equilibrium() {
+    for preset in
+        ["crystal-100", "crystal-100-frictionless", "crystal-100-disordered", "crystal-100-disordered-frictionless"]
+    {
+        let fine = Scene::preset(preset).unwrap();
+        let mut coarse = fine.clone();
+        coarse.equilibrium.settle_time_step_factor = 4.0;
+        let (a, b) = (deposit_scene(&coarse, 1, 1), deposit_scene(&fine, 1, 1));
+        let state = |l: &Layer| {
+            with_world!(&l.world, w => {
+                let g = w.grains();
+                let by_tag: Vec<(f64, f64)> =
+                    (0..g.len()).map(|t| g.row_of[t] as usize).map(|r| (g.x[r], g.y[r])).collect();
+                (by_tag, w.contacts().len(), w.step_count(), w.dt())
+            })
+        };
+        let ((pa, ca, sa, dta), (pb, cb, sb, dtb)) = (state(&a), state(&b));
+        let width = fine.width();
+        let wrap = |dx: f64| dx - width * (dx / width).round();
+        let moved = pa.iter().zip(&pb).map(|(p, q)| wrap(p.0 - q.0).hypot(p.1 - q.1)).fold(0.0f64, f64::max);
+        eprintln!("{preset}: steps {sa} against {sb}, contacts {ca} {cb}, largest difference {moved:.2e}");
+        assert_eq!(dta.to_bits(), dtb.to_bits(), "{preset}: the layer is left at dt");
+        assert_eq!(ca, cb, "{preset}: contacts");
+        assert!(moved < 1e-3 * fine.mean_diameter(), "{preset}: a grain ends {moved:e} away");
+        assert!(sa < sb, "{preset}: {sa} steps against {sb}");
+    }
+}

@@ -190,3 +190,40 @@ fn the_coarser_response_time_step_ends_in_the_same_static_response() {
     let same = diffs.iter().filter(|&&d| d < 1e-4).count();
     assert!(2 * same >= diffs.len(), "{diffs:?}");
 }
+
+/// A disordered frictionless crystal at the default `overload.time_step_factor = 4` would
+/// step at 1.3 times its contact network's stability limit (measured `t_c/16.5` against
+/// `t_c/12.5`): its overload runs never came to rest (session 9). The reference lowers the
+/// factor to the largest quarter below 0.8 of the network's limit, and every point ends in the
+/// static response of the `t_c/50` protocol.
+#[test]
+fn a_crystal_whose_network_cannot_take_the_coarser_step_responds_at_a_lowered_one() {
+    let scene = Scene::preset("crystal-100-disordered-frictionless").unwrap();
+    let mut layer = Layer::prepare(&scene, 1).unwrap();
+    layer.deposit(&mut |_| {}).unwrap();
+    let granresp::engine::AnyWorld::Frictionless(w) = layer.world else { unreachable!("mu = 0") };
+    let setup = common::paper_setup(&scene, 5.0, &[0.5, 1.0]);
+    let mut fine_scene = scene.clone();
+    fine_scene.overload.time_step_factor = 1.0;
+    let coarse = prepare_reference(w.clone(), &scene, &setup).unwrap();
+    let fine = prepare_reference(w.clone(), &fine_scene, &setup).unwrap();
+    let limit = coarse.network_step_limit;
+    eprintln!("network limit t_c/{:.2}, factor {}", w.time_step().t_c / limit, coarse.time_step_factor);
+    assert!(4.0 * w.dt() > limit, "the factor 4 step is below the network limit");
+    let f = coarse.time_step_factor;
+    assert!(f > 1.0 && f < 4.0 && f * w.dt() <= 0.8 * limit && (f + 0.25) * w.dt() > 0.8 * limit, "{f}");
+    assert!((coarse.world.dt() / w.dt() - f).abs() < 1e-14);
+    assert_eq!(fine.time_step_factor, 1.0);
+    let delta = |d: &granresp::stress::profiles::DepthProfile| -> Vec<f64> {
+        d.szz_loaded.iter().zip(&d.szz_unloaded).map(|(l, u)| l - u).collect()
+    };
+    for p in overload_points(coarse.world.grains(), scene.width(), 6.0) {
+        let (a, _) = respond_point(&fine, &setup, p).unwrap();
+        let (b, _) = respond_point(&coarse, &setup, p).unwrap();
+        let (da, db) = (delta(a.depths.last().unwrap()), delta(b.depths.last().unwrap()));
+        let peak = da.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let diff = da.iter().zip(&db).fold(0.0f64, |m, (x, y)| m.max((x - y).abs())) / peak;
+        eprintln!("point {p}: steps {} / {}, max |diff| / peak = {diff:.2e}", a.steps, b.steps);
+        assert!(diff < 1e-6, "point {p}: {diff:e} of the peak");
+    }
+}

@@ -155,37 +155,52 @@ fn killed_deposition_resumes_bit_identically() {
     assert!(!again.join("layer.ckpt").exists());
 }
 
-/// A deposition that settles at 4 dt (`equilibrium.settle_time_step_factor = 4`; paper-400
-/// seed 1 switches at step 11,925) stopped by its step budget at 15,000 steps, inside the
-/// settling stage, resumes from its checkpoint at the settling step and ends with the files
-/// of a run that was not stopped; its simulated time counts both steps.
+/// A deposition that settles at up to 4 dt (`equilibrium.settle_time_step_factor = 4`)
+/// stopped by its step budget inside the settling stage resumes from its checkpoint at the
+/// settling step and ends with the files of a run that was not stopped; its simulated time
+/// counts both steps. paper-400 seed 1 settles at 4 dt from step 12,000 and is stopped at
+/// 15,000; the disordered frictionless crystal, whose contact network allows only 2.25 dt,
+/// settles at that step from step 1,000 and is stopped at 2,000 (its checkpoint holds a
+/// step that is not the scene's factor).
 #[test]
 fn a_deposition_stopped_while_settling_resumes_bit_identically() {
-    let d = tmp("settle");
-    let scene = d.join("settle.toml");
-    let text = String::from_utf8(run(&["scene", "--preset", "paper-400"]).stdout).unwrap();
-    let text = text.replace("settle_time_step_factor = 1.0 ", "settle_time_step_factor = 4.0 ");
-    assert!(text.contains("settle_time_step_factor = 4.0 "), "the scene prints the key");
-    std::fs::write(&scene, text).unwrap();
-    let (whole, stopped) = (d.join("whole"), d.join("stopped"));
-    let out = run(&["deposit", "--scene", s(&scene), "--seed", "1", "--out", s(&whole), "--quiet"]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let out =
-        run(&["deposit", "--scene", s(&scene), "--seed", "1", "--out", s(&stopped), "--max-steps", "15000", "--quiet"]);
-    assert_eq!(out.status.code(), Some(2), "{}", String::from_utf8_lossy(&out.stderr));
-    let partial = stopped.join("partial.ckpt");
-    let out = run(&["deposit", "--resume", s(&partial), "--out", s(&stopped), "--quiet"]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    same(&whole, &stopped, &DEPOSIT_FILES);
-    let summary: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(whole.join("summary.json")).unwrap()).unwrap();
-    let (steps, dt, time) = (
-        summary["total_steps"].as_f64().unwrap(),
-        summary["dt"].as_f64().unwrap(),
-        summary["simulated_time"].as_f64().unwrap(),
-    );
-    assert!((summary["settle_dt"].as_f64().unwrap() / dt - 4.0).abs() < 1e-12, "{summary}");
-    assert!(time > 1.5 * steps * dt && time < 4.0 * steps * dt, "time {time}, steps x dt {}", steps * dt);
+    for (preset, stop) in [("paper-400", "15000"), ("crystal-100-disordered-frictionless", "2000")] {
+        let d = tmp(&format!("settle-{preset}"));
+        let scene = d.join("settle.toml");
+        let text = String::from_utf8(run(&["scene", "--preset", preset]).stdout).unwrap();
+        let text = text.replace("settle_time_step_factor = 1.0 ", "settle_time_step_factor = 4.0 ");
+        assert!(text.contains("settle_time_step_factor = 4.0 "), "the scene prints the key");
+        std::fs::write(&scene, text).unwrap();
+        let (whole, stopped) = (d.join("whole"), d.join("stopped"));
+        let out = run(&["deposit", "--scene", s(&scene), "--seed", "1", "--out", s(&whole), "--quiet"]);
+        assert!(out.status.success(), "{preset}: {}", String::from_utf8_lossy(&out.stderr));
+        let out = run(&[
+            "deposit",
+            "--scene",
+            s(&scene),
+            "--seed",
+            "1",
+            "--out",
+            s(&stopped),
+            "--max-steps",
+            stop,
+            "--quiet",
+        ]);
+        assert_eq!(out.status.code(), Some(2), "{preset}: {}", String::from_utf8_lossy(&out.stderr));
+        let partial = stopped.join("partial.ckpt");
+        let out = run(&["deposit", "--resume", s(&partial), "--out", s(&stopped), "--quiet"]);
+        assert!(out.status.success(), "{preset}: {}", String::from_utf8_lossy(&out.stderr));
+        same(&whole, &stopped, &DEPOSIT_FILES);
+        let summary: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(whole.join("summary.json")).unwrap()).unwrap();
+        let (steps, dt, time) = (
+            summary["total_steps"].as_f64().unwrap(),
+            summary["dt"].as_f64().unwrap(),
+            summary["simulated_time"].as_f64().unwrap(),
+        );
+        assert!((summary["settle_dt"].as_f64().unwrap() / dt - 4.0).abs() < 1e-12, "{summary}");
+        assert!(time > 1.5 * steps * dt && time < 4.0 * steps * dt, "{preset}: time {time}, steps x dt {}", steps * dt);
+    }
 }
 
 /// A sheared or compressed deposition killed inside its preparation stage (the shear, the

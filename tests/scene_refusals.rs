@@ -137,12 +137,13 @@ fn width_below_two_largest_grains_plus_skin_is_refused() {
 /// normal mode `omega_n^2 = kn / m_eff` with damping ratio `zeta`; tangential-rotational mode
 /// (when `mu > 0` and `kt > 0`) `omega_t^2 = 3 kt / m_eff` with damping ratio
 /// `gt / (2 sqrt(kt m_eff / 3))`; `m_eff = m_min / 2`, `m_min = rho pi Rmin^2`; the limit of a
-/// mode is `2 (sqrt(1 + zeta^2) - zeta) / omega`, and the scene's is the smallest.
+/// mode is `2 (sqrt(1 + 4 zeta^2) - 2 zeta) / omega` (the integrator's, checked against the
+/// engine in `tests/stability_limit.rs`), and the scene's is the smallest.
 fn stability_limit(s: &Scene) -> f64 {
     let c = &s.contact;
     let m_min = s.grains.density * PI * s.grains.r_min * s.grains.r_min;
     let m_eff = m_min / 2.0;
-    let mode_limit = |omega: f64, zeta: f64| 2.0 * ((1.0 + zeta * zeta).sqrt() - zeta) / omega;
+    let mode_limit = |omega: f64, zeta: f64| 2.0 * ((1.0 + 4.0 * zeta * zeta).sqrt() - 2.0 * zeta) / omega;
     let normal = mode_limit((c.kn / m_eff).sqrt(), c.zeta);
     if c.mu > 0.0 && c.kt > 0.0 {
         let zeta_t = c.gt / (2.0 * (c.kt * m_eff / 3.0).sqrt());
@@ -182,18 +183,15 @@ fn dt_above_the_stability_limit_is_refused_and_just_below_passes() {
         assert!(limit.is_finite() && limit > 0.0, "{what}");
         let ts = base.validate().unwrap().dynamics.time_step;
         assert!((ts.limit - limit).abs() <= 1e-12 * limit, "{what}: engine limit {} vs {limit}", ts.limit);
-        // Just below the limit, the layer's dt is valid when the response runs keep it
-        // (overload.time_step_factor = 1); at the default factor 4 they would step above the
-        // limit, and the scene is refused naming that key.
+        // Just below the limit, the layer's dt is valid; at the default factor 4 the response
+        // runs would step above the limit, so they keep the layer's step.
         let below = with(|s| {
             *s = base.clone();
             s.numerics.dt = limit * (1.0 - 1e-9);
-            s.overload.time_step_factor = 1.0;
         });
         below.validate().unwrap_or_else(|e| panic!("{what}: dt just below the limit refused: {e}"));
-        let responses_above = Scene { overload: Scene::default().overload, ..below.clone() };
-        let err = refused(&responses_above, "overload.time_step_factor");
-        assert!(err.reason.contains("stability limit"), "{what}: {err}");
+        assert_eq!(below.response_time_step_factor(), 1.0, "{what}");
+        assert_eq!(below.response_scene().numerics.dt, below.numerics.dt, "{what}");
         let back = Scene::from_toml(&below.to_commented_toml(what)).unwrap().scene;
         assert_eq!(back.numerics.dt, below.numerics.dt);
         let above = with(|s| {
@@ -412,13 +410,17 @@ fn the_response_time_step_factor_is_refused_out_of_range_or_unstable_and_left_ou
     for v in [0.0, -2.0, f64::NAN, f64::INFINITY] {
         refused(&with(|s| s.overload.time_step_factor = v), "overload.time_step_factor");
     }
-    // The stability limit of the paper's damped modes is t_c / 3.8 (SPEC section 3): a
-    // response step of t_c / 2 (50 / 25) is refused, naming the factor and the limit; the
-    // default t_c / 12.5 is not.
-    let e = with(|s| s.overload.time_step_factor = 25.0).validate().unwrap_err();
-    assert_eq!(e.key, "overload.time_step_factor", "{e}");
-    assert!(e.to_string().contains("stability limit"), "{e}");
-    assert!(with(|s| s.overload.time_step_factor = 4.0).validate().is_ok());
+    // The paper's pair limit is t_c / 4.44 (the normal mode at zeta = 1, against t_c of the
+    // tangential mode): a response step of t_c / 2 (50 / 25) would be unstable, so the factor
+    // is lowered to the largest quarter below 0.8 of the limit, 50 * 0.8 / 4.44 = 9.0 ->
+    // 9.0 (t_c / 5.56); the default t_c / 12.5 is kept.
+    let fast = with(|s| s.overload.time_step_factor = 25.0);
+    assert!(fast.validate().is_ok());
+    let ts = fast.validate().unwrap().dynamics.time_step;
+    let bound = 0.8 * ts.limit / ts.dt;
+    let lowered = fast.response_time_step_factor();
+    assert!(lowered <= bound && lowered > bound - 0.25 && (4.0 * lowered).fract() == 0.0, "{lowered} vs {bound}");
+    assert_eq!(Scene::default().response_time_step_factor(), 4.0);
     let plain: toml::Table = toml::from_str(&toml::to_string(&Scene::default()).unwrap()).unwrap();
     assert!(!plain["overload"].as_table().unwrap().contains_key("time_step_factor"), "{plain:?}");
     let s = with(|s| s.overload.time_step_factor = 1.0);
@@ -455,15 +457,20 @@ fn the_settling_step_is_refused_out_of_range_or_unstable_and_left_out_at_its_def
     for v in [0.0, -1e-2, f64::NAN] {
         refused(&with(|s| s.equilibrium.settle_kinetic_energy = v), "equilibrium.settle_kinetic_energy");
     }
-    // t_c / 2 is above the stability limit t_c / 3.8 of the paper's damped modes.
-    let e = with(|s| s.equilibrium.settle_time_step_factor = 25.0).validate().unwrap_err();
-    assert_eq!(e.key, "equilibrium.settle_time_step_factor", "{e}");
-    assert!(e.to_string().contains("stability limit"), "{e}");
-    // Settling at 4 dt is 4 dt; the default (factor 1) has no settling step.
+    // t_c / 2 is above the paper's pair limit t_c / 4.44: the settling factor is lowered like
+    // the response runs' one.
+    let fast = with(|s| s.equilibrium.settle_time_step_factor = 25.0);
+    assert_eq!(
+        fast.settle_time_step_factor(),
+        with(|s| s.overload.time_step_factor = 25.0).response_time_step_factor()
+    );
+    assert!(fast.settle_time_step_factor() < 25.0);
+    // Settling at up to 4 dt; the default (factor 1) has no settling step.
     let dt = Scene::default().validate().unwrap().dynamics.dt();
-    let settle = with(|s| s.equilibrium.settle_time_step_factor = 4.0).settle_time_step().unwrap();
-    assert!((settle.dt / dt - 4.0).abs() < 1e-15);
-    assert!(Scene::default().settle_time_step().is_none());
+    let (fine, factor) = with(|s| s.equilibrium.settle_time_step_factor = 4.0).settling_steps().unwrap();
+    assert_eq!((fine.dt, factor), (dt, 4.0));
+    assert!((fine.scaled(factor).dt / dt - 4.0).abs() < 1e-15);
+    assert!(Scene::default().settling_steps().is_none());
     let plain: toml::Table = toml::from_str(&toml::to_string(&Scene::default()).unwrap()).unwrap();
     let e = plain["equilibrium"].as_table().unwrap();
     assert!(!e.contains_key("settle_time_step_factor") && !e.contains_key("settle_kinetic_energy"), "{plain:?}");

@@ -43,7 +43,8 @@ pub struct TimeStep {
     pub dt: f64,
     /// Undamped contact duration `t_c = pi / omega` of the stiffest mode.
     pub t_c: f64,
-    /// Stability limit, the smallest over the modes of `2 (sqrt(1 + zeta^2) - zeta) / omega`.
+    /// Stability limit of one pair, the smallest over its modes of
+    /// [`damped_step_limit`]`(omega^2, 2 zeta omega)` `= 2 (sqrt(1 + 4 zeta^2) - 2 zeta) / omega`.
     pub limit: f64,
     /// Which mode is the stiffest.
     pub mode: &'static str,
@@ -79,7 +80,7 @@ impl TimeStep {
         let (mode, omega, _) = modes.iter().cloned().fold(modes[0], |a, b| if b.1 > a.1 { b } else { a });
         let (limit, limit_mode) = modes
             .iter()
-            .map(|&(name, w, z)| (2.0 * ((1.0 + z * z).sqrt() - z) / w, name))
+            .map(|&(name, w, z)| (damped_step_limit(w * w, 2.0 * z * w), name))
             .fold((f64::INFINITY, ""), |a, b| if b.0 < a.0 { b } else { a });
         let t_c = PI / omega;
         let dt = match request {
@@ -90,6 +91,20 @@ impl TimeStep {
             return Err(UnstableStep { dt, limit, mode: limit_mode });
         }
         Ok(TimeStep { dt, t_c, limit, mode, request })
+    }
+}
+
+impl TimeStep {
+    /// This step times `q`, with the same mode and pair limit (a coarser step a run takes
+    /// after checking it against its network, [`crate::engine::network_modes`]).
+    pub fn scaled(&self, q: f64) -> TimeStep {
+        let request = match self.request {
+            StepRequest::Given(dt) => StepRequest::Given(dt * q),
+            StepRequest::Automatic { steps_per_contact } => {
+                StepRequest::Automatic { steps_per_contact: steps_per_contact / q }
+            }
+        };
+        TimeStep { dt: self.dt * q, request, ..*self }
     }
 }
 
@@ -104,4 +119,18 @@ impl fmt::Display for TimeStep {
             }
         }
     }
+}
+
+/// The largest stable time step of a damped mode `u'' + c u' + k u = 0` (`k = omega^2` in
+/// 1/time^2, `c = 2 zeta omega` in 1/time) under this integrator (velocity Verlet whose
+/// dashpot sees the predicted velocity `v(n+1/2) + dt/2 a(n)`, [`crate::engine::integrate`]):
+/// `dt_max = 2 / (c + sqrt(c^2 + k))`, i.e. `k dt^2 + 4 c dt < 4`.
+///
+/// One step maps `(x, v, a)` linearly; with `W = omega dt`, `Z = zeta` its characteristic
+/// polynomial is `l^3 + (W^2 + 3 W Z - 2) l^2 + (1 - 4 W Z) l + W Z`, and of Jury's conditions
+/// for its roots to lie inside the unit circle the one that binds is `-P(-1) = 4 - W^2 - 8 W Z
+/// > 0`. At `zeta = 1` the limit is `omega dt = 0.472` (`t_c/6.65`), at `zeta = 0` it is the
+/// undamped `omega dt = 2`. Infinite for a mode with neither stiffness nor damping.
+pub fn damped_step_limit(k: f64, c: f64) -> f64 {
+    2.0 / (c + (c * c + k).sqrt())
 }

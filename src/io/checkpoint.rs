@@ -180,11 +180,20 @@ pub fn from_bytes(bytes: &[u8], name: &str) -> Result<Layer, CheckpointError> {
     rng.set_word_pos(word_pos);
     let dt = r.f64().ok_or_else(|| bad("dt"))?;
     let mut dynamics = params.dynamics;
-    // A deposition saved while it settles steps at its scene's settling step.
-    match params.scene.settle_time_step() {
-        Some(coarse) if coarse.dt.to_bits() == dt.to_bits() => dynamics.time_step = coarse,
-        _ if params.dynamics.dt().to_bits() == dt.to_bits() => {}
-        _ => return Err(bad("the time step differs from the one of its scene")),
+    // A deposition saved while it settles steps at a multiple q of its scene's step: a
+    // quarter in (1, settle_time_step_factor], or that factor itself.
+    if params.dynamics.dt().to_bits() != dt.to_bits() {
+        let settling = params.scene.settling_steps().and_then(|(fine, factor)| {
+            let q = dt / fine.dt;
+            [(4.0 * q).round() / 4.0, factor]
+                .into_iter()
+                .find(|&q| q > 1.0 && q <= factor && fine.scaled(q).dt.to_bits() == dt.to_bits())
+                .map(|q| fine.scaled(q))
+        });
+        match settling {
+            Some(step) => dynamics.time_step = step,
+            None => return Err(bad("the time step differs from the one of its scene")),
+        }
     }
     let frictional = r.take(1).ok_or_else(|| bad("friction flag"))?[0] == 1;
     let mut state = read_state(&mut r).map_err(|what| bad(&what))?;

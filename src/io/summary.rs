@@ -64,9 +64,11 @@ pub struct RunSummary {
     pub dt_reason: String,
     /// Stability limit of the time step (time units of the scene).
     pub dt_stability_limit: f64,
-    /// Time step of the settling stage of a run to equilibrium,
+    /// The largest time step of the settling stage of a run to equilibrium,
     /// `equilibrium.settle_time_step_factor` times `dt`, taken once the kinetic energy per
-    /// grain fell below `equilibrium.settle_kinetic_energy` (absent: no settling stage).
+    /// grain fell below `equilibrium.settle_kinetic_energy` where the contact network allows
+    /// it, less where it does not (log.csv's times show the steps taken; absent: no settling
+    /// stage).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub settle_dt: Option<f64>,
     /// Wall-clock seconds of this run.
@@ -134,7 +136,7 @@ impl RunSummary {
         v.push(format!("  dt = {:.4e} ({}; stability limit {:.4e})", self.dt, self.dt_reason, self.dt_stability_limit));
         if let Some(settle) = self.settle_dt {
             v.push(format!(
-                "  settling at dt = {settle:.4e} ({:.0} x dt) once the kinetic energy fell below equilibrium.settle_kinetic_energy",
+                "  settling at up to dt = {settle:.4e} ({:.3} x dt, less where the contact network's stability limit needs it) once the kinetic energy fell below equilibrium.settle_kinetic_energy",
                 settle / self.dt
             ));
         }
@@ -230,7 +232,7 @@ pub fn summarize(layer: &crate::protocol::Layer, facts: RunFacts) -> RunSummary 
             dt: w.dt(),
             dt_reason: w.time_step().to_string(),
             dt_stability_limit: w.time_step().limit,
-            settle_dt: scene.settle_time_step().filter(|_| facts.criteria.is_some()).map(|t| t.dt),
+            settle_dt: scene.settling_steps().filter(|_| facts.criteria.is_some()).map(|(t, f)| t.scaled(f).dt),
             wall_s: facts.wall_s,
             cpu_s: facts.cpu_s,
             particle_steps_per_s: g.len() as f64 * facts.steps as f64 / facts.wall_s.max(1e-12),

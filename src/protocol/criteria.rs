@@ -18,11 +18,11 @@ pub struct Tolerances {
     pub energy_unit: f64,
     /// Normal stiffness, named in blow-up diagnoses.
     pub kn: f64,
-    /// The run's time step and its settling step ([`Scene::settle_time_steps`]), when the run
-    /// switches to the latter once the kinetic energy per grain is below
-    /// `equilibrium.settle_kinetic_energy` (a deposition with
+    /// The run's time step and the largest multiple of it its settling stage may take
+    /// ([`Scene::settling_steps`]), when the run settles at a coarser step once the kinetic
+    /// energy per grain is below `equilibrium.settle_kinetic_energy` (a deposition with
     /// `equilibrium.settle_time_step_factor` set; never a response run).
-    pub settle: Option<(TimeStep, TimeStep)>,
+    pub settle: Option<(TimeStep, f64)>,
 }
 
 impl Tolerances {
@@ -33,7 +33,7 @@ impl Tolerances {
             max_overlap_fraction: scene.numerics.max_overlap_fraction,
             energy_unit: scene.mean_weight() * scene.mean_diameter(),
             kn: scene.contact.kn,
-            settle: scene.settle_time_steps(),
+            settle: scene.settling_steps(),
         }
     }
 

@@ -2,7 +2,8 @@
 //! blow-up detection and, when the tolerances ask for it, a static solve that finishes the
 //! relaxation once nothing slips or changes any more.
 
-use crate::engine::{Contact, Friction, Grains, Tag, World};
+use crate::engine::network_modes::stable_factor;
+use crate::engine::{Contact, Friction, Grains, NetworkModes, Tag, World};
 use crate::protocol::criteria::{Criteria, EquilibriumMonitor, Tolerances};
 use crate::protocol::statics::{Slips, StaticSolve, solve_static};
 use crate::scene::{EquilibriumParams, steps_at_factor};
@@ -72,6 +73,23 @@ pub struct Outcome {
     /// Why each static solve tried before was refused (the refusal's message), with the step
     /// of the try.
     pub static_refusals: Vec<(u64, String)>,
+}
+
+/// Tests between two choices of the settling step: at the first boundary of
+/// `SETTLE_REVIEW_TESTS` test intervals (of simulated time at `dt`) after the kinetic energy
+/// fell below `equilibrium.settle_kinetic_energy`, and at every one after, the run takes
+/// the largest step its contact network allows ([`stable_factor`] of
+/// `equilibrium.settle_time_step_factor`), lowering it as contacts form and raising it back
+/// as they settle. A choice costs two Lanczos runs on the network, about 1% of the steps
+/// between two choices.
+pub const SETTLE_REVIEW_TESTS: f64 = 10.0;
+
+/// Whether the simulated time crossed a multiple of `SETTLE_REVIEW_TESTS` test intervals
+/// (`interval`, time units) between `before` and `after`: a schedule read from the state
+/// alone, so a resumed run reviews where an uninterrupted one does.
+fn crosses_review(before: f64, after: f64, interval: f64) -> bool {
+    let period = SETTLE_REVIEW_TESTS * interval;
+    (after / period).floor() > (before / period).floor()
 }
 
 /// When a relaxation tries a static solve ([`crate::protocol::statics`]): after
@@ -220,10 +238,11 @@ impl RunState {
         };
         let mut rebuilds_before = w.counters().rebuilds;
         let result = loop {
-            // Settling at the coarser step: tests as often in physical time.
-            let settling = tol.settle.is_some_and(|(_, coarse)| w.dt().to_bits() == coarse.dt.to_bits());
-            let interval =
-                if settling { steps_at_factor(p.check_interval, p.settle_time_step_factor) } else { p.check_interval };
+            // Settling at a coarser step: tests as often in physical time.
+            let coarseness = tol.settle.map_or(1.0, |(fine, _)| w.dt() / fine.dt);
+            let settling = coarseness != 1.0;
+            let interval = if settling { steps_at_factor(p.check_interval, coarseness) } else { p.check_interval };
+            let time_before = w.time();
             advance(w, interval);
             let steps = w.step_count() - self.first_step;
             if let Some((row, what)) = non_finite(w) {
@@ -266,11 +285,12 @@ impl RunState {
                     }
                 }
             }
-            if let Some((_, coarse)) = tol.settle
-                && !settling
+            if let Some((fine, factor)) = tol.settle
                 && criteria.kinetic_energy_per_grain < p.settle_kinetic_energy
+                && crosses_review(time_before, w.time(), p.check_interval as f64 * fine.dt)
             {
-                w.set_time_step(coarse);
+                let q = stable_factor(factor, fine.dt, NetworkModes::of(w).step_limit());
+                w.set_time_step(if q > 1.0 { fine.scaled(q) } else { fine });
             }
             if steps >= p.max_steps {
                 break Err(RunError::NotStatic { steps, criteria });

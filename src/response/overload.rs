@@ -4,7 +4,8 @@
 //! and loaded layers at every depth, and the sum-rule residual of each. Prints nothing and
 //! writes no files.
 
-use crate::engine::{Friction, Tag, World};
+use crate::engine::network_modes::stable_factor;
+use crate::engine::{Friction, NetworkModes, Tag, World};
 use crate::protocol::statics::StaticSolve;
 use crate::protocol::{
     Criteria, Outcome, RunError, RunState, SaveRun, Status, Tolerances, run_to_equilibrium, run_to_equilibrium_observed,
@@ -50,25 +51,39 @@ pub struct Reference<F: Friction> {
     pub tolerances: Tolerances,
     /// Steps of the linear ramp of a load.
     pub ramp_steps: u64,
+    /// The overload runs' step as a multiple of the layer's: `overload.time_step_factor`, or
+    /// less where the contact network's stability limit asks for it
+    /// ([`crate::engine::network_modes::stable_factor`]).
+    pub time_step_factor: f64,
+    /// The reference network's stability limit ([`NetworkModes::step_limit`], time units).
+    pub network_step_limit: f64,
 }
 
 impl<F: Friction> Reference<F> {
     /// The reference of a static layer of `scene` (relaxed at the layer's own time step),
     /// with the response tolerances `tolerances` (at the layer's test interval and step
     /// budget): the world, ramp and tolerances are put on the response runs' time step
-    /// ([`Scene::response_scene`]), which every overload run of it then uses.
+    /// ([`Scene::response_scene`]), which every overload run of it then uses, its factor
+    /// lowered where the reference network's stability limit ([`NetworkModes`]) asks for it.
     ///
     /// # Panics
     /// When `scene` is not a validated scene ([`Scene::validate`] checks the response scene).
     pub fn new(mut world: World<F>, scene: &Scene, setup: &ResponseSetup, mut tolerances: Tolerances) -> Reference<F> {
         let frame = ProbeFrame::new(&world, scene.mean_diameter(), 2.0 * scene.grains.r_max, &setup.depths_over_h);
-        let rs = scene.response_scene();
-        if rs != *scene {
-            world.set_time_step(scene.response_time_step().expect("Scene::validate checks the response runs' scene"));
+        let network_step_limit = NetworkModes::of(&world).step_limit();
+        let requested = scene.overload.time_step_factor;
+        let time_step_factor = stable_factor(requested, world.dt(), network_step_limit);
+        let mut effective = scene.clone();
+        effective.overload.time_step_factor = time_step_factor;
+        let rs = effective.response_scene();
+        if rs != effective {
+            world.set_time_step(
+                effective.response_time_step().expect("a factor at most the validated one is a valid response step"),
+            );
             tolerances.equilibrium.check_interval = rs.equilibrium.check_interval;
             tolerances.equilibrium.max_steps = rs.equilibrium.max_steps;
         }
-        Reference { world, frame, tolerances, ramp_steps: rs.overload.ramp_steps }
+        Reference { world, frame, tolerances, ramp_steps: rs.overload.ramp_steps, time_step_factor, network_step_limit }
     }
 }
 

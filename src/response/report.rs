@@ -120,6 +120,14 @@ pub struct ResponseSummary {
     /// units; 0 in a summary written before it was recorded, which `sweep` then runs again).
     #[serde(default)]
     pub dt: f64,
+    /// Per layer, the overload runs' step as a multiple of the layer's: `overload.time_step_factor`,
+    /// or less where the layer's contact network needs it ([`crate::engine::NetworkModes`];
+    /// empty in a summary written before it was recorded, which `sweep` then runs again).
+    #[serde(default)]
+    pub time_step_factors: Vec<f64>,
+    /// Per layer, the stability limit of the reference's contact network (time units).
+    #[serde(default)]
+    pub network_step_limits: Vec<f64>,
 }
 
 /// The spacing of overload points when a summary does not say (the CLI default).
@@ -170,6 +178,20 @@ impl ResponseSummary {
                 "  time step of the overload runs: dt = {:.4e} ({} x the layer's, overload.time_step_factor)",
                 self.dt, self.scene.overload.time_step_factor
             ));
+            let lowered: Vec<String> = self
+                .time_step_factors
+                .iter()
+                .zip(&self.seeds)
+                .filter(|(f, _)| **f < self.scene.overload.time_step_factor)
+                .map(|(f, seed)| format!("seed {seed}: {f} x"))
+                .collect();
+            if !lowered.is_empty() {
+                v.push(format!(
+                    "  lowered to stay below {} of the contact network's stability limit: {}",
+                    crate::engine::network_modes::NETWORK_STEP_MARGIN,
+                    lowered.join(", ")
+                ));
+            }
         }
         v.push(format!(
             "  sum rule |int d sigma_zz dx - F0|/F0: max {:.2e}; |int d sigma_xz dx|/F0: max {:.2e} (tol {:.0e}) [{}]",

@@ -73,6 +73,22 @@ impl AnyReference {
         }
     }
 
+    /// The overload runs' step as a multiple of the layer's ([`Reference::time_step_factor`]).
+    pub fn time_step_factor(&self) -> f64 {
+        match self {
+            AnyReference::Frictional(r) => r.time_step_factor,
+            AnyReference::Frictionless(r) => r.time_step_factor,
+        }
+    }
+
+    /// The stability limit of the reference's contact network ([`Reference::network_step_limit`]).
+    pub fn network_step_limit(&self) -> f64 {
+        match self {
+            AnyReference::Frictional(r) => r.network_step_limit,
+            AnyReference::Frictionless(r) => r.network_step_limit,
+        }
+    }
+
     /// The overload points of this reference.
     pub fn points(&self, choice: &PointChoice) -> Vec<Tag> {
         let (g, w) = match self {

@@ -661,9 +661,12 @@ impl Scene {
     /// divided by it (rounded, at least 1) so that they last the same physical time; its own
     /// factor is 1, so taking it twice changes nothing, and so is its
     /// `equilibrium.settle_time_step_factor` (the deposition's). The scene itself at factor 1.
+    /// The factor is [`Scene::response_time_step_factor`]: lowered where one pair's stability
+    /// limit needs it.
     pub fn response_scene(&self) -> Scene {
-        let f = self.overload.time_step_factor;
+        let f = self.response_time_step_factor();
         let mut s = self.clone();
+        s.overload.time_step_factor = 1.0;
         if f == 1.0 {
             return s;
         }
@@ -671,7 +674,6 @@ impl Scene {
         s.overload.ramp_steps = steps_at_factor(s.overload.ramp_steps, f);
         s.equilibrium.check_interval = steps_at_factor(s.equilibrium.check_interval, f);
         s.equilibrium.max_steps = steps_at_factor(s.equilibrium.max_steps, f);
-        s.overload.time_step_factor = 1.0;
         // A response run never settles at a coarser step of its own.
         s.equilibrium.settle_time_step_factor = 1.0;
         s

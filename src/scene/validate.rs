@@ -1,6 +1,7 @@
 //! Validation: every key's value checked against its range, then the typed parameters the
 //! scene determines (the engine's dynamics with the time step chosen once).
 
+use crate::engine::network_modes::stable_factor;
 use crate::engine::{ContactLaw, Dynamics, ModeInputs, StepRequest, TimeStep};
 use crate::scene::format::{PreparationKind, Scene, SceneError, refuse};
 use std::f64::consts::PI;
@@ -170,16 +171,8 @@ impl Scene {
             ));
         }
         self.check_preparation(params.dynamics.dt())?;
-        // Last, once the scene itself is valid: its settling step and its response runs'
-        // scene must be valid too (the latter's checkpoints are read back).
-        let e = &self.equilibrium;
-        if let Some(Err(err)) = self.settling() {
-            let f = e.settle_time_step_factor;
-            return Err(refuse(
-                "equilibrium.settle_time_step_factor",
-                format!("{f}: the settling step (dt x {f}) is refused: {err}"),
-            ));
-        }
+        // Last, once the scene itself is valid: its response runs' scene must be valid too
+        // (their checkpoints are read back).
         let f = self.overload.time_step_factor;
         if f != 1.0 {
             self.response_scene().validate().map_err(|e| {
@@ -225,16 +218,14 @@ impl Scene {
 }
 
 impl Scene {
-    /// The time step of the deposition's settling stage, `equilibrium.settle_time_step_factor`
-    /// times `dt` (None at factor 1, or for a scene that [`Scene::validate`] refuses).
-    pub fn settle_time_step(&self) -> Option<TimeStep> {
-        self.settling()?.ok().map(|p| p.dynamics.time_step)
-    }
-
-    /// The time step `dt` and the settling step of a scene that settles (None at factor 1, or
-    /// for a scene that [`Scene::validate`] refuses), without validating the rest of it.
-    pub fn settle_time_steps(&self) -> Option<(TimeStep, TimeStep)> {
-        Some((Params::of(self).ok()?.dynamics.time_step, self.settle_time_step()?))
+    /// The deposition's settling: its time step `dt` and the largest multiple of it the
+    /// settling stage may take, [`Scene::settle_time_step_factor`] (None when that is 1, or
+    /// for a scene that [`Scene::validate`] refuses); the run checks each settling step
+    /// against its contact network ([`crate::protocol::equilibrate`]).
+    pub fn settling_steps(&self) -> Option<(TimeStep, f64)> {
+        let f = self.settle_time_step_factor();
+        let fine = Params::of(self).ok()?.dynamics.time_step;
+        (f != 1.0).then_some((fine, f))
     }
 
     /// The time step of the response runs ([`Scene::response_scene`]), refused when unstable.
@@ -242,10 +233,25 @@ impl Scene {
         Ok(Params::of(&self.response_scene())?.dynamics.time_step)
     }
 
-    /// The engine parameters at the settling step (None at factor 1).
-    fn settling(&self) -> Option<Result<Params, SceneError>> {
-        let f = self.equilibrium.settle_time_step_factor;
-        (f != 1.0).then(|| Params::of(&Scene { numerics: self.numerics.time_step_times(f), ..self.clone() }))
+    /// `overload.time_step_factor`, lowered ([`stable_factor`]) so that the response runs'
+    /// step stays below [`crate::engine::network_modes::NETWORK_STEP_MARGIN`] of one pair's
+    /// stability limit ([`TimeStep::limit`]); the reference's contact network may lower it
+    /// further ([`crate::response::overload::Reference::new`]). Unchanged for a scene whose own
+    /// step is refused.
+    pub fn response_time_step_factor(&self) -> f64 {
+        self.stable_at_pair_limit(self.overload.time_step_factor)
+    }
+
+    /// `equilibrium.settle_time_step_factor`, lowered like [`Scene::response_time_step_factor`].
+    pub fn settle_time_step_factor(&self) -> f64 {
+        self.stable_at_pair_limit(self.equilibrium.settle_time_step_factor)
+    }
+
+    fn stable_at_pair_limit(&self, requested: f64) -> f64 {
+        match Params::of(self) {
+            Ok(p) => stable_factor(requested, p.dynamics.dt(), p.dynamics.time_step.limit),
+            Err(_) => requested,
+        }
     }
 }
 

@@ -409,6 +409,7 @@ pub fn summary_matches(s: &ResponseSummary, layers: &[(String, Layer)], opts: &R
     let scene = opts.scene_for(&first.1.scene);
     s.scene == scene
         && scene.response_time_step().is_ok_and(|t| t.dt.to_bits() == s.dt.to_bits())
+        && s.time_step_factors.len() == layers.len()
         && s.seeds == layers.iter().map(|l| l.1.seed).collect::<Vec<_>>()
         && s.method == opts.method.name()
         && s.f0_weights == opts.f0_weights.unwrap_or(first.1.scene.overload.f0)
@@ -593,6 +594,8 @@ pub fn respond_layers(
         units: Units::of(&first.scene),
         scene: first.scene.clone(),
         dt: first.scene.response_time_step()?.dt,
+        time_step_factors: references.iter().map(|r| r.time_step_factor()).collect(),
+        network_step_limits: references.iter().map(|r| r.network_step_limit()).collect(),
     };
     summary.judge();
     write_json(&out.join("summary.json"), &WithProvenance { body: &summary, provenance })?;
