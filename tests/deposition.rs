@@ -168,8 +168,8 @@ fn static_finished_layers_are_static_and_match_md_to_rest() {
     }
 }
 
-/// The deposition that settles at 4 `dt` once the kinetic energy per grain is below `1e-2`
-/// (`equilibrium.settle_time_step_factor = 4`) and ends with the static solve, against MD
+/// The default deposition, which settles at up to 4 `dt` once the kinetic energy per grain is
+/// below `1e-2` (`equilibrium.settle_time_step_factor = 4`) and ends with the static solve, against MD
 /// to rest at `dt` throughout (the paper's protocol) on paper-100 seeds 1-6: the settled
 /// layers meet the five criteria and balance every grain, in fewer steps, and the means of
 /// their statistics over the seeds differ from the MD layers' by less than half the MD
@@ -179,9 +179,8 @@ fn static_finished_layers_are_static_and_match_md_to_rest() {
 /// paper-1600, mean differences 0.01-0.18 of the spread).
 #[test]
 fn settled_layers_are_static_and_match_md_to_rest_in_the_mean() {
-    let mut scene = Scene::preset("paper-100").unwrap();
-    assert_eq!(scene.equilibrium.settle_time_step_factor, 1.0, "the default never settles at another step");
-    scene.equilibrium.settle_time_step_factor = 4.0;
+    let scene = Scene::preset("paper-100").unwrap();
+    assert_eq!(scene.equilibrium.settle_time_step_factor, 4.0, "the default settles at up to 4 dt");
     let mut md = scene.clone();
     md.equilibrium.static_solve_quiet_tests = 0;
     md.equilibrium.settle_time_step_factor = 1.0;
@@ -214,7 +213,7 @@ fn settled_layers_are_static_and_match_md_to_rest_in_the_mean() {
     }
 }
 
-/// Every crystal preparation settles with `equilibrium.settle_time_step_factor = 4` to the
+/// Every crystal preparation settles with the default `equilibrium.settle_time_step_factor = 4` to the
 /// equilibrium it reaches at `dt` throughout. A crystal of equal disks is stiffer as a
 /// network than one pair: the disordered frictionless one is unstable at 4 `dt` (its network
 /// limit is `t_c/16.5`; before the settling step was checked against the network, it never
@@ -226,9 +225,9 @@ fn every_crystal_settles_at_its_networks_step_to_the_fine_equilibrium() {
     for preset in
         ["crystal-100", "crystal-100-frictionless", "crystal-100-disordered", "crystal-100-disordered-frictionless"]
     {
-        let fine = Scene::preset(preset).unwrap();
-        let mut coarse = fine.clone();
-        coarse.equilibrium.settle_time_step_factor = 4.0;
+        let coarse = Scene::preset(preset).unwrap();
+        let mut fine = coarse.clone();
+        fine.equilibrium.settle_time_step_factor = 1.0;
         let (a, b) = (deposit_scene(&coarse, 1, 1), deposit_scene(&fine, 1, 1));
         let state = |l: &Layer| {
             with_world!(&l.world, w => {

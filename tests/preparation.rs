@@ -170,15 +170,22 @@ fn a_sheared_layer_tilts_its_fabric_towards_the_compressive_axis() {
 #[test]
 fn the_default_rain_keeps_its_bytes() {
     // sha256 of the layer.ckpt of `granresp deposit --preset paper-100 --seed 3` written by
-    // main at a2d8d3b, before `[preparation]` existed, and before the deposition ended with
-    // the static solve: the old protocol (MD to rest) with the old scene values keeps it.
+    // main at a2d8d3b, before `[preparation]` existed, before the deposition ended with the
+    // static solve and settled at a coarser step: the old protocol (MD to rest at dt) with the
+    // old scene values keeps it.
     let mut scene = Scene::preset("paper-100").unwrap();
     scene.equilibrium.static_solve_quiet_tests = 0;
     scene.equilibrium.static_solve_kinetic_energy = 1e-8;
+    scene.equilibrium.settle_time_step_factor = 1.0;
     let mut layer = Layer::prepare(&scene, 3).unwrap();
     layer.deposit(&mut |_| {}).unwrap();
     let hash: String = Sha256::digest(checkpoint::to_bytes(&layer)).iter().map(|b| format!("{b:02x}")).collect();
     assert_eq!(hash, "abc2deaef2317a15e6828222981d1dff4b1f18208034ec8b8b94cbc90a7e0994");
+    // Its scene names no settling factor; read back, it is the factor of its protocol (1),
+    // not today's default (4).
+    let back = checkpoint::from_bytes(&checkpoint::to_bytes(&layer), "old").unwrap();
+    assert_eq!(back.scene.equilibrium.settle_time_step_factor, 1.0);
+    assert_eq!(back.scene, scene);
     // A rain scene serializes without the section; the scene file reads it back either way.
     let text = toml::to_string(&Scene::preset("paper-400").unwrap()).unwrap();
     assert!(!text.contains("preparation"));

@@ -138,7 +138,7 @@ fn killed_deposition_resumes_bit_identically() {
     // A step budget given on the command line is this invocation's only.
     let m = d.join("max-steps");
     let out =
-        run(&["deposit", "--preset", "paper-400", "--seed", "1", "--out", s(&m), "--max-steps", "20000", "--quiet"]);
+        run(&["deposit", "--preset", "paper-400", "--seed", "1", "--out", s(&m), "--max-steps", "10000", "--quiet"]);
     assert_eq!(out.status.code(), Some(2));
     let err = one_line(&out);
     assert!(err.contains("granresp deposit --resume"), "{err}");
@@ -155,7 +155,7 @@ fn killed_deposition_resumes_bit_identically() {
     assert!(!again.join("layer.ckpt").exists());
 }
 
-/// A deposition that settles at up to 4 dt (`equilibrium.settle_time_step_factor = 4`)
+/// A deposition that settles at up to 4 dt (`equilibrium.settle_time_step_factor = 4`, the default)
 /// stopped by its step budget inside the settling stage resumes from its checkpoint at the
 /// settling step and ends with the files of a run that was not stopped; its simulated time
 /// counts both steps. paper-400 seed 1 settles at 4 dt from step 12,000 and is stopped at
@@ -168,8 +168,7 @@ fn a_deposition_stopped_while_settling_resumes_bit_identically() {
         let d = tmp(&format!("settle-{preset}"));
         let scene = d.join("settle.toml");
         let text = String::from_utf8(run(&["scene", "--preset", preset]).stdout).unwrap();
-        let text = text.replace("settle_time_step_factor = 1.0 ", "settle_time_step_factor = 4.0 ");
-        assert!(text.contains("settle_time_step_factor = 4.0 "), "the scene prints the key");
+        assert!(text.contains("settle_time_step_factor = 4.0 "), "the default settles at up to 4 dt");
         std::fs::write(&scene, text).unwrap();
         let (whole, stopped) = (d.join("whole"), d.join("stopped"));
         let out = run(&["deposit", "--scene", s(&scene), "--seed", "1", "--out", s(&whole), "--quiet"]);
@@ -209,9 +208,8 @@ fn a_deposition_stopped_while_settling_resumes_bit_identically() {
 /// layer's carries its narrower box); either way it ends with the uninterrupted run's bytes.
 #[test]
 fn killed_deposition_restarts_its_preparation_stage_and_resumes_its_relaxation() {
-    // paper-400 for the compression: paper-100's final relaxation (~0.1 s) may end before its
-    // first checkpoint; paper-400's takes ~0.4 s of a 3.7 s deposition.
-    for preset in ["paper-100-sheared", "paper-400-compressed"] {
+    // paper-400: paper-100's final relaxation (~0.05 s) may end before its first checkpoint.
+    for preset in ["paper-400-sheared", "paper-400-compressed"] {
         let d = tmp(preset);
         let reference = d.join("reference");
         let base = ["deposit", "--preset", preset, "--seed", "1", "--quiet"];

@@ -450,7 +450,7 @@ fn the_response_scene_divides_the_protocol_step_counts_and_is_its_own_response_s
 }
 
 #[test]
-fn the_settling_step_is_refused_out_of_range_or_unstable_and_left_out_at_its_default() {
+fn the_settling_step_is_refused_out_of_range_lowered_where_unstable_and_left_out_at_1() {
     for v in [0.0, -4.0, f64::NAN, f64::INFINITY] {
         refused(&with(|s| s.equilibrium.settle_time_step_factor = v), "equilibrium.settle_time_step_factor");
     }
@@ -465,15 +465,24 @@ fn the_settling_step_is_refused_out_of_range_or_unstable_and_left_out_at_its_def
         with(|s| s.overload.time_step_factor = 25.0).response_time_step_factor()
     );
     assert!(fast.settle_time_step_factor() < 25.0);
-    // Settling at up to 4 dt; the default (factor 1) has no settling step.
+    // The default settles at up to 4 dt; the factor 1 (the protocol before) has no settling
+    // step.
     let dt = Scene::default().validate().unwrap().dynamics.dt();
-    let (fine, factor) = with(|s| s.equilibrium.settle_time_step_factor = 4.0).settling_steps().unwrap();
+    let (fine, factor) = Scene::default().settling_steps().unwrap();
     assert_eq!((fine.dt, factor), (dt, 4.0));
     assert!((fine.scaled(factor).dt / dt - 4.0).abs() < 1e-15);
-    assert!(Scene::default().settling_steps().is_none());
-    let plain: toml::Table = toml::from_str(&toml::to_string(&Scene::default()).unwrap()).unwrap();
-    let e = plain["equilibrium"].as_table().unwrap();
-    assert!(!e.contains_key("settle_time_step_factor") && !e.contains_key("settle_kinetic_energy"), "{plain:?}");
-    let s = with(|s| s.equilibrium.settle_time_step_factor = 4.0);
+    let before = with(|s| s.equilibrium.settle_time_step_factor = 1.0);
+    assert!(before.settling_steps().is_none());
+    // Serialized: the default's key is written, the factor 1 is left out (the scenes and
+    // checkpoints of the protocol before keep their bytes), the kinetic energy at its default too.
+    let keys = |s: &Scene| -> toml::Table {
+        let t: toml::Table = toml::from_str(&toml::to_string(s).unwrap()).unwrap();
+        t["equilibrium"].as_table().unwrap().clone()
+    };
+    assert!(keys(&Scene::default()).contains_key("settle_time_step_factor"));
+    assert!(
+        !keys(&before).contains_key("settle_time_step_factor") && !keys(&before).contains_key("settle_kinetic_energy")
+    );
+    let s = with(|s| s.equilibrium.settle_time_step_factor = 3.0);
     assert_eq!(Scene::from_toml(&toml::to_string(&s).unwrap()).unwrap().scene, s);
 }

@@ -60,10 +60,13 @@ fn reversibility_without_and_with_slips() {
 }
 
 /// Additivity: two overloads half a width apart against the sum of the single responses.
-/// At 0.1 weights each no contact slides and the difference is the equilibrium noise
-/// (bound 1e-2). At 5 weights each (measured): 22 contacts slide, 3 open, 2 close; the bottom
-/// response is 1.9e-2 from the sum, the contact forces 0.12 (the slips concentrate where the
-/// two responses overlap). Bounds at 5 weights: 5e-2 (bottom), 0.25 (forces).
+/// At 0.1 weights each at most one contact slides (measured on the layer settled at up to
+/// 4 dt, the default since session 10: one; on the layer of MD to rest of the same seed,
+/// none) and the difference is the equilibrium noise, measured 2.2e-3 (bottom) and
+/// 5.2e-3 (forces) (bound 1e-2). At 5 weights each (measured): 21 contacts slide, 3 open,
+/// 2 close; the bottom response is 2.7e-2 from the sum, the contact forces 9.2e-2 (the slips
+/// concentrate where the two responses overlap; on the layer of MD to rest 22, 3, 2, 1.9e-2
+/// and 0.12). Bounds at 5 weights: 5e-2 (bottom), 0.25 (forces).
 #[test]
 fn two_overloads_add_up() {
     let (r, scene, pts) = reference();
@@ -72,7 +75,7 @@ fn two_overloads_add_up() {
     let tiny = additivity(&r, pair, 0.1 * w, w, 0.77).unwrap();
     let paper = additivity(&r, pair, 5.0 * w, w, 0.77).unwrap();
     eprintln!("{tiny:?}\n{paper:?}");
-    assert_eq!(tiny.events_both.slid, 0);
+    assert!(tiny.events_both.slid <= 1, "{tiny:?}");
     assert!(tiny.bottom_rel_l2 < 1e-2 && tiny.forces_rel_l2 < 1e-2, "{tiny:?}");
     assert!(paper.bottom_rel_l2 < 5e-2, "{}", paper.bottom_rel_l2);
     assert!(paper.forces_rel_l2 < 0.25, "{}", paper.forces_rel_l2);

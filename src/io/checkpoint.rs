@@ -12,6 +12,7 @@ use crate::io::atomic::write_atomic;
 use crate::io::input_file::read_checkpoint_bytes;
 use crate::protocol::Layer;
 use crate::scene::Scene;
+use crate::scene::format::LEGACY_SETTLE_TIME_STEP_FACTOR;
 use crate::scene::validate::memory_limit;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -170,7 +171,11 @@ pub fn from_bytes(bytes: &[u8], name: &str) -> Result<Layer, CheckpointError> {
     let mut r = Reader { b: payload, at: 0 };
     let scene_text =
         String::from_utf8(r.bytes().ok_or_else(|| bad("scene"))?.to_vec()).map_err(|_| bad("scene is not UTF-8"))?;
-    let params = Scene::from_toml(&scene_text).map_err(|e| bad(&format!("scene: {e}")))?;
+    let mut params = Scene::from_toml(&scene_text).map_err(|e| bad(&format!("scene: {e}")))?;
+    // Written before session 10, when the settling factor's default was 1 and left out.
+    if !names_settle_factor(&scene_text) {
+        params.scene.equilibrium.settle_time_step_factor = LEGACY_SETTLE_TIME_STEP_FACTOR;
+    }
     let seed = r.u64().ok_or_else(|| bad("seed"))?;
     let rng_seed: [u8; 32] = r.take(32).ok_or_else(|| bad("rng"))?.try_into().unwrap();
     let stream = r.u64().ok_or_else(|| bad("rng stream"))?;
@@ -431,4 +436,12 @@ impl<'a> Reader<'a> {
         let raw = self.take(4 * n).ok_or_else(|| format!("{what}: the bytes end early"))?;
         Ok(raw.chunks_exact(4).map(|c| u32::from_le_bytes(c.try_into().unwrap())).collect())
     }
+}
+
+/// Whether a checkpoint's scene text sets `equilibrium.settle_time_step_factor` (every scene
+/// serialized since session 10 does).
+fn names_settle_factor(scene_text: &str) -> bool {
+    toml::from_str::<toml::Table>(scene_text).ok().is_some_and(|t| {
+        t.get("equilibrium").and_then(|e| e.as_table()).is_some_and(|e| e.contains_key("settle_time_step_factor"))
+    })
 }

@@ -104,7 +104,7 @@ impl Scene {
             &mut out,
             "settle_time_step_factor",
             f(e.settle_time_step_factor),
-            "deposition: step at this multiple of dt once settling (1 = never, the protocol before session 9)",
+            "deposition: step at up to this multiple of dt once settling, as the contact network allows (1 = never, the protocol before session 10)",
         );
         kv(
             &mut out,

@@ -248,19 +248,23 @@ pub struct EquilibriumParams {
     /// scenes (and the checkpoints that hold them) written before the key keep their bytes.
     #[serde(skip_serializing_if = "is_false")]
     pub static_solve_creep: bool,
-    /// The deposition's runs to equilibrium step at this multiple of `dt` (and test the
+    /// The deposition's runs to equilibrium step at up to this multiple of `dt` (and test the
     /// criteria every `check_interval` divided by it, the same physical time) once the
     /// kinetic energy per grain has fallen below `settle_kinetic_energy`: the rain's
-    /// collisions are resolved at `dt`, the slow creep that follows at the coarser step
-    /// ([`Scene::settle_time_step`]); the layer is saved at `dt` again. Default
-    /// [`SETTLE_TIME_STEP_FACTOR`] = 1, never (the protocol before session 9). 4 (`t_c/12.5`
-    /// at the default `dt`) deposits the paper's rain layers in 3.3-3.9 times fewer steps than
-    /// MD to rest, with the statistics of MD to rest within a fifth of their spread over the
-    /// seeds, but is not the default: it switches at once on a layer that starts at rest (a
-    /// crystal), and a frictionless disordered crystal settled at 4 `dt` does not come to rest
-    /// (PERF.md, session 9). The response runs have their own step
-    /// (`overload.time_step_factor`). Left out of the serialized scene at its default.
-    #[serde(skip_serializing_if = "is_settle_time_step_factor")]
+    /// collisions are resolved at `dt`, the slow creep that follows at the coarser step; the
+    /// layer is saved at `dt` again. Every 10 test intervals of that stage the step is chosen
+    /// again as the largest quarter multiple of `dt`, at most this factor, below 0.8 of the
+    /// contact network's stability limit ([`crate::engine::network_modes`]; a crystal of
+    /// equal disks takes 2.25-3.5 `dt`). Default [`SETTLE_TIME_STEP_FACTOR`] = 4 (since
+    /// session 10): the paper's rain layers in 3.3-3.9 times fewer steps than MD to rest, with
+    /// the statistics of MD to rest within a fifth of their spread over the seeds, and every
+    /// crystal at the equilibrium of its run at `dt` (PERF.md, sessions 9 and 10); 1 is the
+    /// protocol before, bit for bit. The response runs have their own step
+    /// (`overload.time_step_factor`). Left out of a serialized scene at 1, so the scenes and
+    /// checkpoints of the protocol before keep their bytes: a checkpoint whose scene lacks
+    /// the key is read with 1 ([`crate::io::checkpoint`]); a scene file that lacks it gets
+    /// the default.
+    #[serde(skip_serializing_if = "is_legacy_settle_time_step_factor")]
     pub settle_time_step_factor: f64,
     /// Kinetic energy per grain (`<m> g <D>`) below which the deposition steps at
     /// `settle_time_step_factor` times `dt`, default [`SETTLE_KINETIC_ENERGY`] = `1e-2` (the
@@ -271,14 +275,18 @@ pub struct EquilibriumParams {
 }
 
 /// Default of `equilibrium.settle_time_step_factor`.
-pub const SETTLE_TIME_STEP_FACTOR: f64 = 1.0;
+pub const SETTLE_TIME_STEP_FACTOR: f64 = 4.0;
+
+/// `equilibrium.settle_time_step_factor` of a checkpoint whose scene lacks the key: the
+/// default before session 10, when it was left out of serialized scenes at that default.
+pub const LEGACY_SETTLE_TIME_STEP_FACTOR: f64 = 1.0;
 
 /// Default of `equilibrium.settle_kinetic_energy`.
 pub const SETTLE_KINETIC_ENERGY: f64 = 1e-2;
 
-/// True at the default of `equilibrium.settle_time_step_factor` (left out of serialized scenes).
-fn is_settle_time_step_factor(v: &f64) -> bool {
-    v.to_bits() == SETTLE_TIME_STEP_FACTOR.to_bits()
+/// True at [`LEGACY_SETTLE_TIME_STEP_FACTOR`] (left out of serialized scenes).
+fn is_legacy_settle_time_step_factor(v: &f64) -> bool {
+    v.to_bits() == LEGACY_SETTLE_TIME_STEP_FACTOR.to_bits()
 }
 
 /// True at the default of `equilibrium.settle_kinetic_energy` (left out of serialized scenes).
@@ -643,7 +651,6 @@ impl Scene {
         if let Some(toml::Value::Table(e)) = schema.get_mut("equilibrium") {
             // Left out of a serialized scene when false.
             e.insert("static_solve_creep".into(), toml::Value::Boolean(false));
-            e.insert("settle_time_step_factor".into(), toml::Value::Float(SETTLE_TIME_STEP_FACTOR));
             e.insert("settle_kinetic_energy".into(), toml::Value::Float(SETTLE_KINETIC_ENERGY));
         }
         if let Some(toml::Value::Table(o)) = schema.get_mut("overload") {
