@@ -28,7 +28,10 @@ use faer::Mat;
 
 /// Lanczos steps per eigenvalue: on paper-1600 and crystal-400 layers the largest Ritz value
 /// is within 5e-5 of the largest eigenvalue after 30 steps and exact to 1e-9 after 50.
-pub const LANCZOS_STEPS: usize = 60;
+pub const LANCZOS_STEPS: usize = 40;
+
+/// The spare dofs after the grains' that a fixed grain's end of a contact points at.
+const SPARE_DOFS: usize = 3;
 
 /// The extreme modes of a contact network.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -64,19 +67,21 @@ enum Coefficient {
     Damping,
 }
 
-/// One touching pair, in mass-weighted coordinates: the dof offsets of its mobile grains and
-/// the factors that turn their mass-weighted dofs into `b_n . u` and `b_t . u`.
+/// One touching pair, in mass-weighted coordinates: the first dof of each grain and the
+/// factors `1/sqrt(m)` and `r/sqrt(I)` that turn its mass-weighted dofs into `b_n . u` and
+/// `b_t . u` (a fixed grain points at the operator's spare dofs with factors 0).
 struct Link {
-    /// `(first dof, 1/sqrt(m), r/sqrt(I))` of `i` and of `j` (None: fixed).
-    ends: [Option<(usize, f64, f64)>; 2],
-    /// Unit normal from `j` to `i`.
+    ends: [(usize, f64, f64); 2],
+    /// Unit normal from the first end to the second's other side (`n` from `j` to `i`).
     n: (f64, f64),
     /// `(kn, kt)` and `(g_n, g_t)`.
     stiffness: (f64, f64),
     damping: (f64, f64),
 }
 
-/// The contact network as a matrix-free operator on mass-weighted dofs.
+/// The contact network as a matrix-free operator on mass-weighted dofs, with three spare
+/// dofs after the grains' that fixed grains point at (always 0 in the input, cleared in the
+/// output).
 struct Network {
     links: Vec<Link>,
     dofs: usize,
@@ -98,7 +103,10 @@ impl Network {
                 dofs += per_grain;
             }
         }
-        let end = |row: usize| first[row].map(|d| (d, g.inv_mass[row].sqrt(), g.r[row] * g.inv_inertia[row].sqrt()));
+        let end = |row: usize| match first[row] {
+            Some(d) => (d, g.inv_mass[row].sqrt(), g.r[row] * g.inv_inertia[row].sqrt()),
+            None => (dofs, 0.0, 0.0),
+        };
         let mut links: Vec<Link> = w
             .contacts()
             .iter()
@@ -106,7 +114,7 @@ impl Network {
                 // Each pair the same way round whatever the storage order: the end with the
                 // lower dof first (b_n and b_t change sign together with n).
                 let (mut ends, mut n) = ([end(c.i), end(c.j)], (c.force.nx, c.force.ny));
-                if ends[0].map(|e| e.0) > ends[1].map(|e| e.0) {
+                if ends[0].0 > ends[1].0 {
                     ends.swap(0, 1);
                     n = (-n.0, -n.1);
                 }
@@ -118,15 +126,16 @@ impl Network {
                 }
             })
             .collect();
-        links.sort_by_key(|l| l.ends.map(|e| e.map(|(d, _, _)| d)));
+        links.sort_by_key(|l| (l.ends[0].0, l.ends[1].0));
         Network { links, dofs, rotations: F::ON }
     }
 
+    /// The grains' dofs (the operator's vectors have three spare ones after them).
     fn dofs(&self) -> usize {
         self.dofs
     }
 
-    /// `y = M^-1/2 A M^-1/2 x` for `A` = `K` or `C`.
+    /// `y = M^-1/2 A M^-1/2 x` for `A` = `K` or `C` (`x`, `y` with the spare dofs).
     fn apply(&self, x: &[f64], y: &mut [f64], which: Coefficient) {
         y.fill(0.0);
         for l in &self.links {
@@ -136,27 +145,25 @@ impl Network {
             };
             let (nx, ny) = l.n;
             let (tx, ty) = (-ny, nx);
-            let (mut a_n, mut a_t) = (0.0, 0.0);
-            for (end, sign) in l.ends.iter().zip([1.0, -1.0]) {
-                if let Some((d, s, rot)) = *end {
-                    a_n += sign * s * (nx * x[d] + ny * x[d + 1]);
-                    a_t += sign * s * (tx * x[d] + ty * x[d + 1]);
-                    if self.rotations {
-                        a_t -= rot * x[d + 2];
-                    }
-                }
+            let [(a, sa, ra), (b, sb, rb)] = l.ends;
+            let (dx, dy) = (sa * x[a] - sb * x[b], sa * x[a + 1] - sb * x[b + 1]);
+            let a_n = nx * dx + ny * dy;
+            let mut a_t = tx * dx + ty * dy;
+            if self.rotations {
+                a_t -= ra * x[a + 2] + rb * x[b + 2];
             }
             let (f_n, f_t) = (normal * a_n, tangential * a_t);
-            for (end, sign) in l.ends.iter().zip([1.0, -1.0]) {
-                if let Some((d, s, rot)) = *end {
-                    y[d] += sign * s * (f_n * nx + f_t * tx);
-                    y[d + 1] += sign * s * (f_n * ny + f_t * ty);
-                    if self.rotations {
-                        y[d + 2] -= rot * f_t;
-                    }
-                }
+            let (fx, fy) = (f_n * nx + f_t * tx, f_n * ny + f_t * ty);
+            y[a] += sa * fx;
+            y[a + 1] += sa * fy;
+            y[b] -= sb * fx;
+            y[b + 1] -= sb * fy;
+            if self.rotations {
+                y[a + 2] -= ra * f_t;
+                y[b + 2] -= rb * f_t;
             }
         }
+        y[self.dofs..].fill(0.0);
     }
 }
 
@@ -166,13 +173,14 @@ impl Network {
 /// `x_k = cos(0.7 k + 0.3)`. 0 for an empty or null operator.
 fn largest_eigenvalue(n: usize, mut apply: impl FnMut(&[f64], &mut [f64])) -> f64 {
     let norm = |v: &[f64]| v.iter().map(|a| a * a).sum::<f64>().sqrt();
-    let mut v: Vec<f64> = (0..n).map(|k| (0.7 * k as f64 + 0.3).cos()).collect();
+    // The n dofs and the operator's three spare ones (0 throughout).
+    let mut v: Vec<f64> = (0..n + SPARE_DOFS).map(|k| if k < n { (0.7 * k as f64 + 0.3).cos() } else { 0.0 }).collect();
     let start = norm(&v);
     if start == 0.0 {
         return 0.0;
     }
     v.iter_mut().for_each(|a| *a /= start);
-    let (mut previous, mut w) = (vec![0.0; n], vec![0.0; n]);
+    let (mut previous, mut w) = (vec![0.0; n + SPARE_DOFS], vec![0.0; n + SPARE_DOFS]);
     let (mut alpha, mut beta) = (Vec::new(), Vec::new());
     for _ in 0..LANCZOS_STEPS.min(n) {
         apply(&v, &mut w);

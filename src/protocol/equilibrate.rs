@@ -75,20 +75,24 @@ pub struct Outcome {
     pub static_refusals: Vec<(u64, String)>,
 }
 
-/// Tests between two choices of the settling step: at the first boundary of
-/// `SETTLE_REVIEW_TESTS` test intervals (of simulated time at `dt`) after the kinetic energy
-/// fell below `equilibrium.settle_kinetic_energy`, and at every one after, the run takes
-/// the largest step its contact network allows ([`stable_factor`] of
-/// `equilibrium.settle_time_step_factor`), lowering it as contacts form and raising it back
-/// as they settle. A choice costs two Lanczos runs on the network, about 1% of the steps
-/// between two choices.
-pub const SETTLE_REVIEW_TESTS: f64 = 10.0;
+/// Test intervals (of simulated time at `dt`) between two choices of the settling step
+/// before the first switch: at the first boundary of `SETTLE_SWITCH_TESTS` intervals after
+/// the kinetic energy fell below `equilibrium.settle_kinetic_energy`, the run takes the
+/// largest step its contact network allows ([`stable_factor`] of
+/// `equilibrium.settle_time_step_factor`).
+pub const SETTLE_SWITCH_TESTS: f64 = 10.0;
 
-/// Whether the simulated time crossed a multiple of `SETTLE_REVIEW_TESTS` test intervals
-/// (`interval`, time units) between `before` and `after`: a schedule read from the state
-/// alone, so a resumed run reviews where an uninterrupted one does.
-fn crosses_review(before: f64, after: f64, interval: f64) -> bool {
-    let period = SETTLE_REVIEW_TESTS * interval;
+/// Test intervals between two choices while settling at a coarser step: every
+/// `SETTLE_REVIEW_TESTS` the step is chosen again, lowered as contacts form and raised back
+/// as they settle. A choice costs two Lanczos runs on the network (12 ms on paper-6400), about
+/// 5% of the steps between two choices.
+pub const SETTLE_REVIEW_TESTS: f64 = 40.0;
+
+/// Whether the simulated time crossed a multiple of `tests` test intervals (`interval`,
+/// time units) between `before` and `after`: a schedule read from the state alone, so a
+/// resumed run chooses where an uninterrupted one does.
+fn crosses_review(before: f64, after: f64, interval: f64, tests: f64) -> bool {
+    let period = tests * interval;
     (after / period).floor() > (before / period).floor()
 }
 
@@ -287,7 +291,12 @@ impl RunState {
             }
             if let Some((fine, factor)) = tol.settle
                 && criteria.kinetic_energy_per_grain < p.settle_kinetic_energy
-                && crosses_review(time_before, w.time(), p.check_interval as f64 * fine.dt)
+                && crosses_review(
+                    time_before,
+                    w.time(),
+                    p.check_interval as f64 * fine.dt,
+                    if settling { SETTLE_REVIEW_TESTS } else { SETTLE_SWITCH_TESTS },
+                )
             {
                 let q = stable_factor(factor, fine.dt, NetworkModes::of(w).step_limit());
                 w.set_time_step(if q > 1.0 { fine.scaled(q) } else { fine });
