@@ -174,15 +174,20 @@ impl ResponseSummary {
                     self.points.len()
                 ),
             });
-            v.push(format!(
-                "  time step of the overload runs: dt = {:.4e} ({} x the layer's, overload.time_step_factor)",
-                self.dt, self.scene.overload.time_step_factor
-            ));
+            let (asked, pair) = (self.scene.overload.time_step_factor, self.scene.response_time_step_factor());
+            v.push(if pair == asked {
+                format!("  time step of the overload runs: dt = {:.4e} ({asked} x the layer's, overload.time_step_factor)", self.dt)
+            } else {
+                format!(
+                    "  time step of the overload runs: dt = {:.4e} ({pair} x the layer's: overload.time_step_factor = {asked}, lowered below 0.8 of one pair's stability limit)",
+                    self.dt
+                )
+            });
             let lowered: Vec<String> = self
                 .time_step_factors
                 .iter()
                 .zip(&self.seeds)
-                .filter(|(f, _)| **f < self.scene.overload.time_step_factor)
+                .filter(|(f, _)| **f < pair)
                 .map(|(f, seed)| format!("seed {seed}: {f} x"))
                 .collect();
             if !lowered.is_empty() {
