@@ -282,6 +282,14 @@ fn physical_grains(g: &Grains, density: f64) -> Result<(), String> {
                 g.tag[row], g.ext_fx[row], g.ext_fy[row]
             ));
         }
+        // Fixed grains never move (SPEC section 3): a fixed grain with a velocity or a spin
+        // drags the grains on it for ever (a conveyor under the layer), so no run could end.
+        if fixed && (g.vx[row] != 0.0 || g.vy[row] != 0.0 || g.omega[row] != 0.0) {
+            return Err(format!(
+                "grain {}: a fixed grain moves (vx {:?}, vy {:?}, omega {:?}); fixed grains are at rest",
+                g.tag[row], g.vx[row], g.vy[row], g.omega[row]
+            ));
+        }
     }
     Ok(())
 }
