@@ -258,8 +258,8 @@ pub struct EquilibriumParams {
     /// equal disks takes 2.25-3.5 `dt`). Default [`SETTLE_TIME_STEP_FACTOR`] = 4 (since
     /// session 10): the paper's rain layers in 3.3-3.9 times fewer steps than MD to rest, with
     /// the statistics of MD to rest within a fifth of their spread over the seeds, and every
-    /// crystal at the equilibrium of its run at `dt` (PERF.md, sessions 9 and 10); 1 is the
-    /// protocol before, bit for bit. The response runs have their own step
+    /// crystal at the equilibrium of its run at `dt` (PERF.md, sessions 9 and 10); 1 (or
+    /// less: the stage never refines the step) is the protocol before, bit for bit. The response runs have their own step
     /// (`overload.time_step_factor`). Left out of a serialized scene at 1, so the scenes and
     /// checkpoints of the protocol before keep their bytes: a checkpoint whose scene lacks
     /// the key is read with 1 ([`crate::io::checkpoint`]); a scene file that lacks it gets

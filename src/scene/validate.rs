@@ -219,13 +219,14 @@ impl Scene {
 
 impl Scene {
     /// The deposition's settling: its time step `dt` and the largest multiple of it the
-    /// settling stage may take, [`Scene::settle_time_step_factor`] (None when that is 1, or
-    /// for a scene that [`Scene::validate`] refuses); the run checks each settling step
-    /// against its contact network ([`crate::protocol::equilibrate`]).
+    /// settling stage may take, [`Scene::settle_time_step_factor`] (None when that is at most
+    /// 1: the stage only ever coarsens the step; or for a scene that [`Scene::validate`]
+    /// refuses); the run checks each settling step against its contact network
+    /// ([`crate::protocol::equilibrate`]).
     pub fn settling_steps(&self) -> Option<(TimeStep, f64)> {
         let f = self.settle_time_step_factor();
         let fine = Params::of(self).ok()?.dynamics.time_step;
-        (f != 1.0).then_some((fine, f))
+        (f > 1.0).then_some((fine, f))
     }
 
     /// The time step of the response runs ([`Scene::response_scene`]), refused when unstable.
