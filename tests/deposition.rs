@@ -22,6 +22,17 @@ fn deposit_scene(scene: &Scene, seed: u64, threads: usize) -> Layer {
     layer
 }
 
+/// The layers of `scene` and of the reference protocol `md` for `seed` (one thread), both
+/// checked static ([`check_static`]) and the first one balanced grain by grain
+/// ([`check_balanced`]).
+fn deposit_checked_pair(scene: &Scene, md: &Scene, seed: u64) -> (Layer, Layer) {
+    let (a, b) = (deposit_scene(scene, seed, 1), deposit_scene(md, seed, 1));
+    check_static(&a);
+    check_balanced(&a);
+    check_static(&b);
+    (a, b)
+}
+
 /// Checks the static layer against numbers computed here from the grains and contacts:
 /// total weight `sum rho pi r^2 g`, contact counts, Coulomb inequality, kinetic energy.
 fn check_static(layer: &Layer) {
@@ -139,7 +150,7 @@ fn mean_and_spread(stats: &[[f64; 3]], q: usize) -> (f64, f64) {
 
 /// The static finish of the deposition (`equilibrium.static_solve_quiet_tests = 10`, the
 /// default) against MD to rest (`= 0`, the protocol before it), both at the layer's own `dt`
-/// throughout (`settle_time_step_factor = 1`, the default), on paper-100 seeds 1-4: the static-finished
+/// throughout (`settle_time_step_factor = 1`), on paper-100 seeds 1-4: the static-finished
 /// layers meet the five criteria and balance the forces on every grain (measured here,
 /// independently of the solver), and seed by seed their statistics differ from the MD
 /// layers' by less than a tenth of the MD layers' spread over the seeds (measured over seeds
@@ -147,16 +158,14 @@ fn mean_and_spread(stats: &[[f64; 3]], q: usize) -> (f64, f64) {
 /// ~1e-6 of its spread).
 #[test]
 fn static_finished_layers_are_static_and_match_md_to_rest() {
-    let scene = Scene::preset("paper-100").unwrap();
+    let mut scene = Scene::preset("paper-100").unwrap();
     assert_eq!(scene.equilibrium.static_solve_quiet_tests, 10, "the static finish is the default");
+    scene.equilibrium.settle_time_step_factor = 1.0;
     let mut md = scene.clone();
     md.equilibrium.static_solve_quiet_tests = 0;
     let (mut by_solve, mut by_md) = (Vec::new(), Vec::new());
     for seed in 1..=4 {
-        let (a, b) = (deposit_scene(&scene, seed, 1), deposit_scene(&md, seed, 1));
-        check_static(&a);
-        check_balanced(&a);
-        check_static(&b);
+        let (a, b) = deposit_checked_pair(&scene, &md, seed);
         by_solve.push(layer_statistics(&a));
         by_md.push(layer_statistics(&b));
     }
@@ -186,10 +195,7 @@ fn settled_layers_are_static_and_match_md_to_rest_in_the_mean() {
     md.equilibrium.settle_time_step_factor = 1.0;
     let (mut settled, mut by_md, mut steps) = (Vec::new(), Vec::new(), (0u64, 0u64));
     for seed in 1..=6 {
-        let (a, b) = (deposit_scene(&scene, seed, 1), deposit_scene(&md, seed, 1));
-        check_static(&a);
-        check_balanced(&a);
-        check_static(&b);
+        let (a, b) = deposit_checked_pair(&scene, &md, seed);
         for (layer, total) in [(&a, &mut steps.0), (&b, &mut steps.1)] {
             let AnyWorld::Frictional(w) = &layer.world else { unreachable!() };
             *total += w.step_count();

@@ -74,9 +74,8 @@ struct Link {
     ends: [(usize, f64, f64); 2],
     /// Unit normal from the first end to the second's other side (`n` from `j` to `i`).
     n: (f64, f64),
-    /// `(kn, kt)` and `(g_n, g_t)`.
-    stiffness: (f64, f64),
-    damping: (f64, f64),
+    /// The pair's normal dashpot `g_n` (the only coefficient that differs from pair to pair).
+    gn: f64,
 }
 
 /// The contact network as a matrix-free operator on mass-weighted dofs, with three spare
@@ -85,7 +84,12 @@ struct Link {
 struct Network {
     links: Vec<Link>,
     dofs: usize,
+    /// With friction: the rotations and the tangential terms.
     rotations: bool,
+    /// `kn`, and `kt` and `g_t` (0 without friction).
+    kn: f64,
+    kt: f64,
+    gt: f64,
 }
 
 impl Network {
@@ -118,16 +122,12 @@ impl Network {
                     ends.swap(0, 1);
                     n = (-n.0, -n.1);
                 }
-                Link {
-                    ends,
-                    n,
-                    stiffness: (law.kn, if F::ON { law.kt } else { 0.0 }),
-                    damping: (normal_damping(law, g.inv_mass[c.i] + g.inv_mass[c.j]), if F::ON { law.gt } else { 0.0 }),
-                }
+                Link { ends, n, gn: normal_damping(law, g.inv_mass[c.i] + g.inv_mass[c.j]) }
             })
             .collect();
         links.sort_by_key(|l| (l.ends[0].0, l.ends[1].0));
-        Network { links, dofs, rotations: F::ON }
+        let tangential = |v: f64| if F::ON { v } else { 0.0 };
+        Network { links, dofs, rotations: F::ON, kn: law.kn, kt: tangential(law.kt), gt: tangential(law.gt) }
     }
 
     /// The grains' dofs (the operator's vectors have three spare ones after them).
@@ -140,8 +140,8 @@ impl Network {
         y.fill(0.0);
         for l in &self.links {
             let (normal, tangential) = match which {
-                Coefficient::Stiffness => l.stiffness,
-                Coefficient::Damping => l.damping,
+                Coefficient::Stiffness => (self.kn, self.kt),
+                Coefficient::Damping => (l.gn, self.gt),
             };
             let (nx, ny) = l.n;
             let (tx, ty) = (-ny, nx);
@@ -223,5 +223,11 @@ pub const NETWORK_STEP_MARGIN: f64 = 0.8;
 /// step, which its deposition took).
 pub fn stable_factor(requested: f64, dt: f64, limit: f64) -> f64 {
     let bound = NETWORK_STEP_MARGIN * limit / dt;
-    if requested <= bound { requested } else { ((4.0 * bound).floor() / 4.0).max(requested.min(1.0)) }
+    if requested <= bound { requested } else { in_quarters(bound, f64::floor).max(requested.min(1.0)) }
+}
+
+/// `q` rounded by `round` to a multiple of a quarter, the grid of the factors
+/// [`stable_factor`] lowers to.
+pub fn in_quarters(q: f64, round: fn(f64) -> f64) -> f64 {
+    round(4.0 * q) / 4.0
 }

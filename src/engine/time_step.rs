@@ -92,9 +92,7 @@ impl TimeStep {
         }
         Ok(TimeStep { dt, t_c, limit, mode, request })
     }
-}
 
-impl TimeStep {
     /// This step times `q`, with the same mode and pair limit (a coarser step a run takes
     /// after checking it against its network, [`crate::engine::network_modes`]).
     pub fn scaled(&self, q: f64) -> TimeStep {

@@ -7,6 +7,7 @@
 //!
 //! Owns the byte format only: the state it stores is the engine's and the protocol's.
 
+use crate::engine::network_modes::in_quarters;
 use crate::engine::{AnyWorld, Friction, Grains, World, WorldState};
 use crate::io::atomic::write_atomic;
 use crate::io::input_file::read_checkpoint_bytes;
@@ -190,7 +191,7 @@ pub fn from_bytes(bytes: &[u8], name: &str) -> Result<Layer, CheckpointError> {
     if params.dynamics.dt().to_bits() != dt.to_bits() {
         let settling = params.scene.settling_steps().and_then(|(fine, factor)| {
             let q = dt / fine.dt;
-            [(4.0 * q).round() / 4.0, factor]
+            [in_quarters(q, f64::round), factor]
                 .into_iter()
                 .find(|&q| q > 1.0 && q <= factor && fine.scaled(q).dt.to_bits() == dt.to_bits())
                 .map(|q| fine.scaled(q))
