@@ -2,13 +2,20 @@
 //! [`LANES`] pairs per vector) and the scalar reference ([`ContactLaw::apply`] slot by slot).
 //!
 //! SIMD lanes take [`LANES`] consecutive slots, across row boundaries (the slot's row comes
-//! from [`NeighborList::rows`]). Per block: the [`PackedGrain`] records of the lanes' two
-//! grains (one aligned cache line each) are loaded as vectors and transposed into one vector
-//! per field (`wide` has no gather), the law runs in lanes with the contact test as a mask, the
-//! histories `s`, `f_n` and the sliding flags are written back by slot, and the forces are
-//! scattered onto the grains lane by lane in slot order, touching lanes only (one 4-wide
-//! addition per grain with AVX-512). The slots left
-//! over (fewer than [`LANES`]) go through the scalar reference.
+//! from [`NeighborList::rows`]). The blocks go in groups of `STAGED_BLOCKS`, in two passes:
+//! 1. geometry (`block_geometry`): the [`PackedGrain`] records of the lanes' two grains
+//!    (one aligned cache line each) are combined into one pair record per lane (the
+//!    differences and sums the law reads) and transposed into one vector per field (`wide`
+//!    has no gather); then the separation, `d = sqrt(d^2)` and the unit normal. The
+//!    iterations are independent, so the blocks' `sqrt -> div` chains overlap;
+//! 2. law and scatter (`block_forces`): the law runs in lanes with the contact test as a
+//!    mask, the histories `s`, `f_n` and the sliding flags are written back by slot, and the
+//!    forces are added onto the grains lane by lane in slot order (one 4-wide addition per
+//!    grain with AVX-512; a lane that does not touch adds zeros).
+//!
+//! The slots left over (fewer than [`LANES`]) go through the scalar reference.
+//! The blocks index without a check per lane, after one check of the whole run
+//! (`rows_in_bounds`).
 //!
 //! The lanes perform exactly the operations of [`ContactLaw::apply`] in the same order, with
 //! no fused multiply-add, and the scatter adds in slot order: the two kernels give
@@ -169,93 +176,229 @@ pub fn scalar_pairs<F: Friction>(
     counts
 }
 
-/// The records of the lanes' grains, transposed into one vector per field
-/// (`[x, y, vx, vy, u, vx_damp, vy_damp, u_damp]`).
+/// Signs that make one record of a pair from its two: `i + j * sign` is `i - j` for the
+/// positions and velocities, `i + j` for the rim speeds (`u`, `u_damp`), exactly (a product
+/// by `-1` is exact, and `a + (-b)` is `a - b` in IEEE arithmetic).
+const PAIR_SIGNS: [f64; 8] = [-1.0, -1.0, -1.0, -1.0, 1.0, -1.0, -1.0, 1.0];
+
+/// The lanes' pair records `i + j * PAIR_SIGNS`, transposed into one vector per field:
+/// `[x_i - x_j, y_i - y_j, vx_i - vx_j, vy_i - vy_j, u_i + u_j, vx_damp_i - vx_damp_j,
+/// vy_damp_i - vy_damp_j, u_damp_i + u_damp_j]` (one transpose for both grains).
+///
+/// # Safety
+/// Every row of `ri` and `rj` is below `pack.len()` (checked for the whole run by
+/// [`rows_in_bounds`]).
 #[inline(always)]
-fn fields(pack: &[PackedGrain], rows: [usize; LANES]) -> [V; 8] {
-    crate::engine::force::lanes::transpose8(std::array::from_fn(|l| V::from(&pack[rows[l]].v[..])))
+unsafe fn relative_fields(pack: &[PackedGrain], ri: [usize; LANES], rj: [usize; LANES]) -> [V; 8] {
+    let sign = V::from(PAIR_SIGNS);
+    // SAFETY: the caller's contract.
+    let record = |k: usize| V::from(unsafe { pack.get_unchecked(k) }.v);
+    crate::engine::force::lanes::transpose8(std::array::from_fn(|l| record(ri[l]) + record(rj[l]) * sign))
+}
+
+/// Whether the SIMD blocks of `slots` index only what the kernel holds: each slot's two
+/// rows in `row0 .. row0 + pack.len()`, with `r` and the accumulators as long as `pack`, and
+/// every per-slot array (list, constants, history from `slot0`) covering the run. One pass
+/// over the run's indices, so that the blocks may index without a check per lane.
+fn rows_in_bounds<F: Friction>(inp: &KernelInput, slots: &Range<usize>, slot0: usize, out: &KernelOut) -> bool {
+    let (nl, n) = (inp.nl, inp.pack.len());
+    let per_slot = [nl.rows.len(), nl.partner.len(), inp.slot.gn.len(), inp.slot.rs.len()];
+    let history = if F::ON { [out.s.len(), out.sliding.len(), out.f_n.len()].into_iter().min() } else { None };
+    // The largest `row - row0` over the run (wrapping, so a row below `row0` is huge): a
+    // reduction without early exit, which the compiler vectorises.
+    let top = |col: &[u32]| col.iter().fold(0u32, |m, &k| m.max(k.wrapping_sub(inp.row0 as u32)));
+    inp.r.len() == n
+        && out.acc.len() == n
+        && u32::try_from(inp.row0).is_ok()
+        && per_slot.iter().all(|&l| l >= slots.end)
+        && history.is_none_or(|h| slot0 <= slots.start && h >= slots.end - slot0)
+        && (slots.is_empty()
+            || (top(&nl.rows[slots.clone()]) as usize) < n && (top(&nl.partner[slots.clone()]) as usize) < n)
+}
+
+/// Lane blocks staged at once: [`block_geometry`] runs over this many blocks before
+/// [`block_forces`] runs over them, so that the blocks' `sqrt -> div` chains (about 33 cycles
+/// each) overlap instead of stalling the law behind each one. 16 staged blocks are 10 KiB
+/// of stack, well inside L1.
+const STAGED_BLOCKS: usize = 16;
+
+/// What the law reads of one lane block, from its records and geometry: the unit normal
+/// `n`, the overlap `delta = r_i + r_j - d`, the relative velocities (half-step and the
+/// dashpots'), the rim-speed sums, and the contact test (all-ones lanes where `d^2 <
+/// (r_i + r_j)^2`).
+#[derive(Clone, Copy, Default)]
+struct BlockGeometry {
+    nx: V,
+    ny: V,
+    delta: V,
+    /// `v_i - v_j` (half-step, x and y) and `u_i + u_j`.
+    dvx: V,
+    dvy: V,
+    spin: V,
+    /// The same with the velocities the dashpots see.
+    dvx_damp: V,
+    dvy_damp: V,
+    spin_damp: V,
+    touch: V,
+}
+
+/// The rows `i` and `j` (from `row0`) of the lanes of the block from `base`.
+///
+/// # Safety
+/// `base + LANES` is within the list (checked for the whole run by [`rows_in_bounds`]).
+#[inline(always)]
+unsafe fn block_rows(inp: &KernelInput, base: usize) -> ([usize; LANES], [usize; LANES]) {
+    // SAFETY: the caller's contract.
+    let row = |col: &[u32], l: usize| unsafe { *col.get_unchecked(base + l) } as usize - inp.row0;
+    (std::array::from_fn(|l| row(&inp.nl.rows, l)), std::array::from_fn(|l| row(&inp.nl.partner, l)))
+}
+
+/// The geometry of the block of slots from `base`: the records transposed, the separation
+/// (minimum image in x), `d = sqrt(d^2)`, `n = (dx, dy) / d`, and the differences the law reads.
+///
+/// # Safety
+/// The block's slots and rows are in bounds (checked for the whole run by [`rows_in_bounds`]).
+#[inline(always)]
+unsafe fn block_geometry(inp: &KernelInput, base: usize) -> BlockGeometry {
+    // SAFETY: the caller's contract.
+    let (ri, rj) = unsafe { block_rows(inp, base) };
+    let [dx, dy, dvx, dvy, spin, dvx_damp, dvy_damp, spin_damp] = unsafe { relative_fields(inp.pack, ri, rj) };
+    let dx = dx.wrap_delta(inp.width);
+    let d2 = dx * dx + dy * dy;
+    let rs = V::from(&inp.slot.rs[base..base + LANES]);
+    let touch = d2.simd_lt(rs * rs);
+    let d = d2.sqrt();
+    let inv_d = V::ONE / d;
+    BlockGeometry {
+        nx: dx * inv_d,
+        ny: dy * inv_d,
+        delta: rs - d,
+        dvx,
+        dvy,
+        spin,
+        dvx_damp,
+        dvy_damp,
+        spin_damp,
+        touch,
+    }
 }
 
 /// The SIMD kernel over `slots` (`out`'s history starts at `slot0`); the last
-/// `len % LANES` slots go through [`scalar_pairs`].
+/// `len % LANES` slots go through [`scalar_pairs`]. The blocks go in groups of
+/// `STAGED_BLOCKS`: the geometry of every block of a group, then the law and the scatter
+/// of each, in slot order.
 pub fn simd_pairs<F: Friction>(
     inp: &KernelInput,
     slots: Range<usize>,
     slot0: usize,
     out: &mut KernelOut,
 ) -> KernelCounts {
-    let (law, nl) = (inp.law, inp.nl);
-    let zero = V::ZERO;
-    let (kn, kt, mu, gt, dt) =
-        (V::splat(law.kn), V::splat(law.kt), V::splat(law.mu), V::splat(law.gt), V::splat(inp.dt));
+    let law = inp.law;
+    let c = LawLanes {
+        kn: V::splat(law.kn),
+        kt: V::splat(law.kt),
+        mu: V::splat(law.mu),
+        gt: V::splat(law.gt),
+        dt: V::splat(inp.dt),
+    };
     let mut counts = KernelCounts::default();
     let full = slots.start + (slots.len() / LANES) * LANES;
-    for base in (slots.start..full).step_by(LANES) {
-        let ri: [usize; LANES] = std::array::from_fn(|l| nl.rows[base + l] as usize - inp.row0);
-        let rj: [usize; LANES] = std::array::from_fn(|l| nl.partner[base + l] as usize - inp.row0);
-        let [xi, yi, vxi, vyi, ui, vxdi, vydi, udi] = fields(inp.pack, ri);
-        let [xj, yj, vxj, vyj, uj, vxdj, vydj, udj] = fields(inp.pack, rj);
-        let local = base - slot0;
-        let dx = (xi - xj).wrap_delta(inp.width);
-        let dy = yi - yj;
-        let d2 = dx * dx + dy * dy;
-        let rs = V::from(&inp.slot.rs[base..base + LANES]);
-        let touch = d2.simd_lt(rs * rs);
-        let touch_bits = touch.to_bitmask();
-        if touch_bits == 0 {
-            if F::ON {
-                out.s[local..local + LANES].fill(0.0);
-                out.sliding[local..local + LANES].fill(0);
-                out.f_n[local..local + LANES].fill(0.0);
-            }
-            continue;
+    assert!(rows_in_bounds::<F>(inp, &slots, slot0, out), "kernel input does not cover its slots");
+    let mut staged = [BlockGeometry::default(); STAGED_BLOCKS];
+    for group in (slots.start..full).step_by(LANES * STAGED_BLOCKS) {
+        let blocks = ((full - group) / LANES).min(STAGED_BLOCKS);
+        for (b, g) in staged[..blocks].iter_mut().enumerate() {
+            // SAFETY: the block's slots are below `full`, all checked above.
+            *g = unsafe { block_geometry(inp, group + b * LANES) };
         }
-        let d = d2.sqrt();
-        let inv_d = V::ONE / d;
-        let (nx, ny) = (dx * inv_d, dy * inv_d);
-        let delta = rs - d;
-        let (dvx_damp, dvy_damp) = (vxdi - vxdj, vydi - vydj);
-        let vn = dvx_damp * nx + dvy_damp * ny;
-        let gn = V::from(&inp.slot.gn[base..base + LANES]);
-        let mut f_n = kn * delta - gn * vn;
-        if law.limit_damping {
-            f_n = f_n.simd_lt(zero).select(zero, f_n);
+        for (b, g) in staged[..blocks].iter().enumerate() {
+            counts = counts.merge(block_forces::<F>(inp, &c, g, group + b * LANES, slot0, out));
         }
-        let mut ft = zero;
-        let mut slide_bits = 0u32;
-        if F::ON {
-            let vt = -(vxi - vxj) * ny + (vyi - vyj) * nx - (ui + uj);
-            let vt_damp = -dvx_damp * ny + dvy_damp * nx - (udi + udj);
-            let mut s = V::from(&out.s[local..local + LANES]) + vt * dt;
-            ft = -kt * s - gt * vt_damp;
-            let limit = mu * f_n.simd_lt(zero).select(zero, f_n);
-            let slide = ft.abs().simd_gt(limit) & touch;
-            ft = slide.select(ft.simd_lt(zero).select(-limit, limit), ft);
-            if slide.any() {
-                // Rare in a static layer: the division only when some lane slides.
-                s = slide.select(-(ft + gt * vt_damp) / kt, s);
-            }
-            out.s[local..local + LANES].copy_from_slice(touch.select(s, zero).as_array());
-            out.f_n[local..local + LANES].copy_from_slice(touch.select(f_n, zero).as_array());
-            slide_bits = slide.to_bitmask();
-            out.sliding[local..local + LANES].copy_from_slice(&LANE_FLAGS[slide_bits as usize]);
-        }
-        let px = f_n * nx + ft * -ny;
-        let py = f_n * ny + ft * nx;
-        scatter::<F>(out.acc, inp.r, &ri, &rj, [px, py, ft], touch_bits);
-        counts.touching += touch_bits.count_ones();
-        counts.sliding += slide_bits.count_ones();
     }
     counts.merge(scalar_pairs::<F>(inp, full..slots.end, slot0, out))
+}
+
+/// The law's constants in every lane.
+struct LawLanes {
+    kn: V,
+    kt: V,
+    mu: V,
+    gt: V,
+    dt: V,
+}
+
+/// The law and the scatter of the block from `base`, after its geometry `g`: histories
+/// written by slot, forces added onto the touching lanes' grains.
+#[inline(always)]
+fn block_forces<F: Friction>(
+    inp: &KernelInput,
+    c: &LawLanes,
+    g: &BlockGeometry,
+    base: usize,
+    slot0: usize,
+    out: &mut KernelOut,
+) -> KernelCounts {
+    let zero = V::ZERO;
+    let local = base - slot0;
+    let touch = g.touch;
+    let touch_bits = touch.to_bitmask();
+    if touch_bits == 0 {
+        if F::ON {
+            out.s[local..local + LANES].fill(0.0);
+            out.sliding[local..local + LANES].fill(0);
+            out.f_n[local..local + LANES].fill(0.0);
+        }
+        return KernelCounts::default();
+    }
+    let (nx, ny) = (g.nx, g.ny);
+    let vn = g.dvx_damp * nx + g.dvy_damp * ny;
+    let gn = V::from(&inp.slot.gn[base..base + LANES]);
+    let mut f_n = c.kn * g.delta - gn * vn;
+    if inp.law.limit_damping {
+        f_n = f_n.simd_lt(zero).select(zero, f_n);
+    }
+    let mut ft = zero;
+    let mut slide_bits = 0u32;
+    if F::ON {
+        let vt = -g.dvx * ny + g.dvy * nx - g.spin;
+        let vt_damp = -g.dvx_damp * ny + g.dvy_damp * nx - g.spin_damp;
+        let mut s = V::from(&out.s[local..local + LANES]) + vt * c.dt;
+        ft = -c.kt * s - c.gt * vt_damp;
+        let limit = c.mu * f_n.simd_lt(zero).select(zero, f_n);
+        let slide = ft.abs().simd_gt(limit) & touch;
+        ft = slide.select(ft.simd_lt(zero).select(-limit, limit), ft);
+        if slide.any() {
+            // Rare in a static layer: the division only when some lane slides.
+            s = slide.select(-(ft + c.gt * vt_damp) / c.kt, s);
+        }
+        out.s[local..local + LANES].copy_from_slice(touch.select(s, zero).as_array());
+        out.f_n[local..local + LANES].copy_from_slice(touch.select(f_n, zero).as_array());
+        slide_bits = slide.to_bitmask();
+        out.sliding[local..local + LANES].copy_from_slice(&LANE_FLAGS[slide_bits as usize]);
+    }
+    let px = f_n * nx + ft * -ny;
+    let py = f_n * ny + ft * nx;
+    // SAFETY: the block's slots and rows are in bounds, as its geometry's were.
+    unsafe {
+        let (ri, rj) = block_rows(inp, base);
+        scatter::<F>(out.acc, inp.r, &ri, &rj, [px, py, ft], touch_bits);
+    }
+    KernelCounts { touching: touch_bits.count_ones(), sliding: slide_bits.count_ones() }
 }
 
 /// Adds the forces `[px, py, ft]` of the lanes set in `bits` onto their grains, lane by lane
 /// in slot order, as [`deposit`] does: one 4-wide addition per grain, `[px, py, -r_i f_t, 0]`
 /// onto `i` and `[-px, -py, -r_j f_t, 0]` onto `j` (the same values, since `a - b` is `a + (-b)`
 /// exactly in IEEE arithmetic), the lanes' vectors made by one 8x8 transpose.
+/// Every lane is added, without a branch: a lane not in `bits` adds `+0`, which leaves an
+/// accumulator unchanged bit for bit (an accumulator starts at `+0`, and an IEEE sum is `-0`
+/// only when both terms are, so it is never `-0`).
+///
+/// # Safety
+/// Every row of `ri` and `rj` is below `acc.len()` and `r.len()`.
 #[cfg(target_feature = "avx512f")]
 #[inline(always)]
-fn scatter<F: Friction>(
+unsafe fn scatter<F: Friction>(
     acc: &mut [Accum],
     r: &[f64],
     ri: &[usize; LANES],
@@ -266,35 +409,39 @@ fn scatter<F: Friction>(
     use crate::engine::force::lanes::transpose_m512;
     use std::arch::x86_64::*;
     let (ti, tj) = if F::ON {
-        let radii = |rows: &[usize; LANES]| V::from(std::array::from_fn::<f64, LANES, _>(|l| r[rows[l]]));
+        // SAFETY: the caller's contract.
+        let radii = |rows: &[usize; LANES]| {
+            V::from(std::array::from_fn::<f64, LANES, _>(|l| unsafe { *r.get_unchecked(rows[l]) }))
+        };
         (-(radii(ri) * ft), -(radii(rj) * ft))
     } else {
         (V::ZERO, V::ZERO)
     };
     let rows = [px, py, ti, V::ZERO, -px, -py, tj, V::ZERO];
     // SAFETY: AVX-512F is enabled at compile time (this item's cfg); every load and store
-    // touches one whole `Accum` (32 bytes, 32-aligned) of a grain in bounds (checked by the
-    // slice index).
+    // touches one whole `Accum` (32 bytes, 32-aligned) of a grain in bounds (the caller's
+    // contract).
     unsafe {
-        let lanes = transpose_m512(rows.map(|v| _mm512_loadu_pd(v.as_array().as_ptr())));
-        let mut bits = bits;
-        while bits != 0 {
-            let l = bits.trailing_zeros() as usize;
+        let lanes =
+            transpose_m512(rows.map(|v| _mm512_maskz_mov_pd(bits as u8, _mm512_loadu_pd(v.as_array().as_ptr()))));
+        for l in 0..LANES {
             let add = |a: &mut Accum, v: __m256d| {
                 let p = a.0.as_mut_ptr();
                 _mm256_store_pd(p, _mm256_add_pd(_mm256_load_pd(p), v));
             };
-            add(&mut acc[ri[l]], _mm512_castpd512_pd256(lanes[l]));
-            add(&mut acc[rj[l]], _mm512_extractf64x4_pd::<1>(lanes[l]));
-            bits &= bits - 1;
+            add(acc.get_unchecked_mut(ri[l]), _mm512_castpd512_pd256(lanes[l]));
+            add(acc.get_unchecked_mut(rj[l]), _mm512_extractf64x4_pd::<1>(lanes[l]));
         }
     }
 }
 
-/// [`scatter`] without AVX-512: [`deposit`] lane by lane.
+/// [`scatter`] without AVX-512: [`deposit`] lane by lane (indices checked).
+///
+/// # Safety
+/// None needed; `unsafe` only to share the AVX-512 variant's signature.
 #[cfg(not(target_feature = "avx512f"))]
 #[inline(always)]
-fn scatter<F: Friction>(
+unsafe fn scatter<F: Friction>(
     acc: &mut [Accum],
     r: &[f64],
     ri: &[usize; LANES],
