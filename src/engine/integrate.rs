@@ -9,7 +9,7 @@
 
 use crate::engine::contact::friction::Friction;
 use crate::engine::contact::law::PackedGrain;
-use crate::engine::force::accum::{Accum, CHUNKS};
+use crate::engine::force::accum::Accum;
 use crate::engine::force::lanes::Lane;
 use crate::engine::grains::Grains;
 use wide::f64x8;
@@ -80,8 +80,11 @@ pub struct Rows<'a> {
     pub torque: &'a mut [f64],
     /// The kernels' record of each grain, written by `OPEN`.
     pub pack: &'a mut [PackedGrain],
-    /// The chunks' force buffers (summed in chunk order, then cleared).
-    pub acc: [&'a mut [Accum]; CHUNKS],
+    /// The force buffers of the chunks that can hold forces on these rows, summed in chunk
+    /// order, then cleared. Chunk 1 puts none on the rows below its first row, so rows all
+    /// below it need chunk 0's buffer alone; the sum is the same bit for bit, since
+    /// `(0 + a_0) + (+0)` is `0 + a_0` (which is never `-0`).
+    pub acc: &'a mut [&'a mut [Accum]],
     /// Radius.
     pub r: &'a [f64],
     /// `1/m` (0 for a fixed grain).
@@ -151,7 +154,7 @@ fn integrate_lanes<F: Friction, L: Lane, const CLOSE: bool, const OPEN: bool>(
     let (mut fx, mut fy, mut tq) = (L::load(r.fx, k), L::load(r.fy, k), L::load(r.torque, k));
     let (mut vx, mut vy, mut omega) = (L::load(r.vx, k), L::load(r.vy, k), L::load(r.omega, k));
     if CLOSE {
-        let [sx, sy, st] = L::sum_accums(&r.acc, k);
+        let [sx, sy, st] = L::sum_accums(r.acc, k);
         fx = sx + L::load(r.ext_fx, k);
         fy = sy + (L::load(r.ext_fy, k) - L::load(r.weight, k));
         if F::ON {

@@ -318,10 +318,16 @@ impl<F: Friction> PhaseView<F> {
     unsafe fn integrate(&self, phase: u8, part: usize, r: std::ops::Range<usize>) {
         let w = self.world;
         // SAFETY: each part owns rows `r` of every column it writes.
+        let mut bufs = unsafe {
+            let b = &raw mut (*w).scratch_state.buffers;
+            [rows_of(&raw mut (*b).acc[0], &r), rows_of(&raw mut (*b).acc[1], &r)]
+        };
+        // Chunk 1 puts no force on the rows below its first row.
+        let live = if r.end <= unsafe { (*w).scratch_state.chunk_rows[1] } { 1 } else { CHUNKS };
+        // SAFETY: as above.
         let rows = unsafe {
             let g = &raw mut (*w).grains;
             let d = &raw mut (*w).scratch_state.derived;
-            let b = &raw mut (*w).scratch_state.buffers;
             Rows {
                 x: rows_of(&raw mut (*g).x, &r),
                 y: rows_of(&raw mut (*g).y, &r),
@@ -332,7 +338,7 @@ impl<F: Friction> PhaseView<F> {
                 fy: rows_of(&raw mut (*g).fy, &r),
                 torque: rows_of(&raw mut (*g).torque, &r),
                 pack: rows_of(&raw mut (*d).pack, &r),
-                acc: [rows_of(&raw mut (*b).acc[0], &r), rows_of(&raw mut (*b).acc[1], &r)],
+                acc: &mut bufs[..live],
                 r: rows_ref(&raw const (*g).r, &r),
                 inv_mass: rows_ref(&raw const (*g).inv_mass, &r),
                 inv_inertia: rows_ref(&raw const (*g).inv_inertia, &r),

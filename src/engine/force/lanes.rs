@@ -3,7 +3,7 @@
 //! once over [`Lane`] gives bit-identical results on its vector body and its scalar tail.
 
 use crate::engine::contact::law::PackedGrain;
-use crate::engine::force::accum::{Accum, CHUNKS};
+use crate::engine::force::accum::Accum;
 use std::ops::{Add, Mul, Neg, Sub};
 use wide::f64x8;
 
@@ -25,9 +25,9 @@ pub trait Lane: Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Se
     fn wrap_into(self, w: f64) -> Self;
     /// `max(m, every lane)` by plain comparisons (a NaN lane is ignored).
     fn max_into(self, m: f64) -> f64;
-    /// `[f_x, f_y, torque]` of grains `k .. k + WIDTH` summed over the chunks' accumulators,
-    /// `(0 + a_0) + a_1 + ...` in chunk order.
-    fn sum_accums(acc: &[&mut [Accum]; CHUNKS], k: usize) -> [Self; 3];
+    /// `[f_x, f_y, torque]` of grains `k .. k + WIDTH` summed over the given chunks'
+    /// accumulators, `(0 + a_0) + a_1 + ...` in chunk order.
+    fn sum_accums(acc: &[&mut [Accum]], k: usize) -> [Self; 3];
     /// Writes eight fields as `WIDTH` records: `records[l].v[f]` = lane `l` of `fields[f]`
     /// (one 8x8 transpose for `f64x8`).
     fn records_into(fields: [Self; 8], records: &mut [PackedGrain]);
@@ -70,7 +70,7 @@ impl Lane for f64 {
         records[0].v = fields;
     }
     #[inline(always)]
-    fn sum_accums(acc: &[&mut [Accum]; CHUNKS], k: usize) -> [f64; 3] {
+    fn sum_accums(acc: &[&mut [Accum]], k: usize) -> [f64; 3] {
         std::array::from_fn(|f| acc.iter().fold(0.0, |s, a| s + a[k].0[f]))
     }
 }
@@ -112,7 +112,7 @@ impl Lane for f64x8 {
         }
     }
     #[inline(always)]
-    fn sum_accums(acc: &[&mut [Accum]; CHUNKS], k: usize) -> [f64x8; 3] {
+    fn sum_accums(acc: &[&mut [Accum]], k: usize) -> [f64x8; 3] {
         sum_accums8(acc, k)
     }
 }
@@ -171,7 +171,7 @@ pub fn transpose_m512(r: [std::arch::x86_64::__m512d; 8]) -> [std::arch::x86_64:
 /// one transpose into `[f_x, f_y, torque]` vectors.
 #[cfg(target_feature = "avx512f")]
 #[inline(always)]
-fn sum_accums8(acc: &[&mut [Accum]; CHUNKS], k: usize) -> [f64x8; 3] {
+fn sum_accums8(acc: &[&mut [Accum]], k: usize) -> [f64x8; 3] {
     use std::arch::x86_64::*;
     // SAFETY: AVX-512F (hence AVX) is enabled at compile time; every load reads one whole
     // `Accum` (32 bytes, 32-aligned) of grain `k + l < k + 8`, in bounds by the slice index.
@@ -195,7 +195,7 @@ fn sum_accums8(acc: &[&mut [Accum]; CHUNKS], k: usize) -> [f64x8; 3] {
 /// [`Lane::sum_accums`] for eight grains without AVX-512: lane by lane.
 #[cfg(not(target_feature = "avx512f"))]
 #[inline(always)]
-fn sum_accums8(acc: &[&mut [Accum]; CHUNKS], k: usize) -> [f64x8; 3] {
+fn sum_accums8(acc: &[&mut [Accum]], k: usize) -> [f64x8; 3] {
     std::array::from_fn(|f| acc.iter().fold(f64x8::ZERO, |s, a| s + f64x8::new(std::array::from_fn(|l| a[k + l].0[f]))))
 }
 
