@@ -9,7 +9,7 @@
 
 use crate::engine::contact::friction::Friction;
 use crate::engine::contact::law::PackedGrain;
-use crate::engine::force::accum::Accum;
+use crate::engine::force::accum::{Accum, CHUNKS};
 use crate::engine::force::lanes::Lane;
 use crate::engine::grains::Grains;
 use wide::f64x8;
@@ -80,11 +80,11 @@ pub struct Rows<'a> {
     pub torque: &'a mut [f64],
     /// The kernels' record of each grain, written by `OPEN`.
     pub pack: &'a mut [PackedGrain],
-    /// The force buffers of the chunks that can hold forces on these rows, summed in chunk
-    /// order, then cleared. Chunk 1 puts none on the rows below its first row, so rows all
-    /// below it need chunk 0's buffer alone; the sum is the same bit for bit, since
-    /// `(0 + a_0) + (+0)` is `0 + a_0` (which is never `-0`).
-    pub acc: &'a mut [&'a mut [Accum]],
+    /// The chunks' force buffers: those that reach a lane group's rows (`reached`) are
+    /// summed in chunk order, then cleared; the others hold `+0` there and are not read.
+    pub acc: [&'a mut [Accum]; CHUNKS],
+    /// Per row, bit `c` set when chunk `c` can put a force on it.
+    pub reached: &'a [u8],
     /// Radius.
     pub r: &'a [f64],
     /// `1/m` (0 for a fixed grain).
@@ -124,7 +124,7 @@ pub fn integrate_rows<F: Friction, const CLOSE: bool, const OPEN: bool>(
     let inputs = [r.r, r.inv_mass, r.inv_inertia, r.ext_fx, r.ext_fy, r.weight, r.x_build, r.y_build];
     let bufs = r.acc.iter().map(|b| b.len());
     assert!(
-        cols.iter().chain(&inputs).map(|c| c.len()).chain(bufs).chain([r.pack.len()]).all(|l| l == n),
+        cols.iter().chain(&inputs).map(|c| c.len()).chain(bufs).chain([r.pack.len(), r.reached.len()]).all(|l| l == n),
         "integration columns differ in length"
     );
     let full = n / 8 * 8;
@@ -154,14 +154,17 @@ fn integrate_lanes<F: Friction, L: Lane, const CLOSE: bool, const OPEN: bool>(
     let (mut fx, mut fy, mut tq) = (L::load(r.fx, k), L::load(r.fy, k), L::load(r.torque, k));
     let (mut vx, mut vy, mut omega) = (L::load(r.vx, k), L::load(r.vy, k), L::load(r.omega, k));
     if CLOSE {
-        let [sx, sy, st] = L::sum_accums(r.acc, k);
+        let live = L::chunks_reaching(r.reached, k);
+        let [sx, sy, st] = L::sum_accums(&r.acc, live, k);
         fx = sx + L::load(r.ext_fx, k);
         fy = sy + (L::load(r.ext_fy, k) - L::load(r.weight, k));
         if F::ON {
             tq = st;
         }
-        for a in r.acc.iter_mut() {
-            a[k..k + L::WIDTH].fill(Accum::default());
+        for (c, a) in r.acc.iter_mut().enumerate() {
+            if live & (1 << c) != 0 {
+                a[k..k + L::WIDTH].fill(Accum::default());
+            }
         }
         if !OPEN {
             fx.store(r.fx, k);

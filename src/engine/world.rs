@@ -134,6 +134,9 @@ struct StepScratch {
     /// First storage row each chunk touches (the row of its first slot; `n` for an empty
     /// chunk): the pairs of a chunk have `j > i >=` this row.
     chunk_rows: [usize; CHUNKS],
+    /// Per storage row, bit `c` set when a slot of chunk `c` has the row as `i` or `j`: the
+    /// chunks whose force buffers can hold a force on it (the others stay `+0` there).
+    reached: Vec<u8>,
     /// The list build and law the slot constants were derived for.
     slots_for: Option<(u64, usize, ContactLaw)>,
     /// The re-sort count, grain count and gravity the weights were derived for.
@@ -318,16 +321,10 @@ impl<F: Friction> PhaseView<F> {
     unsafe fn integrate(&self, phase: u8, part: usize, r: std::ops::Range<usize>) {
         let w = self.world;
         // SAFETY: each part owns rows `r` of every column it writes.
-        let mut bufs = unsafe {
-            let b = &raw mut (*w).scratch_state.buffers;
-            [rows_of(&raw mut (*b).acc[0], &r), rows_of(&raw mut (*b).acc[1], &r)]
-        };
-        // Chunk 1 puts no force on the rows below its first row.
-        let live = if r.end <= unsafe { (*w).scratch_state.chunk_rows[1] } { 1 } else { CHUNKS };
-        // SAFETY: as above.
         let rows = unsafe {
             let g = &raw mut (*w).grains;
             let d = &raw mut (*w).scratch_state.derived;
+            let b = &raw mut (*w).scratch_state.buffers;
             Rows {
                 x: rows_of(&raw mut (*g).x, &r),
                 y: rows_of(&raw mut (*g).y, &r),
@@ -338,7 +335,8 @@ impl<F: Friction> PhaseView<F> {
                 fy: rows_of(&raw mut (*g).fy, &r),
                 torque: rows_of(&raw mut (*g).torque, &r),
                 pack: rows_of(&raw mut (*d).pack, &r),
-                acc: &mut bufs[..live],
+                acc: [rows_of(&raw mut (*b).acc[0], &r), rows_of(&raw mut (*b).acc[1], &r)],
+                reached: rows_ref(&raw const (*w).scratch_state.reached, &r),
                 r: rows_ref(&raw const (*g).r, &r),
                 inv_mass: rows_ref(&raw const (*g).inv_mass, &r),
                 inv_inertia: rows_ref(&raw const (*g).inv_inertia, &r),
@@ -520,6 +518,14 @@ impl<F: Friction> World<F> {
             st.chunks = chunk_slots(self.neighbors.len());
             let nl = &self.neighbors;
             st.chunk_rows = std::array::from_fn(|c| nl.rows.get(st.chunks[c]).map_or(n, |&r| r as usize));
+            st.reached.clear();
+            st.reached.resize(n, 0);
+            for c in 0..CHUNKS {
+                for s in st.chunks[c]..st.chunks[c + 1] {
+                    st.reached[nl.rows[s] as usize] |= 1 << c;
+                    st.reached[nl.partner[s] as usize] |= 1 << c;
+                }
+            }
             st.slots_for = Some(slot_key);
         }
     }

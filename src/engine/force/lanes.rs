@@ -3,7 +3,7 @@
 //! once over [`Lane`] gives bit-identical results on its vector body and its scalar tail.
 
 use crate::engine::contact::law::PackedGrain;
-use crate::engine::force::accum::Accum;
+use crate::engine::force::accum::{Accum, CHUNKS};
 use std::ops::{Add, Mul, Neg, Sub};
 use wide::f64x8;
 
@@ -25,9 +25,13 @@ pub trait Lane: Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Se
     fn wrap_into(self, w: f64) -> Self;
     /// `max(m, every lane)` by plain comparisons (a NaN lane is ignored).
     fn max_into(self, m: f64) -> f64;
-    /// `[f_x, f_y, torque]` of grains `k .. k + WIDTH` summed over the given chunks'
-    /// accumulators, `(0 + a_0) + a_1 + ...` in chunk order.
-    fn sum_accums(acc: &[&mut [Accum]], k: usize) -> [Self; 3];
+    /// `[f_x, f_y, torque]` of grains `k .. k + WIDTH` summed over the accumulators of the
+    /// chunks set in `live`, `(0 + a_0) + a_1 + ...` in chunk order. A chunk left out holds
+    /// `+0` on these grains, so the sum is the one over every chunk bit for bit (`x + (+0)`
+    /// is `x` unless `x` is `-0`, and a sum that starts at `+0` never is).
+    fn sum_accums(acc: &[&mut [Accum]; CHUNKS], live: u8, k: usize) -> [Self; 3];
+    /// The chunks that reach any of grains `k .. k + WIDTH`: the union of their `reached` bits.
+    fn chunks_reaching(reached: &[u8], k: usize) -> u8;
     /// Writes eight fields as `WIDTH` records: `records[l].v[f]` = lane `l` of `fields[f]`
     /// (one 8x8 transpose for `f64x8`).
     fn records_into(fields: [Self; 8], records: &mut [PackedGrain]);
@@ -70,8 +74,13 @@ impl Lane for f64 {
         records[0].v = fields;
     }
     #[inline(always)]
-    fn sum_accums(acc: &[&mut [Accum]], k: usize) -> [f64; 3] {
-        std::array::from_fn(|f| acc.iter().fold(0.0, |s, a| s + a[k].0[f]))
+    fn sum_accums(acc: &[&mut [Accum]; CHUNKS], live: u8, k: usize) -> [f64; 3] {
+        let live = |c: &(usize, &&mut [Accum])| live & (1 << c.0) != 0;
+        std::array::from_fn(|f| acc.iter().enumerate().filter(live).fold(0.0, |s, (_, a)| s + a[k].0[f]))
+    }
+    #[inline(always)]
+    fn chunks_reaching(reached: &[u8], k: usize) -> u8 {
+        reached[k]
     }
 }
 
@@ -112,8 +121,16 @@ impl Lane for f64x8 {
         }
     }
     #[inline(always)]
-    fn sum_accums(acc: &[&mut [Accum]], k: usize) -> [f64x8; 3] {
-        sum_accums8(acc, k)
+    fn sum_accums(acc: &[&mut [Accum]; CHUNKS], live: u8, k: usize) -> [f64x8; 3] {
+        sum_accums8(acc, live, k)
+    }
+    #[inline(always)]
+    fn chunks_reaching(reached: &[u8], k: usize) -> u8 {
+        let mut w = u64::from_le_bytes(reached[k..k + 8].try_into().expect("eight rows"));
+        w |= w >> 32;
+        w |= w >> 16;
+        w |= w >> 8;
+        w as u8
     }
 }
 
@@ -171,15 +188,17 @@ pub fn transpose_m512(r: [std::arch::x86_64::__m512d; 8]) -> [std::arch::x86_64:
 /// one transpose into `[f_x, f_y, torque]` vectors.
 #[cfg(target_feature = "avx512f")]
 #[inline(always)]
-fn sum_accums8(acc: &[&mut [Accum]], k: usize) -> [f64x8; 3] {
+fn sum_accums8(acc: &[&mut [Accum]; CHUNKS], live: u8, k: usize) -> [f64x8; 3] {
     use std::arch::x86_64::*;
     // SAFETY: AVX-512F (hence AVX) is enabled at compile time; every load reads one whole
     // `Accum` (32 bytes, 32-aligned) of grain `k + l < k + 8`, in bounds by the slice index.
     unsafe {
         let rows: [__m512d; 8] = std::array::from_fn(|l| {
             let mut s = _mm256_setzero_pd();
-            for a in acc {
-                s = _mm256_add_pd(s, _mm256_load_pd(a[k + l].0.as_ptr()));
+            for (c, a) in acc.iter().enumerate() {
+                if live & (1 << c) != 0 {
+                    s = _mm256_add_pd(s, _mm256_load_pd(a[k + l].0.as_ptr()));
+                }
             }
             _mm512_zextpd256_pd512(s)
         });
@@ -195,8 +214,14 @@ fn sum_accums8(acc: &[&mut [Accum]], k: usize) -> [f64x8; 3] {
 /// [`Lane::sum_accums`] for eight grains without AVX-512: lane by lane.
 #[cfg(not(target_feature = "avx512f"))]
 #[inline(always)]
-fn sum_accums8(acc: &[&mut [Accum]], k: usize) -> [f64x8; 3] {
-    std::array::from_fn(|f| acc.iter().fold(f64x8::ZERO, |s, a| s + f64x8::new(std::array::from_fn(|l| a[k + l].0[f]))))
+fn sum_accums8(acc: &[&mut [Accum]; CHUNKS], live: u8, k: usize) -> [f64x8; 3] {
+    let live = |c: &(usize, &&mut [Accum])| live & (1 << c.0) != 0;
+    std::array::from_fn(|f| {
+        acc.iter()
+            .enumerate()
+            .filter(live)
+            .fold(f64x8::ZERO, |s, (_, a)| s + f64x8::new(std::array::from_fn(|l| a[k + l].0[f])))
+    })
 }
 
 /// The 8x8 transpose of eight rows (no AVX-512: `wide`'s element-wise transpose).
@@ -227,13 +252,50 @@ mod tests {
         let mut a0: Vec<Accum> = (0..9).map(|g| Accum([g as f64 + 0.1, -(g as f64), 0.5 * g as f64, 0.0])).collect();
         let mut a1: Vec<Accum> = (0..9).map(|g| Accum([1e-17 * g as f64, -0.0, 3.0, 0.0])).collect();
         let acc = [&mut a0[..], &mut a1[..]];
-        let v = f64x8::sum_accums(&acc, 1);
+        let v = f64x8::sum_accums(&acc, 0b11, 1);
         for l in 0..8 {
-            let s = f64::sum_accums(&acc, 1 + l);
+            let s = f64::sum_accums(&acc, 0b11, 1 + l);
             for f in 0..3 {
                 assert_eq!(v[f].as_array()[l].to_bits(), s[f].to_bits(), "field {f} lane {l}");
             }
         }
+    }
+
+    #[test]
+    fn a_chunk_left_out_at_plus_zero_changes_no_bit() {
+        // Sums that are -0, +0, tiny and cancelling: leaving out a chunk that holds +0 there
+        // gives the sum over both chunks bit for bit, in both lane widths.
+        let vals = [-0.0, 0.0, 5e-324, -1.5, 1.5, 1e300];
+        let mut a0: Vec<Accum> =
+            (0..9).map(|g| Accum([vals[g % 6], -vals[(g + 1) % 6], vals[(g + 2) % 6], 0.0])).collect();
+        let mut zero: Vec<Accum> = vec![Accum::default(); 9];
+        for (live, first) in [(0b01u8, true), (0b10, false)] {
+            let acc = if first { [&mut a0[..], &mut zero[..]] } else { [&mut zero[..], &mut a0[..]] };
+            let both = f64x8::sum_accums(&acc, 0b11, 1);
+            let one = f64x8::sum_accums(&acc, live, 1);
+            for l in 0..8 {
+                for f in 0..3 {
+                    assert_eq!(
+                        one[f].as_array()[l].to_bits(),
+                        both[f].as_array()[l].to_bits(),
+                        "vector {live:b} {f} {l}"
+                    );
+                    let (s1, s2) = (f64::sum_accums(&acc, live, 1 + l), f64::sum_accums(&acc, 0b11, 1 + l));
+                    assert_eq!(s1[f].to_bits(), s2[f].to_bits(), "scalar {live:b} {f} {l}");
+                }
+            }
+        }
+        let acc = [&mut a0[..], &mut zero[..]];
+        assert_eq!(f64::sum_accums(&acc, 0, 0).map(f64::to_bits), [0.0f64.to_bits(); 3], "no chunk: +0");
+    }
+
+    #[test]
+    fn chunks_reaching_is_the_union_of_eight_rows() {
+        let reached = [0u8, 0, 1, 0, 0, 0, 0, 0, 2, 0];
+        assert_eq!(f64x8::chunks_reaching(&reached, 0), 1);
+        assert_eq!(f64x8::chunks_reaching(&reached, 1), 3);
+        assert_eq!(f64x8::chunks_reaching(&reached, 2), 3);
+        assert_eq!(f64::chunks_reaching(&reached, 8), 2);
     }
 
     #[test]
