@@ -228,17 +228,25 @@ const STAGED_BLOCKS: usize = 16;
 /// (r_i + r_j)^2`).
 #[derive(Clone, Copy, Default)]
 struct BlockGeometry {
+    /// Unit normal from `j` to `i`, x component.
     nx: V,
+    /// Unit normal, y component.
     ny: V,
+    /// Overlap `r_i + r_j - d` (length units; negative apart).
     delta: V,
-    /// `v_i - v_j` (half-step, x and y) and `u_i + u_j`.
+    /// Half-step relative velocity `vx_i - vx_j`.
     dvx: V,
+    /// Half-step relative velocity `vy_i - vy_j`.
     dvy: V,
+    /// Half-step rim-speed sum `u_i + u_j`.
     spin: V,
-    /// The same with the velocities the dashpots see.
+    /// `vx_i - vx_j` with the velocities the dashpots see.
     dvx_damp: V,
+    /// `vy_i - vy_j` with the velocities the dashpots see.
     dvy_damp: V,
+    /// `u_i + u_j` with the velocities the dashpots see.
     spin_damp: V,
+    /// All-ones lanes where the grains overlap, `d^2 < (r_i + r_j)^2`.
     touch: V,
 }
 
@@ -253,7 +261,7 @@ unsafe fn block_rows(inp: &KernelInput, base: usize) -> ([usize; LANES], [usize;
     (std::array::from_fn(|l| row(&inp.nl.rows, l)), std::array::from_fn(|l| row(&inp.nl.partner, l)))
 }
 
-/// The geometry of the block of slots from `base`: the records transposed, the separation
+/// The geometry of the block of slots from `base`: the pair records, the separation
 /// (minimum image in x), `d = sqrt(d^2)`, `n = (dx, dy) / d`, and the differences the law reads.
 ///
 /// # Safety
