@@ -9,7 +9,7 @@
 
 use crate::engine::contact::friction::Friction;
 use crate::engine::contact::law::PackedGrain;
-use crate::engine::force::accum::{Accum, CHUNKS};
+use crate::engine::force::accum::{Accum, CHUNKS, has_chunk};
 use crate::engine::force::lanes::Lane;
 use crate::engine::grains::Grains;
 use wide::f64x8;
@@ -162,7 +162,7 @@ fn integrate_lanes<F: Friction, L: Lane, const CLOSE: bool, const OPEN: bool>(
             tq = st;
         }
         for (c, a) in r.acc.iter_mut().enumerate() {
-            if live & (1 << c) != 0 {
+            if has_chunk(live, c) {
                 a[k..k + L::WIDTH].fill(Accum::default());
             }
         }

@@ -19,7 +19,7 @@ use crate::engine::contact::law::{ContactLaw, PackedGrain};
 use crate::engine::contact::{Contact, contacts};
 use crate::engine::force::accum::{Accum, CHUNKS, ForceBuffers};
 use crate::engine::force::kernel::{KernelCounts, KernelInput, SlotConstants};
-use crate::engine::force::{chunk_forces, chunk_slots};
+use crate::engine::force::{chunk_forces, chunk_slots, chunks_reaching_rows};
 use crate::engine::grains::{Grains, Permutation, Tag};
 use crate::engine::integrate::{Derived, Rows, integrate_rows};
 use crate::engine::neighbors::{CellGrid, NeighborList, SEARCH_PARTS, wrap_delta};
@@ -518,14 +518,7 @@ impl<F: Friction> World<F> {
             st.chunks = chunk_slots(self.neighbors.len());
             let nl = &self.neighbors;
             st.chunk_rows = std::array::from_fn(|c| nl.rows.get(st.chunks[c]).map_or(n, |&r| r as usize));
-            st.reached.clear();
-            st.reached.resize(n, 0);
-            for c in 0..CHUNKS {
-                for s in st.chunks[c]..st.chunks[c + 1] {
-                    st.reached[nl.rows[s] as usize] |= 1 << c;
-                    st.reached[nl.partner[s] as usize] |= 1 << c;
-                }
-            }
+            chunks_reaching_rows(nl, &st.chunks, n, &mut st.reached);
             st.slots_for = Some(slot_key);
         }
     }

@@ -5,6 +5,12 @@
 /// Fixed number of slot chunks (and force buffers), independent of the thread count.
 pub const CHUNKS: usize = 2;
 
+/// Whether chunk `c` is set in the chunk bits `live` (bit `c` per chunk).
+#[inline(always)]
+pub fn has_chunk(live: u8, c: usize) -> bool {
+    live & (1 << c) != 0
+}
+
 /// Force and torque a chunk has put on one grain, `[fx, fy, torque, unused]`: the three a
 /// contact updates share one half cache line.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]

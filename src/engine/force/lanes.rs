@@ -3,7 +3,7 @@
 //! once over [`Lane`] gives bit-identical results on its vector body and its scalar tail.
 
 use crate::engine::contact::law::PackedGrain;
-use crate::engine::force::accum::{Accum, CHUNKS};
+use crate::engine::force::accum::{Accum, CHUNKS, has_chunk};
 use std::ops::{Add, Mul, Neg, Sub};
 use wide::f64x8;
 
@@ -75,8 +75,7 @@ impl Lane for f64 {
     }
     #[inline(always)]
     fn sum_accums(acc: &[&mut [Accum]; CHUNKS], live: u8, k: usize) -> [f64; 3] {
-        let live = |c: &(usize, &&mut [Accum])| live & (1 << c.0) != 0;
-        std::array::from_fn(|f| acc.iter().enumerate().filter(live).fold(0.0, |s, (_, a)| s + a[k].0[f]))
+        std::array::from_fn(|f| live_buffers(acc, live).fold(0.0, |s, a| s + a[k].0[f]))
     }
     #[inline(always)]
     fn chunks_reaching(reached: &[u8], k: usize) -> u8 {
@@ -196,7 +195,7 @@ fn sum_accums8(acc: &[&mut [Accum]; CHUNKS], live: u8, k: usize) -> [f64x8; 3] {
         let rows: [__m512d; 8] = std::array::from_fn(|l| {
             let mut s = _mm256_setzero_pd();
             for (c, a) in acc.iter().enumerate() {
-                if live & (1 << c) != 0 {
+                if has_chunk(live, c) {
                     s = _mm256_add_pd(s, _mm256_load_pd(a[k + l].0.as_ptr()));
                 }
             }
@@ -215,13 +214,15 @@ fn sum_accums8(acc: &[&mut [Accum]; CHUNKS], live: u8, k: usize) -> [f64x8; 3] {
 #[cfg(not(target_feature = "avx512f"))]
 #[inline(always)]
 fn sum_accums8(acc: &[&mut [Accum]; CHUNKS], live: u8, k: usize) -> [f64x8; 3] {
-    let live = |c: &(usize, &&mut [Accum])| live & (1 << c.0) != 0;
     std::array::from_fn(|f| {
-        acc.iter()
-            .enumerate()
-            .filter(live)
-            .fold(f64x8::ZERO, |s, (_, a)| s + f64x8::new(std::array::from_fn(|l| a[k + l].0[f])))
+        live_buffers(acc, live).fold(f64x8::ZERO, |s, a| s + f64x8::new(std::array::from_fn(|l| a[k + l].0[f])))
     })
+}
+
+/// The buffers of the chunks set in `live`, in chunk order.
+#[inline(always)]
+fn live_buffers<'a>(acc: &'a [&mut [Accum]; CHUNKS], live: u8) -> impl Iterator<Item = &'a [Accum]> {
+    acc.iter().enumerate().filter(move |&(c, _)| has_chunk(live, c)).map(|(_, a)| &**a)
 }
 
 /// The 8x8 transpose of eight rows (no AVX-512: `wide`'s element-wise transpose).

@@ -10,6 +10,7 @@ pub mod lanes;
 use crate::engine::contact::friction::Friction;
 use crate::engine::force::accum::{Accum, CHUNKS};
 use crate::engine::force::kernel::{KernelCounts, KernelInput, KernelOut, LANES, simd_pairs};
+use crate::engine::neighbors::NeighborList;
 
 /// Slot where chunk `c` starts: halves of the list, cut at a multiple of [`LANES`].
 pub fn chunk_slots(total: usize) -> [usize; CHUNKS + 1] {
@@ -19,6 +20,20 @@ pub fn chunk_slots(total: usize) -> [usize; CHUNKS + 1] {
         *st = ((total * c / CHUNKS) / LANES * LANES).min(total);
     }
     starts
+}
+
+/// Per row of `nl` (`n` rows), bit `c` set when a slot of chunk `c` (`starts`, from
+/// [`chunk_slots`]) has the row as `i` or `j`: the chunks whose force buffers can hold a force
+/// on it. A buffer stays `+0` on every row its chunk does not reach.
+pub fn chunks_reaching_rows(nl: &NeighborList, starts: &[usize; CHUNKS + 1], n: usize, reached: &mut Vec<u8>) {
+    reached.clear();
+    reached.resize(n, 0);
+    for c in 0..CHUNKS {
+        for s in starts[c]..starts[c + 1] {
+            reached[nl.rows[s] as usize] |= 1 << c;
+            reached[nl.partner[s] as usize] |= 1 << c;
+        }
+    }
 }
 
 /// Forces of chunk `c` (slots `starts[c]..starts[c+1]`) into its accumulators, with the
