@@ -31,7 +31,7 @@ fn run<F: Friction>(inp: &KernelInput, s0: &[f64], simd: bool) -> Outputs {
         f_n: vec![0.0; hist],
         counts: KernelCounts::default(),
     };
-    let mut out = KernelOut { acc: &mut o.acc, s: &mut o.s, sliding: &mut o.sliding, f_n: &mut o.f_n };
+    let mut out = KernelOut { acc: o.acc.as_mut_slice().into(), s: &mut o.s, sliding: &mut o.sliding, f_n: &mut o.f_n };
     o.counts = if simd { simd_pairs::<F>(inp, 0..m, 0, &mut out) } else { scalar_pairs::<F>(inp, 0..m, 0, &mut out) };
     o
 }
@@ -80,7 +80,16 @@ fn compare<F: Friction>(seed: u64, n: usize, width: f64, limit_damping: bool) {
     slot.derive(&law, &g, &nl);
     // Histories from -0.2 to 0.2 diameters: many beyond the Coulomb limit (mu fn / kt).
     let s0: Vec<f64> = (0..nl.len()).map(|k| 0.4 * ((k as f64 * 0.618_033_988_7).fract() - 0.5)).collect();
-    let inp = KernelInput { row0: 0, pack: &pack, r: &g.r, nl: &nl, slot: &slot, law: &law, dt: 1e-3, width };
+    let inp = KernelInput {
+        row0: 0,
+        pack: pack.as_slice().into(),
+        r: &g.r,
+        nl: &nl,
+        slot: &slot,
+        law: &law,
+        dt: 1e-3,
+        width,
+    };
     let a = run::<F>(&inp, &s0, false);
     let b = run::<F>(&inp, &s0, true);
     assert!(a.counts.touching > 8, "the cloud must have contacts ({} touching)", a.counts.touching);

@@ -19,6 +19,7 @@ use crate::engine::contact::law::{ContactLaw, PackedGrain};
 use crate::engine::contact::{Contact, contacts};
 use crate::engine::force::accum::{Accum, CHUNKS, ForceBuffers};
 use crate::engine::force::kernel::{KernelCounts, KernelInput, SlotConstants};
+use crate::engine::force::shared_rows::{RowsMut, RowsRef};
 use crate::engine::force::{chunk_forces, chunk_slots, chunks_reaching_rows};
 use crate::engine::grains::{Grains, Permutation, Tag};
 use crate::engine::integrate::{Derived, Rows, integrate_rows};
@@ -202,6 +203,8 @@ struct PhaseView<F: Friction> {
     chunk0_done: AtomicU64,
     /// Nanoseconds of force and integration work of each part of the last fused phase.
     fused_ns: [[AtomicU64; 2]; CHUNKS],
+    /// The last fused phase whose part 1 has started (on either thread).
+    part1_started: AtomicU64,
 }
 
 // SAFETY: see the type's documentation; the pointee outlives every use (the view lives in
@@ -271,7 +274,7 @@ impl<F: Friction> PhaseView<F> {
     unsafe fn execute(&self, phase: u8, part: usize) {
         let w = self.world;
         if phase == FORCES {
-            return unsafe { self.forces(part) };
+            return unsafe { self.forces(part, |_| {}) };
         }
         if phase == FORCES_CLOSE_OPEN {
             return unsafe { self.forces_close_open(part) };
@@ -284,41 +287,82 @@ impl<F: Friction> PhaseView<F> {
                 (*nl).bins.search(&(*w).grains, part, &mut (*nl).parts[part]);
             };
         }
-        unsafe { self.integrate(phase, part, self.rows(part)) }
+        let max_sq = unsafe { self.integrate(phase, self.rows(part)) };
+        self.max_sq[part].store(max_sq.to_bits(), Ordering::Relaxed);
     }
 
     /// Part `part` of [`FORCES_CLOSE_OPEN`]: chunk `part`'s forces, then (part 1 after
     /// chunk 0 is done) the closing and opening integration of [`PhaseView::fused_rows`].
     ///
+    /// When no thread waits for this part's chunk and its rows need no forces of another
+    /// chunk still running (part 0 while part 1 has not started; part 1 when chunk 0 was done
+    /// before it started: one thread running both), its rows are integrated while its chunk
+    /// runs, at each progress report of the kernel. The rows below the row of the next slot
+    /// have every force of the step (the list's partners are above their rows, and chunk 1
+    /// reaches no row below its first), and the kernel will not read them again; their
+    /// records and accumulators are still in cache. Each row is integrated exactly as in one
+    /// pass after the chunk, so no result changes (`tests/fused_integration.rs`).
+    ///
     /// # Safety
     /// As [`PhaseView::execute`]. While part 0 integrates its rows, chunk 1 may still be
     /// running: it reads and writes only rows from its first row on, which part 0's rows
-    /// are below.
+    /// are below. The kernels reach the records and accumulators row by row ([`RowsRef`],
+    /// [`RowsMut`]), so the rows integrated during a report are claimed by nothing else.
     unsafe fn forces_close_open(&self, part: usize) {
         let t0 = Instant::now();
-        unsafe { self.forces(part) };
-        let t1 = Instant::now();
+        // SAFETY: as above; the list is not written during a phase.
+        let (rows, slot_rows) = unsafe { (self.fused_rows(part), &(*self.world).neighbors.rows) };
+        let chunk0_done = || self.chunk0_done.load(Ordering::Acquire) == self.fused;
+        if part == 1 {
+            self.part1_started.store(self.fused, Ordering::Relaxed);
+        }
+        // Whether a report may integrate: part 1 when chunk 0 was done before it started;
+        // part 0 while part 1 has not started (once it has, part 1 will wait for chunk 0,
+        // which must then end as early as it can).
+        let part1_after_chunk0 = part == 1 && chunk0_done();
+        let integrate_now =
+            || part1_after_chunk0 || part == 0 && self.part1_started.load(Ordering::Relaxed) != self.fused;
+        let (mut below, mut max_sq, mut integration) = (rows.start, 0.0f64, Duration::ZERO);
+        let mut integrate_below = |end: usize| {
+            let end = end.min(rows.end);
+            if end > below {
+                let t = Instant::now();
+                // SAFETY: rows `below..end` have all their forces and are no kernel's any more.
+                max_sq = max_sq.max(unsafe { self.integrate(CLOSE_OPEN, below..end) });
+                integration += t.elapsed();
+                below = end;
+            }
+        };
+        let report = |next_slot: usize| {
+            if integrate_now() {
+                integrate_below(slot_rows.get(next_slot).map_or(rows.end, |&r| r as usize / 8 * 8));
+            }
+        };
+        unsafe { self.forces(part, report) };
+        let mut waited = Duration::ZERO;
         if part == 0 {
             self.chunk0_done.store(self.fused, Ordering::Release);
-        } else {
-            let mut b = Backoff::default();
-            while self.chunk0_done.load(Ordering::Acquire) != self.fused {
+        } else if !chunk0_done() {
+            let (t, mut b) = (Instant::now(), Backoff::default());
+            while !chunk0_done() {
                 b.snooze();
             }
+            waited = t.elapsed();
         }
-        let t2 = Instant::now();
-        unsafe { self.integrate(CLOSE_OPEN, part, self.fused_rows(part)) };
+        integrate_below(rows.end);
+        self.max_sq[part].store(max_sq.to_bits(), Ordering::Relaxed);
         let ns = |d: Duration| d.as_nanos() as u64;
-        self.fused_ns[part][0].store(ns(t1 - t0), Ordering::Relaxed);
-        self.fused_ns[part][1].store(ns(t2.elapsed()), Ordering::Relaxed);
+        self.fused_ns[part][0].store(ns(t0.elapsed().saturating_sub(integration + waited)), Ordering::Relaxed);
+        self.fused_ns[part][1].store(ns(integration), Ordering::Relaxed);
     }
 
-    /// Integration phase `phase` over rows `r`, its displacement into `max_sq[part]`.
+    /// Integration phase `phase` over rows `r`; returns their largest squared displacement
+    /// since the last neighbour build.
     ///
     /// # Safety
-    /// No other part touches rows `r` of any column, or reads the records of rows `r`,
-    /// while this runs.
-    unsafe fn integrate(&self, phase: u8, part: usize, r: std::ops::Range<usize>) {
+    /// Nothing else touches rows `r` of any column, or reads the records of rows `r`, while
+    /// this runs.
+    unsafe fn integrate(&self, phase: u8, r: std::ops::Range<usize>) -> f64 {
         let w = self.world;
         // SAFETY: each part owns rows `r` of every column it writes.
         let rows = unsafe {
@@ -351,22 +395,24 @@ impl<F: Friction> PhaseView<F> {
         let d = unsafe { &(*w).dynamics };
         let (dt, width) = (d.time_step.dt, d.width);
         let h = 0.5 * dt;
-        let max_sq = match phase {
+        match phase {
             OPEN => integrate_rows::<F, false, true>(rows, h, dt, width),
             CLOSE_OPEN => integrate_rows::<F, true, true>(rows, h, dt, width),
             CLOSE => integrate_rows::<F, true, false>(rows, h, dt, width),
             _ => integrate_rows::<F, true, false>(rows, 0.0, dt, width),
-        };
-        self.max_sq[part].store(max_sq.to_bits(), Ordering::Relaxed);
+        }
     }
 
-    /// Forces of chunk `c` into its own buffers and slots.
-    unsafe fn forces(&self, c: usize) {
+    /// Forces of chunk `c` into its own buffers and slots; `done_below` gets the kernel's
+    /// progress reports ([`crate::engine::force::kernel::simd_pairs_reporting`]).
+    unsafe fn forces(&self, c: usize, done_below: impl FnMut(usize)) {
         let w = self.world;
-        // SAFETY: during the force phase nothing writes the list or the slot coefficients,
-        // nor the records, radii and buffers of the rows from the chunk's first row on (in
-        // the fused phase, part 0 integrates only rows below chunk 1's first row); chunk `c`
-        // alone writes its buffers and its slots.
+        // SAFETY: during the force phase nothing writes the list, the slot coefficients or
+        // the radii; of the records and buffers of the rows from the chunk's first row on,
+        // only rows the chunk's remaining slots do not reach are written (in the fused phase:
+        // part 0's rows, below chunk 1's first row, and the rows a progress report of this
+        // chunk integrates), and the kernel reaches them row by row; chunk `c` alone writes
+        // its buffers and its slots.
         let (counts, slots) = unsafe {
             let st = &raw mut (*w).scratch_state;
             let chunks = (*st).chunks;
@@ -374,7 +420,7 @@ impl<F: Friction> PhaseView<F> {
             let touched = (*st).chunk_rows[c]..self.n;
             let inp = KernelInput {
                 row0: touched.start,
-                pack: rows_ref(&raw const (*st).derived.pack, &touched),
+                pack: RowsRef::from_raw((*st).derived.pack.as_ptr().add(touched.start), touched.len()),
                 r: rows_ref(&raw const (*w).grains.r, &touched),
                 nl: &(*w).neighbors,
                 slot: &(*st).slot,
@@ -383,7 +429,7 @@ impl<F: Friction> PhaseView<F> {
                 width: (*w).dynamics.width,
             };
             let b = &raw mut (*st).buffers;
-            let acc = rows_of(&raw mut (*b).acc[c], &touched);
+            let acc = RowsMut::from_raw((*b).acc[c].as_mut_ptr().add(touched.start), touched.len());
             let p = &raw mut (*w).pairs;
             let hist = if F::ON {
                 (
@@ -394,7 +440,7 @@ impl<F: Friction> PhaseView<F> {
             } else {
                 (&mut [][..], &mut [][..], &mut [][..])
             };
-            (chunk_forces::<F>(&inp, slots.clone(), acc, hist), slots)
+            (chunk_forces::<F>(&inp, slots.clone(), acc, hist, done_below), slots)
         };
         debug_assert!(slots.end <= unsafe { (*w).neighbors.len() });
         self.touching[c].store(counts.touching, Ordering::Relaxed);
@@ -605,6 +651,7 @@ impl<F: Friction> World<F> {
             fused: 0,
             chunk0_done: AtomicU64::new(0),
             fused_ns: Default::default(),
+            part1_started: AtomicU64::new(0),
         }
     }
 

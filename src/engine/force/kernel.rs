@@ -25,6 +25,7 @@ use crate::engine::contact::friction::Friction;
 use crate::engine::contact::law::{ContactLaw, PackedGrain, PairKinematics, normal_damping};
 use crate::engine::force::accum::Accum;
 use crate::engine::force::lanes::Lane;
+use crate::engine::force::shared_rows::{RowsMut, RowsRef};
 use crate::engine::grains::Grains;
 use crate::engine::neighbors::NeighborList;
 use std::ops::Range;
@@ -53,8 +54,9 @@ type V = f64x8;
 /// [`KernelInput::row0`] on (one buffer set per chunk), and the per-slot history, indexed
 /// from the chunk's first slot. The history slices are empty in a frictionless scene.
 pub struct KernelOut<'a> {
-    /// `[fx, fy, torque]` per grain, from row `row0` on.
-    pub acc: &'a mut [Accum],
+    /// `[fx, fy, torque]` per grain, from row `row0` on (reached only on the rows of the
+    /// slots being evaluated).
+    pub acc: RowsMut<'a, Accum>,
     /// Tangential elastic displacement `s` per slot (length units).
     pub s: &'a mut [f64],
     /// Sliding flag per slot: 1 at the Coulomb limit, 0 otherwise.
@@ -107,8 +109,9 @@ pub struct KernelInput<'a> {
     /// `k - row0` (a run of slots touches only rows from its first slot's row on, so a
     /// chunk may be handed the rows it touches and nothing else).
     pub row0: usize,
-    /// Packed record of every grain from `row0` on (position and the velocities the law reads).
-    pub pack: &'a [PackedGrain],
+    /// Packed record of every grain from `row0` on (position and the velocities the law
+    /// reads; reached only on the rows of the slots being evaluated).
+    pub pack: RowsRef<'a, PackedGrain>,
     /// Radius of every grain from `row0` on (length units).
     pub r: &'a [f64],
     /// The half neighbour list whose slots are evaluated.
@@ -126,14 +129,14 @@ pub struct KernelInput<'a> {
 /// Adds the force `(px, py)` of one touching pair onto `i` (opposite onto `j`) and the
 /// torques `-r_i f_t`, `-r_j f_t`, in the reference's order.
 #[inline(always)]
-fn deposit<F: Friction>(acc: &mut [Accum], r: &[f64], i: usize, j: usize, px: f64, py: f64, ft: f64) {
-    let a = &mut acc[i].0;
+fn deposit<F: Friction>(acc: &mut RowsMut<Accum>, r: &[f64], i: usize, j: usize, px: f64, py: f64, ft: f64) {
+    let a = &mut acc.get_mut(i).0;
     a[0] += px;
     a[1] += py;
     if F::ON {
         a[2] -= r[i] * ft;
     }
-    let b = &mut acc[j].0;
+    let b = &mut acc.get_mut(j).0;
     b[0] -= px;
     b[1] -= py;
     if F::ON {
@@ -153,7 +156,7 @@ pub fn scalar_pairs<F: Friction>(
     let mut no_history = 0.0;
     for slot in slots {
         let (i, j) = (nl.rows[slot] as usize - inp.row0, nl.partner[slot] as usize - inp.row0);
-        let k = PairKinematics::of(&inp.pack[i], &inp.pack[j], inp.r[i], inp.r[j], inp.width, inp.slot.gn[slot]);
+        let k = PairKinematics::of(inp.pack.get(i), inp.pack.get(j), inp.r[i], inp.r[j], inp.width, inp.slot.gn[slot]);
         let local = slot - slot0;
         let hist = if F::ON { &mut out.s[local] } else { &mut no_history };
         let Some(f) = inp.law.apply::<F>(&k, inp.dt, hist) else {
@@ -165,7 +168,7 @@ pub fn scalar_pairs<F: Friction>(
         };
         let px = f.f_n * f.nx + f.ft * -f.ny;
         let py = f.f_n * f.ny + f.ft * f.nx;
-        deposit::<F>(out.acc, inp.r, i, j, px, py, f.ft);
+        deposit::<F>(&mut out.acc, inp.r, i, j, px, py, f.ft);
         if F::ON {
             out.sliding[local] = f.sliding as u8;
             out.f_n[local] = f.f_n;
@@ -189,7 +192,7 @@ const PAIR_SIGNS: [f64; 8] = [-1.0, -1.0, -1.0, -1.0, 1.0, -1.0, -1.0, 1.0];
 /// Every row of `ri` and `rj` is below `pack.len()` (checked for the whole run by
 /// [`rows_in_bounds`]).
 #[inline(always)]
-unsafe fn relative_fields(pack: &[PackedGrain], ri: [usize; LANES], rj: [usize; LANES]) -> [V; 8] {
+unsafe fn relative_fields(pack: &RowsRef<PackedGrain>, ri: [usize; LANES], rj: [usize; LANES]) -> [V; 8] {
     let sign = V::from(PAIR_SIGNS);
     // SAFETY: the caller's contract.
     let record = |k: usize| V::from(unsafe { pack.get_unchecked(k) }.v);
@@ -270,7 +273,7 @@ unsafe fn block_rows(inp: &KernelInput, base: usize) -> ([usize; LANES], [usize;
 unsafe fn block_geometry(inp: &KernelInput, base: usize) -> BlockGeometry {
     // SAFETY: the caller's contract.
     let (ri, rj) = unsafe { block_rows(inp, base) };
-    let [dx, dy, dvx, dvy, spin, dvx_damp, dvy_damp, spin_damp] = unsafe { relative_fields(inp.pack, ri, rj) };
+    let [dx, dy, dvx, dvy, spin, dvx_damp, dvy_damp, spin_damp] = unsafe { relative_fields(&inp.pack, ri, rj) };
     let dx = dx.wrap_delta(inp.width);
     let d2 = dx * dx + dy * dy;
     let rs = V::from(&inp.slot.rs[base..base + LANES]);
@@ -301,6 +304,26 @@ pub fn simd_pairs<F: Friction>(
     slot0: usize,
     out: &mut KernelOut,
 ) -> KernelCounts {
+    simd_pairs_reporting::<F>(inp, slots, slot0, out, |_| {})
+}
+
+/// Staged groups of blocks between two calls of the progress report of
+/// [`simd_pairs_reporting`]: 1024 slots, about 440 rows of a dense layer, whose records and
+/// accumulators are still in L1 and L2 when the report integrates them.
+const REPORT_GROUPS: usize = 8;
+
+/// [`simd_pairs`], calling `done_below(s)` after every [`REPORT_GROUPS`] staged groups with
+/// the next slot `s` to evaluate: every slot of the run before `s` is evaluated, and the
+/// kernel will not touch a row below `nl.rows[s]` again (a slot's partner is above its row).
+/// The report may read and write those rows meanwhile (the kernel reaches `pack` and `acc`
+/// row by row, [`RowsRef`], [`RowsMut`]).
+pub fn simd_pairs_reporting<F: Friction>(
+    inp: &KernelInput,
+    slots: Range<usize>,
+    slot0: usize,
+    out: &mut KernelOut,
+    mut done_below: impl FnMut(usize),
+) -> KernelCounts {
     let law = inp.law;
     let c = LawLanes {
         kn: V::splat(law.kn),
@@ -313,7 +336,7 @@ pub fn simd_pairs<F: Friction>(
     let full = slots.start + (slots.len() / LANES) * LANES;
     assert!(rows_in_bounds::<F>(inp, &slots, slot0, out), "kernel input does not cover its slots");
     let mut staged = [BlockGeometry::default(); STAGED_BLOCKS];
-    for group in (slots.start..full).step_by(LANES * STAGED_BLOCKS) {
+    for (k, group) in (slots.start..full).step_by(LANES * STAGED_BLOCKS).enumerate() {
         let blocks = ((full - group) / LANES).min(STAGED_BLOCKS);
         for (b, g) in staged[..blocks].iter_mut().enumerate() {
             // SAFETY: the block's slots are below `full`, all checked above.
@@ -321,6 +344,9 @@ pub fn simd_pairs<F: Friction>(
         }
         for (b, g) in staged[..blocks].iter().enumerate() {
             counts = counts.merge(block_forces::<F>(inp, &c, g, group + b * LANES, slot0, out));
+        }
+        if (k + 1) % REPORT_GROUPS == 0 {
+            done_below(group + blocks * LANES);
         }
     }
     counts.merge(scalar_pairs::<F>(inp, full..slots.end, slot0, out))
@@ -389,7 +415,7 @@ fn block_forces<F: Friction>(
     // SAFETY: the block's slots and rows are in bounds, as its geometry's were.
     unsafe {
         let (ri, rj) = block_rows(inp, base);
-        scatter::<F>(out.acc, inp.r, &ri, &rj, [px, py, ft], touch_bits);
+        scatter::<F>(&mut out.acc, inp.r, &ri, &rj, [px, py, ft], touch_bits);
     }
     KernelCounts { touching: touch_bits.count_ones(), sliding: slide_bits.count_ones() }
 }
@@ -407,7 +433,7 @@ fn block_forces<F: Friction>(
 #[cfg(target_feature = "avx512f")]
 #[inline(always)]
 unsafe fn scatter<F: Friction>(
-    acc: &mut [Accum],
+    acc: &mut RowsMut<Accum>,
     r: &[f64],
     ri: &[usize; LANES],
     rj: &[usize; LANES],
@@ -450,7 +476,7 @@ unsafe fn scatter<F: Friction>(
 #[cfg(not(target_feature = "avx512f"))]
 #[inline(always)]
 unsafe fn scatter<F: Friction>(
-    acc: &mut [Accum],
+    acc: &mut RowsMut<Accum>,
     r: &[f64],
     ri: &[usize; LANES],
     rj: &[usize; LANES],

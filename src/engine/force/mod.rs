@@ -6,10 +6,12 @@
 pub mod accum;
 pub mod kernel;
 pub mod lanes;
+pub mod shared_rows;
 
 use crate::engine::contact::friction::Friction;
 use crate::engine::force::accum::{Accum, CHUNKS};
-use crate::engine::force::kernel::{KernelCounts, KernelInput, KernelOut, LANES, simd_pairs};
+use crate::engine::force::kernel::{KernelCounts, KernelInput, KernelOut, LANES, simd_pairs_reporting};
+use crate::engine::force::shared_rows::RowsMut;
 use crate::engine::neighbors::NeighborList;
 
 /// Slot where chunk `c` starts: halves of the list, cut at a multiple of [`LANES`].
@@ -37,14 +39,16 @@ pub fn chunks_reaching_rows(nl: &NeighborList, starts: &[usize; CHUNKS + 1], n: 
 }
 
 /// Forces of chunk `c` (slots `starts[c]..starts[c+1]`) into its accumulators, with the
-/// chunk's slice of the pair states.
+/// chunk's slice of the pair states; `done_below` gets the kernel's progress reports
+/// ([`simd_pairs_reporting`]).
 pub fn chunk_forces<F: Friction>(
     inp: &KernelInput,
     slots: std::ops::Range<usize>,
-    acc: &mut [Accum],
+    acc: RowsMut<Accum>,
     hist: (&mut [f64], &mut [u8], &mut [f64]),
+    done_below: impl FnMut(usize),
 ) -> KernelCounts {
     let slot0 = slots.start;
     let mut out = KernelOut { acc, s: hist.0, sliding: hist.1, f_n: hist.2 };
-    simd_pairs::<F>(inp, slots, slot0, &mut out)
+    simd_pairs_reporting::<F>(inp, slots, slot0, &mut out, done_below)
 }

@@ -1,0 +1,119 @@
+//! Per-grain columns that a force kernel shares **row by row** with an integration running
+//! beside it (on the other thread, or in the kernel's own progress calls): the kernel reads
+//! the records of (and adds forces onto) the rows its remaining slots reach, while rows it
+//! is done with are integrated. A slice over the kernel's whole row range would claim every
+//! row of it for as long as the kernel runs; these views claim only the rows actually read
+//! or written, one element at a time.
+
+use std::marker::PhantomData;
+
+/// Read access to `len` consecutive rows of a column.
+#[derive(Clone, Copy)]
+pub struct RowsRef<'a, T> {
+    ptr: *const T,
+    len: usize,
+    _rows: PhantomData<&'a [T]>,
+}
+
+/// Read and write access to `len` consecutive rows of a column.
+pub struct RowsMut<'a, T> {
+    ptr: *mut T,
+    len: usize,
+    _rows: PhantomData<&'a mut [T]>,
+}
+
+// SAFETY: the views are pointers to `T` values used with the borrow rules of `&[T]` and
+// `&mut [T]` on each row they touch (their constructors' contracts).
+unsafe impl<T: Sync> Send for RowsRef<'_, T> {}
+unsafe impl<T: Sync> Sync for RowsRef<'_, T> {}
+unsafe impl<T: Send> Send for RowsMut<'_, T> {}
+
+impl<'a, T> From<&'a [T]> for RowsRef<'a, T> {
+    fn from(rows: &'a [T]) -> Self {
+        RowsRef { ptr: rows.as_ptr(), len: rows.len(), _rows: PhantomData }
+    }
+}
+
+impl<'a, T> From<&'a mut [T]> for RowsMut<'a, T> {
+    fn from(rows: &'a mut [T]) -> Self {
+        RowsMut { ptr: rows.as_mut_ptr(), len: rows.len(), _rows: PhantomData }
+    }
+}
+
+impl<'a, T> RowsRef<'a, T> {
+    /// The rows `ptr .. ptr + len`.
+    ///
+    /// # Safety
+    /// They are allocated and initialised for `'a`, and nothing writes a row while this view
+    /// (or a copy of it) reads that row.
+    pub unsafe fn from_raw(ptr: *const T, len: usize) -> Self {
+        RowsRef { ptr, len, _rows: PhantomData }
+    }
+
+    /// Number of rows.
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// Whether there are no rows.
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// Row `k` (panics past the end).
+    #[inline(always)]
+    pub fn get(&self, k: usize) -> &'a T {
+        assert!(k < self.len, "row {k} of {}", self.len);
+        // SAFETY: in bounds; the constructor's contract.
+        unsafe { &*self.ptr.add(k) }
+    }
+
+    /// Row `k` without a bounds check.
+    ///
+    /// # Safety
+    /// `k < len()`.
+    #[inline(always)]
+    pub unsafe fn get_unchecked(&self, k: usize) -> &'a T {
+        // SAFETY: the caller's contract and the constructor's.
+        unsafe { &*self.ptr.add(k) }
+    }
+}
+
+impl<T> RowsMut<'_, T> {
+    /// The rows `ptr .. ptr + len`.
+    ///
+    /// # Safety
+    /// They are allocated and initialised for the view's lifetime, and nothing else reads or
+    /// writes a row while this view reads or writes that row.
+    pub unsafe fn from_raw(ptr: *mut T, len: usize) -> Self {
+        RowsMut { ptr, len, _rows: PhantomData }
+    }
+
+    /// Number of rows.
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// Whether there are no rows.
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// Row `k`, writable (panics past the end).
+    #[inline(always)]
+    pub fn get_mut(&mut self, k: usize) -> &mut T {
+        assert!(k < self.len, "row {k} of {}", self.len);
+        // SAFETY: in bounds; the constructor's contract; `&mut self` keeps it unique.
+        unsafe { &mut *self.ptr.add(k) }
+    }
+
+    /// Row `k`, writable, without a bounds check.
+    ///
+    /// # Safety
+    /// `k < len()`.
+    #[inline(always)]
+    pub unsafe fn get_unchecked_mut(&mut self, k: usize) -> &mut T {
+        // SAFETY: the caller's contract and the constructor's; `&mut self` keeps it unique.
+        unsafe { &mut *self.ptr.add(k) }
+    }
+}

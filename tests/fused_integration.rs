@@ -1,0 +1,62 @@
+//! On one thread, a step integrates the rows whose forces are complete while the force kernel
+//! is still running (at its progress reports, every 1024 slots); on two threads part 0 does
+//! not, and a world advanced one `step()` at a time integrates in separate phases. All three
+//! must give the same state bit for bit, on a layer with several reports per chunk, shaken so
+//! that contacts open, close and slide and the list is rebuilt meanwhile.
+
+mod common;
+
+use granresp::bench::layers::tiled;
+use granresp::engine::{Frictional, World};
+
+/// The bits of `x, y, vx, vy, omega, fx, fy, torque` of every grain by tag, and of every
+/// tangential history `(pair key, s, sliding)` by key.
+type StateBits = (Vec<[u64; 8]>, Vec<(u64, u64, bool)>);
+
+/// The state of `w` as [`StateBits`].
+fn state_bits(w: &World<Frictional>) -> StateBits {
+    let g = w.grains();
+    let grains = g
+        .row_of
+        .iter()
+        .map(|&r| {
+            let r = r as usize;
+            [g.x[r], g.y[r], g.vx[r], g.vy[r], g.omega[r], g.fx[r], g.fy[r], g.torque[r]].map(f64::to_bits)
+        })
+        .collect();
+    let mut histories: Vec<(u64, u64, bool)> =
+        w.histories().into_iter().map(|(k, s, sl)| (k, s.to_bits(), sl)).collect();
+    histories.sort_unstable();
+    (grains, histories)
+}
+
+#[test]
+fn integrating_during_the_force_kernel_changes_no_bit() {
+    let (_, layer) = common::deposited("paper-100", 1);
+    let mut w = tiled(&layer, 40).unwrap();
+    assert!(w.listed_pairs() >= 2 * 3 * 1024, "three reports per chunk: {} listed pairs", w.listed_pairs());
+    // Random velocities of a tenth of the grain-scale speed sqrt(g D): contacts open, close
+    // and slide within the run.
+    let mut rng = common::Lcg(7);
+    for tag in 0..w.grains().len() as u32 {
+        let (vx, vy, omega) = (rng.range(-0.3, 0.3), rng.range(-0.3, 0.3), rng.range(-0.5, 0.5));
+        w.set_velocity(tag, vx, vy, omega);
+    }
+    let steps = 2000;
+    let pool = |threads| rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+    let run = |threads| {
+        let mut c = w.clone();
+        pool(threads).install(|| c.run(steps));
+        c
+    };
+    let (one, two) = (run(1), run(2));
+    let mut stepwise = w.clone();
+    pool(1).install(|| (0..steps).for_each(|_| stepwise.step()));
+
+    let k = one.counters();
+    assert!(k.rebuilds > w.counters().rebuilds, "the list is rebuilt during the run");
+    assert!(one.last_counts().sliding > 0 || one.sliding_pairs().count() > 0, "some contacts slide");
+    let reference = state_bits(&stepwise);
+    assert!(state_bits(&one) == reference, "one thread (integrating during the kernel) against step by step");
+    assert!(state_bits(&two) == reference, "two threads against step by step");
+}
