@@ -1,8 +1,9 @@
-//! On one thread, a step integrates the rows whose forces are complete while the force kernel
-//! is still running (at its progress reports, every 1024 slots); on two threads part 0 does
-//! not, and a world advanced one `step()` at a time integrates in separate phases. All three
-//! must give the same state bit for bit, on a layer with several reports per chunk, shaken so
-//! that contacts open, close and slide and the list is rebuilt meanwhile.
+//! On one thread, a step of a large world (16,384 rows or more) integrates the rows whose
+//! forces are complete while the force kernel is still running (at its progress reports,
+//! every 1024 slots); on two threads part 0 does not, and a world advanced one `step()` at a
+//! time integrates in separate phases. All three must give the same state bit for bit, on a
+//! layer with several reports per chunk, shaken so that contacts open, close and slide and
+//! the list is rebuilt meanwhile.
 
 mod common;
 
@@ -33,7 +34,8 @@ fn state_bits(w: &World<Frictional>) -> StateBits {
 #[test]
 fn integrating_during_the_force_kernel_changes_no_bit() {
     let (_, layer) = common::deposited("paper-100", 1);
-    let mut w = tiled(&layer, 40).unwrap();
+    let mut w = tiled(&layer, 140).unwrap();
+    assert!(w.grains().len() >= 16_384, "a layer large enough to integrate during the kernel");
     assert!(w.listed_pairs() >= 2 * 3 * 1024, "three reports per chunk: {} listed pairs", w.listed_pairs());
     // Random velocities of a tenth of the grain-scale speed sqrt(g D): contacts open, close
     // and slide within the run.
@@ -42,7 +44,7 @@ fn integrating_during_the_force_kernel_changes_no_bit() {
         let (vx, vy, omega) = (rng.range(-0.3, 0.3), rng.range(-0.3, 0.3), rng.range(-0.5, 0.5));
         w.set_velocity(tag, vx, vy, omega);
     }
-    let steps = 2000;
+    let steps = 600;
     let pool = |threads| rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
     let run = |threads| {
         let mut c = w.clone();

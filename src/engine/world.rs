@@ -179,6 +179,13 @@ const FORCES_CLOSE_OPEN: u8 = 6;
 // The fused phase is written for two chunks.
 const _: () = assert!(CHUNKS == 2);
 
+/// Fewest rows for which one thread integrates the rows of a step during the pair kernel
+/// ([`PhaseView::forces_close_open`]). Below, the columns of a step (about 350 B per grain)
+/// stay in the 2 MiB L2 of the machine this was measured on, and integrating during the
+/// kernel only costs its reports: on `paper-6400` (6,611 rows) it measured 0.98x, on its
+/// tilings of 26,444 and 105,776 rows 1.10x to 1.20x (PERF.md, session 12).
+const INTEGRATE_IN_KERNEL_MIN_ROWS: usize = 16_384;
+
 /// Parts of the integration phases: halves of the rows.
 const ROW_PARTS: usize = 2;
 
@@ -294,10 +301,11 @@ impl<F: Friction> PhaseView<F> {
     /// Part `part` of [`FORCES_CLOSE_OPEN`]: chunk `part`'s forces, then (part 1 after
     /// chunk 0 is done) the closing and opening integration of [`PhaseView::fused_rows`].
     ///
-    /// When no thread waits for this part's chunk and its rows need no forces of another
-    /// chunk still running (part 0 while part 1 has not started; part 1 when chunk 0 was done
-    /// before it started: one thread running both), its rows are integrated while its chunk
-    /// runs, at each progress report of the kernel. The rows below the row of the next slot
+    /// On a world of [`INTEGRATE_IN_KERNEL_MIN_ROWS`] rows or more, when no thread waits for
+    /// this part's chunk and its rows need no forces of another chunk still running (part 0
+    /// while part 1 has not started; part 1 when chunk 0 was done before it started: one
+    /// thread running both), its rows are integrated while its chunk runs, at each progress
+    /// report of the kernel. The rows below the row of the next slot
     /// have every force of the step (the list's partners are above their rows, and chunk 1
     /// reaches no row below its first), and the kernel will not read them again; their
     /// records and accumulators are still in cache. Each row is integrated exactly as in one
@@ -319,9 +327,10 @@ impl<F: Friction> PhaseView<F> {
         // Whether a report may integrate: part 1 when chunk 0 was done before it started;
         // part 0 while part 1 has not started (once it has, part 1 will wait for chunk 0,
         // which must then end as early as it can).
-        let part1_after_chunk0 = part == 1 && chunk0_done();
+        let large = self.n >= INTEGRATE_IN_KERNEL_MIN_ROWS;
+        let part1_after_chunk0 = large && part == 1 && chunk0_done();
         let integrate_now =
-            || part1_after_chunk0 || part == 0 && self.part1_started.load(Ordering::Relaxed) != self.fused;
+            || part1_after_chunk0 || large && part == 0 && self.part1_started.load(Ordering::Relaxed) != self.fused;
         let (mut below, mut max_sq, mut integration) = (rows.start, 0.0f64, Duration::ZERO);
         let mut integrate_below = |end: usize| {
             let end = end.min(rows.end);
