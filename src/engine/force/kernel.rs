@@ -14,6 +14,9 @@
 //!    grain with AVX-512; a lane that does not touch adds zeros).
 //!
 //! The slots left over (fewer than [`LANES`]) go through the scalar reference.
+//! Every `REPORT_GROUPS` staged groups the kernel can report its progress
+//! ([`simd_pairs_reporting`]): no row below the next slot's row is read or written again, so
+//! that the caller may integrate those rows while they are still in cache.
 //! The blocks index without a check per lane, after one check of the whole run
 //! (`rows_in_bounds`).
 //!

@@ -46,23 +46,18 @@ impl<'a, T> RowsRef<'a, T> {
     /// # Safety
     /// They are allocated and initialised for `'a`, and nothing writes a row while this view
     /// (or a copy of it) reads that row.
-    pub unsafe fn from_raw(ptr: *const T, len: usize) -> Self {
+    pub(crate) unsafe fn from_raw(ptr: *const T, len: usize) -> Self {
         RowsRef { ptr, len, _rows: PhantomData }
     }
 
     /// Number of rows.
-    pub fn len(&self) -> usize {
+    pub(crate) fn len(&self) -> usize {
         self.len
-    }
-
-    /// Whether there are no rows.
-    pub fn is_empty(&self) -> bool {
-        self.len == 0
     }
 
     /// Row `k` (panics past the end).
     #[inline(always)]
-    pub fn get(&self, k: usize) -> &'a T {
+    pub(crate) fn get(&self, k: usize) -> &'a T {
         assert!(k < self.len, "row {k} of {}", self.len);
         // SAFETY: in bounds; the constructor's contract.
         unsafe { &*self.ptr.add(k) }
@@ -73,7 +68,7 @@ impl<'a, T> RowsRef<'a, T> {
     /// # Safety
     /// `k < len()`.
     #[inline(always)]
-    pub unsafe fn get_unchecked(&self, k: usize) -> &'a T {
+    pub(crate) unsafe fn get_unchecked(&self, k: usize) -> &'a T {
         // SAFETY: the caller's contract and the constructor's.
         unsafe { &*self.ptr.add(k) }
     }
@@ -85,23 +80,18 @@ impl<T> RowsMut<'_, T> {
     /// # Safety
     /// They are allocated and initialised for the view's lifetime, and nothing else reads or
     /// writes a row while this view reads or writes that row.
-    pub unsafe fn from_raw(ptr: *mut T, len: usize) -> Self {
+    pub(crate) unsafe fn from_raw(ptr: *mut T, len: usize) -> Self {
         RowsMut { ptr, len, _rows: PhantomData }
     }
 
     /// Number of rows.
-    pub fn len(&self) -> usize {
+    pub(crate) fn len(&self) -> usize {
         self.len
-    }
-
-    /// Whether there are no rows.
-    pub fn is_empty(&self) -> bool {
-        self.len == 0
     }
 
     /// Row `k`, writable (panics past the end).
     #[inline(always)]
-    pub fn get_mut(&mut self, k: usize) -> &mut T {
+    pub(crate) fn get_mut(&mut self, k: usize) -> &mut T {
         assert!(k < self.len, "row {k} of {}", self.len);
         // SAFETY: in bounds; the constructor's contract; `&mut self` keeps it unique.
         unsafe { &mut *self.ptr.add(k) }
@@ -112,7 +102,7 @@ impl<T> RowsMut<'_, T> {
     /// # Safety
     /// `k < len()`.
     #[inline(always)]
-    pub unsafe fn get_unchecked_mut(&mut self, k: usize) -> &mut T {
+    pub(crate) unsafe fn get_unchecked_mut(&mut self, k: usize) -> &mut T {
         // SAFETY: the caller's contract and the constructor's; `&mut self` keeps it unique.
         unsafe { &mut *self.ptr.add(k) }
     }
