@@ -315,7 +315,7 @@ pub fn simd_pairs<F: Friction>(
 /// accumulators are still in L1 and L2 when the report integrates them.
 const REPORT_GROUPS: usize = 8;
 
-/// [`simd_pairs`], calling `done_below(s)` after every [`REPORT_GROUPS`] staged groups with
+/// [`simd_pairs`], calling `done_below(s)` after every `REPORT_GROUPS` staged groups with
 /// the next slot `s` to evaluate: every slot of the run before `s` is evaluated, and the
 /// kernel will not touch a row below `nl.rows[s]` again (a slot's partner is above its row).
 /// The report may read and write those rows meanwhile (the kernel reaches `pack` and `acc`
