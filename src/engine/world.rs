@@ -305,11 +305,11 @@ impl<F: Friction> PhaseView<F> {
     /// this part's chunk and its rows need no forces of another chunk still running (part 0
     /// while part 1 has not started; part 1 when chunk 0 was done before it started: one
     /// thread running both), its rows are integrated while its chunk runs, at each progress
-    /// report of the kernel. The rows below the row of the next slot
-    /// have every force of the step (the list's partners are above their rows, and chunk 1
-    /// reaches no row below its first), and the kernel will not read them again; their
-    /// records and accumulators are still in cache. Each row is integrated exactly as in one
-    /// pass after the chunk, so no result changes (`tests/fused_integration.rs`).
+    /// report of the kernel. The rows below the row of the next slot have every force of the
+    /// step (the list's partners are above their rows, and chunk 1 reaches no row below its
+    /// first), and the kernel will not read them again; their records and accumulators are
+    /// still in cache. Each row is integrated exactly as in one pass after the chunk, so no
+    /// result changes (`tests/fused_integration.rs`).
     ///
     /// # Safety
     /// As [`PhaseView::execute`]. While part 0 integrates its rows, chunk 1 may still be
