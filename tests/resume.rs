@@ -114,14 +114,22 @@ fn killed_deposition_resumes_bit_identically() {
             .iter()
             .map(|a| a.to_string())
             .collect();
-    // Kills inside the run, each at a seeded moment after the run's latest checkpoint.
+    // Kills inside the run, each at a seeded moment after the run's latest checkpoint. The
+    // whole deposition takes a few tenths of a second, so a run may end before its first kill;
+    // it is then started again from scratch with the kills four times sooner.
     let mut kills = 0;
-    for delay in delays(11, 3, 0.0, 0.15) {
-        let args = if partial.exists() { &resume } else { &fresh };
-        if kill_after_checkpoint(args, &partial, delay) && !partial.exists() {
+    for sooner in [1.0, 0.25, 0.0625] {
+        for delay in delays(11, 3, 0.0, 0.15 * sooner) {
+            let args = if partial.exists() { &resume } else { &fresh };
+            if kill_after_checkpoint(args, &partial, delay) && !partial.exists() {
+                break;
+            }
+            kills += 1;
+        }
+        if kills > 0 {
             break;
         }
-        kills += 1;
+        std::fs::remove_dir_all(&k).unwrap();
     }
     assert!(kills > 0);
     loop {
