@@ -544,7 +544,7 @@ impl<F: Friction> World<F> {
         d.pack.capacity() * size_of::<PackedGrain>()
             + d.weight.capacity() * 8
             + st.buffers.acc.iter().map(|a| a.capacity() * size_of::<Accum>()).sum::<usize>()
-            + (st.slot.gn.capacity() + st.slot.rs.capacity()) * 8
+            + (st.slot.gn.capacity() + st.slot.r_i.capacity() + st.slot.r_j.capacity()) * 8
     }
 
     /// Evaluates the forces of the current state into `grains.fx, fy, torque` without

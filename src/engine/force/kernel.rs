@@ -89,8 +89,12 @@ impl KernelCounts {
 pub struct SlotConstants {
     /// Normal dashpot coefficient `g_n` ([`normal_damping`]).
     pub gn: Vec<f64>,
-    /// Contact distance `r_i + r_j`.
-    pub rs: Vec<f64>,
+    /// Radius `r_i` of the slot's row grain (length units): with `r_j`, the contact
+    /// distance `r_i + r_j` and the lever arms of the torques, read as one vector per block
+    /// instead of gathered by row.
+    pub r_i: Vec<f64>,
+    /// Radius `r_j` of the slot's partner (length units).
+    pub r_j: Vec<f64>,
 }
 
 impl SlotConstants {
@@ -99,8 +103,10 @@ impl SlotConstants {
         let pairs = || nl.rows.iter().zip(&nl.partner).map(|(&i, &j)| (i as usize, j as usize));
         self.gn.clear();
         self.gn.extend(pairs().map(|(i, j)| normal_damping(law, g.inv_mass[i] + g.inv_mass[j])));
-        self.rs.clear();
-        self.rs.extend(pairs().map(|(i, j)| g.r[i] + g.r[j]));
+        self.r_i.clear();
+        self.r_i.extend(pairs().map(|(i, _)| g.r[i]));
+        self.r_j.clear();
+        self.r_j.extend(pairs().map(|(_, j)| g.r[j]));
     }
 }
 
@@ -119,7 +125,7 @@ pub struct KernelInput<'a> {
     pub r: &'a [f64],
     /// The half neighbour list whose slots are evaluated.
     pub nl: &'a NeighborList,
-    /// Per-slot constants `g_n` and `r_i + r_j` of that list.
+    /// Per-slot constants of that list: `g_n` and the two radii.
     pub slot: &'a SlotConstants,
     /// The contact law's constants.
     pub law: &'a ContactLaw,
@@ -208,7 +214,7 @@ unsafe fn relative_fields(pack: &RowsRef<PackedGrain>, ri: [usize; LANES], rj: [
 /// over the run's indices, so that the blocks may index without a check per lane.
 fn rows_in_bounds<F: Friction>(inp: &KernelInput, slots: &Range<usize>, slot0: usize, out: &KernelOut) -> bool {
     let (nl, n) = (inp.nl, inp.pack.len());
-    let per_slot = [nl.rows.len(), nl.partner.len(), inp.slot.gn.len(), inp.slot.rs.len()];
+    let per_slot = [nl.rows.len(), nl.partner.len(), inp.slot.gn.len(), inp.slot.r_i.len(), inp.slot.r_j.len()];
     let history = if F::ON { [out.s.len(), out.sliding.len(), out.f_n.len()].into_iter().min() } else { None };
     // The largest `row - row0` over the run (wrapping, so a row below `row0` is huge): a
     // reduction without early exit, which the compiler vectorises.
@@ -279,7 +285,7 @@ unsafe fn block_geometry(inp: &KernelInput, base: usize) -> BlockGeometry {
     let [dx, dy, dvx, dvy, spin, dvx_damp, dvy_damp, spin_damp] = unsafe { relative_fields(&inp.pack, ri, rj) };
     let dx = dx.wrap_delta(inp.width);
     let d2 = dx * dx + dy * dy;
-    let rs = V::from(&inp.slot.rs[base..base + LANES]);
+    let rs = V::from(&inp.slot.r_i[base..base + LANES]) + V::from(&inp.slot.r_j[base..base + LANES]);
     let touch = d2.simd_lt(rs * rs);
     let d = d2.sqrt();
     let inv_d = V::ONE / d;
@@ -415,45 +421,42 @@ fn block_forces<F: Friction>(
     }
     let px = f_n * nx + ft * -ny;
     let py = f_n * ny + ft * nx;
+    let (ti, tj) = if F::ON {
+        let radius = |col: &[f64]| V::from(&col[base..base + LANES]);
+        (-(radius(&inp.slot.r_i) * ft), -(radius(&inp.slot.r_j) * ft))
+    } else {
+        (zero, zero)
+    };
     // SAFETY: the block's slots and rows are in bounds, as its geometry's were.
     unsafe {
         let (ri, rj) = block_rows(inp, base);
-        scatter::<F>(&mut out.acc, inp.r, &ri, &rj, [px, py, ft], touch_bits);
+        scatter(&mut out.acc, &ri, &rj, [px, py, ti, tj], touch_bits);
     }
     KernelCounts { touching: touch_bits.count_ones(), sliding: slide_bits.count_ones() }
 }
 
-/// Adds the forces `[px, py, ft]` of the lanes set in `bits` onto their grains, lane by lane
-/// in slot order, as [`deposit`] does: one 4-wide addition per grain, `[px, py, -r_i f_t, 0]`
-/// onto `i` and `[-px, -py, -r_j f_t, 0]` onto `j` (the same values, since `a - b` is `a + (-b)`
-/// exactly in IEEE arithmetic), the lanes' vectors made by one 8x8 transpose.
+/// Adds the forces `[px, py]` and torques `[ti, tj] = [-r_i f_t, -r_j f_t]` of the lanes set
+/// in `bits` onto their grains, lane by lane in slot order, as [`deposit`] does: one 4-wide
+/// addition per grain, `[px, py, ti, 0]` onto `i` and `[-px, -py, tj, 0]` onto `j` (the same
+/// values, since `a - b` is `a + (-b)` exactly in IEEE arithmetic), the lanes' vectors made by
+/// one 8x8 transpose.
 /// Every lane is added, without a branch: a lane not in `bits` adds `+0`, which leaves an
 /// accumulator unchanged bit for bit (an accumulator starts at `+0`, and an IEEE sum is `-0`
 /// only when both terms are, so it is never `-0`).
 ///
 /// # Safety
-/// Every row of `ri` and `rj` is below `acc.len()` and `r.len()`.
+/// Every row of `ri` and `rj` is below `acc.len()`.
 #[cfg(target_feature = "avx512f")]
 #[inline(always)]
-unsafe fn scatter<F: Friction>(
+unsafe fn scatter(
     acc: &mut RowsMut<Accum>,
-    r: &[f64],
     ri: &[usize; LANES],
     rj: &[usize; LANES],
-    [px, py, ft]: [V; 3],
+    [px, py, ti, tj]: [V; 4],
     bits: u32,
 ) {
     use crate::engine::force::lanes::transpose_m512;
     use std::arch::x86_64::*;
-    let (ti, tj) = if F::ON {
-        // SAFETY: the caller's contract.
-        let radii = |rows: &[usize; LANES]| {
-            V::from(std::array::from_fn::<f64, LANES, _>(|l| unsafe { *r.get_unchecked(rows[l]) }))
-        };
-        (-(radii(ri) * ft), -(radii(rj) * ft))
-    } else {
-        (V::ZERO, V::ZERO)
-    };
     let rows = [px, py, ti, V::ZERO, -px, -py, tj, V::ZERO];
     // SAFETY: AVX-512F is enabled at compile time (this item's cfg); every load and store
     // touches one whole `Accum` (32 bytes, 32-aligned) of a grain in bounds (the caller's
@@ -472,25 +475,32 @@ unsafe fn scatter<F: Friction>(
     }
 }
 
-/// [`scatter`] without AVX-512: [`deposit`] lane by lane (indices checked).
+/// [`scatter`] without AVX-512: lane by lane in slot order, the additions of [`deposit`]
+/// (indices checked).
 ///
 /// # Safety
 /// None needed; `unsafe` only to share the AVX-512 variant's signature.
 #[cfg(not(target_feature = "avx512f"))]
 #[inline(always)]
-unsafe fn scatter<F: Friction>(
+unsafe fn scatter(
     acc: &mut RowsMut<Accum>,
-    r: &[f64],
     ri: &[usize; LANES],
     rj: &[usize; LANES],
-    [px, py, ft]: [V; 3],
+    [px, py, ti, tj]: [V; 4],
     bits: u32,
 ) {
-    let (px, py, ft) = (px.to_array(), py.to_array(), ft.to_array());
+    let [px, py, ti, tj] = [px, py, ti, tj].map(|v| v.to_array());
     let mut bits = bits;
     while bits != 0 {
         let l = bits.trailing_zeros() as usize;
-        deposit::<F>(acc, r, ri[l], rj[l], px[l], py[l], ft[l]);
+        let a = &mut acc.get_mut(ri[l]).0;
+        a[0] += px[l];
+        a[1] += py[l];
+        a[2] += ti[l];
+        let b = &mut acc.get_mut(rj[l]).0;
+        b[0] -= px[l];
+        b[1] -= py[l];
+        b[2] += tj[l];
         bits &= bits - 1;
     }
 }
