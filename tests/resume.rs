@@ -16,11 +16,10 @@ fn run(args: &[&str]) -> Output {
     bin().args(args).output().expect("binary runs")
 }
 
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("granresp-resume-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+/// A fresh directory under the system temp dir, removed with everything in it when the
+/// returned guard is dropped (at the end of the test, passed or failed).
+fn tmp(name: &str) -> tempfile::TempDir {
+    tempfile::Builder::new().prefix(&format!("granresp-resume-{name}-")).tempdir().unwrap()
 }
 
 fn s(p: &Path) -> &str {
@@ -96,7 +95,8 @@ const DEPOSIT_FILES: [&str; 4] = ["layer.ckpt", "grains.csv", "contacts.csv", "l
 
 #[test]
 fn killed_deposition_resumes_bit_identically() {
-    let d = tmp("deposit");
+    let dir = tmp("deposit");
+    let d = dir.path().to_path_buf();
     let reference = d.join("reference");
     let out = run(&["deposit", "--preset", "paper-400", "--seed", "1", "--out", s(&reference), "--quiet"]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
@@ -173,7 +173,8 @@ fn killed_deposition_resumes_bit_identically() {
 #[test]
 fn a_deposition_stopped_while_settling_resumes_bit_identically() {
     for (preset, stop) in [("paper-400", "15000"), ("crystal-100-disordered-frictionless", "2000")] {
-        let d = tmp(&format!("settle-{preset}"));
+        let dir = tmp(&format!("settle-{preset}"));
+        let d = dir.path().to_path_buf();
         let scene = d.join("settle.toml");
         let text = String::from_utf8(run(&["scene", "--preset", preset]).stdout).unwrap();
         assert!(text.contains("settle_time_step_factor = 4.0 "), "the default settles at up to 4 dt");
@@ -218,7 +219,8 @@ fn a_deposition_stopped_while_settling_resumes_bit_identically() {
 fn killed_deposition_restarts_its_preparation_stage_and_resumes_its_relaxation() {
     // paper-400: paper-100's final relaxation (~0.05 s) may end before its first checkpoint.
     for preset in ["paper-400-sheared", "paper-400-compressed"] {
-        let d = tmp(preset);
+        let dir = tmp(preset);
+        let d = dir.path().to_path_buf();
         let reference = d.join("reference");
         let base = ["deposit", "--preset", preset, "--seed", "1", "--quiet"];
         let mut args: Vec<String> = base.iter().map(|a| a.to_string()).collect();
@@ -246,7 +248,8 @@ fn killed_deposition_restarts_its_preparation_stage_and_resumes_its_relaxation()
 
 #[test]
 fn sigint_stops_at_a_test_boundary_and_resumes() {
-    let d = tmp("sigint");
+    let dir = tmp("sigint");
+    let d = dir.path().to_path_buf();
     let reference = d.join("reference");
     // paper-1600: its deposition takes seconds, so the signal at 0.4 s lands inside it.
     let out = run(&["deposit", "--preset", "paper-1600", "--seed", "1", "--out", s(&reference), "--quiet"]);
@@ -275,7 +278,8 @@ fn sigint_stops_at_a_test_boundary_and_resumes() {
 
 #[test]
 fn damaged_partial_checkpoints_are_refused() {
-    let d = tmp("damaged");
+    let dir = tmp("damaged");
+    let d = dir.path().to_path_buf();
     let out =
         run(&["deposit", "--preset", "paper-100", "--seed", "2", "--out", s(&d), "--max-steps", "3000", "--quiet"]);
     assert_eq!(out.status.code(), Some(2));
@@ -308,7 +312,8 @@ fn damaged_partial_checkpoints_are_refused() {
 
 #[test]
 fn killed_respond_resumes_bit_identically() {
-    let d = tmp("respond");
+    let dir = tmp("respond");
+    let d = dir.path().to_path_buf();
     let layer = d.join("layer");
     let out = run(&["deposit", "--preset", "paper-100", "--seed", "1", "--out", s(&layer), "--quiet"]);
     assert!(out.status.success());
@@ -383,7 +388,8 @@ fn settling_gas(dir: &Path) -> (PathBuf, PathBuf) {
 
 #[test]
 fn killed_plain_run_resumes_bit_identically() {
-    let d = tmp("run");
+    let dir = tmp("run");
+    let d = dir.path().to_path_buf();
     let (scene, grains) = settling_gas(&d);
     let args = |out: &Path| -> Vec<String> {
         let a = ["run", "--scene", s(&scene), "--grains", s(&grains), "--steps", "60000", "--quiet"];
