@@ -14,6 +14,10 @@ use crate::engine::force::lanes::Lane;
 use crate::engine::grains::Grains;
 use wide::f64x8;
 
+/// Rows integrated together in one `f64x8` lane group; a run's last `len % GROUP_ROWS` rows
+/// go lane by lane (the same operations, so the same bits).
+pub const GROUP_ROWS: usize = 8;
+
 /// Per-grain columns derived for the force evaluation of a step, re-ordered with the grains.
 #[derive(Clone, Debug, Default)]
 pub struct Derived {
@@ -127,9 +131,9 @@ pub fn integrate_rows<F: Friction, const CLOSE: bool, const OPEN: bool>(
         cols.iter().chain(&inputs).map(|c| c.len()).chain(bufs).chain([r.pack.len(), r.reached.len()]).all(|l| l == n),
         "integration columns differ in length"
     );
-    let full = n / 8 * 8;
+    let full = n / GROUP_ROWS * GROUP_ROWS;
     let mut max_sq = 0.0f64;
-    for k in (0..full).step_by(8) {
+    for k in (0..full).step_by(GROUP_ROWS) {
         max_sq = integrate_lanes::<F, f64x8, CLOSE, OPEN>(&mut r, k, h, dt, width).max_into(max_sq);
     }
     for k in full..n {

@@ -22,7 +22,7 @@ use crate::engine::force::kernel::{KernelCounts, KernelInput, SlotConstants};
 use crate::engine::force::shared_rows::{RowsMut, RowsRef};
 use crate::engine::force::{chunk_forces, chunk_slots, chunks_reaching_rows};
 use crate::engine::grains::{Grains, Permutation, Tag};
-use crate::engine::integrate::{Derived, Rows, integrate_rows};
+use crate::engine::integrate::{Derived, GROUP_ROWS, Rows, integrate_rows};
 use crate::engine::neighbors::{CellGrid, NeighborList, SEARCH_PARTS, wrap_delta};
 use crate::engine::team::{Backoff, with_crew};
 use crate::engine::time_step::TimeStep;
@@ -342,9 +342,10 @@ impl<F: Friction> PhaseView<F> {
                 below = end;
             }
         };
+        // Whole lane groups only, so that no run of rows ends in a lane-by-lane tail.
         let report = |next_slot: usize| {
             if integrate_now() {
-                integrate_below(slot_rows.get(next_slot).map_or(rows.end, |&r| r as usize / 8 * 8));
+                integrate_below(slot_rows.get(next_slot).map_or(rows.end, |&r| r as usize / GROUP_ROWS * GROUP_ROWS));
             }
         };
         unsafe { self.forces(part, report) };

@@ -139,18 +139,24 @@ pub struct KernelInput<'a> {
 /// torques `-r_i f_t`, `-r_j f_t`, in the reference's order.
 #[inline(always)]
 fn deposit<F: Friction>(acc: &mut RowsMut<Accum>, r: &[f64], i: usize, j: usize, px: f64, py: f64, ft: f64) {
+    let torques = if F::ON { [-(r[i] * ft), -(r[j] * ft)] } else { [0.0; 2] };
+    add_pair(acc, i, j, [px, py], torques);
+}
+
+/// Adds `(px, py)` and the torque `t_i` onto `i`, `(-px, -py)` and `t_j` onto `j`. Adding
+/// `-r f_t` is subtracting `r f_t` bit for bit (`a + (-x)` is `a - x` in IEEE arithmetic),
+/// and a frictionless scene's `+0` torques leave its accumulators unchanged (they start at
+/// `+0`, and an IEEE sum is `-0` only when both terms are).
+#[inline(always)]
+fn add_pair(acc: &mut RowsMut<Accum>, i: usize, j: usize, [px, py]: [f64; 2], [ti, tj]: [f64; 2]) {
     let a = &mut acc.get_mut(i).0;
     a[0] += px;
     a[1] += py;
-    if F::ON {
-        a[2] -= r[i] * ft;
-    }
+    a[2] += ti;
     let b = &mut acc.get_mut(j).0;
     b[0] -= px;
     b[1] -= py;
-    if F::ON {
-        b[2] -= r[j] * ft;
-    }
+    b[2] += tj;
 }
 
 /// The scalar reference kernel over `slots` (`out`'s history starts at `slot0`).
@@ -475,8 +481,7 @@ unsafe fn scatter(
     }
 }
 
-/// [`scatter`] without AVX-512: lane by lane in slot order, the additions of [`deposit`]
-/// (indices checked).
+/// [`scatter`] without AVX-512: [`add_pair`] lane by lane in slot order (indices checked).
 ///
 /// # Safety
 /// None needed; `unsafe` only to share the AVX-512 variant's signature.
@@ -493,14 +498,7 @@ unsafe fn scatter(
     let mut bits = bits;
     while bits != 0 {
         let l = bits.trailing_zeros() as usize;
-        let a = &mut acc.get_mut(ri[l]).0;
-        a[0] += px[l];
-        a[1] += py[l];
-        a[2] += ti[l];
-        let b = &mut acc.get_mut(rj[l]).0;
-        b[0] -= px[l];
-        b[1] -= py[l];
-        b[2] += tj[l];
+        add_pair(acc, ri[l], rj[l], [px[l], py[l]], [ti[l], tj[l]]);
         bits &= bits - 1;
     }
 }
