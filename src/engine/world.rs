@@ -86,7 +86,10 @@ pub struct Counters {
     pub sorts: u64,
     /// Rebuilds since the last sort.
     pub rebuilds_since_sort: u32,
-    /// Time in force evaluation.
+    /// Time in force evaluation. Inside a run, where the forces of a step and the
+    /// integration around them are one phase, the phase's wall time is split between this
+    /// and `t_integrate` in the proportion of the parts' work, timed in one phase of every
+    /// [`TIMED_EVERY`].
     pub t_force: Duration,
     /// Time in neighbour builds and re-sorts.
     pub t_neighbor: Duration,
@@ -186,6 +189,12 @@ const _: () = assert!(CHUNKS == 2);
 /// tilings of 26,444 and 105,776 rows 1.10x to 1.20x (PERF.md, session 12).
 const INTEGRATE_IN_KERNEL_MIN_ROWS: usize = 16_384;
 
+/// One fused phase in this many has its parts time their force and integration work
+/// ([`PhaseView::timed`]); the others split their wall time in the proportion last timed.
+/// A clock read costs ~22 ns on the machine PERF.md describes: timing every phase (eight
+/// reads) took 1.2% of a one-thread `paper-1600` step.
+const TIMED_EVERY: u64 = 64;
+
 /// Parts of the integration phases: halves of the rows.
 const ROW_PARTS: usize = 2;
 
@@ -208,7 +217,7 @@ struct PhaseView<F: Friction> {
     fused: u64,
     /// The last fused phase whose chunk 0 forces are done.
     chunk0_done: AtomicU64,
-    /// Nanoseconds of force and integration work of each part of the last fused phase.
+    /// Nanoseconds of force and integration work of each part of the last timed fused phase.
     fused_ns: [[AtomicU64; 2]; CHUNKS],
     /// The last fused phase whose part 1 has started (on either thread).
     part1_started: AtomicU64,
@@ -258,6 +267,12 @@ impl<F: Friction> SelfPtr<F> {
 }
 
 impl<F: Friction> PhaseView<F> {
+    /// Whether the parts of the current fused phase time their work: the first fused phase
+    /// of the view, then one in [`TIMED_EVERY`].
+    fn timed(&self) -> bool {
+        self.fused % TIMED_EVERY == 1
+    }
+
     fn rows(&self, part: usize) -> std::ops::Range<usize> {
         (self.n * part / ROW_PARTS)..(self.n * (part + 1) / ROW_PARTS)
     }
@@ -317,7 +332,10 @@ impl<F: Friction> PhaseView<F> {
     /// are below. The kernels reach the records and accumulators row by row ([`RowsRef`],
     /// [`RowsMut`]), so the rows integrated during a report are claimed by nothing else.
     unsafe fn forces_close_open(&self, part: usize) {
-        let t0 = Instant::now();
+        let timed = self.timed();
+        let clock = || timed.then(Instant::now);
+        let since = |t: Option<Instant>| t.map_or(Duration::ZERO, |t| t.elapsed());
+        let t0 = clock();
         // SAFETY: as above; the list is not written during a phase.
         let (rows, slot_rows) = unsafe { (self.fused_rows(part), &(*self.world).neighbors.rows) };
         let chunk0_done = || self.chunk0_done.load(Ordering::Acquire) == self.fused;
@@ -335,10 +353,10 @@ impl<F: Friction> PhaseView<F> {
         let mut integrate_below = |end: usize| {
             let end = end.min(rows.end);
             if end > below {
-                let t = Instant::now();
+                let t = clock();
                 // SAFETY: rows `below..end` have all their forces and are no kernel's any more.
                 max_sq = max_sq.max(unsafe { self.integrate(CLOSE_OPEN, below..end) });
-                integration += t.elapsed();
+                integration += since(t);
                 below = end;
             }
         };
@@ -353,17 +371,19 @@ impl<F: Friction> PhaseView<F> {
         if part == 0 {
             self.chunk0_done.store(self.fused, Ordering::Release);
         } else if !chunk0_done() {
-            let (t, mut b) = (Instant::now(), Backoff::default());
+            let (t, mut b) = (clock(), Backoff::default());
             while !chunk0_done() {
                 b.snooze();
             }
-            waited = t.elapsed();
+            waited = since(t);
         }
         integrate_below(rows.end);
         self.max_sq[part].store(max_sq.to_bits(), Ordering::Relaxed);
-        let ns = |d: Duration| d.as_nanos() as u64;
-        self.fused_ns[part][0].store(ns(t0.elapsed().saturating_sub(integration + waited)), Ordering::Relaxed);
-        self.fused_ns[part][1].store(ns(integration), Ordering::Relaxed);
+        if timed {
+            let ns = |d: Duration| d.as_nanos() as u64;
+            self.fused_ns[part][0].store(ns(since(t0).saturating_sub(integration + waited)), Ordering::Relaxed);
+            self.fused_ns[part][1].store(ns(integration), Ordering::Relaxed);
+        }
     }
 
     /// Integration phase `phase` over rows `r`; returns their largest squared displacement
@@ -602,6 +622,8 @@ impl<F: Friction> World<F> {
                 w.counters.t_force += t.elapsed();
             }
             let half_skin = 0.5 * w.dynamics.skin;
+            // The share of force work in a fused phase's wall time, as last timed.
+            let mut force_share = 1.0;
             if n > 0 {
                 let t = Instant::now();
                 crew.run_phase(OPEN, ROW_PARTS as u8, &work);
@@ -631,9 +653,12 @@ impl<F: Friction> World<F> {
                     let wall = t.elapsed();
                     // SAFETY: between phases.
                     let v = unsafe { &*view_ptr.get() };
-                    let sum = |k: usize| v.fused_ns.iter().map(|p| p[k].load(Ordering::Relaxed)).sum::<u64>();
-                    let (f, i) = (sum(0), sum(1));
-                    let force = wall.mul_f64(if f + i > 0 { f as f64 / (f + i) as f64 } else { 1.0 });
+                    if v.timed() {
+                        let sum = |k: usize| v.fused_ns.iter().map(|p| p[k].load(Ordering::Relaxed)).sum::<u64>();
+                        let (f, i) = (sum(0), sum(1));
+                        force_share = if f + i > 0 { f as f64 / (f + i) as f64 } else { 1.0 };
+                    }
+                    let force = wall.mul_f64(force_share);
                     w.counters.t_force += force;
                     w.counters.t_integrate += wall.saturating_sub(force);
                 } else {
