@@ -62,3 +62,22 @@ fn integrating_during_the_force_kernel_changes_no_bit() {
     assert!(state_bits(&one) == reference, "one thread (integrating during the kernel) against step by step");
     assert!(state_bits(&two) == reference, "two threads against step by step");
 }
+
+/// Inside a run only one fused phase in 64 times its parts' force and integration work; the
+/// others split their wall time in that proportion. The split must still count the fused
+/// phases' integration: were the proportion never taken (all of a phase counted as force),
+/// the integration time would be that of the run's first and last half-steps alone (0.24% of
+/// the stepping time, measured with the proportion forced to 1); with it, the integration is
+/// 30-40% of a step on this small layer.
+#[test]
+fn the_run_report_splits_the_fused_phases_into_force_and_integration() {
+    let (_, mut w) = common::deposited("paper-100", 1);
+    let before = *w.counters();
+    w.run(640);
+    let k = w.counters();
+    let force = (k.t_force - before.t_force).as_secs_f64();
+    let integration = (k.t_integrate - before.t_integrate).as_secs_f64();
+    assert!(force > 0.0, "force time counted");
+    let share = integration / (force + integration);
+    assert!(share > 0.01, "integration share {share:.4} of the stepping time");
+}
