@@ -408,18 +408,11 @@ fn killed_plain_run_resumes_bit_identically() {
     let resume: Vec<String> = ["run", "--resume", s(&partial), "--checkpoint-every", "0.1", "--quiet", "--out", s(&k)]
         .map(String::from)
         .to_vec();
-    let mut first = true;
-    let mut kills = 0;
-    for delay in delays(13, 3, 0.0, 0.15) {
-        let a = if first { args(&k) } else { resume.clone() };
-        first = false;
-        if kill_after_checkpoint(&a, &partial, delay) {
-            break;
-        }
-        kills += 1;
-    }
-    assert!(kills > 0, "the run finished before its first kill");
-    // SIGINT: exit 130 and one line naming the command that continues the run.
+    let delays = delays(13, 3, 0.0, 0.15);
+    let (first, later) = (delays[0], &delays[1..]);
+    assert!(!kill_after_checkpoint(&args(&k), &partial, first), "the run finished before its first kill");
+    // SIGINT, while a partial checkpoint is there to resume from: exit 130 and one line naming
+    // the command that continues the run (or success, had it finished meanwhile).
     let child = bin().args(&resume).stdout(Stdio::null()).stderr(Stdio::piped()).spawn().unwrap();
     std::thread::sleep(Duration::from_millis(150));
     Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
@@ -429,6 +422,12 @@ fn killed_plain_run_resumes_bit_identically() {
         assert!(err.contains(&format!("resume with: granresp run --resume {}", s(&partial))), "{err}");
     } else {
         assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    }
+    // More kills of the resumed run, until one finds it finished.
+    for &delay in later {
+        if !partial.exists() || kill_after_checkpoint(&resume, &partial, delay) {
+            break;
+        }
     }
     while partial.exists() {
         let out = bin().args(&resume).output().unwrap();
