@@ -291,7 +291,7 @@ unsafe fn block_geometry(inp: &KernelInput, base: usize) -> BlockGeometry {
     let [dx, dy, dvx, dvy, spin, dvx_damp, dvy_damp, spin_damp] = unsafe { relative_fields(&inp.pack, ri, rj) };
     let dx = dx.wrap_delta(inp.width);
     let d2 = dx * dx + dy * dy;
-    let rs = V::from(&inp.slot.r_i[base..base + LANES]) + V::from(&inp.slot.r_j[base..base + LANES]);
+    let rs = V::load(&inp.slot.r_i, base) + V::load(&inp.slot.r_j, base);
     let touch = d2.simd_lt(rs * rs);
     let d = d2.sqrt();
     let inv_d = V::ONE / d;
@@ -401,7 +401,7 @@ fn block_forces<F: Friction>(
     }
     let (nx, ny) = (g.nx, g.ny);
     let vn = g.dvx_damp * nx + g.dvy_damp * ny;
-    let gn = V::from(&inp.slot.gn[base..base + LANES]);
+    let gn = V::load(&inp.slot.gn, base);
     let mut f_n = c.kn * g.delta - gn * vn;
     if inp.law.limit_damping {
         f_n = f_n.simd_lt(zero).select(zero, f_n);
@@ -411,7 +411,7 @@ fn block_forces<F: Friction>(
     if F::ON {
         let vt = -g.dvx * ny + g.dvy * nx - g.spin;
         let vt_damp = -g.dvx_damp * ny + g.dvy_damp * nx - g.spin_damp;
-        let mut s = V::from(&out.s[local..local + LANES]) + vt * c.dt;
+        let mut s = V::load(out.s, local) + vt * c.dt;
         ft = -c.kt * s - c.gt * vt_damp;
         let limit = c.mu * f_n.simd_lt(zero).select(zero, f_n);
         let slide = ft.abs().simd_gt(limit) & touch;
@@ -428,7 +428,7 @@ fn block_forces<F: Friction>(
     let px = f_n * nx + ft * -ny;
     let py = f_n * ny + ft * nx;
     let (ti, tj) = if F::ON {
-        let radius = |col: &[f64]| V::from(&col[base..base + LANES]);
+        let radius = |col: &[f64]| V::load(col, base);
         (-(radius(&inp.slot.r_i) * ft), -(radius(&inp.slot.r_j) * ft))
     } else {
         (zero, zero)
@@ -481,11 +481,55 @@ unsafe fn scatter(
     }
 }
 
-/// [`scatter`] without AVX-512: [`add_pair`] lane by lane in slot order (indices checked).
+/// [`scatter`] with AVX2 (no AVX-512): the same 4-wide additions in the same order, the
+/// lanes' vectors made by two 4x4 transposes per grain side, and the lanes not in `bits`
+/// zeroed by a lane mask (their `+0` and `-0` leave an accumulator unchanged bit for bit:
+/// `a + (-0)` is `a` for every `a`).
 ///
 /// # Safety
-/// None needed; `unsafe` only to share the AVX-512 variant's signature.
-#[cfg(not(target_feature = "avx512f"))]
+/// Every row of `ri` and `rj` is below `acc.len()`.
+#[cfg(all(target_feature = "avx2", not(target_feature = "avx512f")))]
+#[inline(always)]
+unsafe fn scatter(
+    acc: &mut RowsMut<Accum>,
+    ri: &[usize; LANES],
+    rj: &[usize; LANES],
+    [px, py, ti, tj]: [V; 4],
+    bits: u32,
+) {
+    use crate::engine::force::lanes::{halves, transpose4};
+    use std::arch::x86_64::*;
+    let [px, py, ti, tj] = [px, py, ti, tj].map(halves);
+    // SAFETY: AVX2 is enabled at compile time (this item's cfg); every load and store
+    // touches one whole `Accum` (32 bytes, 32-aligned) of a grain in bounds (the caller's
+    // contract).
+    unsafe {
+        let lane_bits = _mm256_setr_epi64x(1, 2, 4, 8);
+        let (zero, sign) = (_mm256_setzero_pd(), _mm256_set1_pd(-0.0));
+        for h in 0..2 {
+            // All-ones in lane `l` when bit `4h + l` of `bits` is set.
+            let set = _mm256_and_si256(_mm256_set1_epi64x(i64::from((bits >> (4 * h)) as u8)), lane_bits);
+            let mask = _mm256_castsi256_pd(_mm256_cmpeq_epi64(set, lane_bits));
+            let (x, y) = (_mm256_and_pd(px[h], mask), _mm256_and_pd(py[h], mask));
+            let on_i = transpose4([x, y, _mm256_and_pd(ti[h], mask), zero]);
+            let on_j = transpose4([_mm256_xor_pd(x, sign), _mm256_xor_pd(y, sign), _mm256_and_pd(tj[h], mask), zero]);
+            for l in 0..LANES / 2 {
+                let add = |a: &mut Accum, v: __m256d| {
+                    let p = a.0.as_mut_ptr();
+                    _mm256_store_pd(p, _mm256_add_pd(_mm256_load_pd(p), v));
+                };
+                add(acc.get_unchecked_mut(ri[4 * h + l]), on_i[l]);
+                add(acc.get_unchecked_mut(rj[4 * h + l]), on_j[l]);
+            }
+        }
+    }
+}
+
+/// [`scatter`] without AVX2: [`add_pair`] lane by lane in slot order (indices checked).
+///
+/// # Safety
+/// None needed; `unsafe` only to share the vector variants' signature.
+#[cfg(not(target_feature = "avx2"))]
 #[inline(always)]
 unsafe fn scatter(
     acc: &mut RowsMut<Accum>,

@@ -91,7 +91,9 @@ impl Lane for f64x8 {
     }
     #[inline(always)]
     fn load(col: &[f64], k: usize) -> f64x8 {
-        f64x8::from(&col[k..k + 8])
+        // From an array, not `From<&[f64]>`: that one zeroes a vector and copies a slice of
+        // any length into it, which the compiler does not always reduce to two loads.
+        f64x8::new(*col[k..].first_chunk::<8>().expect("eight values"))
     }
     #[inline(always)]
     fn store(self, col: &mut [f64], k: usize) {
@@ -210,8 +212,33 @@ fn sum_accums8(acc: &[&mut [Accum]; CHUNKS], live: u8, k: usize) -> [f64x8; 3] {
     }
 }
 
-/// [`Lane::sum_accums`] for eight grains without AVX-512: lane by lane.
-#[cfg(not(target_feature = "avx512f"))]
+/// [`Lane::sum_accums`] for eight grains with AVX2 (no AVX-512): each grain's 32-byte
+/// accumulators summed as one 4-wide vector per chunk (the same additions, in the same order,
+/// as lane by lane), then two 4x4 transposes into `[f_x, f_y, torque]` vectors.
+#[cfg(all(target_feature = "avx2", not(target_feature = "avx512f")))]
+#[inline(always)]
+fn sum_accums8(acc: &[&mut [Accum]; CHUNKS], live: u8, k: usize) -> [f64x8; 3] {
+    use std::arch::x86_64::*;
+    // SAFETY: AVX2 (hence AVX) is enabled at compile time; every load reads one whole
+    // `Accum` (32 bytes, 32-aligned) of grains `k .. k + 8`, in bounds by the slice index.
+    unsafe {
+        // A loop, not `array::from_fn`: the compiler left that closure out of line here.
+        let mut rows = [_mm256_setzero_pd(); 8];
+        for (c, a) in acc.iter().enumerate() {
+            if has_chunk(live, c) {
+                for (s, a) in rows.iter_mut().zip(&a[k..k + 8]) {
+                    *s = _mm256_add_pd(*s, _mm256_load_pd(a.0.as_ptr()));
+                }
+            }
+        }
+        let lo = transpose4([rows[0], rows[1], rows[2], rows[3]]);
+        let hi = transpose4([rows[4], rows[5], rows[6], rows[7]]);
+        std::array::from_fn(|f| from_halves([lo[f], hi[f]]))
+    }
+}
+
+/// [`Lane::sum_accums`] for eight grains without AVX2: lane by lane.
+#[cfg(not(target_feature = "avx2"))]
 #[inline(always)]
 fn sum_accums8(acc: &[&mut [Accum]; CHUNKS], live: u8, k: usize) -> [f64x8; 3] {
     std::array::from_fn(|f| {
@@ -225,8 +252,67 @@ fn live_buffers<'a>(acc: &'a [&mut [Accum]; CHUNKS], live: u8) -> impl Iterator<
     acc.iter().enumerate().filter(move |&(c, _)| has_chunk(live, c)).map(|(_, a)| &**a)
 }
 
-/// The 8x8 transpose of eight rows (no AVX-512: `wide`'s element-wise transpose).
-#[cfg(not(target_feature = "avx512f"))]
+/// The 8x8 transpose of eight rows with AVX2 (no AVX-512): four 4x4 register transposes of
+/// the rows' 256-bit halves (32 shuffles). `wide`'s element-wise `f64x8::transpose` moves the
+/// 64 values one by one through memory, and on AMD Zen 3 its loads wait on the stores they
+/// partly overlap (store-to-load forwarding fails): it was a third of a paper-1600 step.
+#[cfg(all(target_feature = "avx2", not(target_feature = "avx512f")))]
+#[inline(always)]
+pub fn transpose8(rows: [f64x8; 8]) -> [f64x8; 8] {
+    let h = rows.map(halves);
+    // Block (a, b) of the result: fields 4a..4a+4 of rows 4b..4b+4, transposed.
+    let block = |a: usize, b: usize| transpose4(std::array::from_fn(|l| h[4 * b + l][a]));
+    let (b00, b01, b10, b11) = (block(0, 0), block(0, 1), block(1, 0), block(1, 1));
+    std::array::from_fn(|f| if f < 4 { from_halves([b00[f], b01[f]]) } else { from_halves([b10[f - 4], b11[f - 4]]) })
+}
+
+/// The 4x4 transpose of four 256-bit rows, `out[f]` lane `l` = `r[l]` lane `f` (four
+/// unpacks, four 128-bit lane permutes).
+#[cfg(all(target_feature = "avx2", not(target_feature = "avx512f")))]
+#[inline(always)]
+pub fn transpose4(r: [std::arch::x86_64::__m256d; 4]) -> [std::arch::x86_64::__m256d; 4] {
+    use std::arch::x86_64::*;
+    // SAFETY: AVX is enabled at compile time (this item's cfg); register operations only.
+    unsafe {
+        // t0 = (r0.0, r1.0, r0.2, r1.2), t1 = (r0.1, r1.1, r0.3, r1.3), t2 and t3 from r2, r3.
+        let (t0, t1) = (_mm256_unpacklo_pd(r[0], r[1]), _mm256_unpackhi_pd(r[0], r[1]));
+        let (t2, t3) = (_mm256_unpacklo_pd(r[2], r[3]), _mm256_unpackhi_pd(r[2], r[3]));
+        [
+            _mm256_permute2f128_pd::<0x20>(t0, t2),
+            _mm256_permute2f128_pd::<0x20>(t1, t3),
+            _mm256_permute2f128_pd::<0x31>(t0, t2),
+            _mm256_permute2f128_pd::<0x31>(t1, t3),
+        ]
+    }
+}
+
+/// The two 256-bit halves of `v`: lanes 0-3 and 4-7.
+#[cfg(all(target_feature = "avx2", not(target_feature = "avx512f")))]
+#[inline(always)]
+pub fn halves(v: f64x8) -> [std::arch::x86_64::__m256d; 2] {
+    use std::arch::x86_64::*;
+    let a = v.as_array();
+    // SAFETY: AVX is enabled at compile time; both loads read inside `a` (eight values).
+    unsafe { [_mm256_loadu_pd(a.as_ptr()), _mm256_loadu_pd(a.as_ptr().add(4))] }
+}
+
+/// The vector whose lanes 0-3 are `h[0]` and 4-7 are `h[1]`.
+#[cfg(all(target_feature = "avx2", not(target_feature = "avx512f")))]
+#[inline(always)]
+pub fn from_halves(h: [std::arch::x86_64::__m256d; 2]) -> f64x8 {
+    use std::arch::x86_64::*;
+    let mut a = [0.0f64; 8];
+    // SAFETY: AVX is enabled at compile time; both stores write inside `a` (eight values).
+    unsafe {
+        _mm256_storeu_pd(a.as_mut_ptr(), h[0]);
+        _mm256_storeu_pd(a.as_mut_ptr().add(4), h[1]);
+    }
+    f64x8::from(a)
+}
+
+/// The 8x8 transpose of eight rows (neither AVX-512 nor AVX2: `wide`'s element-wise
+/// transpose).
+#[cfg(not(target_feature = "avx2"))]
 #[inline(always)]
 pub fn transpose8(rows: [f64x8; 8]) -> [f64x8; 8] {
     f64x8::transpose(rows)

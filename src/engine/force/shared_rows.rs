@@ -97,11 +97,12 @@ impl<T> RowsMut<'_, T> {
         unsafe { &mut *self.ptr.add(k) }
     }
 
-    /// Row `k`, writable, without a bounds check (for the AVX-512 scatter, its only user).
+    /// Row `k`, writable, without a bounds check (for the AVX-512 and AVX2 scatters, its
+    /// only users).
     ///
     /// # Safety
     /// `k < len()`.
-    #[cfg(target_feature = "avx512f")]
+    #[cfg(target_feature = "avx2")]
     #[inline(always)]
     pub(crate) unsafe fn get_unchecked_mut(&mut self, k: usize) -> &mut T {
         // SAFETY: the caller's contract and the constructor's; `&mut self` keeps it unique.
