@@ -175,25 +175,68 @@ fn a_bad_record_path_is_refused_before_anything_is_measured() {
     assert_refused(&granresp(&["bench", "--record", &s(&hist), "--from-json", &s(&json)]), &["other.csv"]);
 }
 
+/// One line of a history file, CPU model "Test CPU", min `m - 1` and max `m + 2`.
+#[allow(clippy::too_many_arguments)]
+fn line(
+    run: u32,
+    commit: &str,
+    dirty: &str,
+    quick: &str,
+    layer: &str,
+    grains: u32,
+    figure: &str,
+    t: u32,
+    m: f64,
+) -> String {
+    format!(
+        "{run},2026-12-16T10:00:0{run}Z,{commit},{dirty},Test CPU,2,{quick},5,{layer},{grains},{figure},{t},u,{},{m},{}\n",
+        m - 1.0,
+        m + 2.0
+    )
+}
+
+/// The circles of a history SVG: the markers, filled (one per point and one per legend entry),
+/// by fill colour; and the error bars' open circles at the medians (one per point), by stroke.
+fn circles_by_colour(svg: &str) -> (BTreeMap<String, usize>, BTreeMap<String, usize>) {
+    let attr = |tag: &str, name: &str| {
+        tag.split(&format!(" {name}=\"")).nth(1).unwrap().split('"').next().unwrap().to_string()
+    };
+    let (mut markers, mut bars): (BTreeMap<String, usize>, BTreeMap<String, usize>) = Default::default();
+    for tag in svg.split("<circle").skip(1) {
+        match attr(tag, "fill").as_str() {
+            "none" => *bars.entry(attr(tag, "stroke")).or_default() += 1,
+            fill => *markers.entry(fill.to_string()).or_default() += 1,
+        }
+    }
+    (markers, bars)
+}
+
+#[test]
+fn the_history_plot_draws_each_cpu_model_apart() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("h.csv");
+    let step = "step (World::run)";
+    let mut text = format!("{HEADER}\n");
+    text += &line(1, "c111111", "false", "false", "paper-100", 120, step, 1, 30.0);
+    text += &line(2, "c222222", "false", "false", "paper-100", 120, step, 1, 31.0);
+    text += &line(3, "c333333", "false", "false", "paper-100", 120, step, 1, 15.0).replace("Test CPU", "Other CPU");
+    std::fs::write(&csv, &text).unwrap();
+    let stem = dir.path().join("bench_history");
+    let o = granresp(&["bench", "--plot-history", &s(&csv), "--out", &s(&stem)]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let svg = std::fs::read_to_string(dir.path().join("bench_history.svg")).unwrap();
+    let mut counts: Vec<usize> = circles_by_colour(&svg).0.values().copied().collect();
+    counts.sort();
+    assert_eq!(counts, [2, 3], "one series of 2 points on Test CPU, one of 1 on Other CPU");
+    for label in ["paper-100, 1 thread (Test CPU)", "paper-100, 1 thread (Other CPU)"] {
+        assert!(svg.lines().any(|l| l.trim() == label), "no text {label} in the SVG");
+    }
+}
+
 #[test]
 fn the_history_plot_has_one_series_per_size_and_thread_count_and_one_point_per_run() {
     let dir = tempfile::tempdir().unwrap();
     let csv = dir.path().join("h.csv");
-    let line = |run: u32,
-                commit: &str,
-                dirty: &str,
-                quick: &str,
-                layer: &str,
-                grains: u32,
-                figure: &str,
-                t: u32,
-                m: f64| {
-        format!(
-            "{run},2026-12-16T10:00:0{run}Z,{commit},{dirty},Test CPU,2,{quick},5,{layer},{grains},{figure},{t},u,{},{m},{}\n",
-            m - 1.0,
-            m + 2.0
-        )
-    };
     let step = "step (World::run)";
     let mut text = format!("{HEADER}\n");
     text += &line(1, "c111111", "false", "false", "paper-100", 120, step, 1, 30.0);
@@ -212,18 +255,8 @@ fn the_history_plot_has_one_series_per_size_and_thread_count_and_one_point_per_r
     let png = std::fs::read(dir.path().join("bench_history.png")).unwrap();
     assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
     let svg = std::fs::read_to_string(dir.path().join("bench_history.svg")).unwrap();
-    // The markers, filled, one per point and one in the legend, one colour per series; and the
-    // error bars' open circles at the medians, one per point, in the same colour.
-    let attr = |tag: &str, name: &str| {
-        tag.split(&format!(" {name}=\"")).nth(1).unwrap().split('"').next().unwrap().to_string()
-    };
-    let (mut markers, mut bars): (BTreeMap<String, usize>, BTreeMap<String, usize>) = Default::default();
-    for tag in svg.split("<circle").skip(1) {
-        match attr(tag, "fill").as_str() {
-            "none" => *bars.entry(attr(tag, "stroke")).or_default() += 1,
-            fill => *markers.entry(fill.to_string()).or_default() += 1,
-        }
-    }
+    // One marker colour per series, and the bars in the same colour.
+    let (markers, bars) = circles_by_colour(&svg);
     let mut counts: Vec<usize> = markers.values().copied().collect();
     counts.sort();
     assert_eq!(

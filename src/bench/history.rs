@@ -201,8 +201,10 @@ pub fn record(path: &Path, report: &Report, utc: &str) -> Result<u64> {
 
 /// The history's figure `<stem>.svg/.png`: the step rate (M particle-steps/s, median with a
 /// min-max bar) of every run that is not `--quick`, in the file's order, one line per (layer,
-/// threads), the x axis labelled with each run's commit (`*` when dirty). A history without
-/// such a line is refused.
+/// threads), the x axis labelled with each run's commit (`*` when dirty). When the runs come
+/// from more than one CPU model, each model has lines of its own, named after it: a line
+/// joining two machines' rates would show their difference as a change of the code. A
+/// history without such a line is refused.
 pub fn plot_history(lines: &[HistoryLine], stem: &Path) -> Result<[PathBuf; 2]> {
     let steps: Vec<&HistoryLine> = lines.iter().filter(|l| l.figure == STEP_FIGURE && !l.quick).collect();
     ensure!(!steps.is_empty(), "no '{STEP_FIGURE}' line of a run without --quick to plot");
@@ -214,12 +216,20 @@ pub fn plot_history(lines: &[HistoryLine], stem: &Path) -> Result<[PathBuf; 2]> 
             labels.push(format!("{}{}", l.commit, if l.dirty == Some(true) { "*" } else { "" }));
         }
     }
-    // Ordered by size, then threads.
-    let mut tracks: BTreeMap<(usize, &str, usize), Track> = BTreeMap::new();
+    let mut cpus: Vec<&str> = Vec::new();
+    for l in &steps {
+        if !cpus.contains(&l.cpu.as_str()) {
+            cpus.push(&l.cpu);
+        }
+    }
+    // Ordered by CPU model (in the order they first appear), then size, then threads.
+    let mut tracks: BTreeMap<(usize, usize, &str, usize), Track> = BTreeMap::new();
     for l in &steps {
         let t = l.threads.unwrap_or(1);
-        let track = tracks.entry((l.grains, &l.layer, t)).or_insert_with(|| Track {
-            label: format!("{}, {t} thread{}", l.layer, if t == 1 { "" } else { "s" }),
+        let cpu = cpus.iter().position(|&c| c == l.cpu).expect("listed");
+        let on = if cpus.len() > 1 { format!(" ({})", l.cpu) } else { String::new() };
+        let track = tracks.entry((cpu, l.grains, &l.layer, t)).or_insert_with(|| Track {
+            label: format!("{}, {t} thread{}{on}", l.layer, if t == 1 { "" } else { "s" }),
             x: Vec::new(),
             median: Vec::new(),
             min: Vec::new(),
