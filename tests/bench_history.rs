@@ -211,6 +211,18 @@ fn circles_by_colour(svg: &str) -> (BTreeMap<String, usize>, BTreeMap<String, us
     (markers, bars)
 }
 
+/// Writes `text` as the history `csv` and plots it with `granresp bench --plot-history` into
+/// `bench_history.svg` and `.png` beside it; checks that both were written and returns the SVG.
+fn plotted(csv: &Path, text: &str) -> String {
+    std::fs::write(csv, text).unwrap();
+    let stem = csv.with_file_name("bench_history");
+    let o = granresp(&["bench", "--plot-history", &s(csv), "--out", &s(&stem)]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let png = std::fs::read(stem.with_extension("png")).unwrap();
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+    std::fs::read_to_string(stem.with_extension("svg")).unwrap()
+}
+
 #[test]
 fn the_history_plot_draws_each_cpu_model_apart() {
     let dir = tempfile::tempdir().unwrap();
@@ -220,11 +232,7 @@ fn the_history_plot_draws_each_cpu_model_apart() {
     text += &line(1, "c111111", "false", "false", "paper-100", 120, step, 1, 30.0);
     text += &line(2, "c222222", "false", "false", "paper-100", 120, step, 1, 31.0);
     text += &line(3, "c333333", "false", "false", "paper-100", 120, step, 1, 15.0).replace("Test CPU", "Other CPU");
-    std::fs::write(&csv, &text).unwrap();
-    let stem = dir.path().join("bench_history");
-    let o = granresp(&["bench", "--plot-history", &s(&csv), "--out", &s(&stem)]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let svg = std::fs::read_to_string(dir.path().join("bench_history.svg")).unwrap();
+    let svg = plotted(&csv, &text);
     let mut counts: Vec<usize> = circles_by_colour(&svg).0.values().copied().collect();
     counts.sort();
     assert_eq!(counts, [2, 3], "one series of 2 points on Test CPU, one of 1 on Other CPU");
@@ -248,13 +256,8 @@ fn the_history_plot_has_one_series_per_size_and_thread_count_and_one_point_per_r
     text += &line(3, "c333333", "false", "false", "paper-100", 120, step, 1, 32.0);
     text += &line(3, "c333333", "false", "false", "paper-400", 440, step, 1, 36.0);
     text += &line(4, "c444444", "true", "false", "paper-100", 120, step, 1, 31.0);
-    std::fs::write(&csv, &text).unwrap();
+    let svg = plotted(&csv, &text);
     let stem = dir.path().join("bench_history");
-    let o = granresp(&["bench", "--plot-history", &s(&csv), "--out", &s(&stem)]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let png = std::fs::read(dir.path().join("bench_history.png")).unwrap();
-    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
-    let svg = std::fs::read_to_string(dir.path().join("bench_history.svg")).unwrap();
     // One marker colour per series, and the bars in the same colour.
     let (markers, bars) = circles_by_colour(&svg);
     let mut counts: Vec<usize> = markers.values().copied().collect();

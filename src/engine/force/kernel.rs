@@ -471,14 +471,20 @@ unsafe fn scatter(
         let lanes =
             transpose_m512(rows.map(|v| _mm512_maskz_mov_pd(bits as u8, _mm512_loadu_pd(v.as_array().as_ptr()))));
         for l in 0..LANES {
-            let add = |a: &mut Accum, v: __m256d| {
-                let p = a.0.as_mut_ptr();
-                _mm256_store_pd(p, _mm256_add_pd(_mm256_load_pd(p), v));
-            };
-            add(acc.get_unchecked_mut(ri[l]), _mm512_castpd512_pd256(lanes[l]));
-            add(acc.get_unchecked_mut(rj[l]), _mm512_extractf64x4_pd::<1>(lanes[l]));
+            add4(acc.get_unchecked_mut(ri[l]), _mm512_castpd512_pd256(lanes[l]));
+            add4(acc.get_unchecked_mut(rj[l]), _mm512_extractf64x4_pd::<1>(lanes[l]));
         }
     }
+}
+
+/// `a += v`, one 4-wide addition onto a grain's `[f_x, f_y, tau, 0]` (the vector scatters').
+#[cfg(target_feature = "avx2")]
+#[inline(always)]
+fn add4(a: &mut Accum, v: std::arch::x86_64::__m256d) {
+    use std::arch::x86_64::*;
+    let p = a.0.as_mut_ptr();
+    // SAFETY: AVX is enabled at compile time (this item's cfg); `Accum` is 32 bytes, 32-aligned.
+    unsafe { _mm256_store_pd(p, _mm256_add_pd(_mm256_load_pd(p), v)) }
 }
 
 /// [`scatter`] with AVX2 (no AVX-512): the same 4-wide additions in the same order, the
@@ -514,12 +520,8 @@ unsafe fn scatter(
             let on_i = transpose4([x, y, _mm256_and_pd(ti[h], mask), zero]);
             let on_j = transpose4([_mm256_xor_pd(x, sign), _mm256_xor_pd(y, sign), _mm256_and_pd(tj[h], mask), zero]);
             for l in 0..LANES / 2 {
-                let add = |a: &mut Accum, v: __m256d| {
-                    let p = a.0.as_mut_ptr();
-                    _mm256_store_pd(p, _mm256_add_pd(_mm256_load_pd(p), v));
-                };
-                add(acc.get_unchecked_mut(ri[4 * h + l]), on_i[l]);
-                add(acc.get_unchecked_mut(rj[4 * h + l]), on_j[l]);
+                add4(acc.get_unchecked_mut(ri[4 * h + l]), on_i[l]);
+                add4(acc.get_unchecked_mut(rj[4 * h + l]), on_j[l]);
             }
         }
     }
