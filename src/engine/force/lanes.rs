@@ -184,40 +184,12 @@ pub fn transpose_m512(r: [std::arch::x86_64::__m512d; 8]) -> [std::arch::x86_64:
     }
 }
 
-/// [`Lane::sum_accums`] for eight grains: each grain's 32-byte accumulators summed as one
-/// 4-wide vector per chunk (the same additions, in the same order, as lane by lane), then
-/// one transpose into `[f_x, f_y, torque]` vectors.
-#[cfg(target_feature = "avx512f")]
+/// The 32-byte accumulators `[f_x, f_y, torque, 0]` of grains `k .. k + 8`, each summed as
+/// one 4-wide vector over the chunks set in `live`, `(0 + a_0) + a_1` in chunk order: the
+/// same additions, in the same order, as lane by lane ([`Lane::sum_accums`] of `f64`).
+#[cfg(target_feature = "avx2")]
 #[inline(always)]
-fn sum_accums8(acc: &[&mut [Accum]; CHUNKS], live: u8, k: usize) -> [f64x8; 3] {
-    use std::arch::x86_64::*;
-    // SAFETY: AVX-512F (hence AVX) is enabled at compile time; every load reads one whole
-    // `Accum` (32 bytes, 32-aligned) of grain `k + l < k + 8`, in bounds by the slice index.
-    unsafe {
-        let rows: [__m512d; 8] = std::array::from_fn(|l| {
-            let mut s = _mm256_setzero_pd();
-            for (c, a) in acc.iter().enumerate() {
-                if has_chunk(live, c) {
-                    s = _mm256_add_pd(s, _mm256_load_pd(a[k + l].0.as_ptr()));
-                }
-            }
-            _mm512_zextpd256_pd512(s)
-        });
-        let cols = transpose_m512(rows);
-        std::array::from_fn(|f| {
-            let mut a = [0.0f64; 8];
-            _mm512_storeu_pd(a.as_mut_ptr(), cols[f]);
-            f64x8::from(a)
-        })
-    }
-}
-
-/// [`Lane::sum_accums`] for eight grains with AVX2 (no AVX-512): each grain's 32-byte
-/// accumulators summed as one 4-wide vector per chunk (the same additions, in the same order,
-/// as lane by lane), then two 4x4 transposes into `[f_x, f_y, torque]` vectors.
-#[cfg(all(target_feature = "avx2", not(target_feature = "avx512f")))]
-#[inline(always)]
-fn sum_accums8(acc: &[&mut [Accum]; CHUNKS], live: u8, k: usize) -> [f64x8; 3] {
+fn grain_accums8(acc: &[&mut [Accum]; CHUNKS], live: u8, k: usize) -> [std::arch::x86_64::__m256d; 8] {
     use std::arch::x86_64::*;
     // SAFETY: AVX2 (hence AVX) is enabled at compile time; every load reads one whole
     // `Accum` (32 bytes, 32-aligned) of grains `k .. k + 8`, in bounds by the slice index.
@@ -231,10 +203,37 @@ fn sum_accums8(acc: &[&mut [Accum]; CHUNKS], live: u8, k: usize) -> [f64x8; 3] {
                 }
             }
         }
-        let lo = transpose4([rows[0], rows[1], rows[2], rows[3]]);
-        let hi = transpose4([rows[4], rows[5], rows[6], rows[7]]);
-        std::array::from_fn(|f| from_halves([lo[f], hi[f]]))
+        rows
     }
+}
+
+/// [`Lane::sum_accums`] for eight grains: [`grain_accums8`], then one transpose into
+/// `[f_x, f_y, torque]` vectors.
+#[cfg(target_feature = "avx512f")]
+#[inline(always)]
+fn sum_accums8(acc: &[&mut [Accum]; CHUNKS], live: u8, k: usize) -> [f64x8; 3] {
+    use std::arch::x86_64::*;
+    // SAFETY: AVX-512F is enabled at compile time; register operations and stores into a
+    // local array only.
+    unsafe {
+        let cols = transpose_m512(grain_accums8(acc, live, k).map(|s| _mm512_zextpd256_pd512(s)));
+        std::array::from_fn(|f| {
+            let mut a = [0.0f64; 8];
+            _mm512_storeu_pd(a.as_mut_ptr(), cols[f]);
+            f64x8::from(a)
+        })
+    }
+}
+
+/// [`Lane::sum_accums`] for eight grains with AVX2 (no AVX-512): [`grain_accums8`], then two
+/// 4x4 transposes into `[f_x, f_y, torque]` vectors.
+#[cfg(all(target_feature = "avx2", not(target_feature = "avx512f")))]
+#[inline(always)]
+fn sum_accums8(acc: &[&mut [Accum]; CHUNKS], live: u8, k: usize) -> [f64x8; 3] {
+    let rows = grain_accums8(acc, live, k);
+    let lo = transpose4([rows[0], rows[1], rows[2], rows[3]]);
+    let hi = transpose4([rows[4], rows[5], rows[6], rows[7]]);
+    std::array::from_fn(|f| from_halves([lo[f], hi[f]]))
 }
 
 /// [`Lane::sum_accums`] for eight grains without AVX2: lane by lane.
