@@ -9,7 +9,7 @@
 
 use crate::engine::contact::friction::Friction;
 use crate::engine::contact::law::PackedGrain;
-use crate::engine::force::accum::{Accum, CHUNKS, has_chunk};
+use crate::engine::force::accum::{Accum, CHUNKS};
 use crate::engine::force::lanes::Lane;
 use crate::engine::grains::Grains;
 use wide::f64x8;
@@ -134,47 +134,51 @@ pub fn integrate_rows<F: Friction, const CLOSE: bool, const OPEN: bool>(
     let full = n / GROUP_ROWS * GROUP_ROWS;
     let mut max_sq = 0.0f64;
     for k in (0..full).step_by(GROUP_ROWS) {
-        max_sq = integrate_lanes::<F, f64x8, CLOSE, OPEN>(&mut r, k, h, dt, width).max_into(max_sq);
+        // SAFETY: every column is `n` long (asserted above) and `k + 8 <= full <= n`.
+        max_sq = unsafe { integrate_lanes::<F, f64x8, CLOSE, OPEN>(&mut r, k, h, dt, width) }.max_into(max_sq);
     }
     for k in full..n {
-        max_sq = integrate_lanes::<F, f64, CLOSE, OPEN>(&mut r, k, h, dt, width).max_into(max_sq);
+        // SAFETY: as above, `k < n`.
+        max_sq = unsafe { integrate_lanes::<F, f64, CLOSE, OPEN>(&mut r, k, h, dt, width) }.max_into(max_sq);
     }
     max_sq
 }
 
 /// [`integrate_rows`] for grains `k .. k + L::WIDTH`; returns their squared displacements
-/// since the last neighbour build (0 without `OPEN`).
+/// since the last neighbour build (0 without `OPEN`). Reads and writes without bounds checks.
+///
+/// # Safety
+/// Every column of `r` is at least `k + L::WIDTH` long.
 #[inline(always)]
-fn integrate_lanes<F: Friction, L: Lane, const CLOSE: bool, const OPEN: bool>(
+unsafe fn integrate_lanes<F: Friction, L: Lane, const CLOSE: bool, const OPEN: bool>(
     r: &mut Rows,
     k: usize,
     h: f64,
     dt: f64,
     width: f64,
 ) -> L {
+    // SAFETY (of `load`, `store` and the accumulators, records and chunk bits below): the
+    // caller's contract.
+    let load = |col: &[f64]| unsafe { L::load_unchecked(col, k) };
+    let store = |v: L, col: &mut [f64]| unsafe { v.store_unchecked(col, k) };
     let (hv, dtv) = (L::splat(h), L::splat(dt));
-    let im = L::load(r.inv_mass, k);
-    let ii = L::load(r.inv_inertia, k);
-    let (mut fx, mut fy, mut tq) = (L::load(r.fx, k), L::load(r.fy, k), L::load(r.torque, k));
-    let (mut vx, mut vy, mut omega) = (L::load(r.vx, k), L::load(r.vy, k), L::load(r.omega, k));
+    let im = load(r.inv_mass);
+    let ii = load(r.inv_inertia);
+    let (mut fx, mut fy, mut tq) = (load(r.fx), load(r.fy), load(r.torque));
+    let (mut vx, mut vy, mut omega) = (load(r.vx), load(r.vy), load(r.omega));
     if CLOSE {
-        let live = L::chunks_reaching(r.reached, k);
-        let [sx, sy, st] = L::sum_accums(&r.acc, live, k);
-        fx = sx + L::load(r.ext_fx, k);
-        fy = sy + (L::load(r.ext_fy, k) - L::load(r.weight, k));
+        let live = unsafe { L::chunks_reaching(r.reached, k) };
+        let [sx, sy, st] = unsafe { L::take_accums(&mut r.acc, live, k) };
+        fx = sx + load(r.ext_fx);
+        fy = sy + (load(r.ext_fy) - load(r.weight));
         if F::ON {
             tq = st;
         }
-        for (c, a) in r.acc.iter_mut().enumerate() {
-            if has_chunk(live, c) {
-                a[k..k + L::WIDTH].fill(Accum::default());
-            }
-        }
         if !OPEN {
-            fx.store(r.fx, k);
-            fy.store(r.fy, k);
+            store(fx, r.fx);
+            store(fy, r.fy);
             if F::ON {
-                tq.store(r.torque, k);
+                store(tq, r.torque);
             }
         }
         vx = vx + hv * fx * im;
@@ -195,22 +199,22 @@ fn integrate_lanes<F: Friction, L: Lane, const CLOSE: bool, const OPEN: bool>(
         } else {
             omega = L::splat(0.0);
         }
-        let x = (L::load(r.x, k) + dtv * vx).wrap_into(width);
-        let y = L::load(r.y, k) + dtv * vy;
-        x.store(r.x, k);
-        y.store(r.y, k);
-        let rad = L::load(r.r, k);
+        let x = (load(r.x) + dtv * vx).wrap_into(width);
+        let y = load(r.y) + dtv * vy;
+        store(x, r.x);
+        store(y, r.y);
+        let rad = load(r.r);
         let (u, ud) = (rad * omega, rad * (omega + alpha));
         let (vxd, vyd) = (vx + ax, vy + ay);
-        L::records_into([x, y, vx, vy, u, vxd, vyd, ud], &mut r.pack[k..k + L::WIDTH]);
-        let dx = (x - L::load(r.x_build, k)).wrap_delta(width);
-        let dy = y - L::load(r.y_build, k);
+        unsafe { L::records_into([x, y, vx, vy, u, vxd, vyd, ud], r.pack, k) };
+        let dx = (x - load(r.x_build)).wrap_delta(width);
+        let dy = y - load(r.y_build);
         d2 = dx * dx + dy * dy;
     }
-    vx.store(r.vx, k);
-    vy.store(r.vy, k);
+    store(vx, r.vx);
+    store(vy, r.vy);
     if F::ON {
-        omega.store(r.omega, k);
+        store(omega, r.omega);
     }
     d2
 }

@@ -291,7 +291,8 @@ unsafe fn block_geometry(inp: &KernelInput, base: usize) -> BlockGeometry {
     let [dx, dy, dvx, dvy, spin, dvx_damp, dvy_damp, spin_damp] = unsafe { relative_fields(&inp.pack, ri, rj) };
     let dx = dx.wrap_delta(inp.width);
     let d2 = dx * dx + dy * dy;
-    let rs = V::load(&inp.slot.r_i, base) + V::load(&inp.slot.r_j, base);
+    // SAFETY: the caller's contract.
+    let rs = unsafe { V::load_unchecked(&inp.slot.r_i, base) + V::load_unchecked(&inp.slot.r_j, base) };
     let touch = d2.simd_lt(rs * rs);
     let d = d2.sqrt();
     let inv_d = V::ONE / d;
@@ -358,7 +359,8 @@ pub fn simd_pairs_reporting<F: Friction>(
             *g = unsafe { block_geometry(inp, group + b * LANES) };
         }
         for (b, g) in staged[..blocks].iter().enumerate() {
-            counts = counts.merge(block_forces::<F>(inp, &c, g, group + b * LANES, slot0, out));
+            // SAFETY: as the block's geometry.
+            counts = counts.merge(unsafe { block_forces::<F>(inp, &c, g, group + b * LANES, slot0, out) });
         }
         if (k + 1) % REPORT_GROUPS == 0 {
             done_below(group + blocks * LANES);
@@ -378,8 +380,12 @@ struct LawLanes {
 
 /// The law and the scatter of the block from `base`, after its geometry `g`: histories
 /// written by slot, forces added onto the touching lanes' grains.
+///
+/// # Safety
+/// The block's slots, its history from `slot0` and its rows are in bounds (checked for the
+/// whole run by [`rows_in_bounds`]).
 #[inline(always)]
-fn block_forces<F: Friction>(
+unsafe fn block_forces<F: Friction>(
     inp: &KernelInput,
     c: &LawLanes,
     g: &BlockGeometry,
@@ -391,17 +397,21 @@ fn block_forces<F: Friction>(
     let local = base - slot0;
     let touch = g.touch;
     let touch_bits = touch.to_bitmask();
+    // SAFETY (of every access by slot below): the caller's contract.
+    let slots = local..local + LANES;
     if touch_bits == 0 {
         if F::ON {
-            out.s[local..local + LANES].fill(0.0);
-            out.sliding[local..local + LANES].fill(0);
-            out.f_n[local..local + LANES].fill(0.0);
+            unsafe {
+                out.s.get_unchecked_mut(slots.clone()).fill(0.0);
+                out.sliding.get_unchecked_mut(slots.clone()).fill(0);
+                out.f_n.get_unchecked_mut(slots).fill(0.0);
+            }
         }
         return KernelCounts::default();
     }
     let (nx, ny) = (g.nx, g.ny);
     let vn = g.dvx_damp * nx + g.dvy_damp * ny;
-    let gn = V::load(&inp.slot.gn, base);
+    let gn = unsafe { V::load_unchecked(&inp.slot.gn, base) };
     let mut f_n = c.kn * g.delta - gn * vn;
     if inp.law.limit_damping {
         f_n = f_n.simd_lt(zero).select(zero, f_n);
@@ -411,7 +421,7 @@ fn block_forces<F: Friction>(
     if F::ON {
         let vt = -g.dvx * ny + g.dvy * nx - g.spin;
         let vt_damp = -g.dvx_damp * ny + g.dvy_damp * nx - g.spin_damp;
-        let mut s = V::load(out.s, local) + vt * c.dt;
+        let mut s = unsafe { V::load_unchecked(out.s, local) } + vt * c.dt;
         ft = -c.kt * s - c.gt * vt_damp;
         let limit = c.mu * f_n.simd_lt(zero).select(zero, f_n);
         let slide = ft.abs().simd_gt(limit) & touch;
@@ -420,20 +430,21 @@ fn block_forces<F: Friction>(
             // Rare in a static layer: the division only when some lane slides.
             s = slide.select(-(ft + c.gt * vt_damp) / c.kt, s);
         }
-        out.s[local..local + LANES].copy_from_slice(touch.select(s, zero).as_array());
-        out.f_n[local..local + LANES].copy_from_slice(touch.select(f_n, zero).as_array());
         slide_bits = slide.to_bitmask();
-        out.sliding[local..local + LANES].copy_from_slice(&LANE_FLAGS[slide_bits as usize]);
+        unsafe {
+            touch.select(s, zero).store_unchecked(out.s, local);
+            touch.select(f_n, zero).store_unchecked(out.f_n, local);
+            out.sliding.get_unchecked_mut(slots).copy_from_slice(&LANE_FLAGS[slide_bits as usize]);
+        }
     }
     let px = f_n * nx + ft * -ny;
     let py = f_n * ny + ft * nx;
     let (ti, tj) = if F::ON {
-        let radius = |col: &[f64]| V::load(col, base);
+        let radius = |col: &[f64]| unsafe { V::load_unchecked(col, base) };
         (-(radius(&inp.slot.r_i) * ft), -(radius(&inp.slot.r_j) * ft))
     } else {
         (zero, zero)
     };
-    // SAFETY: the block's slots and rows are in bounds, as its geometry's were.
     unsafe {
         let (ri, rj) = block_rows(inp, base);
         scatter(&mut out.acc, &ri, &rj, [px, py, ti, tj], touch_bits);

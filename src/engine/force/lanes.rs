@@ -13,10 +13,16 @@ pub trait Lane: Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Se
     const WIDTH: usize;
     /// Every lane `v`.
     fn splat(v: f64) -> Self;
-    /// `col[k .. k + WIDTH]`.
-    fn load(col: &[f64], k: usize) -> Self;
-    /// Writes into `col[k .. k + WIDTH]`.
-    fn store(self, col: &mut [f64], k: usize);
+    /// `col[k .. k + WIDTH]`, without a bounds check (the loops check their whole run once).
+    ///
+    /// # Safety
+    /// `k + WIDTH <= col.len()`.
+    unsafe fn load_unchecked(col: &[f64], k: usize) -> Self;
+    /// Writes into `col[k .. k + WIDTH]`, without a bounds check.
+    ///
+    /// # Safety
+    /// `k + WIDTH <= col.len()`.
+    unsafe fn store_unchecked(self, col: &mut [f64], k: usize);
     /// Minimum image on a periodic axis of length `w`: `d - w` above `w/2`, `d + w` below `-w/2`
     /// (as [`crate::engine::neighbors::wrap_delta`]).
     fn wrap_delta(self, w: f64) -> Self;
@@ -26,15 +32,25 @@ pub trait Lane: Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Se
     /// `max(m, every lane)` by plain comparisons (a NaN lane is ignored).
     fn max_into(self, m: f64) -> f64;
     /// `[f_x, f_y, torque]` of grains `k .. k + WIDTH` summed over the accumulators of the
-    /// chunks set in `live`, `(0 + a_0) + a_1 + ...` in chunk order. A chunk left out holds
-    /// `+0` on these grains, so the sum is the one over every chunk bit for bit (`x + (+0)`
-    /// is `x` unless `x` is `-0`, and a sum that starts at `+0` never is).
-    fn sum_accums(acc: &[&mut [Accum]; CHUNKS], live: u8, k: usize) -> [Self; 3];
+    /// chunks set in `live`, `(0 + a_0) + a_1 + ...` in chunk order, each accumulator read
+    /// cleared to `+0` for the next force evaluation. A chunk left out holds `+0` on these
+    /// grains, so the sum is the one over every chunk bit for bit (`x + (+0)` is `x` unless
+    /// `x` is `-0`, and a sum that starts at `+0` never is).
+    ///
+    /// # Safety
+    /// `k + WIDTH` is at most the length of every buffer of `acc`.
+    unsafe fn take_accums(acc: &mut [&mut [Accum]; CHUNKS], live: u8, k: usize) -> [Self; 3];
     /// The chunks that reach any of grains `k .. k + WIDTH`: the union of their `reached` bits.
-    fn chunks_reaching(reached: &[u8], k: usize) -> u8;
-    /// Writes eight fields as `WIDTH` records: `records[l].v[f]` = lane `l` of `fields[f]`
-    /// (one 8x8 transpose for `f64x8`).
-    fn records_into(fields: [Self; 8], records: &mut [PackedGrain]);
+    ///
+    /// # Safety
+    /// `k + WIDTH <= reached.len()`.
+    unsafe fn chunks_reaching(reached: &[u8], k: usize) -> u8;
+    /// Writes eight fields as the `WIDTH` records from `records[k]`: `records[k + l].v[f]` =
+    /// lane `l` of `fields[f]` (one 8x8 transpose for `f64x8`).
+    ///
+    /// # Safety
+    /// `k + WIDTH <= records.len()`.
+    unsafe fn records_into(fields: [Self; 8], records: &mut [PackedGrain], k: usize);
 }
 
 impl Lane for f64 {
@@ -44,12 +60,16 @@ impl Lane for f64 {
         v
     }
     #[inline(always)]
-    fn load(col: &[f64], k: usize) -> f64 {
-        col[k]
+    unsafe fn load_unchecked(col: &[f64], k: usize) -> f64 {
+        debug_assert!(k < col.len());
+        // SAFETY: the caller's contract.
+        unsafe { *col.get_unchecked(k) }
     }
     #[inline(always)]
-    fn store(self, col: &mut [f64], k: usize) {
-        col[k] = self;
+    unsafe fn store_unchecked(self, col: &mut [f64], k: usize) {
+        debug_assert!(k < col.len());
+        // SAFETY: the caller's contract.
+        unsafe { *col.get_unchecked_mut(k) = self }
     }
     #[inline(always)]
     fn wrap_delta(self, w: f64) -> f64 {
@@ -70,16 +90,31 @@ impl Lane for f64 {
         if self > m { self } else { m }
     }
     #[inline(always)]
-    fn records_into(fields: [f64; 8], records: &mut [PackedGrain]) {
-        records[0].v = fields;
+    unsafe fn records_into(fields: [f64; 8], records: &mut [PackedGrain], k: usize) {
+        debug_assert!(k < records.len());
+        // SAFETY: the caller's contract.
+        unsafe { records.get_unchecked_mut(k).v = fields }
     }
     #[inline(always)]
-    fn sum_accums(acc: &[&mut [Accum]; CHUNKS], live: u8, k: usize) -> [f64; 3] {
-        std::array::from_fn(|f| live_buffers(acc, live).fold(0.0, |s, a| s + a[k].0[f]))
+    unsafe fn take_accums(acc: &mut [&mut [Accum]; CHUNKS], live: u8, k: usize) -> [f64; 3] {
+        let mut sum = [0.0; 3];
+        for (c, a) in acc.iter_mut().enumerate() {
+            if has_chunk(live, c) {
+                debug_assert!(k < a.len());
+                // SAFETY: the caller's contract.
+                let v = std::mem::take(unsafe { a.get_unchecked_mut(k) }).0;
+                for (s, v) in sum.iter_mut().zip(v) {
+                    *s += v;
+                }
+            }
+        }
+        sum
     }
     #[inline(always)]
-    fn chunks_reaching(reached: &[u8], k: usize) -> u8 {
-        reached[k]
+    unsafe fn chunks_reaching(reached: &[u8], k: usize) -> u8 {
+        debug_assert!(k < reached.len());
+        // SAFETY: the caller's contract.
+        unsafe { *reached.get_unchecked(k) }
     }
 }
 
@@ -90,14 +125,16 @@ impl Lane for f64x8 {
         f64x8::splat(v)
     }
     #[inline(always)]
-    fn load(col: &[f64], k: usize) -> f64x8 {
-        // From an array, not `From<&[f64]>`: that one zeroes a vector and copies a slice of
-        // any length into it, which the compiler does not always reduce to two loads.
-        f64x8::new(*col[k..].first_chunk::<8>().expect("eight values"))
+    unsafe fn load_unchecked(col: &[f64], k: usize) -> f64x8 {
+        debug_assert!(k + 8 <= col.len());
+        // SAFETY: the caller's contract; `[f64; 8]` has the alignment of `f64`.
+        f64x8::new(unsafe { col.as_ptr().add(k).cast::<[f64; 8]>().read() })
     }
     #[inline(always)]
-    fn store(self, col: &mut [f64], k: usize) {
-        col[k..k + 8].copy_from_slice(self.as_array());
+    unsafe fn store_unchecked(self, col: &mut [f64], k: usize) {
+        debug_assert!(k + 8 <= col.len());
+        // SAFETY: the caller's contract; `[f64; 8]` has the alignment of `f64`.
+        unsafe { col.as_mut_ptr().add(k).cast::<[f64; 8]>().write(self.to_array()) }
     }
     #[inline(always)]
     fn wrap_delta(self, w: f64) -> f64x8 {
@@ -116,18 +153,23 @@ impl Lane for f64x8 {
         self.to_array().iter().fold(m, |m, &v| v.max_into(m))
     }
     #[inline(always)]
-    fn records_into(fields: [f64x8; 8], records: &mut [PackedGrain]) {
-        for (record, v) in records[..8].iter_mut().zip(transpose8(fields)) {
-            record.v = v.to_array();
+    unsafe fn records_into(fields: [f64x8; 8], records: &mut [PackedGrain], k: usize) {
+        debug_assert!(k + 8 <= records.len());
+        for (l, v) in transpose8(fields).into_iter().enumerate() {
+            // SAFETY: the caller's contract.
+            unsafe { records.get_unchecked_mut(k + l).v = v.to_array() };
         }
     }
     #[inline(always)]
-    fn sum_accums(acc: &[&mut [Accum]; CHUNKS], live: u8, k: usize) -> [f64x8; 3] {
-        sum_accums8(acc, live, k)
+    unsafe fn take_accums(acc: &mut [&mut [Accum]; CHUNKS], live: u8, k: usize) -> [f64x8; 3] {
+        // SAFETY: the caller's contract.
+        unsafe { take_accums8(acc, live, k) }
     }
     #[inline(always)]
-    fn chunks_reaching(reached: &[u8], k: usize) -> u8 {
-        let mut w = u64::from_le_bytes(reached[k..k + 8].try_into().expect("eight rows"));
+    unsafe fn chunks_reaching(reached: &[u8], k: usize) -> u8 {
+        debug_assert!(k + 8 <= reached.len());
+        // SAFETY: the caller's contract.
+        let mut w = u64::from_le_bytes(unsafe { reached.as_ptr().add(k).cast::<[u8; 8]>().read() });
         w |= w >> 32;
         w |= w >> 16;
         w |= w >> 8;
@@ -185,21 +227,29 @@ pub fn transpose_m512(r: [std::arch::x86_64::__m512d; 8]) -> [std::arch::x86_64:
 }
 
 /// The 32-byte accumulators `[f_x, f_y, torque, 0]` of grains `k .. k + 8`, each summed as
-/// one 4-wide vector over the chunks set in `live`, `(0 + a_0) + a_1` in chunk order: the
-/// same additions, in the same order, as lane by lane ([`Lane::sum_accums`] of `f64`).
+/// one 4-wide vector over the chunks set in `live`, `(0 + a_0) + a_1` in chunk order (the
+/// same additions, in the same order, as lane by lane: [`Lane::take_accums`] of `f64`),
+/// and cleared to `+0`.
+///
+/// # Safety
+/// `k + 8` is at most the length of every buffer of `acc`.
 #[cfg(target_feature = "avx2")]
 #[inline(always)]
-fn grain_accums8(acc: &[&mut [Accum]; CHUNKS], live: u8, k: usize) -> [std::arch::x86_64::__m256d; 8] {
+unsafe fn take_grain_accums8(acc: &mut [&mut [Accum]; CHUNKS], live: u8, k: usize) -> [std::arch::x86_64::__m256d; 8] {
     use std::arch::x86_64::*;
-    // SAFETY: AVX2 (hence AVX) is enabled at compile time; every load reads one whole
-    // `Accum` (32 bytes, 32-aligned) of grains `k .. k + 8`, in bounds by the slice index.
+    // SAFETY: AVX2 (hence AVX) is enabled at compile time; every load and store touches one
+    // whole `Accum` (32 bytes, 32-aligned) of grains `k .. k + 8`, in bounds by the caller's
+    // contract.
     unsafe {
         // A loop, not `array::from_fn`: the compiler left that closure out of line here.
         let mut rows = [_mm256_setzero_pd(); 8];
-        for (c, a) in acc.iter().enumerate() {
+        for (c, a) in acc.iter_mut().enumerate() {
             if has_chunk(live, c) {
-                for (s, a) in rows.iter_mut().zip(&a[k..k + 8]) {
-                    *s = _mm256_add_pd(*s, _mm256_load_pd(a.0.as_ptr()));
+                debug_assert!(k + 8 <= a.len());
+                let p = a.as_mut_ptr().add(k).cast::<f64>();
+                for (l, s) in rows.iter_mut().enumerate() {
+                    *s = _mm256_add_pd(*s, _mm256_load_pd(p.add(4 * l)));
+                    _mm256_store_pd(p.add(4 * l), _mm256_setzero_pd());
                 }
             }
         }
@@ -207,16 +257,19 @@ fn grain_accums8(acc: &[&mut [Accum]; CHUNKS], live: u8, k: usize) -> [std::arch
     }
 }
 
-/// [`Lane::sum_accums`] for eight grains: [`grain_accums8`], then one transpose into
-/// `[f_x, f_y, torque]` vectors.
+/// [`Lane::take_accums`] for eight grains: [`take_grain_accums8`], then one transpose
+/// into `[f_x, f_y, torque]` vectors.
+///
+/// # Safety
+/// `k + 8` is at most the length of every buffer of `acc`.
 #[cfg(target_feature = "avx512f")]
 #[inline(always)]
-fn sum_accums8(acc: &[&mut [Accum]; CHUNKS], live: u8, k: usize) -> [f64x8; 3] {
+unsafe fn take_accums8(acc: &mut [&mut [Accum]; CHUNKS], live: u8, k: usize) -> [f64x8; 3] {
     use std::arch::x86_64::*;
-    // SAFETY: AVX-512F is enabled at compile time; register operations and stores into a
-    // local array only.
+    // SAFETY: AVX-512F is enabled at compile time; the accumulators by the caller's
+    // contract, then register operations and stores into a local array only.
     unsafe {
-        let cols = transpose_m512(grain_accums8(acc, live, k).map(|s| _mm512_zextpd256_pd512(s)));
+        let cols = transpose_m512(take_grain_accums8(acc, live, k).map(|s| _mm512_zextpd256_pd512(s)));
         std::array::from_fn(|f| {
             let mut a = [0.0f64; 8];
             _mm512_storeu_pd(a.as_mut_ptr(), cols[f]);
@@ -225,30 +278,31 @@ fn sum_accums8(acc: &[&mut [Accum]; CHUNKS], live: u8, k: usize) -> [f64x8; 3] {
     }
 }
 
-/// [`Lane::sum_accums`] for eight grains with AVX2 (no AVX-512): [`grain_accums8`], then two
-/// 4x4 transposes into `[f_x, f_y, torque]` vectors.
+/// [`Lane::take_accums`] for eight grains with AVX2 (no AVX-512):
+/// [`take_grain_accums8`], then two 4x4 transposes into `[f_x, f_y, torque]` vectors.
+///
+/// # Safety
+/// `k + 8` is at most the length of every buffer of `acc`.
 #[cfg(all(target_feature = "avx2", not(target_feature = "avx512f")))]
 #[inline(always)]
-fn sum_accums8(acc: &[&mut [Accum]; CHUNKS], live: u8, k: usize) -> [f64x8; 3] {
-    let rows = grain_accums8(acc, live, k);
+unsafe fn take_accums8(acc: &mut [&mut [Accum]; CHUNKS], live: u8, k: usize) -> [f64x8; 3] {
+    // SAFETY: the caller's contract.
+    let rows = unsafe { take_grain_accums8(acc, live, k) };
     let lo = transpose4([rows[0], rows[1], rows[2], rows[3]]);
     let hi = transpose4([rows[4], rows[5], rows[6], rows[7]]);
     std::array::from_fn(|f| from_halves([lo[f], hi[f]]))
 }
 
-/// [`Lane::sum_accums`] for eight grains without AVX2: lane by lane.
+/// [`Lane::take_accums`] for eight grains without AVX2: lane by lane.
+///
+/// # Safety
+/// `k + 8` is at most the length of every buffer of `acc`.
 #[cfg(not(target_feature = "avx2"))]
 #[inline(always)]
-fn sum_accums8(acc: &[&mut [Accum]; CHUNKS], live: u8, k: usize) -> [f64x8; 3] {
-    std::array::from_fn(|f| {
-        live_buffers(acc, live).fold(f64x8::ZERO, |s, a| s + f64x8::new(std::array::from_fn(|l| a[k + l].0[f])))
-    })
-}
-
-/// The buffers of the chunks set in `live`, in chunk order.
-#[inline(always)]
-fn live_buffers<'a>(acc: &'a [&mut [Accum]; CHUNKS], live: u8) -> impl Iterator<Item = &'a [Accum]> {
-    acc.iter().enumerate().filter(move |&(c, _)| has_chunk(live, c)).map(|(_, a)| &**a)
+unsafe fn take_accums8(acc: &mut [&mut [Accum]; CHUNKS], live: u8, k: usize) -> [f64x8; 3] {
+    // SAFETY: the caller's contract, lane by lane.
+    let lanes: [[f64; 3]; 8] = std::array::from_fn(|l| unsafe { f64::take_accums(acc, live, k + l) });
+    std::array::from_fn(|f| f64x8::new(std::array::from_fn(|l| lanes[l][f])))
 }
 
 /// The 8x8 transpose of eight rows with AVX2 (no AVX-512): four 4x4 register transposes of
@@ -333,18 +387,38 @@ mod tests {
         }
     }
 
+    /// `L::take_accums` of grains `k ..` on copies of the two chunk buffers `bufs`: the sums,
+    /// and the buffers after.
+    fn taken<L: Lane>(bufs: &[Vec<Accum>; 2], live: u8, k: usize) -> ([L; 3], [Vec<Accum>; 2]) {
+        let [mut a0, mut a1] = bufs.clone();
+        // SAFETY: both buffers hold 9 grains, and every call reads at most grains 1 to 8.
+        let sums = unsafe { L::take_accums(&mut [&mut a0[..], &mut a1[..]], live, k) };
+        (sums, [a0, a1])
+    }
+
     #[test]
-    fn accumulator_sums_match_lane_by_lane() {
-        let mut a0: Vec<Accum> = (0..9).map(|g| Accum([g as f64 + 0.1, -(g as f64), 0.5 * g as f64, 0.0])).collect();
-        let mut a1: Vec<Accum> = (0..9).map(|g| Accum([1e-17 * g as f64, -0.0, 3.0, 0.0])).collect();
-        let acc = [&mut a0[..], &mut a1[..]];
-        let v = f64x8::sum_accums(&acc, 0b11, 1);
+    fn accumulator_sums_match_lane_by_lane_and_clear_what_they_read() {
+        let bufs = [
+            (0..9).map(|g| Accum([g as f64 + 0.1, -(g as f64), 0.5 * g as f64, 0.0])).collect::<Vec<_>>(),
+            (0..9).map(|g| Accum([1e-17 * g as f64, -0.0, 3.0, 0.0])).collect(),
+        ];
+        let (v, after) = taken::<f64x8>(&bufs, 0b11, 1);
         for l in 0..8 {
-            let s = f64::sum_accums(&acc, 0b11, 1 + l);
+            let (s, _) = taken::<f64>(&bufs, 0b11, 1 + l);
             for f in 0..3 {
                 assert_eq!(v[f].as_array()[l].to_bits(), s[f].to_bits(), "field {f} lane {l}");
             }
         }
+        for (c, a) in after.iter().enumerate() {
+            assert_eq!(a[0], bufs[c][0], "grain 0 of chunk {c} is not read and stays");
+            for (g, e) in a.iter().enumerate().skip(1) {
+                assert_eq!(e.0.map(f64::to_bits), [0u64; 4], "grain {g} of chunk {c} cleared to +0");
+            }
+        }
+        let (_, after) = taken::<f64>(&bufs, 0b10, 3);
+        assert_eq!(after[0], bufs[0], "a chunk left out is not touched");
+        assert_eq!(after[1][3], Accum::default(), "the chunk read is cleared on its grain");
+        assert_eq!(after[1][4], bufs[1][4], "and on no other");
     }
 
     #[test]
@@ -352,13 +426,11 @@ mod tests {
         // Sums that are -0, +0, tiny and cancelling: leaving out a chunk that holds +0 there
         // gives the sum over both chunks bit for bit, in both lane widths.
         let vals = [-0.0, 0.0, 5e-324, -1.5, 1.5, 1e300];
-        let mut a0: Vec<Accum> =
-            (0..9).map(|g| Accum([vals[g % 6], -vals[(g + 1) % 6], vals[(g + 2) % 6], 0.0])).collect();
-        let mut zero: Vec<Accum> = vec![Accum::default(); 9];
-        for (live, first) in [(0b01u8, true), (0b10, false)] {
-            let acc = if first { [&mut a0[..], &mut zero[..]] } else { [&mut zero[..], &mut a0[..]] };
-            let both = f64x8::sum_accums(&acc, 0b11, 1);
-            let one = f64x8::sum_accums(&acc, live, 1);
+        let a0: Vec<Accum> = (0..9).map(|g| Accum([vals[g % 6], -vals[(g + 1) % 6], vals[(g + 2) % 6], 0.0])).collect();
+        let zero: Vec<Accum> = vec![Accum::default(); 9];
+        for (live, bufs) in [(0b01u8, [a0.clone(), zero.clone()]), (0b10, [zero.clone(), a0.clone()])] {
+            let (both, _) = taken::<f64x8>(&bufs, 0b11, 1);
+            let (one, _) = taken::<f64x8>(&bufs, live, 1);
             for l in 0..8 {
                 for f in 0..3 {
                     assert_eq!(
@@ -366,32 +438,37 @@ mod tests {
                         both[f].as_array()[l].to_bits(),
                         "vector {live:b} {f} {l}"
                     );
-                    let (s1, s2) = (f64::sum_accums(&acc, live, 1 + l), f64::sum_accums(&acc, 0b11, 1 + l));
+                    let (s1, s2) = (taken::<f64>(&bufs, live, 1 + l).0, taken::<f64>(&bufs, 0b11, 1 + l).0);
                     assert_eq!(s1[f].to_bits(), s2[f].to_bits(), "scalar {live:b} {f} {l}");
                 }
             }
         }
-        let acc = [&mut a0[..], &mut zero[..]];
-        assert_eq!(f64::sum_accums(&acc, 0, 0).map(f64::to_bits), [0.0f64.to_bits(); 3], "no chunk: +0");
+        let (none, _) = taken::<f64>(&[a0, zero], 0, 0);
+        assert_eq!(none.map(f64::to_bits), [0.0f64.to_bits(); 3], "no chunk: +0");
     }
 
     #[test]
     fn chunks_reaching_is_the_union_of_eight_rows() {
         let reached = [0u8, 0, 1, 0, 0, 0, 0, 0, 2, 0];
-        assert_eq!(f64x8::chunks_reaching(&reached, 0), 1);
-        assert_eq!(f64x8::chunks_reaching(&reached, 1), 3);
-        assert_eq!(f64x8::chunks_reaching(&reached, 2), 3);
-        assert_eq!(f64::chunks_reaching(&reached, 8), 2);
+        // SAFETY: every call reads inside the ten rows.
+        unsafe {
+            assert_eq!(f64x8::chunks_reaching(&reached, 0), 1);
+            assert_eq!(f64x8::chunks_reaching(&reached, 1), 3);
+            assert_eq!(f64x8::chunks_reaching(&reached, 2), 3);
+            assert_eq!(f64::chunks_reaching(&reached, 8), 2);
+        }
     }
 
     #[test]
     fn records_hold_lane_l_of_every_field() {
         let fields: [f64x8; 8] =
             std::array::from_fn(|f| f64x8::from(std::array::from_fn::<f64, 8, _>(|l| (f * 8 + l) as f64)));
-        let mut records = [PackedGrain::default(); 8];
-        f64x8::records_into(fields, &mut records);
-        for (l, r) in records.iter().enumerate() {
+        let mut records = [PackedGrain::default(); 10];
+        // SAFETY: records 1 to 8 of ten.
+        unsafe { f64x8::records_into(fields, &mut records, 1) };
+        for (l, r) in records[1..9].iter().enumerate() {
             assert_eq!(r.v, std::array::from_fn(|f| (f * 8 + l) as f64));
         }
+        assert_eq!([records[0].v, records[9].v], [[0.0; 8]; 2], "the records around are not written");
     }
 }
