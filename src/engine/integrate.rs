@@ -1,4 +1,5 @@
-//! Velocity Verlet for translation and rotation, as one fused pass per grain in `f64x8` lanes.
+//! Velocity Verlet for translation and rotation, as one fused pass per grain in vector lanes
+//! ([`GrainVector`]).
 //!
 //! One step: `v += dt/2 f/m` (and `w += dt/2 tau/I`), `x += dt v` (x wrapped into `[0, W)`),
 //! forces at the new positions, `v += dt/2 f/m`. The tangential spring advances with the
@@ -10,13 +11,15 @@
 use crate::engine::contact::friction::Friction;
 use crate::engine::contact::law::PackedGrain;
 use crate::engine::force::accum::{Accum, CHUNKS};
-use crate::engine::force::lanes::Lane;
+use crate::engine::force::lanes::{GrainLane, GrainVector, Lane};
 use crate::engine::grains::Grains;
-use wide::f64x8;
 
-/// Rows integrated together in one `f64x8` lane group; a run's last `len % GROUP_ROWS` rows
-/// go lane by lane (the same operations, so the same bits).
+/// Runs of rows handed to the integrator start at multiples of this many rows (a multiple
+/// of every build's [`GrainVector`] width). Within a run the rows go in [`GrainVector`]
+/// lane groups, and its last `len % width` rows lane by lane (the same operations, so the
+/// same bits).
 pub const GROUP_ROWS: usize = 8;
+const _: () = assert!(GROUP_ROWS.is_multiple_of(<GrainVector as Lane>::WIDTH), "a run starts at a whole lane group");
 
 /// Per-grain columns derived for the force evaluation of a step, re-ordered with the grains.
 #[derive(Clone, Debug, Default)]
@@ -131,11 +134,12 @@ pub fn integrate_rows<F: Friction, const CLOSE: bool, const OPEN: bool>(
         cols.iter().chain(&inputs).map(|c| c.len()).chain(bufs).chain([r.pack.len(), r.reached.len()]).all(|l| l == n),
         "integration columns differ in length"
     );
-    let full = n / GROUP_ROWS * GROUP_ROWS;
+    let lanes = <GrainVector as Lane>::WIDTH;
+    let full = n / lanes * lanes;
     let mut max_sq = 0.0f64;
-    for k in (0..full).step_by(GROUP_ROWS) {
-        // SAFETY: every column is `n` long (asserted above) and `k + 8 <= full <= n`.
-        max_sq = unsafe { integrate_lanes::<F, f64x8, CLOSE, OPEN>(&mut r, k, h, dt, width) }.max_into(max_sq);
+    for k in (0..full).step_by(lanes) {
+        // SAFETY: every column is `n` long (asserted above) and `k + lanes <= full <= n`.
+        max_sq = unsafe { integrate_lanes::<F, GrainVector, CLOSE, OPEN>(&mut r, k, h, dt, width) }.max_into(max_sq);
     }
     for k in full..n {
         // SAFETY: as above, `k < n`.
@@ -150,7 +154,7 @@ pub fn integrate_rows<F: Friction, const CLOSE: bool, const OPEN: bool>(
 /// # Safety
 /// Every column of `r` is at least `k + L::WIDTH` long.
 #[inline(always)]
-unsafe fn integrate_lanes<F: Friction, L: Lane, const CLOSE: bool, const OPEN: bool>(
+unsafe fn integrate_lanes<F: Friction, L: GrainLane, const CLOSE: bool, const OPEN: bool>(
     r: &mut Rows,
     k: usize,
     h: f64,

@@ -1,6 +1,8 @@
-//! The arithmetic the per-grain and per-pair loops share, for one value (`f64`) or eight
-//! (`wide::f64x8`, one AVX-512 register): the same IEEE operations in both, so a loop written
-//! once over [`Lane`] gives bit-identical results on its vector body and its scalar tail.
+//! The arithmetic the per-grain and per-pair loops share, for one value (`f64`) or a vector
+//! (`wide::f64x8`, one AVX-512 register; the integrator's [`GrainVector`] is `wide::f64x4`,
+//! one AVX2 register, in a build with AVX2 and no AVX-512): the same IEEE operations in all,
+//! so a loop written once over [`Lane`] gives bit-identical results on its vector body and
+//! its scalar tail, in every width.
 
 use crate::engine::contact::law::PackedGrain;
 use crate::engine::force::accum::{Accum, CHUNKS, has_chunk};
@@ -31,6 +33,21 @@ pub trait Lane: Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Se
     fn wrap_into(self, w: f64) -> Self;
     /// `max(m, every lane)` by plain comparisons (a NaN lane is ignored).
     fn max_into(self, m: f64) -> f64;
+}
+
+/// The integrator's vector of consecutive grains: `f64x8` (one AVX-512 register, or four SSE2
+/// ones without AVX2).
+#[cfg(not(all(target_feature = "avx2", not(target_feature = "avx512f"))))]
+pub type GrainVector = f64x8;
+/// The integrator's vector of consecutive grains with AVX2 and no AVX-512: `f64x4`, one AVX2
+/// register. An `f64x8` takes two of the 16 registers, and the integration's live values
+/// no longer fit: half of its instructions addressed the stack on AMD Zen 3.
+#[cfg(all(target_feature = "avx2", not(target_feature = "avx512f")))]
+pub type GrainVector = wide::f64x4;
+
+/// A lane group of consecutive grains, as the integrator reads and writes them: their
+/// accumulators, the chunks that reach them, their packed records.
+pub trait GrainLane: Lane {
     /// `[f_x, f_y, torque]` of grains `k .. k + WIDTH` summed over the accumulators of the
     /// chunks set in `live`, `(0 + a_0) + a_1 + ...` in chunk order, each accumulator read
     /// cleared to `+0` for the next force evaluation. A chunk left out holds `+0` on these
@@ -89,6 +106,9 @@ impl Lane for f64 {
     fn max_into(self, m: f64) -> f64 {
         if self > m { self } else { m }
     }
+}
+
+impl GrainLane for f64 {
     #[inline(always)]
     unsafe fn records_into(fields: [f64; 8], records: &mut [PackedGrain], k: usize) {
         debug_assert!(k < records.len());
@@ -118,40 +138,54 @@ impl Lane for f64 {
     }
 }
 
-impl Lane for f64x8 {
-    const WIDTH: usize = 8;
-    #[inline(always)]
-    fn splat(v: f64) -> f64x8 {
-        f64x8::splat(v)
-    }
-    #[inline(always)]
-    unsafe fn load_unchecked(col: &[f64], k: usize) -> f64x8 {
-        debug_assert!(k + 8 <= col.len());
-        // SAFETY: the caller's contract; `[f64; 8]` has the alignment of `f64`.
-        f64x8::new(unsafe { col.as_ptr().add(k).cast::<[f64; 8]>().read() })
-    }
-    #[inline(always)]
-    unsafe fn store_unchecked(self, col: &mut [f64], k: usize) {
-        debug_assert!(k + 8 <= col.len());
-        // SAFETY: the caller's contract; `[f64; 8]` has the alignment of `f64`.
-        unsafe { col.as_mut_ptr().add(k).cast::<[f64; 8]>().write(self.to_array()) }
-    }
-    #[inline(always)]
-    fn wrap_delta(self, w: f64) -> f64x8 {
-        let half = f64x8::splat(0.5 * w);
-        let wv = f64x8::splat(w);
-        self.simd_gt(half).select(self - wv, self.simd_lt(-half).select(self + wv, self))
-    }
-    #[inline(always)]
-    fn wrap_into(self, w: f64) -> f64x8 {
-        let wv = f64x8::splat(w);
-        let zero = f64x8::ZERO;
-        self.simd_ge(wv).select(self - wv, self.simd_lt(zero).select(self + wv, self))
-    }
-    #[inline(always)]
-    fn max_into(self, m: f64) -> f64 {
-        self.to_array().iter().fold(m, |m, &v| v.max_into(m))
-    }
+/// [`Lane`] for a `wide` vector of `$n` values.
+macro_rules! vector_lane {
+    ($v:ty, $n:literal) => {
+        impl Lane for $v {
+            const WIDTH: usize = $n;
+            #[inline(always)]
+            fn splat(v: f64) -> $v {
+                <$v>::splat(v)
+            }
+            #[inline(always)]
+            unsafe fn load_unchecked(col: &[f64], k: usize) -> $v {
+                debug_assert!(k + $n <= col.len());
+                // SAFETY: the caller's contract; `[f64; $n]` has the alignment of `f64`.
+                <$v>::new(unsafe { col.as_ptr().add(k).cast::<[f64; $n]>().read() })
+            }
+            #[inline(always)]
+            unsafe fn store_unchecked(self, col: &mut [f64], k: usize) {
+                debug_assert!(k + $n <= col.len());
+                // SAFETY: the caller's contract; `[f64; $n]` has the alignment of `f64`.
+                unsafe { col.as_mut_ptr().add(k).cast::<[f64; $n]>().write(self.to_array()) }
+            }
+            #[inline(always)]
+            fn wrap_delta(self, w: f64) -> $v {
+                let half = <$v>::splat(0.5 * w);
+                let wv = <$v>::splat(w);
+                self.simd_gt(half).select(self - wv, self.simd_lt(-half).select(self + wv, self))
+            }
+            #[inline(always)]
+            fn wrap_into(self, w: f64) -> $v {
+                let wv = <$v>::splat(w);
+                let zero = <$v>::ZERO;
+                self.simd_ge(wv).select(self - wv, self.simd_lt(zero).select(self + wv, self))
+            }
+            #[inline(always)]
+            fn max_into(self, m: f64) -> f64 {
+                self.to_array().iter().fold(m, |m, &v| v.max_into(m))
+            }
+        }
+    };
+}
+
+vector_lane!(f64x8, 8);
+#[cfg(all(target_feature = "avx2", not(target_feature = "avx512f")))]
+vector_lane!(wide::f64x4, 4);
+
+/// [`GrainLane`] for eight grains (AVX-512, or no AVX2).
+#[cfg(not(all(target_feature = "avx2", not(target_feature = "avx512f"))))]
+impl GrainLane for f64x8 {
     #[inline(always)]
     unsafe fn records_into(fields: [f64x8; 8], records: &mut [PackedGrain], k: usize) {
         debug_assert!(k + 8 <= records.len());
@@ -171,6 +205,43 @@ impl Lane for f64x8 {
         // SAFETY: the caller's contract.
         let mut w = u64::from_le_bytes(unsafe { reached.as_ptr().add(k).cast::<[u8; 8]>().read() });
         w |= w >> 32;
+        w |= w >> 16;
+        w |= w >> 8;
+        w as u8
+    }
+}
+
+/// [`GrainLane`] for four grains with AVX2 (no AVX-512): 4x4 register transposes.
+#[cfg(all(target_feature = "avx2", not(target_feature = "avx512f")))]
+impl GrainLane for wide::f64x4 {
+    #[inline(always)]
+    unsafe fn records_into(fields: [wide::f64x4; 8], records: &mut [PackedGrain], k: usize) {
+        use std::arch::x86_64::*;
+        debug_assert!(k + 4 <= records.len());
+        let f = fields.map(m256);
+        let first = transpose4([f[0], f[1], f[2], f[3]]);
+        let second = transpose4([f[4], f[5], f[6], f[7]]);
+        for l in 0..4 {
+            // SAFETY: AVX is enabled at compile time; record `k + l` is in bounds by the
+            // caller's contract, and its eight values are written as two halves.
+            unsafe {
+                let p = records.get_unchecked_mut(k + l).v.as_mut_ptr();
+                _mm256_storeu_pd(p, first[l]);
+                _mm256_storeu_pd(p.add(4), second[l]);
+            }
+        }
+    }
+    #[inline(always)]
+    unsafe fn take_accums(acc: &mut [&mut [Accum]; CHUNKS], live: u8, k: usize) -> [wide::f64x4; 3] {
+        // SAFETY: the caller's contract.
+        let cols = transpose4(unsafe { take_grain_accums::<4>(acc, live, k) });
+        [from_m256(cols[0]), from_m256(cols[1]), from_m256(cols[2])]
+    }
+    #[inline(always)]
+    unsafe fn chunks_reaching(reached: &[u8], k: usize) -> u8 {
+        debug_assert!(k + 4 <= reached.len());
+        // SAFETY: the caller's contract.
+        let mut w = u32::from_le_bytes(unsafe { reached.as_ptr().add(k).cast::<[u8; 4]>().read() });
         w |= w >> 16;
         w |= w >> 8;
         w as u8
@@ -226,26 +297,30 @@ pub fn transpose_m512(r: [std::arch::x86_64::__m512d; 8]) -> [std::arch::x86_64:
     }
 }
 
-/// The 32-byte accumulators `[f_x, f_y, torque, 0]` of grains `k .. k + 8`, each summed as
+/// The 32-byte accumulators `[f_x, f_y, torque, 0]` of grains `k .. k + N`, each summed as
 /// one 4-wide vector over the chunks set in `live`, `(0 + a_0) + a_1` in chunk order (the
-/// same additions, in the same order, as lane by lane: [`Lane::take_accums`] of `f64`),
+/// same additions, in the same order, as lane by lane: [`GrainLane::take_accums`] of `f64`),
 /// and cleared to `+0`.
 ///
 /// # Safety
-/// `k + 8` is at most the length of every buffer of `acc`.
+/// `k + N` is at most the length of every buffer of `acc`.
 #[cfg(target_feature = "avx2")]
 #[inline(always)]
-unsafe fn take_grain_accums8(acc: &mut [&mut [Accum]; CHUNKS], live: u8, k: usize) -> [std::arch::x86_64::__m256d; 8] {
+unsafe fn take_grain_accums<const N: usize>(
+    acc: &mut [&mut [Accum]; CHUNKS],
+    live: u8,
+    k: usize,
+) -> [std::arch::x86_64::__m256d; N] {
     use std::arch::x86_64::*;
     // SAFETY: AVX2 (hence AVX) is enabled at compile time; every load and store touches one
-    // whole `Accum` (32 bytes, 32-aligned) of grains `k .. k + 8`, in bounds by the caller's
+    // whole `Accum` (32 bytes, 32-aligned) of grains `k .. k + N`, in bounds by the caller's
     // contract.
     unsafe {
         // A loop, not `array::from_fn`: the compiler left that closure out of line here.
-        let mut rows = [_mm256_setzero_pd(); 8];
+        let mut rows = [_mm256_setzero_pd(); N];
         for (c, a) in acc.iter_mut().enumerate() {
             if has_chunk(live, c) {
-                debug_assert!(k + 8 <= a.len());
+                debug_assert!(k + N <= a.len());
                 let p = a.as_mut_ptr().add(k).cast::<f64>();
                 for (l, s) in rows.iter_mut().enumerate() {
                     *s = _mm256_add_pd(*s, _mm256_load_pd(p.add(4 * l)));
@@ -257,7 +332,7 @@ unsafe fn take_grain_accums8(acc: &mut [&mut [Accum]; CHUNKS], live: u8, k: usiz
     }
 }
 
-/// [`Lane::take_accums`] for eight grains: [`take_grain_accums8`], then one transpose
+/// [`GrainLane::take_accums`] for eight grains: [`take_grain_accums`], then one transpose
 /// into `[f_x, f_y, torque]` vectors.
 ///
 /// # Safety
@@ -269,7 +344,7 @@ unsafe fn take_accums8(acc: &mut [&mut [Accum]; CHUNKS], live: u8, k: usize) -> 
     // SAFETY: AVX-512F is enabled at compile time; the accumulators by the caller's
     // contract, then register operations and stores into a local array only.
     unsafe {
-        let cols = transpose_m512(take_grain_accums8(acc, live, k).map(|s| _mm512_zextpd256_pd512(s)));
+        let cols = transpose_m512(take_grain_accums::<8>(acc, live, k).map(|s| _mm512_zextpd256_pd512(s)));
         std::array::from_fn(|f| {
             let mut a = [0.0f64; 8];
             _mm512_storeu_pd(a.as_mut_ptr(), cols[f]);
@@ -278,22 +353,7 @@ unsafe fn take_accums8(acc: &mut [&mut [Accum]; CHUNKS], live: u8, k: usize) -> 
     }
 }
 
-/// [`Lane::take_accums`] for eight grains with AVX2 (no AVX-512):
-/// [`take_grain_accums8`], then two 4x4 transposes into `[f_x, f_y, torque]` vectors.
-///
-/// # Safety
-/// `k + 8` is at most the length of every buffer of `acc`.
-#[cfg(all(target_feature = "avx2", not(target_feature = "avx512f")))]
-#[inline(always)]
-unsafe fn take_accums8(acc: &mut [&mut [Accum]; CHUNKS], live: u8, k: usize) -> [f64x8; 3] {
-    // SAFETY: the caller's contract.
-    let rows = unsafe { take_grain_accums8(acc, live, k) };
-    let lo = transpose4([rows[0], rows[1], rows[2], rows[3]]);
-    let hi = transpose4([rows[4], rows[5], rows[6], rows[7]]);
-    std::array::from_fn(|f| from_halves([lo[f], hi[f]]))
-}
-
-/// [`Lane::take_accums`] for eight grains without AVX2: lane by lane.
+/// [`GrainLane::take_accums`] for eight grains without AVX2: lane by lane.
 ///
 /// # Safety
 /// `k + 8` is at most the length of every buffer of `acc`.
@@ -363,6 +423,24 @@ pub fn from_halves(h: [std::arch::x86_64::__m256d; 2]) -> f64x8 {
     f64x8::from(a)
 }
 
+/// The 256-bit register of `v`.
+#[cfg(all(target_feature = "avx2", not(target_feature = "avx512f")))]
+#[inline(always)]
+fn m256(v: wide::f64x4) -> std::arch::x86_64::__m256d {
+    // SAFETY: AVX is enabled at compile time; the load reads `v`'s four values.
+    unsafe { std::arch::x86_64::_mm256_loadu_pd(v.as_array().as_ptr()) }
+}
+
+/// The `f64x4` of a 256-bit register.
+#[cfg(all(target_feature = "avx2", not(target_feature = "avx512f")))]
+#[inline(always)]
+fn from_m256(v: std::arch::x86_64::__m256d) -> wide::f64x4 {
+    let mut a = [0.0f64; 4];
+    // SAFETY: AVX is enabled at compile time; the store writes inside `a` (four values).
+    unsafe { std::arch::x86_64::_mm256_storeu_pd(a.as_mut_ptr(), v) };
+    wide::f64x4::from(a)
+}
+
 /// The 8x8 transpose of eight rows (neither AVX-512 nor AVX2: `wide`'s element-wise
 /// transpose).
 #[cfg(not(target_feature = "avx2"))]
@@ -387,11 +465,24 @@ mod tests {
         }
     }
 
+    /// The grain vector's type and width.
+    type G = GrainVector;
+    const W: usize = <G as Lane>::WIDTH;
+
+    /// The lanes of `v`.
+    fn lanes(v: G) -> Vec<f64> {
+        let mut out = vec![0.0; W];
+        // SAFETY: `out` holds `W` values.
+        unsafe { v.store_unchecked(&mut out, 0) };
+        out
+    }
+
     /// `L::take_accums` of grains `k ..` on copies of the two chunk buffers `bufs`: the sums,
     /// and the buffers after.
-    fn taken<L: Lane>(bufs: &[Vec<Accum>; 2], live: u8, k: usize) -> ([L; 3], [Vec<Accum>; 2]) {
+    fn taken<L: GrainLane>(bufs: &[Vec<Accum>; 2], live: u8, k: usize) -> ([L; 3], [Vec<Accum>; 2]) {
         let [mut a0, mut a1] = bufs.clone();
-        // SAFETY: both buffers hold 9 grains, and every call reads at most grains 1 to 8.
+        assert!(k + L::WIDTH <= a0.len().min(a1.len()));
+        // SAFETY: asserted just above.
         let sums = unsafe { L::take_accums(&mut [&mut a0[..], &mut a1[..]], live, k) };
         (sums, [a0, a1])
     }
@@ -402,17 +493,20 @@ mod tests {
             (0..9).map(|g| Accum([g as f64 + 0.1, -(g as f64), 0.5 * g as f64, 0.0])).collect::<Vec<_>>(),
             (0..9).map(|g| Accum([1e-17 * g as f64, -0.0, 3.0, 0.0])).collect(),
         ];
-        let (v, after) = taken::<f64x8>(&bufs, 0b11, 1);
-        for l in 0..8 {
+        let (v, after) = taken::<G>(&bufs, 0b11, 1);
+        for l in 0..W {
             let (s, _) = taken::<f64>(&bufs, 0b11, 1 + l);
             for f in 0..3 {
-                assert_eq!(v[f].as_array()[l].to_bits(), s[f].to_bits(), "field {f} lane {l}");
+                assert_eq!(lanes(v[f])[l].to_bits(), s[f].to_bits(), "field {f} lane {l}");
             }
         }
         for (c, a) in after.iter().enumerate() {
-            assert_eq!(a[0], bufs[c][0], "grain 0 of chunk {c} is not read and stays");
-            for (g, e) in a.iter().enumerate().skip(1) {
-                assert_eq!(e.0.map(f64::to_bits), [0u64; 4], "grain {g} of chunk {c} cleared to +0");
+            for (g, e) in a.iter().enumerate() {
+                if (1..1 + W).contains(&g) {
+                    assert_eq!(e.0.map(f64::to_bits), [0u64; 4], "grain {g} of chunk {c} cleared to +0");
+                } else {
+                    assert_eq!(*e, bufs[c][g], "grain {g} of chunk {c} is not read and stays");
+                }
             }
         }
         let (_, after) = taken::<f64>(&bufs, 0b10, 3);
@@ -429,15 +523,11 @@ mod tests {
         let a0: Vec<Accum> = (0..9).map(|g| Accum([vals[g % 6], -vals[(g + 1) % 6], vals[(g + 2) % 6], 0.0])).collect();
         let zero: Vec<Accum> = vec![Accum::default(); 9];
         for (live, bufs) in [(0b01u8, [a0.clone(), zero.clone()]), (0b10, [zero.clone(), a0.clone()])] {
-            let (both, _) = taken::<f64x8>(&bufs, 0b11, 1);
-            let (one, _) = taken::<f64x8>(&bufs, live, 1);
-            for l in 0..8 {
+            let (both, _) = taken::<G>(&bufs, 0b11, 1);
+            let (one, _) = taken::<G>(&bufs, live, 1);
+            for l in 0..W {
                 for f in 0..3 {
-                    assert_eq!(
-                        one[f].as_array()[l].to_bits(),
-                        both[f].as_array()[l].to_bits(),
-                        "vector {live:b} {f} {l}"
-                    );
+                    assert_eq!(lanes(one[f])[l].to_bits(), lanes(both[f])[l].to_bits(), "vector {live:b} {f} {l}");
                     let (s1, s2) = (taken::<f64>(&bufs, live, 1 + l).0, taken::<f64>(&bufs, 0b11, 1 + l).0);
                     assert_eq!(s1[f].to_bits(), s2[f].to_bits(), "scalar {live:b} {f} {l}");
                 }
@@ -448,27 +538,28 @@ mod tests {
     }
 
     #[test]
-    fn chunks_reaching_is_the_union_of_eight_rows() {
+    fn chunks_reaching_is_the_union_of_a_lane_group() {
         let reached = [0u8, 0, 1, 0, 0, 0, 0, 0, 2, 0];
-        // SAFETY: every call reads inside the ten rows.
-        unsafe {
-            assert_eq!(f64x8::chunks_reaching(&reached, 0), 1);
-            assert_eq!(f64x8::chunks_reaching(&reached, 1), 3);
-            assert_eq!(f64x8::chunks_reaching(&reached, 2), 3);
-            assert_eq!(f64::chunks_reaching(&reached, 8), 2);
+        for k in 0..=reached.len() - W {
+            let union = reached[k..k + W].iter().fold(0, |u, &b| u | b);
+            // SAFETY: `k + W` is at most the ten rows.
+            assert_eq!(unsafe { G::chunks_reaching(&reached, k) }, union, "rows {k}..{}", k + W);
         }
+        // SAFETY: row 8 of ten.
+        assert_eq!(unsafe { f64::chunks_reaching(&reached, 8) }, 2);
     }
 
     #[test]
     fn records_hold_lane_l_of_every_field() {
-        let fields: [f64x8; 8] =
-            std::array::from_fn(|f| f64x8::from(std::array::from_fn::<f64, 8, _>(|l| (f * 8 + l) as f64)));
-        let mut records = [PackedGrain::default(); 10];
-        // SAFETY: records 1 to 8 of ten.
-        unsafe { f64x8::records_into(fields, &mut records, 1) };
-        for (l, r) in records[1..9].iter().enumerate() {
+        let cols: Vec<Vec<f64>> = (0..8).map(|f| (0..W).map(|l| (f * 8 + l) as f64).collect()).collect();
+        // SAFETY: every column holds `W` values.
+        let fields: [G; 8] = std::array::from_fn(|f| unsafe { G::load_unchecked(&cols[f], 0) });
+        let mut records = vec![PackedGrain::default(); W + 2];
+        // SAFETY: records 1 to W of W + 2.
+        unsafe { G::records_into(fields, &mut records, 1) };
+        for (l, r) in records[1..1 + W].iter().enumerate() {
             assert_eq!(r.v, std::array::from_fn(|f| (f * 8 + l) as f64));
         }
-        assert_eq!([records[0].v, records[9].v], [[0.0; 8]; 2], "the records around are not written");
+        assert_eq!([records[0].v, records[W + 1].v], [[0.0; 8]; 2], "the records around are not written");
     }
 }
