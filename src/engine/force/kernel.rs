@@ -204,13 +204,13 @@ const PAIR_SIGNS: [f64; 8] = [-1.0, -1.0, -1.0, -1.0, 1.0, -1.0, -1.0, 1.0];
 /// vy_damp_i - vy_damp_j, u_damp_i + u_damp_j]` (one transpose for both grains).
 ///
 /// # Safety
-/// Every row of `ri` and `rj` is below `pack.len()` (checked for the whole run by
-/// [`rows_in_bounds`]).
+/// Every row of `ri` and `rj` is in `row0 .. row0 + pack.len()` (checked for the whole run
+/// by [`rows_in_bounds`]).
 #[inline(always)]
-unsafe fn relative_fields(pack: &RowsRef<PackedGrain>, ri: [usize; LANES], rj: [usize; LANES]) -> [V; 8] {
+unsafe fn relative_fields(pack: &RowsRef<PackedGrain>, row0: usize, ri: [usize; LANES], rj: [usize; LANES]) -> [V; 8] {
     let sign = V::from(PAIR_SIGNS);
     // SAFETY: the caller's contract.
-    let record = |k: usize| V::from(unsafe { pack.get_unchecked(k) }.v);
+    let record = |k: usize| V::from(unsafe { pack.get_unchecked_at(row0, k) }.v);
     crate::engine::force::lanes::transpose8(std::array::from_fn(|l| record(ri[l]) + record(rj[l]) * sign))
 }
 
@@ -268,14 +268,15 @@ struct BlockGeometry {
     touch: V,
 }
 
-/// The rows `i` and `j` (from `row0`) of the lanes of the block from `base`.
+/// The storage rows `i` and `j` of the lanes of the block from `base` (the views index them
+/// from [`KernelInput::row0`]).
 ///
 /// # Safety
 /// `base + LANES` is within the list (checked for the whole run by [`rows_in_bounds`]).
 #[inline(always)]
 unsafe fn block_rows(inp: &KernelInput, base: usize) -> ([usize; LANES], [usize; LANES]) {
     // SAFETY: the caller's contract.
-    let row = |col: &[u32], l: usize| unsafe { *col.get_unchecked(base + l) } as usize - inp.row0;
+    let row = |col: &[u32], l: usize| unsafe { *col.get_unchecked(base + l) } as usize;
     (std::array::from_fn(|l| row(&inp.nl.rows, l)), std::array::from_fn(|l| row(&inp.nl.partner, l)))
 }
 
@@ -288,7 +289,8 @@ unsafe fn block_rows(inp: &KernelInput, base: usize) -> ([usize; LANES], [usize;
 unsafe fn block_geometry(inp: &KernelInput, base: usize) -> BlockGeometry {
     // SAFETY: the caller's contract.
     let (ri, rj) = unsafe { block_rows(inp, base) };
-    let [dx, dy, dvx, dvy, spin, dvx_damp, dvy_damp, spin_damp] = unsafe { relative_fields(&inp.pack, ri, rj) };
+    let [dx, dy, dvx, dvy, spin, dvx_damp, dvy_damp, spin_damp] =
+        unsafe { relative_fields(&inp.pack, inp.row0, ri, rj) };
     let dx = dx.wrap_delta(inp.width);
     let d2 = dx * dx + dy * dy;
     // SAFETY: the caller's contract.
@@ -447,7 +449,7 @@ unsafe fn block_forces<F: Friction>(
     };
     unsafe {
         let (ri, rj) = block_rows(inp, base);
-        scatter(&mut out.acc, &ri, &rj, [px, py, ti, tj], touch_bits);
+        scatter(&mut out.acc, inp.row0, &ri, &rj, [px, py, ti, tj], touch_bits);
     }
     KernelCounts { touching: touch_bits.count_ones(), sliding: slide_bits.count_ones() }
 }
@@ -462,11 +464,12 @@ unsafe fn block_forces<F: Friction>(
 /// only when both terms are, so it is never `-0`).
 ///
 /// # Safety
-/// Every row of `ri` and `rj` is below `acc.len()`.
+/// Every row of `ri` and `rj` is in `row0 .. row0 + acc.len()`.
 #[cfg(target_feature = "avx512f")]
 #[inline(always)]
 unsafe fn scatter(
     acc: &mut RowsMut<Accum>,
+    row0: usize,
     ri: &[usize; LANES],
     rj: &[usize; LANES],
     [px, py, ti, tj]: [V; 4],
@@ -482,8 +485,8 @@ unsafe fn scatter(
         let lanes =
             transpose_m512(rows.map(|v| _mm512_maskz_mov_pd(bits as u8, _mm512_loadu_pd(v.as_array().as_ptr()))));
         for l in 0..LANES {
-            add4(acc.get_unchecked_mut(ri[l]), _mm512_castpd512_pd256(lanes[l]));
-            add4(acc.get_unchecked_mut(rj[l]), _mm512_extractf64x4_pd::<1>(lanes[l]));
+            add4(acc.get_unchecked_mut_at(row0, ri[l]), _mm512_castpd512_pd256(lanes[l]));
+            add4(acc.get_unchecked_mut_at(row0, rj[l]), _mm512_extractf64x4_pd::<1>(lanes[l]));
         }
     }
 }
@@ -504,11 +507,12 @@ fn add4(a: &mut Accum, v: std::arch::x86_64::__m256d) {
 /// `a + (-0)` is `a` for every `a`).
 ///
 /// # Safety
-/// Every row of `ri` and `rj` is below `acc.len()`.
+/// Every row of `ri` and `rj` is in `row0 .. row0 + acc.len()`.
 #[cfg(all(target_feature = "avx2", not(target_feature = "avx512f")))]
 #[inline(always)]
 unsafe fn scatter(
     acc: &mut RowsMut<Accum>,
+    row0: usize,
     ri: &[usize; LANES],
     rj: &[usize; LANES],
     [px, py, ti, tj]: [V; 4],
@@ -531,8 +535,8 @@ unsafe fn scatter(
             let on_i = transpose4([x, y, _mm256_and_pd(ti[h], mask), zero]);
             let on_j = transpose4([_mm256_xor_pd(x, sign), _mm256_xor_pd(y, sign), _mm256_and_pd(tj[h], mask), zero]);
             for l in 0..LANES / 2 {
-                add4(acc.get_unchecked_mut(ri[4 * h + l]), on_i[l]);
-                add4(acc.get_unchecked_mut(rj[4 * h + l]), on_j[l]);
+                add4(acc.get_unchecked_mut_at(row0, ri[4 * h + l]), on_i[l]);
+                add4(acc.get_unchecked_mut_at(row0, rj[4 * h + l]), on_j[l]);
             }
         }
     }
@@ -546,6 +550,7 @@ unsafe fn scatter(
 #[inline(always)]
 unsafe fn scatter(
     acc: &mut RowsMut<Accum>,
+    row0: usize,
     ri: &[usize; LANES],
     rj: &[usize; LANES],
     [px, py, ti, tj]: [V; 4],
@@ -555,7 +560,7 @@ unsafe fn scatter(
     let mut bits = bits;
     while bits != 0 {
         let l = bits.trailing_zeros() as usize;
-        add_pair(acc, ri[l], rj[l], [px[l], py[l]], [ti[l], tj[l]]);
+        add_pair(acc, ri[l] - row0, rj[l] - row0, [px[l], py[l]], [ti[l], tj[l]]);
         bits &= bits - 1;
     }
 }

@@ -63,14 +63,16 @@ impl<'a, T> RowsRef<'a, T> {
         unsafe { &*self.ptr.add(k) }
     }
 
-    /// Row `k` without a bounds check.
+    /// Row `row` of a column whose row `first` is this view's row 0, without a bounds check:
+    /// at `(ptr - first) + row`, whose `ptr - first` a loop computes once.
     ///
     /// # Safety
-    /// `k < len()`.
+    /// `first <= row < first + len()`.
     #[inline(always)]
-    pub(crate) unsafe fn get_unchecked(&self, k: usize) -> &'a T {
-        // SAFETY: the caller's contract and the constructor's.
-        unsafe { &*self.ptr.add(k) }
+    pub(crate) unsafe fn get_unchecked_at(&self, first: usize, row: usize) -> &'a T {
+        // SAFETY: the caller's contract and the constructor's: the address is row
+        // `row - first` of the view (the wrapping steps leave the allocation at most between).
+        unsafe { &*self.ptr.wrapping_sub(first).wrapping_add(row) }
     }
 }
 
@@ -97,15 +99,17 @@ impl<T> RowsMut<'_, T> {
         unsafe { &mut *self.ptr.add(k) }
     }
 
-    /// Row `k`, writable, without a bounds check (for the AVX-512 and AVX2 scatters, its
-    /// only users).
+    /// Row `row` of a column whose row `first` is this view's row 0, writable, without a
+    /// bounds check (for the AVX-512 and AVX2 scatters, its only users): at
+    /// `(ptr - first) + row`, whose `ptr - first` a loop computes once.
     ///
     /// # Safety
-    /// `k < len()`.
+    /// `first <= row < first + len()`.
     #[cfg(target_feature = "avx2")]
     #[inline(always)]
-    pub(crate) unsafe fn get_unchecked_mut(&mut self, k: usize) -> &mut T {
-        // SAFETY: the caller's contract and the constructor's; `&mut self` keeps it unique.
-        unsafe { &mut *self.ptr.add(k) }
+    pub(crate) unsafe fn get_unchecked_mut_at(&mut self, first: usize, row: usize) -> &mut T {
+        // SAFETY: the caller's contract and the constructor's (the address is row
+        // `row - first` of the view); `&mut self` keeps it unique.
+        unsafe { &mut *self.ptr.wrapping_sub(first).wrapping_add(row) }
     }
 }
