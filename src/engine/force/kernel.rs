@@ -342,6 +342,12 @@ pub fn simd_pairs_reporting<F: Friction>(
     out: &mut KernelOut,
     mut done_below: impl FnMut(usize),
 ) -> KernelCounts {
+    // A local copy of the input, whose fields (the row offset, the width, the views) the
+    // compiler keeps in registers or its own frame across the blocks: through the reference
+    // it reloads them after every store (callgrind, paper-1600: 72 -> 67 instructions per
+    // listed pair with the rows by address).
+    let inp_local = *inp;
+    let inp = &inp_local;
     let law = inp.law;
     let c = LawLanes {
         kn: V::splat(law.kn),
