@@ -406,14 +406,9 @@ unsafe fn block_forces<F: Friction>(
     let touch = g.touch;
     let touch_bits = touch.to_bitmask();
     // SAFETY (of every access by slot below): the caller's contract.
-    let slots = local..local + LANES;
     if touch_bits == 0 {
         if F::ON {
-            unsafe {
-                out.s.get_unchecked_mut(slots.clone()).fill(0.0);
-                out.sliding.get_unchecked_mut(slots.clone()).fill(0);
-                out.f_n.get_unchecked_mut(slots).fill(0.0);
-            }
+            unsafe { write_history(out, local, zero, zero, 0) };
         }
         return KernelCounts::default();
     }
@@ -439,11 +434,7 @@ unsafe fn block_forces<F: Friction>(
             s = slide.select(-(ft + c.gt * vt_damp) / c.kt, s);
         }
         slide_bits = slide.to_bitmask();
-        unsafe {
-            touch.select(s, zero).store_unchecked(out.s, local);
-            touch.select(f_n, zero).store_unchecked(out.f_n, local);
-            out.sliding.get_unchecked_mut(slots).copy_from_slice(&LANE_FLAGS[slide_bits as usize]);
-        }
+        unsafe { write_history(out, local, touch.select(s, zero), touch.select(f_n, zero), slide_bits) };
     }
     let px = f_n * nx + ft * -ny;
     let py = f_n * ny + ft * nx;
@@ -458,6 +449,23 @@ unsafe fn block_forces<F: Friction>(
         scatter(&mut out.acc, inp.row0, &ri, &rj, [px, py, ti, tj], touch_bits);
     }
     KernelCounts { touching: touch_bits.count_ones(), sliding: slide_bits.count_ones() }
+}
+
+/// Writes a block's pair histories from its slot `local` (of the chunk): the tangential
+/// displacements `s`, the normal forces `f_n` and the sliding flags of the lanes set in
+/// `slide_bits`. A lane apart gets `s = 0`, `f_n = 0`, not sliding.
+///
+/// # Safety
+/// `local + LANES` is within the history slices (checked for the whole run by
+/// [`rows_in_bounds`]).
+#[inline(always)]
+unsafe fn write_history(out: &mut KernelOut, local: usize, s: V, f_n: V, slide_bits: u32) {
+    // SAFETY: the caller's contract.
+    unsafe {
+        s.store_unchecked(out.s, local);
+        f_n.store_unchecked(out.f_n, local);
+        out.sliding.get_unchecked_mut(local..local + LANES).copy_from_slice(&LANE_FLAGS[slide_bits as usize]);
+    }
 }
 
 /// Adds the forces `[px, py]` and torques `[ti, tj] = [-r_i f_t, -r_j f_t]` of the lanes set
