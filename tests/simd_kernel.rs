@@ -20,7 +20,16 @@ struct Outputs {
     counts: KernelCounts,
 }
 
-fn run<F: Friction>(inp: &KernelInput, s0: &[f64], simd: bool) -> Outputs {
+/// The kernels compared: the scalar reference, and the SIMD kernel without and with the
+/// prefetching of the partners' rows that worlds out of cache use.
+#[derive(Clone, Copy, Debug)]
+enum Kernel {
+    Scalar,
+    Simd,
+    SimdPrefetching,
+}
+
+fn run<F: Friction>(inp: &KernelInput, s0: &[f64], kernel: Kernel) -> Outputs {
     let n = inp.r.len();
     let m = inp.nl.len();
     let hist = if F::ON { m } else { 0 };
@@ -32,7 +41,11 @@ fn run<F: Friction>(inp: &KernelInput, s0: &[f64], simd: bool) -> Outputs {
         counts: KernelCounts::default(),
     };
     let mut out = KernelOut { acc: o.acc.as_mut_slice().into(), s: &mut o.s, sliding: &mut o.sliding, f_n: &mut o.f_n };
-    o.counts = if simd { simd_pairs::<F>(inp, 0..m, 0, &mut out) } else { scalar_pairs::<F>(inp, 0..m, 0, &mut out) };
+    o.counts = match kernel {
+        Kernel::Scalar => scalar_pairs::<F>(inp, 0..m, 0, &mut out),
+        Kernel::Simd => simd_pairs::<F, false>(inp, 0..m, 0, &mut out),
+        Kernel::SimdPrefetching => simd_pairs::<F, true>(inp, 0..m, 0, &mut out),
+    };
     o
 }
 
@@ -90,20 +103,31 @@ fn compare<F: Friction>(seed: u64, n: usize, width: f64, limit_damping: bool) {
         dt: 1e-3,
         width,
     };
-    let a = run::<F>(&inp, &s0, false);
-    let b = run::<F>(&inp, &s0, true);
+    let a = run::<F>(&inp, &s0, Kernel::Scalar);
     assert!(a.counts.touching > 8, "the cloud must have contacts ({} touching)", a.counts.touching);
     if F::ON {
         assert!(a.counts.sliding > 0 && a.counts.sliding < a.counts.touching, "mix of sliding and sticking");
     }
-    assert_eq!(a.counts, b.counts);
-    for c in 0..3 {
-        let col = |o: &Outputs| bits(&o.acc.iter().map(|a| a.0[c]).collect::<Vec<f64>>());
-        assert_eq!(col(&a), col(&b), "{}", ["fx", "fy", "torque"][c]);
+    for kernel in [Kernel::Simd, Kernel::SimdPrefetching] {
+        let b = run::<F>(&inp, &s0, kernel);
+        assert_eq!(a.counts, b.counts, "{kernel:?}");
+        for c in 0..3 {
+            let col = |o: &Outputs| bits(&o.acc.iter().map(|a| a.0[c]).collect::<Vec<f64>>());
+            assert_eq!(col(&a), col(&b), "{kernel:?}: {}", ["fx", "fy", "torque"][c]);
+        }
+        assert_eq!(bits(&a.s), bits(&b.s), "{kernel:?}: tangential history");
+        assert_eq!(bits(&a.f_n), bits(&b.f_n), "{kernel:?}: normal force");
+        assert_eq!(a.sliding, b.sliding, "{kernel:?}: sliding flags");
     }
-    assert_eq!(bits(&a.s), bits(&b.s), "tangential history");
-    assert_eq!(bits(&a.f_n), bits(&b.f_n), "normal force");
-    assert_eq!(a.sliding, b.sliding, "sliding flags");
+}
+
+/// A cloud with several report windows of slots (the proptest clouds have fewer slots than
+/// the prefetch distance, so there the prefetching kernel prefetches nothing): the
+/// prefetches reach the partners of slots far ahead, up to the run's last slot.
+#[test]
+fn prefetching_kernel_equals_scalar_on_a_large_cloud() {
+    compare::<Frictional>(17, 4000, 130.0, true);
+    compare::<Frictionless>(18, 4000, 130.0, false);
 }
 
 proptest! {

@@ -182,12 +182,16 @@ const FORCES_CLOSE_OPEN: u8 = 6;
 // The fused phase is written for two chunks.
 const _: () = assert!(CHUNKS == 2);
 
-/// Fewest rows for which one thread integrates the rows of a step during the pair kernel
-/// ([`PhaseView::forces_close_open`]). Below, the columns of a step (about 350 B per grain)
-/// stay in the 2 MiB L2 of the machine this was measured on, and integrating during the
-/// kernel only costs its reports: on `paper-6400` (6,611 rows) it measured 0.98x, on its
-/// tilings of 26,444 and 105,776 rows 1.10x to 1.20x (PERF.md, session 12).
-const INTEGRATE_IN_KERNEL_MIN_ROWS: usize = 16_384;
+/// Fewest rows of a world whose step state (about 380 B per grain) is treated as out of
+/// cache: one thread integrates the rows of a step during the pair kernel
+/// ([`PhaseView::forces_close_open`]), and the kernel prefetches its partners' rows
+/// ([`crate::engine::force::kernel::simd_pairs_reporting`]). Below, the state stays in the
+/// 2 MiB L2 of the Xeon this was first measured on, and both only cost instructions:
+/// integrating during the kernel measured 0.98x on `paper-6400` (6,611 rows) and 1.10x to
+/// 1.20x on its tilings of 26,444 and 105,776 rows (PERF.md, session 12); on the AMD machine
+/// of session 17 the prefetch gave 0.95-0.99x on `paper-6400`, 1.04x on 26,444 rows and
+/// 1.58x on 105,776.
+const OUT_OF_CACHE_MIN_ROWS: usize = 16_384;
 
 /// One fused phase in this many has its parts time their force and integration work
 /// ([`PhaseView::timed`]); the others split their wall time in the proportion last timed.
@@ -316,7 +320,7 @@ impl<F: Friction> PhaseView<F> {
     /// Part `part` of [`FORCES_CLOSE_OPEN`]: chunk `part`'s forces, then (part 1 after
     /// chunk 0 is done) the closing and opening integration of [`PhaseView::fused_rows`].
     ///
-    /// On a world of [`INTEGRATE_IN_KERNEL_MIN_ROWS`] rows or more, when no thread waits for
+    /// On a world of [`OUT_OF_CACHE_MIN_ROWS`] rows or more, when no thread waits for
     /// this part's chunk and its rows need no forces of another chunk still running (part 0
     /// while part 1 has not started; part 1 when chunk 0 was done before it started: one
     /// thread running both), its rows are integrated while its chunk runs, at each progress
@@ -345,7 +349,7 @@ impl<F: Friction> PhaseView<F> {
         // Whether a report may integrate: part 1 when chunk 0 was done before it started;
         // part 0 while part 1 has not started (once it has, part 1 will wait for chunk 0,
         // which must then end as early as it can).
-        let large = self.n >= INTEGRATE_IN_KERNEL_MIN_ROWS;
+        let large = self.n >= OUT_OF_CACHE_MIN_ROWS;
         let part1_after_chunk0 = large && part == 1 && chunk0_done();
         let integrate_now =
             || part1_after_chunk0 || large && part == 0 && self.part1_started.load(Ordering::Relaxed) != self.fused;
@@ -470,7 +474,12 @@ impl<F: Friction> PhaseView<F> {
             } else {
                 (&mut [][..], &mut [][..], &mut [][..])
             };
-            (chunk_forces::<F>(&inp, slots.clone(), acc, hist, done_below), slots)
+            let counts = if self.n >= OUT_OF_CACHE_MIN_ROWS {
+                chunk_forces::<F, true>(&inp, slots.clone(), acc, hist, done_below)
+            } else {
+                chunk_forces::<F, false>(&inp, slots.clone(), acc, hist, done_below)
+            };
+            (counts, slots)
         };
         debug_assert!(slots.end <= unsafe { (*w).neighbors.len() });
         self.touching[c].store(counts.touching, Ordering::Relaxed);

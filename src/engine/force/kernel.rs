@@ -17,6 +17,8 @@
 //! Every `REPORT_GROUPS` staged groups the kernel can report its progress
 //! ([`simd_pairs_reporting`]): no row below the next slot's row is read or written again, so
 //! that the caller may integrate those rows while they are still in cache.
+//! On a world out of cache the kernel prefetches the partners' rows a report window ahead
+//! (`simd_pairs_reporting`'s `PREFETCH`).
 //! The blocks index without a check per lane, after one check of the whole run
 //! (`rows_in_bounds`).
 //!
@@ -316,13 +318,13 @@ unsafe fn block_geometry(inp: &KernelInput, base: usize) -> BlockGeometry {
 /// `len % LANES` slots go through [`scalar_pairs`]. The blocks go in groups of
 /// `STAGED_BLOCKS`: the geometry of every block of a group, then the law and the scatter
 /// of each, in slot order.
-pub fn simd_pairs<F: Friction>(
+pub fn simd_pairs<F: Friction, const PREFETCH: bool>(
     inp: &KernelInput,
     slots: Range<usize>,
     slot0: usize,
     out: &mut KernelOut,
 ) -> KernelCounts {
-    simd_pairs_reporting::<F>(inp, slots, slot0, out, |_| {})
+    simd_pairs_reporting::<F, PREFETCH>(inp, slots, slot0, out, |_| {})
 }
 
 /// Staged groups of blocks between two calls of the progress report of
@@ -330,12 +332,24 @@ pub fn simd_pairs<F: Friction>(
 /// accumulators are still in L1 and L2 when the report integrates them.
 const REPORT_GROUPS: usize = 8;
 
+/// Slots between a staged group and the group whose partners' rows it prefetches, when the
+/// kernel prefetches: one report window (`REPORT_GROUPS` groups), about 440 rows of a dense
+/// layer. On the 102,400-grain bench layer the partners' records and accumulators then come
+/// from memory before their block needs them (PERF.md, session 17).
+const PREFETCH_SLOTS: usize = REPORT_GROUPS * STAGED_BLOCKS * LANES;
+
 /// [`simd_pairs`], calling `done_below(s)` after every `REPORT_GROUPS` staged groups with
 /// the next slot `s` to evaluate: every slot of the run before `s` is evaluated, and the
 /// kernel will not touch a row below `nl.rows[s]` again (a slot's partner is above its row).
 /// The report may read and write those rows meanwhile (the kernel reaches `pack` and `acc`
 /// row by row, [`RowsRef`], [`RowsMut`]).
-pub fn simd_pairs_reporting<F: Friction>(
+///
+/// With `PREFETCH`, each group first prefetches the record and the accumulator of the
+/// partner of every slot [`PREFETCH_SLOTS`] ahead: for a world whose step state is out of
+/// cache, where the partners (up to a Morton block away from their rows) are the loads the
+/// hardware's stream prefetcher does not foresee. It changes no value; in cache it only
+/// costs instructions (about six per slot), so the caller chooses it by the world's size.
+pub fn simd_pairs_reporting<F: Friction, const PREFETCH: bool>(
     inp: &KernelInput,
     slots: Range<usize>,
     slot0: usize,
@@ -362,6 +376,15 @@ pub fn simd_pairs_reporting<F: Friction>(
     let mut staged = [BlockGeometry::default(); STAGED_BLOCKS];
     for (k, group) in (slots.start..full).step_by(LANES * STAGED_BLOCKS).enumerate() {
         let blocks = ((full - group) / LANES).min(STAGED_BLOCKS);
+        if PREFETCH {
+            let ahead = (group + PREFETCH_SLOTS).min(full)..(group + PREFETCH_SLOTS + blocks * LANES).min(full);
+            for slot in ahead {
+                // SAFETY: the slot is below `full`, checked above.
+                let j = unsafe { *inp.nl.partner.get_unchecked(slot) } as usize;
+                inp.pack.prefetch_at(inp.row0, j);
+                out.acc.prefetch_at(inp.row0, j);
+            }
+        }
         for (b, g) in staged[..blocks].iter_mut().enumerate() {
             // SAFETY: the block's slots are below `full`, all checked above.
             *g = unsafe { block_geometry(inp, group + b * LANES) };

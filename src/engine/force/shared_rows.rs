@@ -28,6 +28,20 @@ unsafe impl<T: Sync> Send for RowsRef<'_, T> {}
 unsafe impl<T: Sync> Sync for RowsRef<'_, T> {}
 unsafe impl<T: Send> Send for RowsMut<'_, T> {}
 
+/// Asks the cache for the line holding `*p` ahead of its use (no effect on any value; an
+/// address outside the allocation is harmless: a prefetch never faults).
+#[inline(always)]
+fn prefetch<T>(p: *const T) {
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: `prefetcht0` reads nothing the program sees and never faults (SSE, part of
+    // the x86_64 baseline).
+    unsafe {
+        std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(p.cast::<i8>())
+    };
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = p;
+}
+
 impl<'a, T> From<&'a [T]> for RowsRef<'a, T> {
     fn from(rows: &'a [T]) -> Self {
         RowsRef { ptr: rows.as_ptr(), len: rows.len(), _rows: PhantomData }
@@ -74,9 +88,23 @@ impl<'a, T> RowsRef<'a, T> {
         // `row - first` of the view (the wrapping steps leave the allocation at most between).
         unsafe { &*self.ptr.wrapping_sub(first).wrapping_add(row) }
     }
+
+    /// Prefetches row `row` (indexed as in [`RowsRef::get_unchecked_at`]) into L1; any row
+    /// is allowed.
+    #[inline(always)]
+    pub(crate) fn prefetch_at(&self, first: usize, row: usize) {
+        prefetch(self.ptr.wrapping_sub(first).wrapping_add(row));
+    }
 }
 
 impl<T> RowsMut<'_, T> {
+    /// Prefetches row `row` (indexed as in [`RowsMut::get_unchecked_mut_at`]) into L1; any
+    /// row is allowed.
+    #[inline(always)]
+    pub(crate) fn prefetch_at(&self, first: usize, row: usize) {
+        prefetch(self.ptr.wrapping_sub(first).wrapping_add(row));
+    }
+
     /// The rows `ptr .. ptr + len`.
     ///
     /// # Safety
