@@ -575,6 +575,7 @@ impl<F: Friction> World<F> {
             + d.weight.capacity() * 8
             + st.buffers.acc.iter().map(|a| a.capacity() * size_of::<Accum>()).sum::<usize>()
             + (st.slot.gn.capacity() + st.slot.r_i.capacity() + st.slot.r_j.capacity()) * 8
+            + (st.slot.offset_i.capacity() + st.slot.offset_j.capacity()) * 4
     }
 
     /// Evaluates the forces of the current state into `grains.fx, fy, torque` without

@@ -97,6 +97,11 @@ pub struct SlotConstants {
     pub r_i: Vec<f64>,
     /// Radius `r_j` of the slot's partner (length units).
     pub r_j: Vec<f64>,
+    /// Byte offset `i * ROW_STRIDE` of the slot's row in the accumulators (a record's is
+    /// twice it): the kernel's blocks address their rows with no shift ([`LaneOffsets`]).
+    pub offset_i: Vec<u32>,
+    /// Byte offset `j * ROW_STRIDE` of the slot's partner.
+    pub offset_j: Vec<u32>,
 }
 
 impl SlotConstants {
@@ -109,6 +114,13 @@ impl SlotConstants {
         self.r_i.extend(pairs().map(|(i, _)| g.r[i]));
         self.r_j.clear();
         self.r_j.extend(pairs().map(|(_, j)| g.r[j]));
+        // Rows beyond `u32::MAX / ROW_STRIDE` (134 million grains, 50 GB of state) saturate:
+        // `rows_in_bounds` then refuses the run.
+        let offset = |row: usize| u32::try_from(row * ROW_STRIDE).unwrap_or(u32::MAX);
+        self.offset_i.clear();
+        self.offset_i.extend(pairs().map(|(i, _)| offset(i)));
+        self.offset_j.clear();
+        self.offset_j.extend(pairs().map(|(_, j)| offset(j)));
     }
 }
 
@@ -203,37 +215,43 @@ const PAIR_SIGNS: [f64; 8] = [-1.0, -1.0, -1.0, -1.0, 1.0, -1.0, -1.0, 1.0];
 
 /// The lanes' pair records `i + j * PAIR_SIGNS`, transposed into one vector per field:
 /// `[x_i - x_j, y_i - y_j, vx_i - vx_j, vy_i - vy_j, u_i + u_j, vx_damp_i - vx_damp_j,
-/// vy_damp_i - vy_damp_j, u_damp_i + u_damp_j]` (one transpose for both grains).
+/// vy_damp_i - vy_damp_j, u_damp_i + u_damp_j]` (one transpose for both grains). `oi`, `oj`
+/// are the lanes' [`LaneOffsets`].
 ///
 /// # Safety
-/// Every row of `ri` and `rj` is in `row0 .. row0 + pack.len()` (checked for the whole run
-/// by [`rows_in_bounds`]).
+/// Every lane's rows are in `row0 .. row0 + pack.len()` (checked for the whole run by
+/// [`rows_in_bounds`]).
 #[inline(always)]
-unsafe fn relative_fields(pack: &RowsRef<PackedGrain>, row0: usize, ri: [usize; LANES], rj: [usize; LANES]) -> [V; 8] {
+unsafe fn relative_fields(pack: &RowsRef<PackedGrain>, row0: usize, oi: &LaneOffsets, oj: &LaneOffsets) -> [V; 8] {
     let sign = V::from(PAIR_SIGNS);
-    // SAFETY: the caller's contract.
-    let record = |k: usize| V::from(unsafe { pack.get_unchecked_at(row0, k) }.v);
-    crate::engine::force::lanes::transpose8(std::array::from_fn(|l| record(ri[l]) + record(rj[l]) * sign))
+    // SAFETY: the caller's contract; a record is twice an accumulator's stride.
+    let record = |o: usize| V::from(unsafe { pack.get_unchecked_at_bytes(row0, 2 * o) }.v);
+    crate::engine::force::lanes::transpose8(std::array::from_fn(|l| record(oi[l]) + record(oj[l]) * sign))
 }
 
 /// Whether the SIMD blocks of `slots` index only what the kernel holds: each slot's two
-/// rows in `row0 .. row0 + pack.len()`, with `r` and the accumulators as long as `pack`, and
-/// every per-slot array (list, constants, history from `slot0`) covering the run. One pass
-/// over the run's indices, so that the blocks may index without a check per lane.
+/// rows (their [`LaneOffsets`]) in `row0 .. row0 + pack.len()`, with `r` and the accumulators
+/// as long as `pack`, and every per-slot array (constants, history from `slot0`) covering the
+/// run. One pass over the run's offsets, so that the blocks may index without a check per
+/// lane.
 fn rows_in_bounds<F: Friction>(inp: &KernelInput, slots: &Range<usize>, slot0: usize, out: &KernelOut) -> bool {
-    let (nl, n) = (inp.nl, inp.pack.len());
-    let per_slot = [nl.rows.len(), nl.partner.len(), inp.slot.gn.len(), inp.slot.r_i.len(), inp.slot.r_j.len()];
+    let (sc, n) = (inp.slot, inp.pack.len());
+    let per_slot = [sc.gn.len(), sc.r_i.len(), sc.r_j.len(), sc.offset_i.len(), sc.offset_j.len()];
     let history = if F::ON { [out.s.len(), out.sliding.len(), out.f_n.len()].into_iter().min() } else { None };
-    // The largest `row - row0` over the run (wrapping, so a row below `row0` is huge): a
+    // Every offset is in `u32` up to the view's end (so none saturated in the derivation).
+    let offset_of = |row: usize| row.checked_mul(ROW_STRIDE).and_then(|o| u32::try_from(o).ok());
+    let (Some(first), Some(_)) = (offset_of(inp.row0), offset_of(inp.row0 + n)) else {
+        return false;
+    };
+    // The largest `offset - first` over the run (wrapping, so a row below `row0` is huge): a
     // reduction without early exit, which the compiler vectorises.
-    let top = |col: &[u32]| col.iter().fold(0u32, |m, &k| m.max(k.wrapping_sub(inp.row0 as u32)));
+    let top = |col: &[u32]| col[slots.clone()].iter().fold(0u32, |m, &o| m.max(o.wrapping_sub(first)));
     inp.r.len() == n
         && out.acc.len() == n
-        && u32::try_from(inp.row0).is_ok()
         && per_slot.iter().all(|&l| l >= slots.end)
         && history.is_none_or(|h| slot0 <= slots.start && h >= slots.end - slot0)
         && (slots.is_empty()
-            || (top(&nl.rows[slots.clone()]) as usize) < n && (top(&nl.partner[slots.clone()]) as usize) < n)
+            || (top(&sc.offset_i) as usize) < n * ROW_STRIDE && (top(&sc.offset_j) as usize) < n * ROW_STRIDE)
 }
 
 /// Lane blocks staged at once: [`block_geometry`] runs over this many blocks before
@@ -270,16 +288,26 @@ struct BlockGeometry {
     touch: V,
 }
 
-/// The storage rows `i` and `j` of the lanes of the block from `base` (the views index them
-/// from [`KernelInput::row0`]).
+/// Bytes per row of the accumulators: the kernel's blocks carry their rows as byte offsets
+/// `row * ROW_STRIDE` ([`SlotConstants::offset_i`], [`LaneOffsets`]), the accumulators' own;
+/// a record, twice as long, is at twice the offset, which the addressing mode's scale
+/// absorbs. So no row is shifted per lane and access (four shifts per pair before).
+const ROW_STRIDE: usize = size_of::<Accum>();
+const _: () = assert!(size_of::<PackedGrain>() == 2 * ROW_STRIDE);
+
+/// Byte offsets `row * ROW_STRIDE` of the storage rows of a block's lanes.
+type LaneOffsets = [usize; LANES];
+
+/// The [`LaneOffsets`] of the rows `i` and `j` of the block from `base` (the views index
+/// them from [`KernelInput::row0`]).
 ///
 /// # Safety
 /// `base + LANES` is within the list (checked for the whole run by [`rows_in_bounds`]).
 #[inline(always)]
-unsafe fn block_rows(inp: &KernelInput, base: usize) -> ([usize; LANES], [usize; LANES]) {
+unsafe fn block_offsets(inp: &KernelInput, base: usize) -> (LaneOffsets, LaneOffsets) {
     // SAFETY: the caller's contract.
-    let row = |col: &[u32], l: usize| unsafe { *col.get_unchecked(base + l) } as usize;
-    (std::array::from_fn(|l| row(&inp.nl.rows, l)), std::array::from_fn(|l| row(&inp.nl.partner, l)))
+    let lanes = |col: &[u32]| std::array::from_fn(|l| unsafe { *col.get_unchecked(base + l) } as usize);
+    (lanes(&inp.slot.offset_i), lanes(&inp.slot.offset_j))
 }
 
 /// The geometry of the block of slots from `base`: the pair records, the separation
@@ -290,9 +318,9 @@ unsafe fn block_rows(inp: &KernelInput, base: usize) -> ([usize; LANES], [usize;
 #[inline(always)]
 unsafe fn block_geometry(inp: &KernelInput, base: usize) -> BlockGeometry {
     // SAFETY: the caller's contract.
-    let (ri, rj) = unsafe { block_rows(inp, base) };
+    let (oi, oj) = unsafe { block_offsets(inp, base) };
     let [dx, dy, dvx, dvy, spin, dvx_damp, dvy_damp, spin_damp] =
-        unsafe { relative_fields(&inp.pack, inp.row0, ri, rj) };
+        unsafe { relative_fields(&inp.pack, inp.row0, &oi, &oj) };
     let dx = dx.wrap_delta(inp.width);
     let d2 = dx * dx + dy * dy;
     // SAFETY: the caller's contract.
@@ -380,9 +408,9 @@ pub fn simd_pairs_reporting<F: Friction, const PREFETCH: bool>(
             let ahead = (group + PREFETCH_SLOTS).min(full)..(group + PREFETCH_SLOTS + blocks * LANES).min(full);
             for slot in ahead {
                 // SAFETY: the slot is below `full`, checked above.
-                let j = unsafe { *inp.nl.partner.get_unchecked(slot) } as usize;
-                inp.pack.prefetch_at(inp.row0, j);
-                out.acc.prefetch_at(inp.row0, j);
+                let o = unsafe { *inp.slot.offset_j.get_unchecked(slot) } as usize;
+                inp.pack.prefetch_at_bytes(inp.row0, 2 * o);
+                out.acc.prefetch_at_bytes(inp.row0, o);
             }
         }
         for (b, g) in staged[..blocks].iter_mut().enumerate() {
@@ -468,8 +496,8 @@ unsafe fn block_forces<F: Friction>(
         (zero, zero)
     };
     unsafe {
-        let (ri, rj) = block_rows(inp, base);
-        scatter(&mut out.acc, inp.row0, &ri, &rj, [px, py, ti, tj], touch_bits);
+        let (oi, oj) = block_offsets(inp, base);
+        scatter(&mut out.acc, inp.row0, &oi, &oj, [px, py, ti, tj], touch_bits);
     }
     KernelCounts { touching: touch_bits.count_ones(), sliding: slide_bits.count_ones() }
 }
@@ -501,14 +529,14 @@ unsafe fn write_history(out: &mut KernelOut, local: usize, s: V, f_n: V, slide_b
 /// only when both terms are, so it is never `-0`).
 ///
 /// # Safety
-/// Every row of `ri` and `rj` is in `row0 .. row0 + acc.len()`.
+/// Every lane's rows (`oi`, `oj`: [`LaneOffsets`]) are in `row0 .. row0 + acc.len()`.
 #[cfg(target_feature = "avx512f")]
 #[inline(always)]
 unsafe fn scatter(
     acc: &mut RowsMut<Accum>,
     row0: usize,
-    ri: &[usize; LANES],
-    rj: &[usize; LANES],
+    oi: &LaneOffsets,
+    oj: &LaneOffsets,
     [px, py, ti, tj]: [V; 4],
     bits: u32,
 ) {
@@ -522,8 +550,8 @@ unsafe fn scatter(
         let lanes =
             transpose_m512(rows.map(|v| _mm512_maskz_mov_pd(bits as u8, _mm512_loadu_pd(v.as_array().as_ptr()))));
         for l in 0..LANES {
-            add4(acc.get_unchecked_mut_at(row0, ri[l]), _mm512_castpd512_pd256(lanes[l]));
-            add4(acc.get_unchecked_mut_at(row0, rj[l]), _mm512_extractf64x4_pd::<1>(lanes[l]));
+            add4(acc.get_unchecked_mut_at_bytes(row0, oi[l]), _mm512_castpd512_pd256(lanes[l]));
+            add4(acc.get_unchecked_mut_at_bytes(row0, oj[l]), _mm512_extractf64x4_pd::<1>(lanes[l]));
         }
     }
 }
@@ -544,14 +572,14 @@ fn add4(a: &mut Accum, v: std::arch::x86_64::__m256d) {
 /// `a + (-0)` is `a` for every `a`).
 ///
 /// # Safety
-/// Every row of `ri` and `rj` is in `row0 .. row0 + acc.len()`.
+/// Every lane's rows (`oi`, `oj`: [`LaneOffsets`]) are in `row0 .. row0 + acc.len()`.
 #[cfg(all(target_feature = "avx2", not(target_feature = "avx512f")))]
 #[inline(always)]
 unsafe fn scatter(
     acc: &mut RowsMut<Accum>,
     row0: usize,
-    ri: &[usize; LANES],
-    rj: &[usize; LANES],
+    oi: &LaneOffsets,
+    oj: &LaneOffsets,
     [px, py, ti, tj]: [V; 4],
     bits: u32,
 ) {
@@ -572,8 +600,8 @@ unsafe fn scatter(
             let on_i = transpose4([x, y, _mm256_and_pd(ti[h], mask), zero]);
             let on_j = transpose4([_mm256_xor_pd(x, sign), _mm256_xor_pd(y, sign), _mm256_and_pd(tj[h], mask), zero]);
             for l in 0..LANES / 2 {
-                add4(acc.get_unchecked_mut_at(row0, ri[4 * h + l]), on_i[l]);
-                add4(acc.get_unchecked_mut_at(row0, rj[4 * h + l]), on_j[l]);
+                add4(acc.get_unchecked_mut_at_bytes(row0, oi[4 * h + l]), on_i[l]);
+                add4(acc.get_unchecked_mut_at_bytes(row0, oj[4 * h + l]), on_j[l]);
             }
         }
     }
@@ -588,8 +616,8 @@ unsafe fn scatter(
 unsafe fn scatter(
     acc: &mut RowsMut<Accum>,
     row0: usize,
-    ri: &[usize; LANES],
-    rj: &[usize; LANES],
+    oi: &LaneOffsets,
+    oj: &LaneOffsets,
     [px, py, ti, tj]: [V; 4],
     bits: u32,
 ) {
@@ -597,7 +625,8 @@ unsafe fn scatter(
     let mut bits = bits;
     while bits != 0 {
         let l = bits.trailing_zeros() as usize;
-        add_pair(acc, ri[l] - row0, rj[l] - row0, [px[l], py[l]], [ti[l], tj[l]]);
+        let row = |o: usize| o / ROW_STRIDE - row0;
+        add_pair(acc, row(oi[l]), row(oj[l]), [px[l], py[l]], [ti[l], tj[l]]);
         bits &= bits - 1;
     }
 }

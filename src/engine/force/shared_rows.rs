@@ -77,32 +77,35 @@ impl<'a, T> RowsRef<'a, T> {
         unsafe { &*self.ptr.add(k) }
     }
 
-    /// Row `row` of a column whose row `first` is this view's row 0, without a bounds check:
-    /// at `(ptr - first) + row`, whose `ptr - first` a loop computes once.
+    /// Row `offset / size_of::<T>()` of a column whose row `first` is this view's row 0,
+    /// without a bounds check: at `(ptr - first) + offset` bytes, whose `ptr - first` a loop
+    /// computes once. `offset` is the row's byte offset in the column, `row * size_of::<T>()`
+    /// (a caller holding a fraction of it lets the addressing mode scale it: no shift per
+    /// access).
     ///
     /// # Safety
-    /// `first <= row < first + len()`.
+    /// `offset = row * size_of::<T>()` for a row with `first <= row < first + len()`.
     #[inline(always)]
-    pub(crate) unsafe fn get_unchecked_at(&self, first: usize, row: usize) -> &'a T {
+    pub(crate) unsafe fn get_unchecked_at_bytes(&self, first: usize, offset: usize) -> &'a T {
         // SAFETY: the caller's contract and the constructor's: the address is row
         // `row - first` of the view (the wrapping steps leave the allocation at most between).
-        unsafe { &*self.ptr.wrapping_sub(first).wrapping_add(row) }
+        unsafe { &*self.ptr.wrapping_sub(first).wrapping_byte_add(offset) }
     }
 
-    /// Prefetches row `row` (indexed as in [`RowsRef::get_unchecked_at`]) into L1; any row
-    /// is allowed.
+    /// Prefetches the row at `offset` (as in [`RowsRef::get_unchecked_at_bytes`]) into L1;
+    /// any offset is allowed.
     #[inline(always)]
-    pub(crate) fn prefetch_at(&self, first: usize, row: usize) {
-        prefetch(self.ptr.wrapping_sub(first).wrapping_add(row));
+    pub(crate) fn prefetch_at_bytes(&self, first: usize, offset: usize) {
+        prefetch(self.ptr.wrapping_sub(first).wrapping_byte_add(offset));
     }
 }
 
 impl<T> RowsMut<'_, T> {
-    /// Prefetches row `row` (indexed as in [`RowsMut::get_unchecked_mut_at`]) into L1; any
-    /// row is allowed.
+    /// Prefetches the row at `offset` (as in [`RowsRef::get_unchecked_at_bytes`]) into L1;
+    /// any offset is allowed.
     #[inline(always)]
-    pub(crate) fn prefetch_at(&self, first: usize, row: usize) {
-        prefetch(self.ptr.wrapping_sub(first).wrapping_add(row));
+    pub(crate) fn prefetch_at_bytes(&self, first: usize, offset: usize) {
+        prefetch(self.ptr.wrapping_sub(first).wrapping_byte_add(offset));
     }
 
     /// The rows `ptr .. ptr + len`.
@@ -127,17 +130,16 @@ impl<T> RowsMut<'_, T> {
         unsafe { &mut *self.ptr.add(k) }
     }
 
-    /// Row `row` of a column whose row `first` is this view's row 0, writable, without a
-    /// bounds check (for the AVX-512 and AVX2 scatters, its only users): at
-    /// `(ptr - first) + row`, whose `ptr - first` a loop computes once.
+    /// [`RowsRef::get_unchecked_at_bytes`], writable (for the AVX-512 and AVX2 scatters, its
+    /// only users).
     ///
     /// # Safety
-    /// `first <= row < first + len()`.
+    /// As [`RowsRef::get_unchecked_at_bytes`].
     #[cfg(target_feature = "avx2")]
     #[inline(always)]
-    pub(crate) unsafe fn get_unchecked_mut_at(&mut self, first: usize, row: usize) -> &mut T {
+    pub(crate) unsafe fn get_unchecked_mut_at_bytes(&mut self, first: usize, offset: usize) -> &mut T {
         // SAFETY: the caller's contract and the constructor's (the address is row
         // `row - first` of the view); `&mut self` keeps it unique.
-        unsafe { &mut *self.ptr.wrapping_sub(first).wrapping_add(row) }
+        unsafe { &mut *self.ptr.wrapping_sub(first).wrapping_byte_add(offset) }
     }
 }
