@@ -144,3 +144,40 @@ proptest! {
         compare::<Frictionless>(seed, n, 7.0, clip);
     }
 }
+
+/// Runs the SIMD kernel on a cloud whose slot constants `corrupt` has changed.
+fn run_corrupted(corrupt: impl Fn(&mut SlotConstants, usize)) {
+    let (mut g, pack) = cloud(5, 200, 7.0, 6.0);
+    let mut nl = NeighborList::default();
+    nl.build(&mut g, 7.0, 0.1, &mut bumpalo::Bump::new());
+    let law = ContactLaw { kn: 1e5, kt: 5e4, mu: 0.5, two_zeta_sqrt_kn: 1e5f64.sqrt(), gt: 0.0, limit_damping: true };
+    let mut slot = SlotConstants::default();
+    slot.derive(&law, &g, &nl);
+    corrupt(&mut slot, g.len());
+    let inp = KernelInput {
+        row0: 0,
+        pack: pack.as_slice().into(),
+        r: &g.r,
+        nl: &nl,
+        slot: &slot,
+        law: &law,
+        dt: 1e-3,
+        width: 7.0,
+    };
+    run::<Frictional>(&inp, &vec![0.0; nl.len()], Kernel::Simd);
+}
+
+/// The kernel indexes its rows by the slots' byte offsets without a check per lane, after one
+/// check of the whole run: an offset past the grains, or one that is not a whole row (it would
+/// misalign the accumulators' aligned loads), is refused before any access.
+#[test]
+#[should_panic(expected = "kernel input does not cover its slots")]
+fn an_offset_past_the_grains_is_refused() {
+    run_corrupted(|slot, n| slot.offset_j[3] = (n * std::mem::size_of::<Accum>()) as u32);
+}
+
+#[test]
+#[should_panic(expected = "kernel input does not cover its slots")]
+fn an_offset_inside_a_row_is_refused() {
+    run_corrupted(|slot, _| slot.offset_i[5] += 8);
+}

@@ -1,8 +1,9 @@
 //! The pair-force kernels over a run of neighbour-list slots: the SIMD kernel (`wide`,
 //! [`LANES`] pairs per vector) and the scalar reference ([`ContactLaw::apply`] slot by slot).
 //!
-//! SIMD lanes take [`LANES`] consecutive slots, across row boundaries (the slot's row comes
-//! from [`NeighborList::rows`]). The blocks go in groups of `STAGED_BLOCKS`, in two passes:
+//! SIMD lanes take [`LANES`] consecutive slots, across row boundaries (the slot's two rows
+//! come from [`SlotConstants::offset_i`] and `offset_j`, the rows of [`NeighborList::rows`]
+//! and `partner` as byte offsets). The blocks go in groups of `STAGED_BLOCKS`, in two passes:
 //! 1. geometry (`block_geometry`): the [`PackedGrain`] records of the lanes' two grains
 //!    (one aligned cache line each) are combined into one pair record per lane (the
 //!    differences and sums the law reads) and transposed into one vector per field (`wide`
@@ -230,7 +231,7 @@ unsafe fn relative_fields(pack: &RowsRef<PackedGrain>, row0: usize, oi: &LaneOff
 }
 
 /// Whether the SIMD blocks of `slots` index only what the kernel holds: each slot's two
-/// rows (their [`LaneOffsets`]) in `row0 .. row0 + pack.len()`, with `r` and the accumulators
+/// rows (their [`LaneOffsets`], multiples of `ROW_STRIDE`) in `row0 .. row0 + pack.len()`, with `r` and the accumulators
 /// as long as `pack`, and every per-slot array (constants, history from `slot0`) covering the
 /// run. One pass over the run's offsets, so that the blocks may index without a check per
 /// lane.
@@ -243,15 +244,20 @@ fn rows_in_bounds<F: Friction>(inp: &KernelInput, slots: &Range<usize>, slot0: u
     let (Some(first), Some(_)) = (offset_of(inp.row0), offset_of(inp.row0 + n)) else {
         return false;
     };
-    // The largest `offset - first` over the run (wrapping, so a row below `row0` is huge): a
-    // reduction without early exit, which the compiler vectorises.
-    let top = |col: &[u32]| col[slots.clone()].iter().fold(0u32, |m, &o| m.max(o.wrapping_sub(first)));
+    // The largest `offset - first` over the run (wrapping, so a row below `row0` is huge),
+    // with the low bits of every offset or-ed in (an offset not a multiple of `ROW_STRIDE`
+    // would misalign the accumulators' aligned loads): a reduction without early exit, which
+    // the compiler vectorises.
+    let top = |col: &[u32]| {
+        let (top, bits) =
+            col[slots.clone()].iter().fold((0u32, 0u32), |(m, b), &o| (m.max(o.wrapping_sub(first)), b | o));
+        if bits % ROW_STRIDE as u32 == 0 { top as usize } else { usize::MAX }
+    };
     inp.r.len() == n
         && out.acc.len() == n
         && per_slot.iter().all(|&l| l >= slots.end)
         && history.is_none_or(|h| slot0 <= slots.start && h >= slots.end - slot0)
-        && (slots.is_empty()
-            || (top(&sc.offset_i) as usize) < n * ROW_STRIDE && (top(&sc.offset_j) as usize) < n * ROW_STRIDE)
+        && (slots.is_empty() || top(&sc.offset_i) < n * ROW_STRIDE && top(&sc.offset_j) < n * ROW_STRIDE)
 }
 
 /// Lane blocks staged at once: [`block_geometry`] runs over this many blocks before
