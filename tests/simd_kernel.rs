@@ -83,26 +83,54 @@ fn cloud(seed: u64, n: usize, width: f64, height: f64) -> (Grains, Vec<PackedGra
     (g, pack)
 }
 
+/// A cloud with its list, a law and the slot constants the kernels read.
+struct Scene {
+    g: Grains,
+    pack: Vec<PackedGrain>,
+    nl: NeighborList,
+    law: ContactLaw,
+    slot: SlotConstants,
+    width: f64,
+}
+
+impl Scene {
+    /// The cloud of `n` grains from `seed` in a `width x 6` box, listed with skin 0.1.
+    fn new(seed: u64, n: usize, width: f64, limit_damping: bool) -> Scene {
+        let (mut g, pack) = cloud(seed, n, width, 6.0);
+        let mut nl = NeighborList::default();
+        nl.build(&mut g, width, 0.1, &mut bumpalo::Bump::new());
+        let law = ContactLaw {
+            kn: 1e5,
+            kt: 5e4,
+            mu: 0.5,
+            two_zeta_sqrt_kn: 2.0 * 0.5 * 1e5f64.sqrt(),
+            gt: 3.0,
+            limit_damping,
+        };
+        let mut slot = SlotConstants::default();
+        slot.derive(&law, &g, &nl);
+        Scene { g, pack, nl, law, slot, width }
+    }
+
+    fn input(&self) -> KernelInput<'_> {
+        KernelInput {
+            row0: 0,
+            pack: self.pack.as_slice().into(),
+            r: &self.g.r,
+            nl: &self.nl,
+            slot: &self.slot,
+            law: &self.law,
+            dt: 1e-3,
+            width: self.width,
+        }
+    }
+}
+
 fn compare<F: Friction>(seed: u64, n: usize, width: f64, limit_damping: bool) {
-    let (mut g, pack) = cloud(seed, n, width, 6.0);
-    let mut nl = NeighborList::default();
-    nl.build(&mut g, width, 0.1, &mut bumpalo::Bump::new());
-    let law =
-        ContactLaw { kn: 1e5, kt: 5e4, mu: 0.5, two_zeta_sqrt_kn: 2.0 * 0.5 * 1e5f64.sqrt(), gt: 3.0, limit_damping };
-    let mut slot = SlotConstants::default();
-    slot.derive(&law, &g, &nl);
+    let scene = Scene::new(seed, n, width, limit_damping);
+    let inp = scene.input();
     // Histories from -0.2 to 0.2 diameters: many beyond the Coulomb limit (mu fn / kt).
-    let s0: Vec<f64> = (0..nl.len()).map(|k| 0.4 * ((k as f64 * 0.618_033_988_7).fract() - 0.5)).collect();
-    let inp = KernelInput {
-        row0: 0,
-        pack: pack.as_slice().into(),
-        r: &g.r,
-        nl: &nl,
-        slot: &slot,
-        law: &law,
-        dt: 1e-3,
-        width,
-    };
+    let s0: Vec<f64> = (0..scene.nl.len()).map(|k| 0.4 * ((k as f64 * 0.618_033_988_7).fract() - 0.5)).collect();
     let a = run::<F>(&inp, &s0, Kernel::Scalar);
     assert!(a.counts.touching > 8, "the cloud must have contacts ({} touching)", a.counts.touching);
     if F::ON {
@@ -147,24 +175,9 @@ proptest! {
 
 /// Runs the SIMD kernel on a cloud whose slot constants `corrupt` has changed.
 fn run_corrupted(corrupt: impl Fn(&mut SlotConstants, usize)) {
-    let (mut g, pack) = cloud(5, 200, 7.0, 6.0);
-    let mut nl = NeighborList::default();
-    nl.build(&mut g, 7.0, 0.1, &mut bumpalo::Bump::new());
-    let law = ContactLaw { kn: 1e5, kt: 5e4, mu: 0.5, two_zeta_sqrt_kn: 1e5f64.sqrt(), gt: 0.0, limit_damping: true };
-    let mut slot = SlotConstants::default();
-    slot.derive(&law, &g, &nl);
-    corrupt(&mut slot, g.len());
-    let inp = KernelInput {
-        row0: 0,
-        pack: pack.as_slice().into(),
-        r: &g.r,
-        nl: &nl,
-        slot: &slot,
-        law: &law,
-        dt: 1e-3,
-        width: 7.0,
-    };
-    run::<Frictional>(&inp, &vec![0.0; nl.len()], Kernel::Simd);
+    let mut scene = Scene::new(5, 200, 7.0, true);
+    corrupt(&mut scene.slot, scene.g.len());
+    run::<Frictional>(&scene.input(), &vec![0.0; scene.nl.len()], Kernel::Simd);
 }
 
 /// The kernel indexes its rows by the slots' byte offsets without a check per lane, after one
