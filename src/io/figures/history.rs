@@ -12,6 +12,10 @@ use std::path::{Path, PathBuf};
 /// Pixel size `(width, height)` of a history figure.
 pub const HISTORY_SIZE_PX: (u32, u32) = (900, 600);
 
+/// Most commit labels along the x axis: a commit's seven characters at the label font are
+/// about 60 pixels, so twelve fill the plot's 800 without overlapping.
+const MAX_X_LABELS: usize = 12;
+
 /// One track of a history figure: a value with its range at some of the x positions.
 ///
 /// `x`, `median`, `min` and `max` have the same length; `x` indexes the figure's x labels
@@ -109,6 +113,14 @@ impl<'a> HistoryPlan<'a> {
     }
 }
 
+/// The markers of track `k`: filled discs for the first [`PALETTE`]'s worth of tracks, rings
+/// for the next, and so on alternately, so that two tracks of the same colour (more tracks
+/// than colours: a history from two machines) still differ.
+fn marker_style(k: usize) -> ShapeStyle {
+    let color = PALETTE[k % PALETTE.len()];
+    if (k / PALETTE.len()).is_multiple_of(2) { color.filled() } else { color.stroke_width(2) }
+}
+
 impl Figure for HistoryPlan<'_> {
     fn size(&self) -> (u32, u32) {
         HISTORY_SIZE_PX
@@ -134,13 +146,14 @@ impl Figure for HistoryPlan<'_> {
         };
         let x_desc = "commit (oldest run left; * built from a modified tree)";
         house_mesh(chart.configure_mesh().x_desc(x_desc).y_desc(self.y_label))
-            .x_labels(self.x_labels.len().min(24))
+            .x_labels(self.x_labels.len().min(MAX_X_LABELS))
             .x_label_formatter(&label)
             .draw()
             .map_err(e)?;
         for (k, t) in self.tracks.iter().enumerate() {
             let color = PALETTE[k % PALETTE.len()];
             let line = ShapeStyle::from(&color).stroke_width(2);
+            let marker = marker_style(k);
             let at = |i: usize| SegmentValue::CenterOf(t.x[i] as i32);
             chart
                 .draw_series(
@@ -157,11 +170,9 @@ impl Figure for HistoryPlan<'_> {
                 .legend(move |(x, y)| {
                     EmptyElement::at((x, y))
                         + PathElement::new(vec![(0, 0), (26, 0)], line)
-                        + Circle::new((13, 0), 4, color.filled())
+                        + Circle::new((13, 0), 4, marker)
                 });
-            chart
-                .draw_series((0..t.x.len()).map(|i| Circle::new((at(i), t.median[i]), 4, color.filled())))
-                .map_err(e)?;
+            chart.draw_series((0..t.x.len()).map(|i| Circle::new((at(i), t.median[i]), 4, marker))).map_err(e)?;
         }
         draw_legend(&mut chart, SeriesLabelPosition::UpperLeft)
     }
@@ -208,5 +219,20 @@ mod tests {
             Err(FigureError::NonFinite { .. })
         ));
         assert!(matches!(HistoryPlan::new(p, "", "", &five, &[]), Err(FigureError::Empty { .. })));
+    }
+
+    /// More tracks than colours: the tracks that share a colour have filled and hollow markers.
+    #[test]
+    fn tracks_sharing_a_colour_differ_in_their_markers() {
+        let dir = tempfile::tempdir().unwrap();
+        let labels: Vec<String> = (0..3).map(|i| format!("c{i}")).collect();
+        let tracks: Vec<Track> = (0..PALETTE.len() + 1).map(|k| track(vec![0, 2], vec![k as f64, 2.0])).collect();
+        history(&dir.path().join("many"), "t", "y", &labels, &tracks).unwrap();
+        let svg = std::fs::read_to_string(dir.path().join("many.svg")).unwrap();
+        let first = PALETTE[0];
+        let hex = format!("#{:02X}{:02X}{:02X}", first.0, first.1, first.2);
+        let circles: Vec<&str> = svg.lines().filter(|l| l.contains("<circle") && l.contains(&hex)).collect();
+        assert!(circles.iter().any(|l| l.contains("fill=\"none\"")), "no ring of the first colour: {circles:?}");
+        assert!(circles.iter().any(|l| !l.contains("fill=\"none\"")), "no disc of the first colour: {circles:?}");
     }
 }
