@@ -277,6 +277,11 @@ impl<F: Friction> PhaseView<F> {
         self.fused % TIMED_EVERY == 1
     }
 
+    /// Whether the world has [`OUT_OF_CACHE_MIN_ROWS`] rows or more.
+    fn out_of_cache(&self) -> bool {
+        self.n >= OUT_OF_CACHE_MIN_ROWS
+    }
+
     fn rows(&self, part: usize) -> std::ops::Range<usize> {
         (self.n * part / ROW_PARTS)..(self.n * (part + 1) / ROW_PARTS)
     }
@@ -349,7 +354,7 @@ impl<F: Friction> PhaseView<F> {
         // Whether a report may integrate: part 1 when chunk 0 was done before it started;
         // part 0 while part 1 has not started (once it has, part 1 will wait for chunk 0,
         // which must then end as early as it can).
-        let large = self.n >= OUT_OF_CACHE_MIN_ROWS;
+        let large = self.out_of_cache();
         let part1_after_chunk0 = large && part == 1 && chunk0_done();
         let integrate_now =
             || part1_after_chunk0 || large && part == 0 && self.part1_started.load(Ordering::Relaxed) != self.fused;
@@ -474,7 +479,7 @@ impl<F: Friction> PhaseView<F> {
             } else {
                 (&mut [][..], &mut [][..], &mut [][..])
             };
-            let counts = if self.n >= OUT_OF_CACHE_MIN_ROWS {
+            let counts = if self.out_of_cache() {
                 chunk_forces::<F, true>(&inp, slots.clone(), acc, hist, done_below)
             } else {
                 chunk_forces::<F, false>(&inp, slots.clone(), acc, hist, done_below)
