@@ -64,17 +64,33 @@ impl Derived {
             );
         }
     }
+
+    /// Writes the records' centres into `x, y`: the positions of a run's current step, which
+    /// inside a run live in the records only ([`Rows`]), for a neighbour build.
+    pub fn positions_into(&self, x: &mut [f64], y: &mut [f64]) {
+        assert!(x.len() == self.pack.len() && y.len() == self.pack.len(), "position columns differ in length");
+        for ((p, x), y) in self.pack.iter().zip(x).zip(y) {
+            (*x, *y) = (p.v[0], p.v[1]);
+        }
+    }
 }
 
 /// The per-grain columns one integration part reads and writes, cut to its rows.
+///
+/// Inside a run the positions and velocities live in the records only: `OPEN` reads them
+/// from the columns `x, y, vx, vy` at the start of a run, `CLOSE` reads them from the
+/// records the last `OPEN` (or [`Derived::repack`]) wrote, and the columns are written only
+/// by a `CLOSE` without `OPEN` (the end of a run), as the forces are. A record holds `x, y`
+/// and the half-step `vx, vy` unchanged, so no value depends on where they are read.
 pub struct Rows<'a> {
-    /// Centre x, wrapped into `[0, W)` by the drift.
+    /// Centre x, wrapped into `[0, W)` by the drift; read by `OPEN` without `CLOSE`, written
+    /// by `CLOSE` without `OPEN`.
     pub x: &'a mut [f64],
-    /// Centre y (up).
+    /// Centre y (up), read and written as `x`.
     pub y: &'a mut [f64],
-    /// Velocity x.
+    /// Velocity x, read and written as `x`.
     pub vx: &'a mut [f64],
-    /// Velocity y.
+    /// Velocity y, read and written as `x`.
     pub vy: &'a mut [f64],
     /// Angular velocity (counter-clockwise positive).
     pub omega: &'a mut [f64],
@@ -85,7 +101,8 @@ pub struct Rows<'a> {
     pub fy: &'a mut [f64],
     /// Total torque, written as `fx`.
     pub torque: &'a mut [f64],
-    /// The kernels' record of each grain, written by `OPEN`.
+    /// The kernels' record of each grain: its `x, y, vx, vy` read by `CLOSE`, the whole
+    /// record written by `OPEN`.
     pub pack: &'a mut [PackedGrain],
     /// The chunks' force buffers: those that reach a lane group's rows (`reached`) are
     /// summed in chunk order, then cleared; the others hold `+0` there and are not read.
@@ -113,7 +130,8 @@ pub struct Rows<'a> {
 /// What a step's integration does to each grain of `rows`, in this order:
 /// - `CLOSE` (end of the previous step): total force `f = sum_c buf_c + f_ext - (0, m g)`
 ///   (chunk buffers cleared; stored into `fx, fy, torque` only without `OPEN`, i.e. at the
-///   end of a run), then the half kick `v += h f/m`, `w += h tau/I`;
+///   end of a run), then the half kick `v += h f/m`, `w += h tau/I` of the records' `v`
+///   (stored with the records' `x` into `x, y, vx, vy` only without `OPEN`);
 /// - `OPEN` (start of the next step): half kick `v += h f/m`, drift `x += dt v` (x wrapped
 ///   into `[0, W)`), and the kernels' record of the grain ([`PackedGrain`]: the dashpots
 ///   see `v + h f/m`, `w + h tau/I`).
@@ -169,7 +187,9 @@ unsafe fn integrate_lanes<F: Friction, L: GrainLane, const CLOSE: bool, const OP
     let im = load(r.inv_mass);
     let ii = load(r.inv_inertia);
     let (mut fx, mut fy, mut tq) = (load(r.fx), load(r.fy), load(r.torque));
-    let (mut vx, mut vy, mut omega) = (load(r.vx), load(r.vy), load(r.omega));
+    let [x0, y0, mut vx, mut vy] =
+        if CLOSE { unsafe { L::states_of_records(r.pack, k) } } else { [load(r.x), load(r.y), load(r.vx), load(r.vy)] };
+    let mut omega = load(r.omega);
     if CLOSE {
         let live = unsafe { L::chunks_reaching(r.reached, k) };
         let [sx, sy, st] = unsafe { L::take_accums(&mut r.acc, live, k) };
@@ -179,6 +199,8 @@ unsafe fn integrate_lanes<F: Friction, L: GrainLane, const CLOSE: bool, const OP
             tq = st;
         }
         if !OPEN {
+            store(x0, r.x);
+            store(y0, r.y);
             store(fx, r.fx);
             store(fy, r.fy);
             if F::ON {
@@ -203,10 +225,8 @@ unsafe fn integrate_lanes<F: Friction, L: GrainLane, const CLOSE: bool, const OP
         } else {
             omega = L::splat(0.0);
         }
-        let x = (load(r.x) + dtv * vx).wrap_into(width);
-        let y = load(r.y) + dtv * vy;
-        store(x, r.x);
-        store(y, r.y);
+        let x = (x0 + dtv * vx).wrap_into(width);
+        let y = y0 + dtv * vy;
         let rad = load(r.r);
         let (u, ud) = (rad * omega, rad * (omega + alpha));
         let (vxd, vyd) = (vx + ax, vy + ay);
@@ -215,8 +235,10 @@ unsafe fn integrate_lanes<F: Friction, L: GrainLane, const CLOSE: bool, const OP
         let dy = y - load(r.y_build);
         d2 = dx * dx + dy * dy;
     }
-    store(vx, r.vx);
-    store(vy, r.vy);
+    if !OPEN {
+        store(vx, r.vx);
+        store(vy, r.vy);
+    }
     if F::ON {
         store(omega, r.omega);
     }

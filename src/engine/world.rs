@@ -9,8 +9,8 @@
 //! this one: sum forces, half kick, half kick, drift -> maybe rebuild -> forces), each timed,
 //! run in fixed parts by one or two threads ([`crate::engine::team`]); inside a run the
 //! forces of one step and the integration that closes it and opens the next are one phase
-//! (`FORCES_CLOSE_OPEN`), and the grains' `fx, fy, torque` columns are written only at its
-//! end. Generic over [`Friction`], so a frictionless scene compiles without history, pair
+//! (`FORCES_CLOSE_OPEN`), and the grains' `x, y, vx, vy` and `fx, fy, torque` columns are
+//! written only at its end (the positions also before each neighbour build). Generic over [`Friction`], so a frictionless scene compiles without history, pair
 //! table or rotation.
 
 use crate::engine::contact::friction::Friction;
@@ -652,6 +652,7 @@ impl<F: Friction> World<F> {
                     let every = w.dynamics.sort_every_rebuilds;
                     let sort = every > 0 && w.counters.rebuilds_since_sort + 1 >= every;
                     let t = Instant::now();
+                    w.scratch_state.derived.positions_into(&mut w.grains.x, &mut w.grains.y);
                     w.rebuild_begin(sort);
                     crew.run_phase(NEIGHBORS, SEARCH_PARTS as u8, &work);
                     w.rebuild_end();

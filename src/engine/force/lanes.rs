@@ -68,6 +68,13 @@ pub trait GrainLane: Lane {
     /// # Safety
     /// `k + WIDTH <= records.len()`.
     unsafe fn records_into(fields: [Self; 8], records: &mut [PackedGrain], k: usize);
+    /// The first four fields `[x, y, vx, vy]` of the `WIDTH` records from `records[k]`:
+    /// lane `l` of field `f` is `records[k + l].v[f]` (the inverse of [`GrainLane::records_into`]
+    /// on those fields).
+    ///
+    /// # Safety
+    /// `k + WIDTH <= records.len()`.
+    unsafe fn states_of_records(records: &[PackedGrain], k: usize) -> [Self; 4];
 }
 
 impl Lane for f64 {
@@ -114,6 +121,13 @@ impl GrainLane for f64 {
         debug_assert!(k < records.len());
         // SAFETY: the caller's contract.
         unsafe { records.get_unchecked_mut(k).v = fields }
+    }
+    #[inline(always)]
+    unsafe fn states_of_records(records: &[PackedGrain], k: usize) -> [f64; 4] {
+        debug_assert!(k < records.len());
+        // SAFETY: the caller's contract.
+        let v = unsafe { &records.get_unchecked(k).v };
+        [v[0], v[1], v[2], v[3]]
     }
     #[inline(always)]
     unsafe fn take_accums(acc: &mut [&mut [Accum]; CHUNKS], live: u8, k: usize) -> [f64; 3] {
@@ -195,6 +209,14 @@ impl GrainLane for f64x8 {
         }
     }
     #[inline(always)]
+    unsafe fn states_of_records(records: &[PackedGrain], k: usize) -> [f64x8; 4] {
+        debug_assert!(k + 8 <= records.len());
+        // SAFETY: the caller's contract.
+        std::array::from_fn(|f| {
+            f64x8::from(std::array::from_fn::<f64, 8, _>(|l| unsafe { records.get_unchecked(k + l).v[f] }))
+        })
+    }
+    #[inline(always)]
     unsafe fn take_accums(acc: &mut [&mut [Accum]; CHUNKS], live: u8, k: usize) -> [f64x8; 3] {
         // SAFETY: the caller's contract.
         unsafe { take_accums8(acc, live, k) }
@@ -230,6 +252,15 @@ impl GrainLane for wide::f64x4 {
                 _mm256_storeu_pd(p.add(4), second[l]);
             }
         }
+    }
+    #[inline(always)]
+    unsafe fn states_of_records(records: &[PackedGrain], k: usize) -> [wide::f64x4; 4] {
+        use std::arch::x86_64::*;
+        debug_assert!(k + 4 <= records.len());
+        // SAFETY: AVX is enabled at compile time; records `k .. k + 4` are in bounds by the
+        // caller's contract, and the first half of each is read.
+        let first = std::array::from_fn(|l| unsafe { _mm256_loadu_pd(records.get_unchecked(k + l).v.as_ptr()) });
+        transpose4(first).map(from_m256)
     }
     #[inline(always)]
     unsafe fn take_accums(acc: &mut [&mut [Accum]; CHUNKS], live: u8, k: usize) -> [wide::f64x4; 3] {
@@ -561,5 +592,18 @@ mod tests {
             assert_eq!(r.v, std::array::from_fn(|f| (f * 8 + l) as f64));
         }
         assert_eq!([records[0].v, records[W + 1].v], [[0.0; 8]; 2], "the records around are not written");
+    }
+
+    #[test]
+    fn states_of_records_are_lane_l_of_the_first_four_fields() {
+        let records: Vec<PackedGrain> =
+            (0..W + 2).map(|k| PackedGrain { v: std::array::from_fn(|f| (100 * k + f) as f64) }).collect();
+        // SAFETY: records 1 to W of W + 2.
+        let states = unsafe { G::states_of_records(&records, 1) };
+        for (f, s) in states.into_iter().enumerate() {
+            assert_eq!(lanes(s), (1..1 + W).map(|k| (100 * k + f) as f64).collect::<Vec<_>>(), "field {f}");
+        }
+        // SAFETY: record 3 of W + 2.
+        assert_eq!(unsafe { f64::states_of_records(&records, 3) }, [300.0, 301.0, 302.0, 303.0]);
     }
 }
