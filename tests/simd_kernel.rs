@@ -21,13 +21,28 @@ struct Outputs {
 }
 
 /// The kernels compared: the scalar reference, and the SIMD kernel without and with the
-/// prefetching of the partners' rows that worlds out of cache use.
+/// prefetching of the partners' rows that worlds out of cache use, all reporting contacts
+/// (normal forces and sliding flags); and the SIMD kernel and the scalar reference as the
+/// evaluations inside a run call them, which write neither.
 #[derive(Clone, Copy, Debug)]
 enum Kernel {
     Scalar,
     Simd,
     SimdPrefetching,
+    SimdSilent,
+    ScalarSilent,
 }
+
+impl Kernel {
+    fn reports_contacts(self) -> bool {
+        !matches!(self, Kernel::SimdSilent | Kernel::ScalarSilent)
+    }
+}
+
+/// What a kernel that does not report contacts must leave in the normal forces and sliding
+/// flags: the values before the call.
+const UNWRITTEN_F_N: f64 = -7.25;
+const UNWRITTEN_SLIDING: u8 = 9;
 
 fn run<F: Friction>(inp: &KernelInput, s0: &[f64], kernel: Kernel) -> Outputs {
     let n = inp.r.len();
@@ -36,15 +51,17 @@ fn run<F: Friction>(inp: &KernelInput, s0: &[f64], kernel: Kernel) -> Outputs {
     let mut o = Outputs {
         acc: vec![Accum::default(); n],
         s: if F::ON { s0.to_vec() } else { Vec::new() },
-        sliding: vec![0; hist],
-        f_n: vec![0.0; hist],
+        sliding: vec![UNWRITTEN_SLIDING; hist],
+        f_n: vec![UNWRITTEN_F_N; hist],
         counts: KernelCounts::default(),
     };
     let mut out = KernelOut { acc: o.acc.as_mut_slice().into(), s: &mut o.s, sliding: &mut o.sliding, f_n: &mut o.f_n };
     o.counts = match kernel {
-        Kernel::Scalar => scalar_pairs::<F>(inp, 0..m, 0, &mut out),
-        Kernel::Simd => simd_pairs::<F, false>(inp, 0..m, 0, &mut out),
-        Kernel::SimdPrefetching => simd_pairs::<F, true>(inp, 0..m, 0, &mut out),
+        Kernel::Scalar => scalar_pairs::<F, true>(inp, 0..m, 0, &mut out),
+        Kernel::Simd => simd_pairs::<F, false, true>(inp, 0..m, 0, &mut out),
+        Kernel::SimdPrefetching => simd_pairs::<F, true, true>(inp, 0..m, 0, &mut out),
+        Kernel::SimdSilent => simd_pairs::<F, false, false>(inp, 0..m, 0, &mut out),
+        Kernel::ScalarSilent => scalar_pairs::<F, false>(inp, 0..m, 0, &mut out),
     };
     o
 }
@@ -136,7 +153,8 @@ fn compare<F: Friction>(seed: u64, n: usize, width: f64, limit_damping: bool) {
     if F::ON {
         assert!(a.counts.sliding > 0 && a.counts.sliding < a.counts.touching, "mix of sliding and sticking");
     }
-    for kernel in [Kernel::Simd, Kernel::SimdPrefetching] {
+    assert!(a.sliding.iter().all(|&f| f <= 1), "the reference writes every slot's flag");
+    for kernel in [Kernel::Simd, Kernel::SimdPrefetching, Kernel::SimdSilent, Kernel::ScalarSilent] {
         let b = run::<F>(&inp, &s0, kernel);
         assert_eq!(a.counts, b.counts, "{kernel:?}");
         for c in 0..3 {
@@ -144,8 +162,13 @@ fn compare<F: Friction>(seed: u64, n: usize, width: f64, limit_damping: bool) {
             assert_eq!(col(&a), col(&b), "{kernel:?}: {}", ["fx", "fy", "torque"][c]);
         }
         assert_eq!(bits(&a.s), bits(&b.s), "{kernel:?}: tangential history");
-        assert_eq!(bits(&a.f_n), bits(&b.f_n), "{kernel:?}: normal force");
-        assert_eq!(a.sliding, b.sliding, "{kernel:?}: sliding flags");
+        if kernel.reports_contacts() {
+            assert_eq!(bits(&a.f_n), bits(&b.f_n), "{kernel:?}: normal force");
+            assert_eq!(a.sliding, b.sliding, "{kernel:?}: sliding flags");
+        } else {
+            assert!(b.f_n.iter().all(|&f| f == UNWRITTEN_F_N), "{kernel:?}: normal forces left alone");
+            assert!(b.sliding.iter().all(|&f| f == UNWRITTEN_SLIDING), "{kernel:?}: sliding flags left alone");
+        }
     }
 }
 

@@ -305,7 +305,7 @@ impl<F: Friction> PhaseView<F> {
     unsafe fn execute(&self, phase: u8, part: usize) {
         let w = self.world;
         if phase == FORCES {
-            return unsafe { self.forces(part, |_| {}) };
+            return unsafe { self.forces::<true>(part, |_| {}) };
         }
         if phase == FORCES_CLOSE_OPEN {
             return unsafe { self.forces_close_open(part) };
@@ -375,7 +375,7 @@ impl<F: Friction> PhaseView<F> {
                 integrate_below(slot_rows.get(next_slot).map_or(rows.end, |&r| r as usize / GROUP_ROWS * GROUP_ROWS));
             }
         };
-        unsafe { self.forces(part, report) };
+        unsafe { self.forces::<false>(part, report) };
         let mut waited = Duration::ZERO;
         if part == 0 {
             self.chunk0_done.store(self.fused, Ordering::Release);
@@ -443,8 +443,11 @@ impl<F: Friction> PhaseView<F> {
     }
 
     /// Forces of chunk `c` into its own buffers and slots; `done_below` gets the kernel's
-    /// progress reports ([`crate::engine::force::kernel::simd_pairs_reporting`]).
-    unsafe fn forces(&self, c: usize, done_below: impl FnMut(usize)) {
+    /// progress reports ([`crate::engine::force::kernel::simd_pairs_reporting`]). With
+    /// `REPORT_CONTACTS` (the `FORCES` phase: a run's last evaluation, or a new world's
+    /// first) the slots' normal forces and sliding flags are written too; the fused phases
+    /// inside a run leave them to the last one.
+    unsafe fn forces<const REPORT_CONTACTS: bool>(&self, c: usize, done_below: impl FnMut(usize)) {
         let w = self.world;
         // SAFETY: during the force phase nothing writes the list, the slot coefficients or
         // the radii; of the records and buffers of the rows from the chunk's first row on,
@@ -480,9 +483,9 @@ impl<F: Friction> PhaseView<F> {
                 (&mut [][..], &mut [][..], &mut [][..])
             };
             let counts = if self.out_of_cache() {
-                chunk_forces::<F, true>(&inp, slots.clone(), acc, hist, done_below)
+                chunk_forces::<F, true, REPORT_CONTACTS>(&inp, slots.clone(), acc, hist, done_below)
             } else {
-                chunk_forces::<F, false>(&inp, slots.clone(), acc, hist, done_below)
+                chunk_forces::<F, false, REPORT_CONTACTS>(&inp, slots.clone(), acc, hist, done_below)
             };
             (counts, slots)
         };

@@ -8,7 +8,9 @@ use rustc_hash::FxHashMap;
 
 /// State parallel to the neighbour-list slots: the tangential displacement `s`, whether the
 /// contact slid, and the normal force the kernel used at the last force evaluation (so that
-/// reports satisfy `|f_t| <= mu f_n` exactly as the dynamics did). Empty in a frictionless scene.
+/// reports satisfy `|f_t| <= mu f_n` exactly as the dynamics did). The flags and normal forces
+/// are those of a run's last evaluation: the evaluations inside a run write `s` only (no one
+/// reads the others before the run ends). Empty in a frictionless scene.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct PairStates {
     /// Tangential elastic displacement `s` of each slot, along `t` (length units).

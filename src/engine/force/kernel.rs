@@ -10,7 +10,8 @@
 //!    has no gather); then the separation, `d = sqrt(d^2)` and the unit normal. The
 //!    iterations are independent, so the blocks' `sqrt -> div` chains overlap;
 //! 2. law and scatter (`block_forces`): the law runs in lanes with the contact test as a
-//!    mask, the histories `s`, `f_n` and the sliding flags are written back by slot, and the
+//!    mask, the histories `s` (and, reporting contacts, `f_n` and the sliding flags) are
+//!    written back by slot, and the
 //!    forces are added onto the grains lane by lane in slot order (one 4-wide addition per
 //!    grain with AVX-512; a lane that does not touch adds zeros).
 //!
@@ -174,8 +175,10 @@ fn add_pair(acc: &mut RowsMut<Accum>, i: usize, j: usize, [px, py]: [f64; 2], [t
     b[2] += tj;
 }
 
-/// The scalar reference kernel over `slots` (`out`'s history starts at `slot0`).
-pub fn scalar_pairs<F: Friction>(
+/// The scalar reference kernel over `slots` (`out`'s history starts at `slot0`). With
+/// `REPORT_CONTACTS` it also writes each slot's normal force and sliding flag
+/// ([`KernelOut::f_n`], [`KernelOut::sliding`]); without, only the tangential displacements.
+pub fn scalar_pairs<F: Friction, const REPORT_CONTACTS: bool>(
     inp: &KernelInput,
     slots: Range<usize>,
     slot0: usize,
@@ -190,7 +193,7 @@ pub fn scalar_pairs<F: Friction>(
         let local = slot - slot0;
         let hist = if F::ON { &mut out.s[local] } else { &mut no_history };
         let Some(f) = inp.law.apply::<F>(&k, inp.dt, hist) else {
-            if F::ON {
+            if F::ON && REPORT_CONTACTS {
                 out.sliding[local] = 0;
                 out.f_n[local] = 0.0;
             }
@@ -200,8 +203,10 @@ pub fn scalar_pairs<F: Friction>(
         let py = f.f_n * f.ny + f.ft * f.nx;
         deposit::<F>(&mut out.acc, inp.r, i, j, px, py, f.ft);
         if F::ON {
-            out.sliding[local] = f.sliding as u8;
-            out.f_n[local] = f.f_n;
+            if REPORT_CONTACTS {
+                out.sliding[local] = f.sliding as u8;
+                out.f_n[local] = f.f_n;
+            }
             counts.sliding += f.sliding as u32;
         }
         counts.touching += 1;
@@ -351,14 +356,14 @@ unsafe fn block_geometry(inp: &KernelInput, base: usize) -> BlockGeometry {
 /// The SIMD kernel over `slots` (`out`'s history starts at `slot0`); the last
 /// `len % LANES` slots go through [`scalar_pairs`]. The blocks go in groups of
 /// `STAGED_BLOCKS`: the geometry of every block of a group, then the law and the scatter
-/// of each, in slot order.
-pub fn simd_pairs<F: Friction, const PREFETCH: bool>(
+/// of each, in slot order. `REPORT_CONTACTS` as [`scalar_pairs`].
+pub fn simd_pairs<F: Friction, const PREFETCH: bool, const REPORT_CONTACTS: bool>(
     inp: &KernelInput,
     slots: Range<usize>,
     slot0: usize,
     out: &mut KernelOut,
 ) -> KernelCounts {
-    simd_pairs_reporting::<F, PREFETCH>(inp, slots, slot0, out, |_| {})
+    simd_pairs_reporting::<F, PREFETCH, REPORT_CONTACTS>(inp, slots, slot0, out, |_| {})
 }
 
 /// Staged groups of blocks between two calls of the progress report of
@@ -383,7 +388,12 @@ const PREFETCH_SLOTS: usize = REPORT_GROUPS * STAGED_BLOCKS * LANES;
 /// cache, where the partners (up to a Morton block away from their rows) are the loads the
 /// hardware's stream prefetcher does not foresee. It changes no value; in cache it only
 /// costs instructions (about six per slot), so the caller chooses it by the world's size.
-pub fn simd_pairs_reporting<F: Friction, const PREFETCH: bool>(
+///
+/// Without `REPORT_CONTACTS` the normal forces and sliding flags of the slots are not
+/// written: an evaluation inside a run, whose contacts nobody reads before the run's last
+/// evaluation writes them again: 9 bytes per listed pair fewer written, which a world out of
+/// cache would also have read first.
+pub fn simd_pairs_reporting<F: Friction, const PREFETCH: bool, const REPORT_CONTACTS: bool>(
     inp: &KernelInput,
     slots: Range<usize>,
     slot0: usize,
@@ -425,13 +435,14 @@ pub fn simd_pairs_reporting<F: Friction, const PREFETCH: bool>(
         }
         for (b, g) in staged[..blocks].iter().enumerate() {
             // SAFETY: as the block's geometry.
-            counts = counts.merge(unsafe { block_forces::<F>(inp, &c, g, group + b * LANES, slot0, out) });
+            counts =
+                counts.merge(unsafe { block_forces::<F, REPORT_CONTACTS>(inp, &c, g, group + b * LANES, slot0, out) });
         }
         if (k + 1) % REPORT_GROUPS == 0 {
             done_below(group + blocks * LANES);
         }
     }
-    counts.merge(scalar_pairs::<F>(inp, full..slots.end, slot0, out))
+    counts.merge(scalar_pairs::<F, REPORT_CONTACTS>(inp, full..slots.end, slot0, out))
 }
 
 /// The law's constants in every lane.
@@ -444,13 +455,14 @@ struct LawLanes {
 }
 
 /// The law and the scatter of the block from `base`, after its geometry `g`: histories
-/// written by slot, forces added onto the touching lanes' grains.
+/// written by slot (`REPORT_CONTACTS` as [`scalar_pairs`]), forces added onto the touching
+/// lanes' grains.
 ///
 /// # Safety
 /// The block's slots, its history from `slot0` and its rows are in bounds (checked for the
 /// whole run by [`rows_in_bounds`]).
 #[inline(always)]
-unsafe fn block_forces<F: Friction>(
+unsafe fn block_forces<F: Friction, const REPORT_CONTACTS: bool>(
     inp: &KernelInput,
     c: &LawLanes,
     g: &BlockGeometry,
@@ -465,7 +477,7 @@ unsafe fn block_forces<F: Friction>(
     // SAFETY (of every access by slot below): the caller's contract.
     if touch_bits == 0 {
         if F::ON {
-            unsafe { write_history(out, local, zero, zero, 0) };
+            unsafe { write_history::<REPORT_CONTACTS>(out, local, zero, zero, 0) };
         }
         return KernelCounts::default();
     }
@@ -491,7 +503,9 @@ unsafe fn block_forces<F: Friction>(
             s = slide.select(-(ft + c.gt * vt_damp) / c.kt, s);
         }
         slide_bits = slide.to_bitmask();
-        unsafe { write_history(out, local, touch.select(s, zero), touch.select(f_n, zero), slide_bits) };
+        unsafe {
+            write_history::<REPORT_CONTACTS>(out, local, touch.select(s, zero), touch.select(f_n, zero), slide_bits)
+        };
     }
     let px = f_n * nx + ft * -ny;
     let py = f_n * ny + ft * nx;
@@ -509,19 +523,21 @@ unsafe fn block_forces<F: Friction>(
 }
 
 /// Writes a block's pair histories from its slot `local` (of the chunk): the tangential
-/// displacements `s`, the normal forces `f_n` and the sliding flags of the lanes set in
-/// `slide_bits`. A lane apart gets `s = 0`, `f_n = 0`, not sliding.
+/// displacements `s`, and with `REPORT_CONTACTS` the normal forces `f_n` and the sliding
+/// flags of the lanes set in `slide_bits`. A lane apart gets `s = 0`, `f_n = 0`, not sliding.
 ///
 /// # Safety
 /// `local + LANES` is within the history slices (checked for the whole run by
 /// [`rows_in_bounds`]).
 #[inline(always)]
-unsafe fn write_history(out: &mut KernelOut, local: usize, s: V, f_n: V, slide_bits: u32) {
+unsafe fn write_history<const REPORT_CONTACTS: bool>(out: &mut KernelOut, local: usize, s: V, f_n: V, slide_bits: u32) {
     // SAFETY: the caller's contract.
     unsafe {
         s.store_unchecked(out.s, local);
-        f_n.store_unchecked(out.f_n, local);
-        out.sliding.get_unchecked_mut(local..local + LANES).copy_from_slice(&LANE_FLAGS[slide_bits as usize]);
+        if REPORT_CONTACTS {
+            f_n.store_unchecked(out.f_n, local);
+            out.sliding.get_unchecked_mut(local..local + LANES).copy_from_slice(&LANE_FLAGS[slide_bits as usize]);
+        }
     }
 }
 

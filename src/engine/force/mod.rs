@@ -40,8 +40,8 @@ pub fn chunks_reaching_rows(nl: &NeighborList, starts: &[usize; CHUNKS + 1], n: 
 
 /// Forces of chunk `c` (slots `starts[c]..starts[c+1]`) into its accumulators, with the
 /// chunk's slice of the pair states; `done_below` gets the kernel's progress reports
-/// ([`simd_pairs_reporting`]); `PREFETCH` as there.
-pub fn chunk_forces<F: Friction, const PREFETCH: bool>(
+/// ([`simd_pairs_reporting`]); `PREFETCH` and `REPORT_CONTACTS` as there.
+pub fn chunk_forces<F: Friction, const PREFETCH: bool, const REPORT_CONTACTS: bool>(
     inp: &KernelInput,
     slots: std::ops::Range<usize>,
     acc: RowsMut<Accum>,
@@ -50,5 +50,5 @@ pub fn chunk_forces<F: Friction, const PREFETCH: bool>(
 ) -> KernelCounts {
     let slot0 = slots.start;
     let mut out = KernelOut { acc, s: hist.0, sliding: hist.1, f_n: hist.2 };
-    simd_pairs_reporting::<F, PREFETCH>(inp, slots, slot0, &mut out, done_below)
+    simd_pairs_reporting::<F, PREFETCH, REPORT_CONTACTS>(inp, slots, slot0, &mut out, done_below)
 }
