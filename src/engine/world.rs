@@ -10,8 +10,8 @@
 //! run in fixed parts by one or two threads ([`crate::engine::team`]); inside a run the
 //! forces of one step and the integration that closes it and opens the next are one phase
 //! (`FORCES_CLOSE_OPEN`), and the grains' `x, y, vx, vy` and `fx, fy, torque` columns are
-//! written only at its end (the positions also before each neighbour build). Generic over [`Friction`], so a frictionless scene compiles without history, pair
-//! table or rotation.
+//! written only at its end (the positions also before each neighbour build). Generic over
+//! [`Friction`], so a frictionless scene compiles without history, pair table or rotation.
 
 use crate::engine::contact::friction::Friction;
 use crate::engine::contact::history::{PairStates, PairTable, pair_key};

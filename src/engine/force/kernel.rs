@@ -66,9 +66,11 @@ pub struct KernelOut<'a> {
     pub acc: RowsMut<'a, Accum>,
     /// Tangential elastic displacement `s` per slot (length units).
     pub s: &'a mut [f64],
-    /// Sliding flag per slot: 1 at the Coulomb limit, 0 otherwise.
+    /// Sliding flag per slot: 1 at the Coulomb limit, 0 otherwise (written by a kernel that
+    /// reports contacts, `REPORT_CONTACTS`).
     pub sliding: &'a mut [u8],
-    /// Normal force `f_n` per slot used by this evaluation (compression positive, force units).
+    /// Normal force `f_n` per slot used by this evaluation (compression positive, force
+    /// units; written as `sliding`).
     pub f_n: &'a mut [f64],
 }
 
