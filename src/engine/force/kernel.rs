@@ -4,16 +4,17 @@
 //! SIMD lanes take [`LANES`] consecutive slots, across row boundaries (the slot's two rows
 //! come from [`SlotConstants::offset_i`] and `offset_j`, the rows of [`NeighborList::rows`]
 //! and `partner` as byte offsets). The blocks go in groups of `STAGED_BLOCKS`, in two passes:
-//! 1. geometry (`block_geometry`): the [`PackedGrain`] records of the lanes' two grains
-//!    (one aligned cache line each) are combined into one pair record per lane (the
-//!    differences and sums the law reads) and transposed into one vector per field (`wide`
-//!    has no gather); then the separation, `d = sqrt(d^2)` and the unit normal. The
+//! 1. geometry (`block_geometry`): the first halves of the [`PackedGrain`] records of the
+//!    lanes' two grains (one aligned cache line each: positions and half-step velocities)
+//!    are combined into one pair record per lane and transposed into one vector per field
+//!    (`wide` has no gather); then the separation, `d = sqrt(d^2)` and the unit normal. The
 //!    iterations are independent, so the blocks' `sqrt -> div` chains overlap;
-//! 2. law and scatter (`block_forces`): the law runs in lanes with the contact test as a
-//!    mask, the histories `s` (and, reporting contacts, `f_n` and the sliding flags) are
-//!    written back by slot, and the
-//!    forces are added onto the grains lane by lane in slot order (one 4-wide addition per
-//!    grain with AVX-512; a lane that does not touch adds zeros).
+//! 2. law and scatter (`block_forces`): for a block with a touching lane, the records'
+//!    second halves (rim speeds, the dashpots' velocities; still in L1) are combined the
+//!    same way, the law runs in lanes with the contact test as a mask, the histories `s`
+//!    (and, reporting contacts, `f_n` and the sliding flags) are written back by slot, and
+//!    the forces are added onto the grains lane by lane in slot order (one 4-wide addition
+//!    per grain; a lane that does not touch adds zeros).
 //!
 //! The slots left over (fewer than [`LANES`]) go through the scalar reference.
 //! Every `REPORT_GROUPS` staged groups the kernel can report its progress
@@ -221,20 +222,60 @@ pub fn scalar_pairs<F: Friction, const REPORT_CONTACTS: bool>(
 /// by `-1` is exact, and `a + (-b)` is `a - b` in IEEE arithmetic).
 const PAIR_SIGNS: [f64; 8] = [-1.0, -1.0, -1.0, -1.0, 1.0, -1.0, -1.0, 1.0];
 
-/// The lanes' pair records `i + j * PAIR_SIGNS`, transposed into one vector per field:
-/// `[x_i - x_j, y_i - y_j, vx_i - vx_j, vy_i - vy_j, u_i + u_j, vx_damp_i - vx_damp_j,
-/// vy_damp_i - vy_damp_j, u_damp_i + u_damp_j]` (one transpose for both grains). `oi`, `oj`
-/// are the lanes' [`LaneOffsets`].
+/// Half `HALF` of the lanes' pair records `i + j * PAIR_SIGNS`, one vector per field: the
+/// positions and half-step velocities `[x_i - x_j, y_i - y_j, vx_i - vx_j, vy_i - vy_j]`
+/// (`HALF = 0`, for the geometry) or what the dashpots and the rolling see, `[u_i + u_j,
+/// vx_damp_i - vx_damp_j, vy_damp_i - vy_damp_j, u_damp_i + u_damp_j]` (`HALF = 1`, read by
+/// the law only where a lane touches). `oi`, `oj` are the lanes' [`LaneOffsets`]. With AVX2:
+/// per four lanes, their four record halves combined in one register each and transposed
+/// 4x4.
 ///
 /// # Safety
 /// Every lane's rows are in `row0 .. row0 + pack.len()` (checked for the whole run by
 /// [`rows_in_bounds`]).
+#[cfg(target_feature = "avx2")]
 #[inline(always)]
-unsafe fn relative_fields(pack: &RowsRef<PackedGrain>, row0: usize, oi: &LaneOffsets, oj: &LaneOffsets) -> [V; 8] {
-    let sign = V::from(PAIR_SIGNS);
+unsafe fn pair_fields<const HALF: usize>(
+    pack: &RowsRef<PackedGrain>,
+    row0: usize,
+    oi: &LaneOffsets,
+    oj: &LaneOffsets,
+) -> [V; 4] {
+    use crate::engine::force::lanes::{from_halves, transpose4};
+    use std::arch::x86_64::*;
+    // SAFETY: AVX2 is enabled at compile time (this item's cfg); every record read is in
+    // bounds (the caller's contract; a record is twice an accumulator's stride) and 64-byte
+    // aligned, its half `HALF` 32-byte aligned.
+    unsafe {
+        let sign = _mm256_loadu_pd(PAIR_SIGNS[4 * HALF..].as_ptr());
+        let half = |o: usize| _mm256_load_pd(pack.get_unchecked_at_bytes(row0, 2 * o).v.as_ptr().add(4 * HALF));
+        let quarter = |q: usize| {
+            transpose4(std::array::from_fn(|l| {
+                let l = 4 * q + l;
+                _mm256_add_pd(half(oi[l]), _mm256_mul_pd(half(oj[l]), sign))
+            }))
+        };
+        let (low, high) = (quarter(0), quarter(1));
+        std::array::from_fn(|f| from_halves([low[f], high[f]]))
+    }
+}
+
+/// [`pair_fields`] without AVX2: lane by lane.
+///
+/// # Safety
+/// As the AVX2 [`pair_fields`].
+#[cfg(not(target_feature = "avx2"))]
+#[inline(always)]
+unsafe fn pair_fields<const HALF: usize>(
+    pack: &RowsRef<PackedGrain>,
+    row0: usize,
+    oi: &LaneOffsets,
+    oj: &LaneOffsets,
+) -> [V; 4] {
     // SAFETY: the caller's contract; a record is twice an accumulator's stride.
-    let record = |o: usize| V::from(unsafe { pack.get_unchecked_at_bytes(row0, 2 * o) }.v);
-    crate::engine::force::lanes::transpose8(std::array::from_fn(|l| record(oi[l]) + record(oj[l]) * sign))
+    let record = |o: usize| unsafe { &pack.get_unchecked_at_bytes(row0, 2 * o).v[4 * HALF..4 * HALF + 4] };
+    let sign = &PAIR_SIGNS[4 * HALF..4 * HALF + 4];
+    std::array::from_fn(|f| V::from(std::array::from_fn(|l| record(oi[l])[f] + record(oj[l])[f] * sign[f])))
 }
 
 /// Whether the SIMD blocks of `slots` index only what the kernel holds: each slot's two
@@ -269,14 +310,15 @@ fn rows_in_bounds<F: Friction>(inp: &KernelInput, slots: &Range<usize>, slot0: u
 
 /// Lane blocks staged at once: [`block_geometry`] runs over this many blocks before
 /// [`block_forces`] runs over them, so that the blocks' `sqrt -> div` chains (about 33 cycles
-/// each) overlap instead of stalling the law behind each one. 16 staged blocks are 10 KiB
-/// of stack, well inside L1.
+/// each) overlap instead of stalling the law behind each one. 16 staged blocks are 6 KiB
+/// of stack, and their records 16 KiB, inside L1 for the second pass.
 const STAGED_BLOCKS: usize = 16;
 
-/// What the law reads of one lane block, from its records and geometry: the unit normal
-/// `n`, the overlap `delta = r_i + r_j - d`, the relative velocities (half-step and the
-/// dashpots'), the rim-speed sums, and the contact test (all-ones lanes where `d^2 <
-/// (r_i + r_j)^2`).
+/// What the law reads of one lane block from its geometry pass: the unit normal `n`, the
+/// overlap `delta = r_i + r_j - d`, the half-step relative velocity, and the contact test
+/// (all-ones lanes where `d^2 < (r_i + r_j)^2`). The rest of the pair records (the rim-speed
+/// sums and the dashpots' velocities) the law pass reads again from the records, still in
+/// L1, and only for a block with a touching lane.
 #[derive(Clone, Copy, Default)]
 struct BlockGeometry {
     /// Unit normal from `j` to `i`, x component.
@@ -289,14 +331,6 @@ struct BlockGeometry {
     dvx: V,
     /// Half-step relative velocity `vy_i - vy_j`.
     dvy: V,
-    /// Half-step rim-speed sum `u_i + u_j`.
-    spin: V,
-    /// `vx_i - vx_j` with the velocities the dashpots see.
-    dvx_damp: V,
-    /// `vy_i - vy_j` with the velocities the dashpots see.
-    dvy_damp: V,
-    /// `u_i + u_j` with the velocities the dashpots see.
-    spin_damp: V,
     /// All-ones lanes where the grains overlap, `d^2 < (r_i + r_j)^2`.
     touch: V,
 }
@@ -332,8 +366,7 @@ unsafe fn block_offsets(inp: &KernelInput, base: usize) -> (LaneOffsets, LaneOff
 unsafe fn block_geometry(inp: &KernelInput, base: usize) -> BlockGeometry {
     // SAFETY: the caller's contract.
     let (oi, oj) = unsafe { block_offsets(inp, base) };
-    let [dx, dy, dvx, dvy, spin, dvx_damp, dvy_damp, spin_damp] =
-        unsafe { relative_fields(&inp.pack, inp.row0, &oi, &oj) };
+    let [dx, dy, dvx, dvy] = unsafe { pair_fields::<0>(&inp.pack, inp.row0, &oi, &oj) };
     let dx = dx.wrap_delta(inp.width);
     let d2 = dx * dx + dy * dy;
     // SAFETY: the caller's contract.
@@ -341,18 +374,7 @@ unsafe fn block_geometry(inp: &KernelInput, base: usize) -> BlockGeometry {
     let touch = d2.simd_lt(rs * rs);
     let d = d2.sqrt();
     let inv_d = V::ONE / d;
-    BlockGeometry {
-        nx: dx * inv_d,
-        ny: dy * inv_d,
-        delta: rs - d,
-        dvx,
-        dvy,
-        spin,
-        dvx_damp,
-        dvy_damp,
-        spin_damp,
-        touch,
-    }
+    BlockGeometry { nx: dx * inv_d, ny: dy * inv_d, delta: rs - d, dvx, dvy, touch }
 }
 
 /// The SIMD kernel over `slots` (`out`'s history starts at `slot0`); the last
@@ -483,8 +505,10 @@ unsafe fn block_forces<F: Friction, const REPORT_CONTACTS: bool>(
         }
         return KernelCounts::default();
     }
+    let (oi, oj) = unsafe { block_offsets(inp, base) };
+    let [spin, dvx_damp, dvy_damp, spin_damp] = unsafe { pair_fields::<1>(&inp.pack, inp.row0, &oi, &oj) };
     let (nx, ny) = (g.nx, g.ny);
-    let vn = g.dvx_damp * nx + g.dvy_damp * ny;
+    let vn = dvx_damp * nx + dvy_damp * ny;
     let gn = unsafe { V::load_unchecked(&inp.slot.gn, base) };
     let mut f_n = c.kn * g.delta - gn * vn;
     if inp.law.limit_damping {
@@ -493,8 +517,8 @@ unsafe fn block_forces<F: Friction, const REPORT_CONTACTS: bool>(
     let mut ft = zero;
     let mut slide_bits = 0u32;
     if F::ON {
-        let vt = -g.dvx * ny + g.dvy * nx - g.spin;
-        let vt_damp = -g.dvx_damp * ny + g.dvy_damp * nx - g.spin_damp;
+        let vt = -g.dvx * ny + g.dvy * nx - spin;
+        let vt_damp = -dvx_damp * ny + dvy_damp * nx - spin_damp;
         let mut s = unsafe { V::load_unchecked(out.s, local) } + vt * c.dt;
         ft = -c.kt * s - c.gt * vt_damp;
         let limit = c.mu * f_n.simd_lt(zero).select(zero, f_n);
@@ -517,10 +541,7 @@ unsafe fn block_forces<F: Friction, const REPORT_CONTACTS: bool>(
     } else {
         (zero, zero)
     };
-    unsafe {
-        let (oi, oj) = block_offsets(inp, base);
-        scatter(&mut out.acc, inp.row0, &oi, &oj, [px, py, ti, tj], touch_bits);
-    }
+    unsafe { scatter(&mut out.acc, inp.row0, &oi, &oj, [px, py, ti, tj], touch_bits) };
     KernelCounts { touching: touch_bits.count_ones(), sliding: slide_bits.count_ones() }
 }
 

@@ -412,7 +412,7 @@ pub fn transpose8(rows: [f64x8; 8]) -> [f64x8; 8] {
 
 /// The 4x4 transpose of four 256-bit rows, `out[f]` lane `l` = `r[l]` lane `f` (four
 /// unpacks, four 128-bit lane permutes).
-#[cfg(all(target_feature = "avx2", not(target_feature = "avx512f")))]
+#[cfg(target_feature = "avx2")]
 #[inline(always)]
 pub fn transpose4(r: [std::arch::x86_64::__m256d; 4]) -> [std::arch::x86_64::__m256d; 4] {
     use std::arch::x86_64::*;
@@ -441,7 +441,7 @@ pub fn halves(v: f64x8) -> [std::arch::x86_64::__m256d; 2] {
 }
 
 /// The vector whose lanes 0-3 are `h[0]` and 4-7 are `h[1]`.
-#[cfg(all(target_feature = "avx2", not(target_feature = "avx512f")))]
+#[cfg(target_feature = "avx2")]
 #[inline(always)]
 pub fn from_halves(h: [std::arch::x86_64::__m256d; 2]) -> f64x8 {
     use std::arch::x86_64::*;
