@@ -224,7 +224,7 @@ const PAIR_SIGNS: [f64; 8] = [-1.0, -1.0, -1.0, -1.0, 1.0, -1.0, -1.0, 1.0];
 
 /// Half `HALF` of the lanes' pair records `i + j * PAIR_SIGNS`, one vector per field: the
 /// positions and half-step velocities `[x_i - x_j, y_i - y_j, vx_i - vx_j, vy_i - vy_j]`
-/// (`HALF = 0`, for the geometry) or what the dashpots and the rolling see, `[u_i + u_j,
+/// (`HALF = 0`, for the geometry) or the rim speeds and the dashpots' velocities, `[u_i + u_j,
 /// vx_damp_i - vx_damp_j, vy_damp_i - vy_damp_j, u_damp_i + u_damp_j]` (`HALF = 1`, read by
 /// the law only where a lane touches). `oi`, `oj` are the lanes' [`LaneOffsets`]. With AVX2:
 /// per four lanes, their four record halves combined in one register each and transposed
@@ -243,9 +243,11 @@ unsafe fn pair_fields<const HALF: usize>(
 ) -> [V; 4] {
     use crate::engine::force::lanes::{from_halves, transpose4};
     use std::arch::x86_64::*;
-    // SAFETY: AVX2 is enabled at compile time (this item's cfg); every record read is in
-    // bounds (the caller's contract; a record is twice an accumulator's stride) and 64-byte
-    // aligned, its half `HALF` 32-byte aligned.
+    const { assert!(HALF < 2, "a record has two halves") };
+    // SAFETY: AVX2 is enabled at compile time (this item's cfg); `HALF < 2`, so the four signs
+    // read are in `PAIR_SIGNS`; every record read is in bounds (the caller's contract; a
+    // record is twice an accumulator's stride) and 64-byte aligned, its half `HALF` 32-byte
+    // aligned.
     unsafe {
         let sign = _mm256_loadu_pd(PAIR_SIGNS[4 * HALF..].as_ptr());
         let half = |o: usize| _mm256_load_pd(pack.get_unchecked_at_bytes(row0, 2 * o).v.as_ptr().add(4 * HALF));
