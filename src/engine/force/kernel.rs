@@ -228,12 +228,11 @@ const PAIR_SIGNS: [f64; 8] = [-1.0, -1.0, -1.0, -1.0, 1.0, -1.0, -1.0, 1.0];
 /// vx_damp_i - vx_damp_j, vy_damp_i - vy_damp_j, u_damp_i + u_damp_j]` (`HALF = 1`, read by
 /// the law only where a lane touches). `oi`, `oj` are the lanes' [`LaneOffsets`]. With AVX2:
 /// per four lanes, their four record halves combined in one register each and transposed
-/// 4x4.
+/// 4x4; without, lane by lane.
 ///
 /// # Safety
 /// Every lane's rows are in `row0 .. row0 + pack.len()` (checked for the whole run by
 /// [`rows_in_bounds`]).
-#[cfg(target_feature = "avx2")]
 #[inline(always)]
 unsafe fn pair_fields<const HALF: usize>(
     pack: &RowsRef<PackedGrain>,
@@ -241,16 +240,17 @@ unsafe fn pair_fields<const HALF: usize>(
     oi: &LaneOffsets,
     oj: &LaneOffsets,
 ) -> [V; 4] {
-    use crate::engine::force::lanes::{from_halves, transpose4};
-    use std::arch::x86_64::*;
     const { assert!(HALF < 2, "a record has two halves") };
-    // SAFETY: AVX2 is enabled at compile time (this item's cfg); `HALF < 2`, so the four signs
-    // read are in `PAIR_SIGNS`; every record read is in bounds (the caller's contract; a
-    // record is twice an accumulator's stride) and 64-byte aligned, its half `HALF` 32-byte
-    // aligned.
+    // SAFETY: the caller's contract; a record is twice an accumulator's stride.
+    let record = |o: usize| unsafe { &pack.get_unchecked_at_bytes(row0, 2 * o).v };
+    #[cfg(target_feature = "avx2")]
+    // SAFETY: AVX2 is enabled at compile time (this block's cfg); `HALF < 2`, so the four signs
+    // read are in `PAIR_SIGNS`; a record is 64-byte aligned, its half `HALF` 32-byte aligned.
     unsafe {
+        use crate::engine::force::lanes::{from_halves, transpose4};
+        use std::arch::x86_64::*;
         let sign = _mm256_loadu_pd(PAIR_SIGNS[4 * HALF..].as_ptr());
-        let half = |o: usize| _mm256_load_pd(pack.get_unchecked_at_bytes(row0, 2 * o).v.as_ptr().add(4 * HALF));
+        let half = |o: usize| _mm256_load_pd(record(o).as_ptr().add(4 * HALF));
         let quarter = |q: usize| {
             transpose4(std::array::from_fn(|l| {
                 let l = 4 * q + l;
@@ -260,24 +260,13 @@ unsafe fn pair_fields<const HALF: usize>(
         let (low, high) = (quarter(0), quarter(1));
         std::array::from_fn(|f| from_halves([low[f], high[f]]))
     }
-}
-
-/// [`pair_fields`] without AVX2: lane by lane.
-///
-/// # Safety
-/// As the AVX2 [`pair_fields`].
-#[cfg(not(target_feature = "avx2"))]
-#[inline(always)]
-unsafe fn pair_fields<const HALF: usize>(
-    pack: &RowsRef<PackedGrain>,
-    row0: usize,
-    oi: &LaneOffsets,
-    oj: &LaneOffsets,
-) -> [V; 4] {
-    // SAFETY: the caller's contract; a record is twice an accumulator's stride.
-    let record = |o: usize| unsafe { &pack.get_unchecked_at_bytes(row0, 2 * o).v[4 * HALF..4 * HALF + 4] };
-    let sign = &PAIR_SIGNS[4 * HALF..4 * HALF + 4];
-    std::array::from_fn(|f| V::from(std::array::from_fn(|l| record(oi[l])[f] + record(oj[l])[f] * sign[f])))
+    #[cfg(not(target_feature = "avx2"))]
+    {
+        let f0 = 4 * HALF;
+        std::array::from_fn(|f| {
+            V::from(std::array::from_fn(|l| record(oi[l])[f0 + f] + record(oj[l])[f0 + f] * PAIR_SIGNS[f0 + f]))
+        })
+    }
 }
 
 /// Whether the SIMD blocks of `slots` index only what the kernel holds: each slot's two
