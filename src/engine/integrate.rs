@@ -10,7 +10,7 @@
 
 use crate::engine::contact::friction::Friction;
 use crate::engine::contact::law::PackedGrain;
-use crate::engine::force::accum::{Accum, CHUNKS};
+use crate::engine::force::accum::{Accum, CHUNKS, EXTERNAL_X};
 use crate::engine::force::lanes::{GrainLane, GrainVector, Lane};
 use crate::engine::grains::Grains;
 
@@ -26,22 +26,30 @@ const _: () = assert!(GROUP_ROWS.is_multiple_of(<GrainVector as Lane>::WIDTH), "
 pub struct Derived {
     /// What the force kernels read of each grain (written by the integrator every step).
     pub pack: Vec<PackedGrain>,
-    /// Weight `m g` of a mobile grain, 0 for a fixed one (force units).
-    pub weight: Vec<f64>,
+    /// The force y on each grain besides its contacts, `ext_fy - m g` ([`vertical_load`];
+    /// force units): one column read per step instead of two.
+    pub load_y: Vec<f64>,
+}
+
+/// The force y on a grain besides its contacts: its external force `ext_fy` less its weight
+/// `m g = g / inv_mass` (no weight on a fixed grain, `inv_mass = 0`), in force units.
+pub fn vertical_load(ext_fy: f64, inv_mass: f64, gravity: f64) -> f64 {
+    let weight = if inv_mass > 0.0 { gravity / inv_mass } else { 0.0 };
+    ext_fy - weight
 }
 
 impl Derived {
     /// Columns for the grains of `g` under gravity `gravity`.
     pub fn of(g: &Grains, gravity: f64) -> Derived {
-        let mut d = Derived { pack: vec![PackedGrain::default(); g.len()], weight: Vec::new() };
-        d.set_weights(g, gravity);
+        let mut d = Derived { pack: vec![PackedGrain::default(); g.len()], load_y: Vec::new() };
+        d.set_loads(g, gravity);
         d
     }
 
-    /// `weight = g / inv_mass` (0 for a fixed grain).
-    pub fn set_weights(&mut self, g: &Grains, gravity: f64) {
-        self.weight.clear();
-        self.weight.extend(g.inv_mass.iter().map(|&im| if im > 0.0 { gravity / im } else { 0.0 }));
+    /// `load_y` of every grain ([`vertical_load`]).
+    pub fn set_loads(&mut self, g: &Grains, gravity: f64) {
+        self.load_y.clear();
+        self.load_y.extend(g.ext_fy.iter().zip(&g.inv_mass).map(|(&f, &im)| vertical_load(f, im, gravity)));
     }
 
     /// Packs every record from the grains, the dashpots' velocities `v + h a` with the
@@ -107,7 +115,8 @@ pub struct Rows<'a> {
     /// The chunks' force buffers: those that reach a lane group's rows (`reached`) are
     /// summed in chunk order, then cleared; the others hold `+0` there and are not read.
     pub acc: [&'a mut [Accum]; CHUNKS],
-    /// Per row, bit `c` set when chunk `c` can put a force on it.
+    /// Per row, bit `c` set when chunk `c` can put a force on it, and [`EXTERNAL_X`] when
+    /// the row's `ext_fx` is not `+0`.
     pub reached: &'a [u8],
     /// Radius.
     pub r: &'a [f64],
@@ -115,12 +124,11 @@ pub struct Rows<'a> {
     pub inv_mass: &'a [f64],
     /// `1/I`, `I = m r^2 / 2` (0 for a fixed grain).
     pub inv_inertia: &'a [f64],
-    /// External force x (overloads).
+    /// External force x, read only for a lane group with a row marked [`EXTERNAL_X`] (the
+    /// others add `+0`, the value the column holds there).
     pub ext_fx: &'a [f64],
-    /// External force y (overloads; a downward load is negative).
-    pub ext_fy: &'a [f64],
-    /// Weight `m g` (0 for a fixed grain), subtracted from the force y.
-    pub weight: &'a [f64],
+    /// The force y besides the contacts, `ext_fy - m g` ([`Derived::load_y`]).
+    pub load_y: &'a [f64],
     /// Centre x at the last neighbour build (for the displacement returned).
     pub x_build: &'a [f64],
     /// Centre y at the last neighbour build.
@@ -128,7 +136,7 @@ pub struct Rows<'a> {
 }
 
 /// What a step's integration does to each grain of `rows`, in this order:
-/// - `CLOSE` (end of the previous step): total force `f = sum_c buf_c + f_ext - (0, m g)`
+/// - `CLOSE` (end of the previous step): total force `f = sum_c buf_c + (ext_fx, ext_fy - m g)`
 ///   (chunk buffers cleared; stored into `fx, fy, torque` only without `OPEN`, i.e. at the
 ///   end of a run), then the half kick `v += h f/m`, `w += h tau/I` of the records' `v`
 ///   (stored with the records' `x` into `x, y, vx, vy` only without `OPEN`);
@@ -146,7 +154,7 @@ pub fn integrate_rows<F: Friction, const CLOSE: bool, const OPEN: bool>(
 ) -> f64 {
     let n = r.x.len();
     let cols = [&*r.y, &*r.vx, &*r.vy, &*r.omega, &*r.fx, &*r.fy, &*r.torque];
-    let inputs = [r.r, r.inv_mass, r.inv_inertia, r.ext_fx, r.ext_fy, r.weight, r.x_build, r.y_build];
+    let inputs = [r.r, r.inv_mass, r.inv_inertia, r.ext_fx, r.load_y, r.x_build, r.y_build];
     let bufs = r.acc.iter().map(|b| b.len());
     assert!(
         cols.iter().chain(&inputs).map(|c| c.len()).chain(bufs).chain([r.pack.len(), r.reached.len()]).all(|l| l == n),
@@ -193,8 +201,8 @@ unsafe fn integrate_lanes<F: Friction, L: GrainLane, const CLOSE: bool, const OP
     if CLOSE {
         let live = unsafe { L::chunks_reaching(r.reached, k) };
         let [sx, sy, st] = unsafe { L::take_accums(&mut r.acc, live, k) };
-        fx = sx + load(r.ext_fx);
-        fy = sy + (load(r.ext_fy) - load(r.weight));
+        fx = sx + if live & EXTERNAL_X != 0 { load(r.ext_fx) } else { L::splat(0.0) };
+        fy = sy + load(r.load_y);
         if F::ON {
             tq = st;
         }

@@ -17,12 +17,12 @@ use crate::engine::contact::friction::Friction;
 use crate::engine::contact::history::{PairStates, PairTable, pair_key};
 use crate::engine::contact::law::{ContactLaw, PackedGrain};
 use crate::engine::contact::{Contact, contacts};
-use crate::engine::force::accum::{Accum, CHUNKS, ForceBuffers};
+use crate::engine::force::accum::{Accum, CHUNKS, EXTERNAL_X, ForceBuffers, external_x_bit};
 use crate::engine::force::kernel::{KernelCounts, KernelInput, SlotConstants};
 use crate::engine::force::shared_rows::{RowsMut, RowsRef};
 use crate::engine::force::{chunk_forces, chunk_slots, chunks_reaching_rows};
 use crate::engine::grains::{Grains, Permutation, Tag};
-use crate::engine::integrate::{Derived, GROUP_ROWS, Rows, integrate_rows};
+use crate::engine::integrate::{Derived, GROUP_ROWS, Rows, integrate_rows, vertical_load};
 use crate::engine::neighbors::{CellGrid, NeighborList, SEARCH_PARTS, wrap_delta};
 use crate::engine::team::{Backoff, with_crew};
 use crate::engine::time_step::TimeStep;
@@ -139,12 +139,27 @@ struct StepScratch {
     /// chunk): the pairs of a chunk have `j > i >=` this row.
     chunk_rows: [usize; CHUNKS],
     /// Per storage row, bit `c` set when a slot of chunk `c` has the row as `i` or `j`: the
-    /// chunks whose force buffers can hold a force on it (the others stay `+0` there).
+    /// chunks whose force buffers can hold a force on it (the others stay `+0` there); and
+    /// [`EXTERNAL_X`] when the row's external force x is not `+0`.
     reached: Vec<u8>,
     /// The list build and law the slot constants were derived for.
     slots_for: Option<(u64, usize, ContactLaw)>,
-    /// The re-sort count, grain count and gravity the weights were derived for.
+    /// The re-sort count, grain count and gravity the loads were derived for.
     grains_for: Option<(u64, usize, f64)>,
+}
+
+impl StepScratch {
+    /// Keeps row `row`'s derived load and [`EXTERNAL_X`] bit current after its external force
+    /// changed (between runs; a column not derived yet, or derived for other rows or another
+    /// gravity, is derived whole before the next run).
+    fn external_force_changed(&mut self, g: &Grains, row: usize, gravity: f64) {
+        if let Some(load) = self.derived.load_y.get_mut(row) {
+            *load = vertical_load(g.ext_fy[row], g.inv_mass[row], gravity);
+        }
+        if let Some(bits) = self.reached.get_mut(row) {
+            *bits = *bits & !EXTERNAL_X | external_x_bit(g.ext_fx[row]);
+        }
+    }
 }
 
 impl<F: Friction> Clone for World<F> {
@@ -424,8 +439,7 @@ impl<F: Friction> PhaseView<F> {
                 inv_mass: rows_ref(&raw const (*g).inv_mass, &r),
                 inv_inertia: rows_ref(&raw const (*g).inv_inertia, &r),
                 ext_fx: rows_ref(&raw const (*g).ext_fx, &r),
-                ext_fy: rows_ref(&raw const (*g).ext_fy, &r),
-                weight: rows_ref(&raw const (*d).weight, &r),
+                load_y: rows_ref(&raw const (*d).load_y, &r),
                 x_build: rows_ref(&raw const (*g).x_build, &r),
                 y_build: rows_ref(&raw const (*g).y_build, &r),
             }
@@ -580,7 +594,7 @@ impl<F: Friction> World<F> {
         let st = &self.scratch_state;
         let d = &st.derived;
         d.pack.capacity() * size_of::<PackedGrain>()
-            + d.weight.capacity() * 8
+            + d.load_y.capacity() * 8
             + st.buffers.acc.iter().map(|a| a.capacity() * size_of::<Accum>()).sum::<usize>()
             + (st.slot.gn.capacity() + st.slot.r_i.capacity() + st.slot.r_j.capacity()) * 8
             + (st.slot.offset_i.capacity() + st.slot.offset_j.capacity()) * 4
@@ -599,11 +613,11 @@ impl<F: Friction> World<F> {
         let grain_key = (self.counters.sorts, n, self.dynamics.gravity);
         let st = &mut self.scratch_state;
         if st.grains_for != Some(grain_key) {
-            if st.derived.weight.len() != n {
+            if st.derived.load_y.len() != n {
                 st.derived = Derived::of(&self.grains, self.dynamics.gravity);
                 st.buffers = ForceBuffers::zeroed(n);
             } else {
-                st.derived.set_weights(&self.grains, self.dynamics.gravity);
+                st.derived.set_loads(&self.grains, self.dynamics.gravity);
             }
             st.grains_for = Some(grain_key);
         }
@@ -612,7 +626,7 @@ impl<F: Friction> World<F> {
             st.chunks = chunk_slots(self.neighbors.len());
             let nl = &self.neighbors;
             st.chunk_rows = std::array::from_fn(|c| nl.rows.get(st.chunks[c]).map_or(n, |&r| r as usize));
-            chunks_reaching_rows(nl, &st.chunks, n, &mut st.reached);
+            chunks_reaching_rows(nl, &st.chunks, &self.grains.ext_fx, &mut st.reached);
             st.slots_for = Some(slot_key);
         }
     }
@@ -930,6 +944,7 @@ impl<F: Friction> World<F> {
         let row = self.grains.row_of[tag as usize] as usize;
         self.grains.ext_fx[row] = fx;
         self.grains.ext_fy[row] = fy;
+        self.scratch_state.external_force_changed(&self.grains, row, self.dynamics.gravity);
     }
 
     /// Sets the downward vertical load `f` on grain `tag` (`fy = -f`), its horizontal external
@@ -937,6 +952,7 @@ impl<F: Friction> World<F> {
     pub fn set_vertical_load(&mut self, tag: Tag, f: f64) {
         let row = self.grains.row_of[tag as usize] as usize;
         self.grains.ext_fy[row] = -f;
+        self.scratch_state.external_force_changed(&self.grains, row, self.dynamics.gravity);
     }
 
     /// Total downward external load `-sum fy_ext` on all grains (summed in storage order).

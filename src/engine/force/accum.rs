@@ -11,6 +11,18 @@ pub fn has_chunk(live: u8, c: usize) -> bool {
     live & (1 << c) != 0
 }
 
+/// Bit of a row's chunk bits (bits `0..CHUNKS`: the chunks that reach it) set when the
+/// row's external force x is not `+0`: the integrator reads `ext_fx` only for a lane group
+/// with it, and adds `+0` (what the column holds) for the others.
+pub const EXTERNAL_X: u8 = 1 << 7;
+const _: () = assert!(CHUNKS < 7, "the chunk bits and EXTERNAL_X share one byte");
+
+/// [`EXTERNAL_X`] for a row whose external force x is `fx`, 0 for `fx = +0`.
+#[inline]
+pub fn external_x_bit(fx: f64) -> u8 {
+    if fx.to_bits() != 0 { EXTERNAL_X } else { 0 }
+}
+
 /// Force and torque a chunk has put on one grain, `[fx, fy, torque, unused]`: the three a
 /// contact updates share one half cache line.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]

@@ -9,7 +9,7 @@ pub mod lanes;
 pub mod shared_rows;
 
 use crate::engine::contact::friction::Friction;
-use crate::engine::force::accum::{Accum, CHUNKS};
+use crate::engine::force::accum::{Accum, CHUNKS, external_x_bit};
 use crate::engine::force::kernel::{KernelCounts, KernelInput, KernelOut, LANES, simd_pairs_reporting};
 use crate::engine::force::shared_rows::RowsMut;
 use crate::engine::neighbors::NeighborList;
@@ -24,12 +24,13 @@ pub fn chunk_slots(total: usize) -> [usize; CHUNKS + 1] {
     starts
 }
 
-/// Per row of `nl` (`n` rows), bit `c` set when a slot of chunk `c` (`starts`, from
-/// [`chunk_slots`]) has the row as `i` or `j`: the chunks whose force buffers can hold a force
-/// on it. A buffer stays `+0` on every row its chunk does not reach.
-pub fn chunks_reaching_rows(nl: &NeighborList, starts: &[usize; CHUNKS + 1], n: usize, reached: &mut Vec<u8>) {
+/// Per row of `nl` (`ext_fx.len()` rows), bit `c` set when a slot of chunk `c` (`starts`,
+/// from [`chunk_slots`]) has the row as `i` or `j`: the chunks whose force buffers can hold a
+/// force on it (a buffer stays `+0` on every row its chunk does not reach); and
+/// [`EXTERNAL_X`](accum::EXTERNAL_X) when the row's external force x `ext_fx` is not `+0`.
+pub fn chunks_reaching_rows(nl: &NeighborList, starts: &[usize; CHUNKS + 1], ext_fx: &[f64], reached: &mut Vec<u8>) {
     reached.clear();
-    reached.resize(n, 0);
+    reached.extend(ext_fx.iter().map(|&f| external_x_bit(f)));
     for c in 0..CHUNKS {
         for s in starts[c]..starts[c + 1] {
             reached[nl.rows[s] as usize] |= 1 << c;
