@@ -31,21 +31,29 @@ fn state_bits(w: &World<Frictional>) -> StateBits {
     (grains, histories)
 }
 
-#[test]
-fn integrating_during_the_force_kernel_changes_no_bit() {
+/// The paper-100 layer tiled 140 times (16,940 rows), with random velocities of a tenth of
+/// the grain-scale speed `sqrt(g D)`: contacts open, close and slide within a run.
+fn shaken_layer() -> World<Frictional> {
     let (_, layer) = common::deposited("paper-100", 1);
     let mut w = tiled(&layer, 140).unwrap();
     assert!(w.grains().len() >= 16_384, "a layer large enough to integrate during the kernel");
     assert!(w.listed_pairs() >= 2 * 3 * 1024, "three reports per chunk: {} listed pairs", w.listed_pairs());
-    // Random velocities of a tenth of the grain-scale speed sqrt(g D): contacts open, close
-    // and slide within the run.
     let mut rng = common::Lcg(7);
     for tag in 0..w.grains().len() as u32 {
         let (vx, vy, omega) = (rng.range(-0.3, 0.3), rng.range(-0.3, 0.3), rng.range(-0.5, 0.5));
         w.set_velocity(tag, vx, vy, omega);
     }
+    w
+}
+
+fn pool(threads: usize) -> rayon::ThreadPool {
+    rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap()
+}
+
+#[test]
+fn integrating_during_the_force_kernel_changes_no_bit() {
+    let w = shaken_layer();
     let steps = 600;
-    let pool = |threads| rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
     let run = |threads| {
         let mut c = w.clone();
         pool(threads).install(|| c.run(steps));
@@ -60,6 +68,39 @@ fn integrating_during_the_force_kernel_changes_no_bit() {
     assert!(one.last_counts().sliding > 0 || one.sliding_pairs().count() > 0, "some contacts slide");
     let reference = state_bits(&stepwise);
     assert!(state_bits(&one) == reference, "one thread (integrating during the kernel) against step by step");
+    assert!(state_bits(&two) == reference, "two threads against step by step");
+}
+
+/// A load ramp inside one run ([`World::run_with_loads`]) against the same loads set between
+/// single steps: grain 5 ramped down to 40 weights, grain 9000 to 10 and back to 0 (its
+/// `+0` load restored), across rebuilds, on 1 and 2 threads.
+#[test]
+fn a_load_ramp_inside_one_run_changes_no_bit() {
+    let w = shaken_layer();
+    let steps = 400u64;
+    let weight = -w.grains().fy[0];
+    let loads = |s: u64| {
+        [(5, 40.0 * weight * s as f64 / steps as f64), (9000, if s < steps / 2 { 10.0 * weight } else { 0.0 })]
+    };
+    let run = |threads| {
+        let mut c = w.clone();
+        pool(threads).install(|| {
+            c.run_with_loads(steps, &mut |s, l| loads(s).into_iter().for_each(|(tag, f)| l.set_vertical_load(tag, f)))
+        });
+        c
+    };
+    let (one, two) = (run(1), run(2));
+    let mut stepwise = w.clone();
+    pool(1).install(|| {
+        for s in 1..=steps {
+            loads(s).into_iter().for_each(|(tag, f)| stepwise.set_vertical_load(tag, f));
+            stepwise.step();
+        }
+    });
+    assert!(one.counters().rebuilds > w.counters().rebuilds, "the list is rebuilt during the run");
+    assert_eq!(stepwise.external_force(5).1, -40.0 * weight);
+    let reference = state_bits(&stepwise);
+    assert!(state_bits(&one) == reference, "one thread against step by step");
     assert!(state_bits(&two) == reference, "two threads against step by step");
 }
 

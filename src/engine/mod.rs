@@ -35,4 +35,4 @@ pub use network_modes::NetworkModes;
 pub use reshape::BadReplacement;
 pub use snapshot::{BadState, WorldState};
 pub use time_step::{ModeInputs, StepRequest, TimeStep, UnstableStep, damped_step_limit};
-pub use world::{Counters, Dynamics, MemoryUse, World};
+pub use world::{Counters, Dynamics, Loads, MemoryUse, World};

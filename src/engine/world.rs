@@ -515,7 +515,7 @@ impl<F: Friction> World<F> {
         let mut w =
             World::from_parts(grains, NeighborList::default(), PairStates::default(), dynamics, 0, Counters::default());
         w.rebuild(true);
-        w.in_phases(0, true);
+        w.in_phases(0, true, None);
         w
     }
 
@@ -584,7 +584,17 @@ impl<F: Friction> World<F> {
     /// the result does not depend on it).
     pub fn run(&mut self, n: u64) {
         if n > 0 {
-            self.in_phases(n, false);
+            self.in_phases(n, false, None);
+        }
+    }
+
+    /// Runs `n` steps as [`World::run`] does, calling `before_step(s, loads)` before step
+    /// `s = 1..=n` to change the vertical loads: the same bits as `n` times `before_step`
+    /// then [`World::step`], without leaving the fused phases (a load ramp at the speed of
+    /// a run).
+    pub fn run_with_loads(&mut self, n: u64, before_step: &mut LoadsBeforeStep<F>) {
+        if n > 0 {
+            self.in_phases(n, false, Some(before_step));
         }
     }
 
@@ -603,7 +613,7 @@ impl<F: Friction> World<F> {
     /// Evaluates the forces of the current state into `grains.fx, fy, torque` without
     /// moving anything (the dashpots see the current velocities), as a new world does.
     pub fn evaluate_forces(&mut self) {
-        self.in_phases(0, true);
+        self.in_phases(0, true, None);
     }
 
     /// Re-derives the per-slot and per-grain columns if the list, law or gravity changed.
@@ -631,9 +641,10 @@ impl<F: Friction> World<F> {
         }
     }
 
-    /// Runs `n` steps as phases on the crew; with `n = 0` and `initial`, only evaluates the
-    /// forces of the current state.
-    fn in_phases(&mut self, n: u64, initial: bool) {
+    /// Runs `n` steps as phases on the crew, calling `before_step` (if any) before each as
+    /// [`World::run_with_loads`]; with `n = 0` and `initial`, only evaluates the forces of the
+    /// current state.
+    fn in_phases(&mut self, n: u64, initial: bool, mut before_step: Option<&mut LoadsBeforeStep<F>>) {
         self.refresh_derived();
         let view = UnsafeCell::new(self.view());
         let view_ptr = SharedView(view.get());
@@ -662,6 +673,11 @@ impl<F: Friction> World<F> {
                 t_int(w, t);
             }
             for s in 0..n {
+                // A load of step `s + 1` acts from its closing half kick on, as between two
+                // `step()` calls: the opening half kick before it used the last forces.
+                if let Some(before) = before_step.as_mut() {
+                    before(s + 1, &mut Loads(w));
+                }
                 // SAFETY: between phases.
                 let v = unsafe { &*view_ptr.get() };
                 let max_sq = v.max_sq.iter().map(|m| f64::from_bits(m.load(Ordering::Relaxed))).fold(0.0, f64::max);
@@ -932,6 +948,20 @@ impl<F: Friction> World<F> {
             .collect();
         out.sort_by_key(|h| h.0);
         out
+    }
+}
+
+/// The callback of [`World::run_with_loads`]: `(s, loads)` before step `s` of the run.
+pub type LoadsBeforeStep<'a, F> = dyn FnMut(u64, &mut Loads<F>) + Send + 'a;
+
+/// What [`World::run_with_loads`] lets its callback change between the steps of a run: the
+/// vertical loads, nothing else.
+pub struct Loads<'a, F: Friction>(&'a mut World<F>);
+
+impl<F: Friction> Loads<'_, F> {
+    /// [`World::set_vertical_load`].
+    pub fn set_vertical_load(&mut self, tag: Tag, f: f64) {
+        self.0.set_vertical_load(tag, f);
     }
 }
 

@@ -134,7 +134,9 @@ pub fn load_and_relax<F: Friction>(
 }
 
 /// Ramps the vertical loads `(tag, F)` linearly from their current values to the given ones
-/// over `ramp_steps` steps (at least one), `each_step` seeing the world after every step.
+/// over `ramp_steps` steps (at least one): `F_start + (F - F_start) s / ramp_steps` before
+/// step `s`. `each_step`, when given, sees the world after every step; without it the ramp is
+/// one run ([`World::run_with_loads`], the same bits).
 fn ramp_loads<F: Friction>(
     world: &mut World<F>,
     ramp_steps: u64,
@@ -143,14 +145,20 @@ fn ramp_loads<F: Friction>(
 ) {
     let ramp = ramp_steps.max(1);
     let initial: Vec<f64> = loads.iter().map(|&(tag, _)| -world.external_force(tag).1).collect();
-    for s in 1..=ramp {
+    let loads_at = |s: u64, set: &mut dyn FnMut(Tag, f64)| {
         let frac = s as f64 / ramp as f64;
         for (&(tag, f), &f_start) in loads.iter().zip(&initial) {
-            world.set_vertical_load(tag, f_start + (f - f_start) * frac);
+            set(tag, f_start + (f - f_start) * frac);
         }
-        world.step();
-        if let Some(observe) = each_step.as_mut() {
-            observe(world);
+    };
+    match each_step {
+        None => world.run_with_loads(ramp, &mut |s, l| loads_at(s, &mut |tag, f| l.set_vertical_load(tag, f))),
+        Some(observe) => {
+            for s in 1..=ramp {
+                loads_at(s, &mut |tag, f| world.set_vertical_load(tag, f));
+                world.step();
+                observe(world);
+            }
         }
     }
 }
