@@ -150,8 +150,9 @@ struct StepScratch {
 
 impl StepScratch {
     /// Keeps row `row`'s derived load and [`EXTERNAL_X`] bit current after its external force
-    /// changed (between runs; a column not derived yet, or derived for other rows or another
-    /// gravity, is derived whole before the next run).
+    /// changed (between steps, or between the phases of [`World::run_with_loads`]; a column
+    /// not derived yet, or derived for other rows or another gravity, is derived whole before
+    /// the next step).
     fn external_force_changed(&mut self, g: &Grains, row: usize, gravity: f64) {
         if let Some(load) = self.derived.load_y.get_mut(row) {
             *load = vertical_load(g.ext_fy[row], g.inv_mass[row], gravity);
@@ -968,8 +969,9 @@ impl<F: Friction> Loads<'_, F> {
 /// The mutators the protocol needs; everything else about the state is the step's business.
 impl<F: Friction> World<F> {
     /// Sets the external force `(fx, fy)` on grain `tag` (an overload; a downward load has
-    /// `fy < 0`). It acts from the next half kick on; the forces of the last evaluation are
-    /// not changed ([`World::evaluate_forces`] re-evaluates them).
+    /// `fy < 0`). It acts from the next step's closing half kick on: the opening one uses the
+    /// forces of the last evaluation, which are not changed ([`World::evaluate_forces`]
+    /// re-evaluates them).
     pub fn set_external_force(&mut self, tag: Tag, fx: f64, fy: f64) {
         let row = self.grains.row_of[tag as usize] as usize;
         self.grains.ext_fx[row] = fx;
