@@ -982,9 +982,8 @@ impl<F: Friction> World<F> {
     /// Sets the downward vertical load `f` on grain `tag` (`fy = -f`), its horizontal external
     /// force unchanged.
     pub fn set_vertical_load(&mut self, tag: Tag, f: f64) {
-        let row = self.grains.row_of[tag as usize] as usize;
-        self.grains.ext_fy[row] = -f;
-        self.scratch_state.external_force_changed(&self.grains, row, self.dynamics.gravity);
+        let (fx, _) = self.external_force(tag);
+        self.set_external_force(tag, fx, -f);
     }
 
     /// Total downward external load `-sum fy_ext` on all grains (summed in storage order).
