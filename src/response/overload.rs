@@ -145,17 +145,15 @@ fn ramp_loads<F: Friction>(
 ) {
     let ramp = ramp_steps.max(1);
     let initial: Vec<f64> = loads.iter().map(|&(tag, _)| -world.external_force(tag).1).collect();
-    let loads_at = |s: u64, set: &mut dyn FnMut(Tag, f64)| {
+    let loads_at = |s: u64| {
         let frac = s as f64 / ramp as f64;
-        for (&(tag, f), &f_start) in loads.iter().zip(&initial) {
-            set(tag, f_start + (f - f_start) * frac);
-        }
+        loads.iter().zip(&initial).map(move |(&(tag, f), &f_start)| (tag, f_start + (f - f_start) * frac))
     };
     match each_step {
-        None => world.run_with_loads(ramp, &mut |s, l| loads_at(s, &mut |tag, f| l.set_vertical_load(tag, f))),
+        None => world.run_with_loads(ramp, &mut |s, l| loads_at(s).for_each(|(tag, f)| l.set_vertical_load(tag, f))),
         Some(observe) => {
             for s in 1..=ramp {
-                loads_at(s, &mut |tag, f| world.set_vertical_load(tag, f));
+                loads_at(s).for_each(|(tag, f)| world.set_vertical_load(tag, f));
                 world.step();
                 observe(world);
             }
