@@ -137,8 +137,8 @@ pub struct Rows<'a> {
 
 /// What a step's integration does to each grain of `rows`, in this order:
 /// - `CLOSE` (end of the previous step): total force `f = sum_c buf_c + (ext_fx, ext_fy - m g)`
-///   (chunk buffers cleared; stored into `fx, fy, torque` only without `OPEN`, i.e. at the
-///   end of a run), then the half kick `v += h f/m`, `w += h tau/I` of the records' `v`
+///   (chunk buffers cleared, chunk 0's left as they are with `KEEP_CHUNK0`; stored into
+///   `fx, fy, torque` only without `OPEN`, i.e. at the end of a run), then the half kick `v += h f/m`, `w += h tau/I` of the records' `v`
 ///   (stored with the records' `x` into `x, y, vx, vy` only without `OPEN`);
 /// - `OPEN` (start of the next step): half kick `v += h f/m`, drift `x += dt v` (x wrapped
 ///   into `[0, W)`), and the kernels' record of the grain ([`PackedGrain`]: the dashpots
@@ -146,7 +146,7 @@ pub struct Rows<'a> {
 ///
 /// Returns the largest squared displacement since the last neighbour build (minimum image
 /// in x), 0 without `OPEN`. `h = dt/2`.
-pub fn integrate_rows<F: Friction, const CLOSE: bool, const OPEN: bool>(
+pub fn integrate_rows<F: Friction, const CLOSE: bool, const OPEN: bool, const KEEP_CHUNK0: bool>(
     mut r: Rows,
     h: f64,
     dt: f64,
@@ -165,11 +165,13 @@ pub fn integrate_rows<F: Friction, const CLOSE: bool, const OPEN: bool>(
     let mut max_sq = 0.0f64;
     for k in (0..full).step_by(lanes) {
         // SAFETY: every column is `n` long (asserted above) and `k + lanes <= full <= n`.
-        max_sq = unsafe { integrate_lanes::<F, GrainVector, CLOSE, OPEN>(&mut r, k, h, dt, width) }.max_into(max_sq);
+        max_sq = unsafe { integrate_lanes::<F, GrainVector, CLOSE, OPEN, KEEP_CHUNK0>(&mut r, k, h, dt, width) }
+            .max_into(max_sq);
     }
     for k in full..n {
         // SAFETY: as above, `k < n`.
-        max_sq = unsafe { integrate_lanes::<F, f64, CLOSE, OPEN>(&mut r, k, h, dt, width) }.max_into(max_sq);
+        max_sq =
+            unsafe { integrate_lanes::<F, f64, CLOSE, OPEN, KEEP_CHUNK0>(&mut r, k, h, dt, width) }.max_into(max_sq);
     }
     max_sq
 }
@@ -180,7 +182,7 @@ pub fn integrate_rows<F: Friction, const CLOSE: bool, const OPEN: bool>(
 /// # Safety
 /// Every column of `r` is at least `k + L::WIDTH` long.
 #[inline(always)]
-unsafe fn integrate_lanes<F: Friction, L: GrainLane, const CLOSE: bool, const OPEN: bool>(
+unsafe fn integrate_lanes<F: Friction, L: GrainLane, const CLOSE: bool, const OPEN: bool, const KEEP_CHUNK0: bool>(
     r: &mut Rows,
     k: usize,
     h: f64,
@@ -200,7 +202,7 @@ unsafe fn integrate_lanes<F: Friction, L: GrainLane, const CLOSE: bool, const OP
     let mut omega = load(r.omega);
     if CLOSE {
         let live = unsafe { L::chunks_reaching(r.reached, k) };
-        let [sx, sy, st] = unsafe { L::take_accums(&mut r.acc, live, k) };
+        let [sx, sy, st] = unsafe { L::take_accums::<KEEP_CHUNK0>(&mut r.acc, live, k) };
         fx = sx + if live & EXTERNAL_X != 0 { load(r.ext_fx) } else { L::splat(0.0) };
         fy = sy + load(r.load_y);
         if F::ON {

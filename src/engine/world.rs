@@ -17,7 +17,7 @@ use crate::engine::contact::friction::Friction;
 use crate::engine::contact::history::{PairStates, PairTable, pair_key};
 use crate::engine::contact::law::{ContactLaw, PackedGrain};
 use crate::engine::contact::{Contact, contacts};
-use crate::engine::force::accum::{Accum, CHUNKS, EXTERNAL_X, ForceBuffers, external_x_bit};
+use crate::engine::force::accum::{Accum, CHUNKS, EXTERNAL_X, ForceBuffers, external_x_bit, has_chunk};
 use crate::engine::force::kernel::{KernelCounts, KernelInput, SlotConstants};
 use crate::engine::force::shared_rows::{RowsMut, RowsRef};
 use crate::engine::force::{chunk_forces, chunk_slots, chunks_reaching_rows};
@@ -146,6 +146,24 @@ struct StepScratch {
     slots_for: Option<(u64, usize, ContactLaw)>,
     /// The re-sort count, grain count and gravity the loads were derived for.
     grains_for: Option<(u64, usize, f64)>,
+    /// The rows of part 1 of [`FORCES_CLOSE_OPEN`] (from [`fused_cut`] on) that chunk 0
+    /// reaches: part 1 reads chunk 0's accumulators there without clearing them.
+    chunk0_past_cut: Vec<u32>,
+    /// Whether chunk 0's accumulators on `chunk0_past_cut` still hold the forces a fused
+    /// phase's part 1 read: cleared by chunk 0 before it adds again, or by the leader before
+    /// a neighbour build. So each of those cache lines is written by one thread only in a
+    /// step (part 1 clearing them cost the two threads one more round trip per line:
+    /// PERF.md, session 21).
+    chunk0_kept: bool,
+}
+
+/// Clears chunk 0's accumulators `acc0` on `rows` if `kept` (and marks them clear).
+fn clear_kept_chunk0(acc0: &mut [Accum], rows: &[u32], kept: &mut bool) {
+    if std::mem::take(kept) {
+        for &k in rows {
+            acc0[k as usize] = Accum::default();
+        }
+    }
 }
 
 impl StepScratch {
@@ -217,6 +235,13 @@ const TIMED_EVERY: u64 = 64;
 
 /// Parts of the integration phases: halves of the rows.
 const ROW_PARTS: usize = 2;
+
+/// First row part 1 of [`FORCES_CLOSE_OPEN`] integrates, for `n` rows and chunk 1 from row
+/// `chunk1_row`: the half, moved down to chunk 1's first row when that is lower (part 0's
+/// rows get no force from chunk 1).
+fn fused_cut(n: usize, chunk1_row: usize) -> usize {
+    (n / 2).min(chunk1_row)
+}
 
 /// Smallest run (grains x steps, a force evaluation counting as one step) worth a second
 /// thread: below it the hand-over (a `rayon::join` per call) costs more than the second
@@ -302,15 +327,13 @@ impl<F: Friction> PhaseView<F> {
         (self.n * part / ROW_PARTS)..(self.n * (part + 1) / ROW_PARTS)
     }
 
-    /// Rows integrated by part `part` of [`FORCES_CLOSE_OPEN`]: the halves, the cut moved
-    /// down to chunk 1's first row when that is lower (part 0's rows get no force from
-    /// chunk 1).
+    /// Rows integrated by part `part` of [`FORCES_CLOSE_OPEN`]: below and from [`fused_cut`].
     ///
     /// # Safety
     /// Called during a phase (the list and its chunks are not written).
     unsafe fn fused_rows(&self, part: usize) -> std::ops::Range<usize> {
         // SAFETY: see above.
-        let cut = (self.n / 2).min(unsafe { (*self.world).scratch_state.chunk_rows[1] });
+        let cut = fused_cut(self.n, unsafe { (*self.world).scratch_state.chunk_rows[1] });
         if part == 0 { 0..cut } else { cut..self.n }
     }
 
@@ -334,7 +357,7 @@ impl<F: Friction> PhaseView<F> {
                 (*nl).bins.search(&(*w).grains, part, &mut (*nl).parts[part]);
             };
         }
-        let max_sq = unsafe { self.integrate(phase, self.rows(part)) };
+        let max_sq = unsafe { self.integrate(phase, self.rows(part), false) };
         self.max_sq[part].store(max_sq.to_bits(), Ordering::Relaxed);
     }
 
@@ -380,7 +403,8 @@ impl<F: Friction> PhaseView<F> {
             if end > below {
                 let t = clock();
                 // SAFETY: rows `below..end` have all their forces and are no kernel's any more.
-                max_sq = max_sq.max(unsafe { self.integrate(CLOSE_OPEN, below..end) });
+                // Part 1 leaves chunk 0's accumulators on its rows to chunk 0 (`chunk0_kept`).
+                max_sq = max_sq.max(unsafe { self.integrate(CLOSE_OPEN, below..end, part == 1) });
                 integration += since(t);
                 below = end;
             }
@@ -412,12 +436,13 @@ impl<F: Friction> PhaseView<F> {
     }
 
     /// Integration phase `phase` over rows `r`; returns their largest squared displacement
-    /// since the last neighbour build.
+    /// since the last neighbour build. With `keep_chunk0` (part 1 of a fused phase), chunk 0's
+    /// accumulators are read and left for chunk 0 to clear ([`StepScratch::chunk0_kept`]).
     ///
     /// # Safety
     /// Nothing else touches rows `r` of any column, or reads the records of rows `r`, while
     /// this runs.
-    unsafe fn integrate(&self, phase: u8, r: std::ops::Range<usize>) -> f64 {
+    unsafe fn integrate(&self, phase: u8, r: std::ops::Range<usize>, keep_chunk0: bool) -> f64 {
         let w = self.world;
         // SAFETY: each part owns rows `r` of every column it writes.
         let rows = unsafe {
@@ -450,10 +475,11 @@ impl<F: Friction> PhaseView<F> {
         let (dt, width) = (d.time_step.dt, d.width);
         let h = 0.5 * dt;
         match phase {
-            OPEN => integrate_rows::<F, false, true>(rows, h, dt, width),
-            CLOSE_OPEN => integrate_rows::<F, true, true>(rows, h, dt, width),
-            CLOSE => integrate_rows::<F, true, false>(rows, h, dt, width),
-            _ => integrate_rows::<F, true, false>(rows, 0.0, dt, width),
+            OPEN => integrate_rows::<F, false, true, false>(rows, h, dt, width),
+            CLOSE_OPEN if keep_chunk0 => integrate_rows::<F, true, true, true>(rows, h, dt, width),
+            CLOSE_OPEN => integrate_rows::<F, true, true, false>(rows, h, dt, width),
+            CLOSE => integrate_rows::<F, true, false, false>(rows, h, dt, width),
+            _ => integrate_rows::<F, true, false, false>(rows, 0.0, dt, width),
         }
     }
 
@@ -475,6 +501,11 @@ impl<F: Friction> PhaseView<F> {
             let chunks = (*st).chunks;
             let slots = chunks[c]..chunks[c + 1];
             let touched = (*st).chunk_rows[c]..self.n;
+            if c == 0 {
+                // SAFETY: chunk 0's buffer, its rows past the cut and its flag are this
+                // chunk's alone during the phase (part 1 reads that buffer only after chunk 0).
+                clear_kept_chunk0(&mut (*st).buffers.acc[0], &(*st).chunk0_past_cut, &mut (*st).chunk0_kept);
+            }
             let inp = KernelInput {
                 row0: touched.start,
                 pack: RowsRef::from_raw((*st).derived.pack.as_ptr().add(touched.start), touched.len()),
@@ -638,6 +669,9 @@ impl<F: Friction> World<F> {
             let nl = &self.neighbors;
             st.chunk_rows = std::array::from_fn(|c| nl.rows.get(st.chunks[c]).map_or(n, |&r| r as usize));
             chunks_reaching_rows(nl, &st.chunks, &self.grains.ext_fx, &mut st.reached);
+            let cut = fused_cut(n, st.chunk_rows[1]);
+            st.chunk0_past_cut.clear();
+            st.chunk0_past_cut.extend((cut..n).filter(|&k| has_chunk(st.reached[k], 0)).map(|k| k as u32));
             st.slots_for = Some(slot_key);
         }
     }
@@ -687,6 +721,8 @@ impl<F: Friction> World<F> {
                     let sort = every > 0 && w.counters.rebuilds_since_sort + 1 >= every;
                     let t = Instant::now();
                     w.scratch_state.derived.positions_into(&mut w.grains.x, &mut w.grains.y);
+                    let st = &mut w.scratch_state;
+                    clear_kept_chunk0(&mut st.buffers.acc[0], &st.chunk0_past_cut, &mut st.chunk0_kept);
                     w.rebuild_begin(sort);
                     crew.run_phase(NEIGHBORS, SEARCH_PARTS as u8, &work);
                     w.rebuild_end();
@@ -700,6 +736,7 @@ impl<F: Friction> World<F> {
                     // SAFETY: between phases, the helper holds no part.
                     unsafe { (*view_ptr.get()).fused += 1 };
                     crew.run_phase(FORCES_CLOSE_OPEN, CHUNKS as u8, &work);
+                    w.scratch_state.chunk0_kept = true;
                     let wall = t.elapsed();
                     // SAFETY: between phases.
                     let v = unsafe { &*view_ptr.get() };

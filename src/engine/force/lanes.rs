@@ -50,13 +50,15 @@ pub type GrainVector = wide::f64x4;
 pub trait GrainLane: Lane {
     /// `[f_x, f_y, torque]` of grains `k .. k + WIDTH` summed over the accumulators of the
     /// chunks set in `live`, `(0 + a_0) + a_1 + ...` in chunk order, each accumulator read
-    /// cleared to `+0` for the next force evaluation. A chunk left out holds `+0` on these
-    /// grains, so the sum is the one over every chunk bit for bit (`x + (+0)` is `x` unless
-    /// `x` is `-0`, and a sum that starts at `+0` never is).
+    /// cleared to `+0` for the next force evaluation, except chunk 0's with `KEEP_CHUNK0`
+    /// (read and left as they are: chunk 0 clears them itself before its next evaluation,
+    /// so that its rows' cache lines are not written by two threads in one step). A chunk
+    /// left out holds `+0` on these grains, so the sum is the one over every chunk bit for
+    /// bit (`x + (+0)` is `x` unless `x` is `-0`, and a sum that starts at `+0` never is).
     ///
     /// # Safety
     /// `k + WIDTH` is at most the length of every buffer of `acc`.
-    unsafe fn take_accums(acc: &mut [&mut [Accum]; CHUNKS], live: u8, k: usize) -> [Self; 3];
+    unsafe fn take_accums<const KEEP_CHUNK0: bool>(acc: &mut [&mut [Accum]; CHUNKS], live: u8, k: usize) -> [Self; 3];
     /// The chunks that reach any of grains `k .. k + WIDTH`: the union of their `reached` bits.
     ///
     /// # Safety
@@ -130,13 +132,14 @@ impl GrainLane for f64 {
         [v[0], v[1], v[2], v[3]]
     }
     #[inline(always)]
-    unsafe fn take_accums(acc: &mut [&mut [Accum]; CHUNKS], live: u8, k: usize) -> [f64; 3] {
+    unsafe fn take_accums<const KEEP_CHUNK0: bool>(acc: &mut [&mut [Accum]; CHUNKS], live: u8, k: usize) -> [f64; 3] {
         let mut sum = [0.0; 3];
         for (c, a) in acc.iter_mut().enumerate() {
             if has_chunk(live, c) {
                 debug_assert!(k < a.len());
                 // SAFETY: the caller's contract.
-                let v = std::mem::take(unsafe { a.get_unchecked_mut(k) }).0;
+                let e = unsafe { a.get_unchecked_mut(k) };
+                let v = if KEEP_CHUNK0 && c == 0 { *e } else { std::mem::take(e) }.0;
                 for (s, v) in sum.iter_mut().zip(v) {
                     *s += v;
                 }
@@ -217,9 +220,9 @@ impl GrainLane for f64x8 {
         })
     }
     #[inline(always)]
-    unsafe fn take_accums(acc: &mut [&mut [Accum]; CHUNKS], live: u8, k: usize) -> [f64x8; 3] {
+    unsafe fn take_accums<const KEEP_CHUNK0: bool>(acc: &mut [&mut [Accum]; CHUNKS], live: u8, k: usize) -> [f64x8; 3] {
         // SAFETY: the caller's contract.
-        unsafe { take_accums8(acc, live, k) }
+        unsafe { take_accums8::<KEEP_CHUNK0>(acc, live, k) }
     }
     #[inline(always)]
     unsafe fn chunks_reaching(reached: &[u8], k: usize) -> u8 {
@@ -263,9 +266,13 @@ impl GrainLane for wide::f64x4 {
         transpose4(first).map(from_m256)
     }
     #[inline(always)]
-    unsafe fn take_accums(acc: &mut [&mut [Accum]; CHUNKS], live: u8, k: usize) -> [wide::f64x4; 3] {
+    unsafe fn take_accums<const KEEP_CHUNK0: bool>(
+        acc: &mut [&mut [Accum]; CHUNKS],
+        live: u8,
+        k: usize,
+    ) -> [wide::f64x4; 3] {
         // SAFETY: the caller's contract.
-        let cols = transpose4(unsafe { take_grain_accums::<4>(acc, live, k) });
+        let cols = transpose4(unsafe { take_grain_accums::<4, KEEP_CHUNK0>(acc, live, k) });
         [from_m256(cols[0]), from_m256(cols[1]), from_m256(cols[2])]
     }
     #[inline(always)]
@@ -331,13 +338,13 @@ pub fn transpose_m512(r: [std::arch::x86_64::__m512d; 8]) -> [std::arch::x86_64:
 /// The 32-byte accumulators `[f_x, f_y, torque, 0]` of grains `k .. k + N`, each summed as
 /// one 4-wide vector over the chunks set in `live`, `(0 + a_0) + a_1` in chunk order (the
 /// same additions, in the same order, as lane by lane: [`GrainLane::take_accums`] of `f64`),
-/// and cleared to `+0`.
+/// and cleared to `+0` (chunk 0's left as they are with `KEEP_CHUNK0`).
 ///
 /// # Safety
 /// `k + N` is at most the length of every buffer of `acc`.
 #[cfg(target_feature = "avx2")]
 #[inline(always)]
-unsafe fn take_grain_accums<const N: usize>(
+unsafe fn take_grain_accums<const N: usize, const KEEP_CHUNK0: bool>(
     acc: &mut [&mut [Accum]; CHUNKS],
     live: u8,
     k: usize,
@@ -355,7 +362,9 @@ unsafe fn take_grain_accums<const N: usize>(
                 let p = a.as_mut_ptr().add(k).cast::<f64>();
                 for (l, s) in rows.iter_mut().enumerate() {
                     *s = _mm256_add_pd(*s, _mm256_load_pd(p.add(4 * l)));
-                    _mm256_store_pd(p.add(4 * l), _mm256_setzero_pd());
+                    if !(KEEP_CHUNK0 && c == 0) {
+                        _mm256_store_pd(p.add(4 * l), _mm256_setzero_pd());
+                    }
                 }
             }
         }
@@ -370,12 +379,12 @@ unsafe fn take_grain_accums<const N: usize>(
 /// `k + 8` is at most the length of every buffer of `acc`.
 #[cfg(target_feature = "avx512f")]
 #[inline(always)]
-unsafe fn take_accums8(acc: &mut [&mut [Accum]; CHUNKS], live: u8, k: usize) -> [f64x8; 3] {
+unsafe fn take_accums8<const KEEP_CHUNK0: bool>(acc: &mut [&mut [Accum]; CHUNKS], live: u8, k: usize) -> [f64x8; 3] {
     use std::arch::x86_64::*;
     // SAFETY: AVX-512F is enabled at compile time; the accumulators by the caller's
     // contract, then register operations and stores into a local array only.
     unsafe {
-        let cols = transpose_m512(take_grain_accums::<8>(acc, live, k).map(|s| _mm512_zextpd256_pd512(s)));
+        let cols = transpose_m512(take_grain_accums::<8, KEEP_CHUNK0>(acc, live, k).map(|s| _mm512_zextpd256_pd512(s)));
         std::array::from_fn(|f| {
             let mut a = [0.0f64; 8];
             _mm512_storeu_pd(a.as_mut_ptr(), cols[f]);
@@ -390,9 +399,9 @@ unsafe fn take_accums8(acc: &mut [&mut [Accum]; CHUNKS], live: u8, k: usize) -> 
 /// `k + 8` is at most the length of every buffer of `acc`.
 #[cfg(not(target_feature = "avx2"))]
 #[inline(always)]
-unsafe fn take_accums8(acc: &mut [&mut [Accum]; CHUNKS], live: u8, k: usize) -> [f64x8; 3] {
+unsafe fn take_accums8<const KEEP_CHUNK0: bool>(acc: &mut [&mut [Accum]; CHUNKS], live: u8, k: usize) -> [f64x8; 3] {
     // SAFETY: the caller's contract, lane by lane.
-    let lanes: [[f64; 3]; 8] = std::array::from_fn(|l| unsafe { f64::take_accums(acc, live, k + l) });
+    let lanes: [[f64; 3]; 8] = std::array::from_fn(|l| unsafe { f64::take_accums::<KEEP_CHUNK0>(acc, live, k + l) });
     std::array::from_fn(|f| f64x8::new(std::array::from_fn(|l| lanes[l][f])))
 }
 
@@ -511,10 +520,19 @@ mod tests {
     /// `L::take_accums` of grains `k ..` on copies of the two chunk buffers `bufs`: the sums,
     /// and the buffers after.
     fn taken<L: GrainLane>(bufs: &[Vec<Accum>; 2], live: u8, k: usize) -> ([L; 3], [Vec<Accum>; 2]) {
+        taken_keeping::<L, false>(bufs, live, k)
+    }
+
+    /// [`taken`], chunk 0's accumulators left as they are with `KEEP_CHUNK0`.
+    fn taken_keeping<L: GrainLane, const KEEP_CHUNK0: bool>(
+        bufs: &[Vec<Accum>; 2],
+        live: u8,
+        k: usize,
+    ) -> ([L; 3], [Vec<Accum>; 2]) {
         let [mut a0, mut a1] = bufs.clone();
         assert!(k + L::WIDTH <= a0.len().min(a1.len()));
         // SAFETY: asserted just above.
-        let sums = unsafe { L::take_accums(&mut [&mut a0[..], &mut a1[..]], live, k) };
+        let sums = unsafe { L::take_accums::<KEEP_CHUNK0>(&mut [&mut a0[..], &mut a1[..]], live, k) };
         (sums, [a0, a1])
     }
 
@@ -544,6 +562,35 @@ mod tests {
         assert_eq!(after[0], bufs[0], "a chunk left out is not touched");
         assert_eq!(after[1][3], Accum::default(), "the chunk read is cleared on its grain");
         assert_eq!(after[1][4], bufs[1][4], "and on no other");
+    }
+
+    #[test]
+    fn keeping_chunk_0_gives_the_same_sums_and_clears_only_the_other_chunks() {
+        let bufs = [
+            (0..9).map(|g| Accum([g as f64 + 0.3, 1e-300 * g as f64, -2.5, 0.0])).collect::<Vec<_>>(),
+            (0..9).map(|g| Accum([-(g as f64), 7.0, 1e-17 * g as f64, 0.0])).collect(),
+        ];
+        for live in [0b01u8, 0b10, 0b11] {
+            let (cleared, _) = taken::<G>(&bufs, live, 1);
+            let (kept, after) = taken_keeping::<G, true>(&bufs, live, 1);
+            let (one_cleared, _) = taken::<f64>(&bufs, live, 4);
+            let (one_kept, one_after) = taken_keeping::<f64, true>(&bufs, live, 4);
+            for f in 0..3 {
+                assert_eq!(
+                    lanes(kept[f]).iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+                    lanes(cleared[f]).iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+                    "live {live:b} field {f}"
+                );
+                assert_eq!(one_kept[f].to_bits(), one_cleared[f].to_bits(), "one lane, live {live:b} field {f}");
+            }
+            assert_eq!(after[0], bufs[0], "chunk 0 is left as it is");
+            assert_eq!(one_after[0], bufs[0], "chunk 0 is left as it is, one lane");
+            for g in 0..9 {
+                let read = live & 0b10 != 0 && (1..1 + W).contains(&g);
+                let expect = if read { Accum::default() } else { bufs[1][g] };
+                assert_eq!(after[1][g], expect, "live {live:b}: chunk 1 on grain {g}");
+            }
+        }
     }
 
     #[test]
