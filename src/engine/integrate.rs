@@ -138,8 +138,9 @@ pub struct Rows<'a> {
 /// What a step's integration does to each grain of `rows`, in this order:
 /// - `CLOSE` (end of the previous step): total force `f = sum_c buf_c + (ext_fx, ext_fy - m g)`
 ///   (chunk buffers cleared, chunk 0's left as they are with `KEEP_CHUNK0`; stored into
-///   `fx, fy, torque` only without `OPEN`, i.e. at the end of a run), then the half kick `v += h f/m`, `w += h tau/I` of the records' `v`
-///   (stored with the records' `x` into `x, y, vx, vy` only without `OPEN`);
+///   `fx, fy, torque` only without `OPEN`, i.e. at the end of a run), then the half kick
+///   `v += h f/m`, `w += h tau/I` of the records' `v` (stored with the records' `x` into
+///   `x, y, vx, vy` only without `OPEN`);
 /// - `OPEN` (start of the next step): half kick `v += h f/m`, drift `x += dt v` (x wrapped
 ///   into `[0, W)`), and the kernels' record of the grain ([`PackedGrain`]: the dashpots
 ///   see `v + h f/m`, `w + h tau/I`).
