@@ -147,22 +147,19 @@ struct StepScratch {
     /// The re-sort count, grain count and gravity the loads were derived for.
     grains_for: Option<(u64, usize, f64)>,
     /// The rows of part 1 of [`FORCES_CLOSE_OPEN`] (from [`fused_cut`] on) that chunk 0
-    /// reaches: part 1 reads chunk 0's accumulators there without clearing them.
+    /// reaches. Part 1 reads chunk 0's accumulators there without clearing them; chunk 0
+    /// clears them before it adds again, and the leader before a neighbour build
+    /// ([`clear_chunk0_past_cut`]). So each of those cache lines is written by one thread
+    /// only in a step (part 1 clearing them cost the two threads one more round trip per
+    /// line: PERF.md, session 21).
     chunk0_past_cut: Vec<u32>,
-    /// Whether chunk 0's accumulators on `chunk0_past_cut` still hold the forces a fused
-    /// phase's part 1 read: cleared by chunk 0 before it adds again, or by the leader before
-    /// a neighbour build. So each of those cache lines is written by one thread only in a
-    /// step (part 1 clearing them cost the two threads one more round trip per line:
-    /// PERF.md, session 21).
-    chunk0_kept: bool,
 }
 
-/// Clears chunk 0's accumulators `acc0` on `rows` if `kept` (and marks them clear).
-fn clear_kept_chunk0(acc0: &mut [Accum], rows: &[u32], kept: &mut bool) {
-    if std::mem::take(kept) {
-        for &k in rows {
-            acc0[k as usize] = Accum::default();
-        }
+/// Clears chunk 0's accumulators `acc0` on `rows`, its rows past the fused cut (`+0` already
+/// unless a fused phase's part 1 has read and left them).
+fn clear_chunk0_past_cut(acc0: &mut [Accum], rows: &[u32]) {
+    for &k in rows {
+        acc0[k as usize] = Accum::default();
     }
 }
 
@@ -403,7 +400,7 @@ impl<F: Friction> PhaseView<F> {
             if end > below {
                 let t = clock();
                 // SAFETY: rows `below..end` have all their forces and are no kernel's any more.
-                // Part 1 leaves chunk 0's accumulators on its rows to chunk 0 (`chunk0_kept`).
+                // Part 1 leaves chunk 0's accumulators on its rows to chunk 0 (`chunk0_past_cut`).
                 max_sq = max_sq.max(unsafe { self.integrate(CLOSE_OPEN, below..end, part == 1) });
                 integration += since(t);
                 below = end;
@@ -437,7 +434,7 @@ impl<F: Friction> PhaseView<F> {
 
     /// Integration phase `phase` over rows `r`; returns their largest squared displacement
     /// since the last neighbour build. With `keep_chunk0` (part 1 of a fused phase), chunk 0's
-    /// accumulators are read and left for chunk 0 to clear ([`StepScratch::chunk0_kept`]).
+    /// accumulators are read and left for chunk 0 to clear ([`StepScratch::chunk0_past_cut`]).
     ///
     /// # Safety
     /// Nothing else touches rows `r` of any column, or reads the records of rows `r`, while
@@ -502,9 +499,9 @@ impl<F: Friction> PhaseView<F> {
             let slots = chunks[c]..chunks[c + 1];
             let touched = (*st).chunk_rows[c]..self.n;
             if c == 0 {
-                // SAFETY: chunk 0's buffer, its rows past the cut and its flag are this
-                // chunk's alone during the phase (part 1 reads that buffer only after chunk 0).
-                clear_kept_chunk0(&mut (*st).buffers.acc[0], &(*st).chunk0_past_cut, &mut (*st).chunk0_kept);
+                // SAFETY: chunk 0's buffer is this chunk's alone during the phase (part 1
+                // reads it only after chunk 0), and its rows past the cut are not written.
+                clear_chunk0_past_cut(&mut (*st).buffers.acc[0], &(*st).chunk0_past_cut);
             }
             let inp = KernelInput {
                 row0: touched.start,
@@ -722,7 +719,7 @@ impl<F: Friction> World<F> {
                     let t = Instant::now();
                     w.scratch_state.derived.positions_into(&mut w.grains.x, &mut w.grains.y);
                     let st = &mut w.scratch_state;
-                    clear_kept_chunk0(&mut st.buffers.acc[0], &st.chunk0_past_cut, &mut st.chunk0_kept);
+                    clear_chunk0_past_cut(&mut st.buffers.acc[0], &st.chunk0_past_cut);
                     w.rebuild_begin(sort);
                     crew.run_phase(NEIGHBORS, SEARCH_PARTS as u8, &work);
                     w.rebuild_end();
@@ -736,7 +733,6 @@ impl<F: Friction> World<F> {
                     // SAFETY: between phases, the helper holds no part.
                     unsafe { (*view_ptr.get()).fused += 1 };
                     crew.run_phase(FORCES_CLOSE_OPEN, CHUNKS as u8, &work);
-                    w.scratch_state.chunk0_kept = true;
                     let wall = t.elapsed();
                     // SAFETY: between phases.
                     let v = unsafe { &*view_ptr.get() };

@@ -31,7 +31,7 @@ pub struct Accum(pub [f64; 4]);
 
 /// Per-chunk accumulators over all grains. Zero between two force evaluations: the
 /// integrator clears each entry as it sums it, except chunk 0's on the rows of a fused
-/// phase's part 1, which chunk 0 clears before it adds again (the world's `chunk0_kept`).
+/// phase's part 1, which chunk 0 clears before it adds again (the world's `chunk0_past_cut`).
 #[derive(Clone, Debug, Default)]
 pub struct ForceBuffers {
     /// One `[fx, fy, torque]` buffer over all grains per slot chunk, indexed by storage row.
