@@ -51,9 +51,7 @@ fn quick_bench_on_a_tiny_layer_prints_a_table_of_positive_numbers() {
         assert!(r[1].parse::<usize>().unwrap() > 100, "grains include the fixed bottom: {r:?}");
         let v: Vec<f64> = r[4..7].iter().map(|c| c.parse().unwrap_or_else(|_| panic!("{r:?}"))).collect();
         assert!(v.iter().all(|&x| x > 0.0 && x.is_finite()), "{r:?}");
-        if !r[2].contains("speed-up") {
-            assert!(v[1] <= v[0] && v[0] <= v[2], "min <= median <= max: {r:?}");
-        }
+        assert!(v[1] <= v[0] && v[0] <= v[2], "min <= median <= max: {r:?}");
     }
     let j: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     assert_eq!(j["rows"].as_array().unwrap().len(), rows.len());
@@ -62,6 +60,23 @@ fn quick_bench_on_a_tiny_layer_prints_a_table_of_positive_numbers() {
         assert!(j.get(key).is_some(), "bench.json lacks {key}");
     }
     assert_eq!(j["rows"][0]["samples"].as_array().unwrap().len(), 3);
+    // The speed-up is taken within each round: its samples are the rounds' ratios.
+    let samples = |measurement: &str, threads: u64| -> Vec<f64> {
+        let row =
+            j["rows"].as_array().unwrap().iter().find(|r| r["measurement"] == measurement && r["threads"] == threads);
+        row.unwrap_or_else(|| panic!("no {measurement} on {threads}"))["samples"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect()
+    };
+    let (one, two) = (samples("step (World::run)", 1), samples("step (World::run)", 2));
+    let speed_up = samples("step speed-up, 2 over 1 thread", 2);
+    assert_eq!(speed_up.len(), 3);
+    for ((s, a), b) in speed_up.iter().zip(&one).zip(&two) {
+        assert!((s - b / a).abs() <= 1e-12 * s, "round ratio {s} against {b} / {a}");
+    }
 }
 
 #[test]

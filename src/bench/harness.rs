@@ -4,8 +4,9 @@
 //!
 //! Every measurement is the median of `repeat` runs, with their min and max:
 //! - particle-steps per second of [`Kernel::Run`] for each size and thread count (a fresh
-//!   clone of the layer per run, so every run starts from the same state), and the speed-up
-//!   of each thread count over one thread;
+//!   clone of the layer per run, so every run starts from the same state), in `repeat`
+//!   rounds that run every thread count once, and the speed-up of each thread count over
+//!   one thread: its median, min and max over the rounds of the ratio within a round;
 //! - one neighbour rebuild, and one Morton sort + rebuild ([`Kernel::Rebuild`]);
 //! - the linear response ([`LinearBench`]): stiffness assembly, Cholesky factorization, and the
 //!   solve of a unit load on every surface grain in one call (faer sequential, residual check
@@ -204,22 +205,27 @@ pub fn run_bench(a: &BenchOptions, observer: &dyn StudyObserver) -> Result<Repor
         // Full steps.
         let fewest = &pools.iter().find(|p| p.0 == t_min).expect("listed").1;
         let steps = a.steps.unwrap_or_else(|| calibrate(fewest, &w, target_s, &mut |c| Kernel::Step.apply(c)));
-        let mut rates: Vec<(usize, Row)> = Vec::new();
-        for (t, pool) in &pools {
-            let secs = samples(pool, &w, repeat, 1, &mut |c| Kernel::Run(steps).apply(c));
-            let rate: Vec<f64> = secs.iter().map(|s| grains as f64 * steps as f64 / s / 1e6).collect();
-            let row = Row::new(&preset, grains, STEP_FIGURE, Some(*t), "M particle-steps/s")
-                .with_samples(rate)
-                .with_notes(format!("{steps} steps per run"));
-            rates.push((*t, row));
-        }
-        let one = rates.iter().find(|r| r.0 == 1).map(|r| r.1.clone());
-        for (t, row) in rates {
-            rows.push(row.clone());
-            if let (Some(one), true) = (&one, t != 1) {
-                let mut s = Row::new(&preset, grains, &format!("step speed-up, {t} over 1 thread"), Some(t), "x");
-                (s.median, s.min, s.max) = (row.median / one.median, row.min / one.max, row.max / one.min);
-                rows.push(s.with_notes("min: slowest over fastest run; max: fastest over slowest".into()));
+        let by_round = paired_rounds(repeat, pools.len(), &mut |k| {
+            samples(&pools[k].1, &w, 1, 1, &mut |c| Kernel::Run(steps).apply(c))[0]
+        });
+        let rate = |k: usize| -> Vec<f64> {
+            by_round.iter().map(|round| grains as f64 * steps as f64 / round[k] / 1e6).collect()
+        };
+        let one = pools.iter().position(|p| p.0 == 1).map(rate);
+        for (k, (t, _)) in pools.iter().enumerate() {
+            let rates = rate(k);
+            rows.push(
+                Row::new(&preset, grains, STEP_FIGURE, Some(*t), "M particle-steps/s")
+                    .with_samples(rates.clone())
+                    .with_notes(format!("{steps} steps per run")),
+            );
+            if let (Some(one), true) = (&one, *t != 1) {
+                let ratios = rates.iter().zip(one).map(|(r, o)| r / o).collect();
+                rows.push(
+                    Row::new(&preset, grains, &format!("step speed-up, {t} over 1 thread"), Some(*t), "x")
+                        .with_samples(ratios)
+                        .with_notes(format!("over the {repeat} rounds: each runs every thread count once")),
+                );
             }
         }
 
@@ -320,6 +326,25 @@ fn calibrate(
             calls *= 2;
         }
     })
+}
+
+/// `rounds` rounds of one `run(k)` for each of `kinds` kinds, in the order `0..kinds` in
+/// even rounds and reversed in odd ones; `result[round][k]` is `run(k)` of that round.
+///
+/// A host whose speed drifts over seconds (a shared VM) moves each round's runs together, so
+/// a ratio taken within a round measures the kinds, not the drift; alternating the order
+/// cancels a first-or-second bias in a pair of rounds.
+fn paired_rounds(rounds: usize, kinds: usize, run: &mut dyn FnMut(usize) -> f64) -> Vec<Vec<f64>> {
+    (0..rounds)
+        .map(|round| {
+            let mut row = vec![0.0; kinds];
+            for i in 0..kinds {
+                let k = if round % 2 == 0 { i } else { kinds - 1 - i };
+                row[k] = run(k);
+            }
+            row
+        })
+        .collect()
 }
 
 /// Wall seconds of `repeat` runs in `pool`, each of `calls` calls of `op` on a fresh clone
@@ -478,4 +503,22 @@ fn target_features() -> Vec<String> {
         ("avx512vl", cfg!(target_feature = "avx512vl")),
     ];
     all.iter().filter(|f| f.1).map(|f| f.0.to_string()).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Each round runs every kind once, forwards then backwards, and files each result
+    /// under its kind.
+    #[test]
+    fn paired_rounds_alternate_the_order_and_keep_each_kind_in_its_column() {
+        let mut calls = Vec::new();
+        let rounds = paired_rounds(3, 3, &mut |k| {
+            calls.push(k);
+            (10 * calls.len() + k) as f64
+        });
+        assert_eq!(calls, [0, 1, 2, 2, 1, 0, 0, 1, 2]);
+        assert_eq!(rounds, [vec![10.0, 21.0, 32.0], vec![60.0, 51.0, 42.0], vec![70.0, 81.0, 92.0]]);
+    }
 }
