@@ -15,6 +15,14 @@ fn table_rows(stdout: &str) -> Vec<Vec<String>> {
         .collect()
 }
 
+/// The samples of the row of `layer`, `measurement` and `threads` in a `--json` report.
+fn samples(j: &serde_json::Value, layer: &str, measurement: &str, threads: u64) -> Vec<f64> {
+    let rows = j["rows"].as_array().unwrap();
+    let row = rows.iter().find(|r| r["layer"] == layer && r["measurement"] == measurement && r["threads"] == threads);
+    let row = row.unwrap_or_else(|| panic!("no {measurement} of {layer} on {threads}"));
+    row["samples"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect()
+}
+
 #[test]
 fn quick_bench_on_a_tiny_layer_prints_a_table_of_positive_numbers() {
     let dir = tempfile::tempdir().unwrap();
@@ -61,22 +69,34 @@ fn quick_bench_on_a_tiny_layer_prints_a_table_of_positive_numbers() {
     }
     assert_eq!(j["rows"][0]["samples"].as_array().unwrap().len(), 3);
     // The speed-up is taken within each round: its samples are the rounds' ratios.
-    let samples = |measurement: &str, threads: u64| -> Vec<f64> {
-        let row =
-            j["rows"].as_array().unwrap().iter().find(|r| r["measurement"] == measurement && r["threads"] == threads);
-        row.unwrap_or_else(|| panic!("no {measurement} on {threads}"))["samples"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|v| v.as_f64().unwrap())
-            .collect()
-    };
-    let (one, two) = (samples("step (World::run)", 1), samples("step (World::run)", 2));
-    let speed_up = samples("step speed-up, 2 over 1 thread", 2);
+    let (one, two) =
+        (samples(&j, "paper-100", "step (World::run)", 1), samples(&j, "paper-100", "step (World::run)", 2));
+    let speed_up = samples(&j, "paper-100", "step speed-up, 2 over 1 thread", 2);
     assert_eq!(speed_up.len(), 3);
     for ((s, a), b) in speed_up.iter().zip(&one).zip(&two) {
         assert!((s - b / a).abs() <= 1e-12 * s, "round ratio {s} against {b} / {a}");
     }
+}
+
+/// With two sizes, the second one's step rate is also given over the first one's, taken
+/// within each round.
+#[test]
+fn a_second_size_is_compared_with_the_first_within_each_round() {
+    let dir = tempfile::tempdir().unwrap();
+    let (layers, json) = (dir.path().join("layers"), dir.path().join("bench.json"));
+    let args = ["bench", "--quick", "--sizes", "100,400", "--threads", "1", "--layers", layers.to_str().unwrap()];
+    let o = granresp(&[&args[..], &["--json", json.to_str().unwrap()]].concat());
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let j: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let (small, large) =
+        (samples(&j, "paper-100", "step (World::run)", 1), samples(&j, "paper-400", "step (World::run)", 1));
+    let over = samples(&j, "paper-400", "step rate over paper-100's", 1);
+    assert_eq!(over.len(), 3);
+    for ((s, a), b) in over.iter().zip(&small).zip(&large) {
+        assert!((s - b / a).abs() <= 1e-12 * s, "round ratio {s} against {b} / {a}");
+    }
+    let rows = j["rows"].as_array().unwrap();
+    assert!(!rows.iter().any(|r| r["layer"] == "paper-100" && r["measurement"] == "step rate over paper-100's"));
 }
 
 #[test]

@@ -5,8 +5,9 @@
 //! Every measurement is the median of `repeat` runs, with their min and max:
 //! - particle-steps per second of [`Kernel::Run`] for each size and thread count (a fresh
 //!   clone of the layer per run, so every run starts from the same state), in `repeat`
-//!   rounds that run every thread count once, and the speed-up of each thread count over
-//!   one thread: its median, min and max over the rounds of the ratio within a round;
+//!   rounds that run every layer on every thread count once; the speed-up of each thread
+//!   count over one thread, and each later layer's rate over the first layer's on the same
+//!   thread count: their median, min and max over the rounds of the ratio within a round;
 //! - one neighbour rebuild, and one Morton sort + rebuild ([`Kernel::Rebuild`]);
 //! - the linear response ([`LinearBench`]): stiffness assembly, Cholesky factorization, and the
 //!   solve of a unit load on every surface grain in one call (faer sequential, residual check
@@ -193,38 +194,55 @@ pub fn run_bench(a: &BenchOptions, observer: &dyn StudyObserver) -> Result<Repor
     let load_average = std::fs::read_to_string("/proc/loadavg")
         .map(|s| s.split_whitespace().take(3).collect::<Vec<_>>().join(" "))
         .unwrap_or_else(|_| "unknown".into());
-    let mut rows = Vec::new();
+    let pool = &pools.iter().find(|p| p.0 == t_max).expect("listed").1;
+    let fewest = &pools.iter().find(|p| p.0 == t_min).expect("listed").1;
+    let mut layers = Vec::new();
     for &n in &a.sizes {
-        let preset = layers::layer_label(n);
         let (base, copies) = layers::layer_recipe(n);
-        let pool = &pools.iter().find(|p| p.0 == t_max).expect("listed").1;
         let w = load_layer(&a.layers, &layers::preset_name(base), pool, observer)?;
         let w = if copies > 1 { layers::tiled(&w, copies)? } else { w };
-        let grains = w.grains().len();
-
-        // Full steps.
-        let fewest = &pools.iter().find(|p| p.0 == t_min).expect("listed").1;
         let steps = a.steps.unwrap_or_else(|| calibrate(fewest, &w, target_s, &mut |c| Kernel::Step.apply(c)));
-        let by_round = paired_rounds(repeat, pools.len(), &mut |k| {
-            samples(&pools[k].1, &w, 1, 1, &mut |c| Kernel::Run(steps).apply(c))[0]
-        });
-        let rate = |k: usize| -> Vec<f64> {
-            by_round.iter().map(|round| grains as f64 * steps as f64 / round[k] / 1e6).collect()
-        };
-        let one = pools.iter().position(|p| p.0 == 1).map(rate);
+        layers.push(BenchLayer { label: layers::layer_label(n), copies, grains: w.grains().len(), steps, w });
+    }
+
+    // Full steps: every layer on every thread count once per round.
+    let runs: Vec<(&BenchLayer, usize)> = layers.iter().flat_map(|l| (0..pools.len()).map(move |k| (l, k))).collect();
+    let by_round = paired_rounds(repeat, runs.len(), &mut |q| {
+        let (l, k) = runs[q];
+        samples(&pools[k].1, &l.w, 1, 1, &mut |c| Kernel::Run(l.steps).apply(c))[0]
+    });
+    let rate = |l: usize, k: usize| -> Vec<f64> {
+        let layer = &layers[l];
+        let q = l * pools.len() + k;
+        by_round.iter().map(|round| layer.grains as f64 * layer.steps as f64 / round[q] / 1e6).collect()
+    };
+    let within_rounds = format!("over the {repeat} rounds: each runs every layer and thread count once");
+    let mut rows = Vec::new();
+    for (l, layer) in layers.iter().enumerate() {
+        let (preset, grains, steps, w) = (&layer.label, layer.grains, layer.steps, &layer.w);
+        let one = pools.iter().position(|p| p.0 == 1).map(|k| rate(l, k));
         for (k, (t, _)) in pools.iter().enumerate() {
-            let rates = rate(k);
+            let rates = rate(l, k);
             rows.push(
-                Row::new(&preset, grains, STEP_FIGURE, Some(*t), "M particle-steps/s")
+                Row::new(preset, grains, STEP_FIGURE, Some(*t), "M particle-steps/s")
                     .with_samples(rates.clone())
                     .with_notes(format!("{steps} steps per run")),
             );
             if let (Some(one), true) = (&one, *t != 1) {
                 let ratios = rates.iter().zip(one).map(|(r, o)| r / o).collect();
                 rows.push(
-                    Row::new(&preset, grains, &format!("step speed-up, {t} over 1 thread"), Some(*t), "x")
+                    Row::new(preset, grains, &format!("step speed-up, {t} over 1 thread"), Some(*t), "x")
                         .with_samples(ratios)
-                        .with_notes(format!("over the {repeat} rounds: each runs every thread count once")),
+                        .with_notes(within_rounds.clone()),
+                );
+            }
+            if l > 0 {
+                let ratios = rates.iter().zip(rate(0, k)).map(|(r, f)| r / f).collect();
+                let what = format!("step rate over {}'s", layers[0].label);
+                rows.push(
+                    Row::new(preset, grains, &what, Some(*t), "x")
+                        .with_samples(ratios)
+                        .with_notes(within_rounds.clone()),
                 );
             }
         }
@@ -232,11 +250,11 @@ pub fn run_bench(a: &BenchOptions, observer: &dyn StudyObserver) -> Result<Repor
         // Neighbour rebuilds.
         for (what, sort) in [("neighbour rebuild", false), ("Morton sort + rebuild", true)] {
             for (t, pool) in &pools {
-                let calls = calibrate(pool, &w, target_s / 4.0, &mut |c| Kernel::Rebuild { sort }.apply(c));
-                let secs = samples(pool, &w, repeat, calls, &mut |c| Kernel::Rebuild { sort }.apply(c));
+                let calls = calibrate(pool, w, target_s / 4.0, &mut |c| Kernel::Rebuild { sort }.apply(c));
+                let secs = samples(pool, w, repeat, calls, &mut |c| Kernel::Rebuild { sort }.apply(c));
                 let ms: Vec<f64> = secs.iter().map(|s| 1e3 * s / calls as f64).collect();
                 rows.push(
-                    Row::new(&preset, grains, what, Some(*t), "ms")
+                    Row::new(preset, grains, what, Some(*t), "ms")
                         .with_samples(ms)
                         .with_notes(format!("{calls} calls per run, {} listed pairs", w.listed_pairs())),
                 );
@@ -245,8 +263,8 @@ pub fn run_bench(a: &BenchOptions, observer: &dyn StudyObserver) -> Result<Repor
 
         // Linear response, one thread, faer sequential (deposited layers only: a tiled one
         // is the same system repeated, and its all-surface solve would take minutes).
-        if copies == 1 {
-            rows.extend(serial.install(|| linear_rows(&w, &preset, repeat))?);
+        if layer.copies == 1 {
+            rows.extend(serial.install(|| linear_rows(w, preset, repeat))?);
         }
 
         // Memory of the state, after a sort + rebuild and a step (steady-state capacities).
@@ -257,7 +275,7 @@ pub fn run_bench(a: &BenchOptions, observer: &dyn StudyObserver) -> Result<Repor
         let (gb, nb, pb, sb) = (mem.grains, mem.neighbors, mem.pairs, mem.scratch);
         let per = mem.total() as f64 / grains as f64;
         let label = "world state (grains + neighbour list + pair states + step scratch)";
-        let mut m = Row::new(&preset, grains, label, None, "B/grain");
+        let mut m = Row::new(preset, grains, label, None, "B/grain");
         (m.median, m.min, m.max) = (per, per, per);
         m.samples = vec![per];
         rows.push(m.with_notes(format!("grains {gb} B, list {nb} B, pair states {pb} B, step scratch {sb} B")));
@@ -326,6 +344,16 @@ fn calibrate(
             calls *= 2;
         }
     })
+}
+
+/// A layer of the measurement: its label, the copies tiled in x, its grains, and the steps
+/// of one timed run.
+struct BenchLayer {
+    label: String,
+    copies: usize,
+    grains: usize,
+    steps: u64,
+    w: World<Frictional>,
 }
 
 /// `rounds` rounds of one `run(k)` for each of `kinds` kinds, in the order `0..kinds` in
