@@ -6,6 +6,8 @@
 // - the lockstep efficiency, the two cores' mean busy time over the time of a run in which
 //   every item waits for the slower core's item of the same index (a world stepping in
 //   lockstep, two threads at once), so 2 x efficiency bounds a lockstep two-thread speed-up;
+// - the same with the work of each item split between the cores in the ratio of their speeds
+//   over the last 64 items (a lockstep world that balances its two parts as it goes);
 // - the same with no wait at all (each core alone: only the uneven speeds count).
 //
 //   gcc -O2 -pthread tools/perf/asymmetry.c -o /tmp/asymmetry && /tmp/asymmetry
@@ -18,6 +20,7 @@
 
 #define ITEMS 40000
 #define DOUBLES 100000
+#define WINDOW 64
 
 static unsigned long long start[2][ITEMS + 1];
 static volatile double sink;
@@ -74,10 +77,24 @@ int main(void) {
         }
         lockstep += d[0][i] > d[1][i] ? d[0][i] : d[1][i];
     }
+    // Balanced: core 0 takes the share f of an item, f = t1 / (t0 + t1) over the last WINDOW
+    // items' times t0, t1 (the faster core more), so the item takes max(2 f d0, 2 (1 - f) d1).
+    double balanced = 0, w0 = 0, w1 = 0, f = 0.5;
+    for (int i = 0; i < ITEMS; i++) {
+        double a = 2 * f * d[0][i], b = 2 * (1 - f) * d[1][i];
+        balanced += a > b ? a : b;
+        w0 += d[0][i];
+        w1 += d[1][i];
+        if (i >= WINDOW) {
+            w0 -= d[0][i - WINDOW];
+            w1 -= d[1][i - WINDOW];
+            f = w1 / (w0 + w1);
+        }
+    }
     double m0 = median(d[0]), m1 = median(d[1]);
     double mean = 0.5 * (sum[0] + sum[1]), slower = sum[0] > sum[1] ? sum[0] : sum[1];
     printf("median item: core 0 %.0f, core 1 %.0f TSC ticks (core 1 / core 0 %.3f); "
-           "lockstep efficiency %.3f (two threads at most %.2fx), unsynchronised %.3f\n",
-           m0, m1, m1 / m0, mean / lockstep, 2 * mean / lockstep, mean / slower);
+           "lockstep efficiency %.3f (two threads at most %.2fx), balanced %.3f, unsynchronised %.3f\n",
+           m0, m1, m1 / m0, mean / lockstep, 2 * mean / lockstep, mean / balanced, mean / slower);
     return 0;
 }
