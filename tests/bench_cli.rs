@@ -23,6 +23,14 @@ fn samples(j: &serde_json::Value, layer: &str, measurement: &str, threads: u64) 
     row["samples"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect()
 }
 
+/// `ratios` are `over / under` round by round, for the three rounds of `--quick`.
+fn assert_round_ratios(ratios: &[f64], over: &[f64], under: &[f64]) {
+    assert_eq!(ratios.len(), 3);
+    for ((s, b), a) in ratios.iter().zip(over).zip(under) {
+        assert!((s - b / a).abs() <= 1e-12 * s, "round ratio {s} against {b} / {a}");
+    }
+}
+
 #[test]
 fn quick_bench_on_a_tiny_layer_prints_a_table_of_positive_numbers() {
     let dir = tempfile::tempdir().unwrap();
@@ -71,11 +79,7 @@ fn quick_bench_on_a_tiny_layer_prints_a_table_of_positive_numbers() {
     // The speed-up is taken within each round: its samples are the rounds' ratios.
     let (one, two) =
         (samples(&j, "paper-100", "step (World::run)", 1), samples(&j, "paper-100", "step (World::run)", 2));
-    let speed_up = samples(&j, "paper-100", "step speed-up, 2 over 1 thread", 2);
-    assert_eq!(speed_up.len(), 3);
-    for ((s, a), b) in speed_up.iter().zip(&one).zip(&two) {
-        assert!((s - b / a).abs() <= 1e-12 * s, "round ratio {s} against {b} / {a}");
-    }
+    assert_round_ratios(&samples(&j, "paper-100", "step speed-up, 2 over 1 thread", 2), &two, &one);
 }
 
 /// With two sizes, the second one's step rate is also given over the first one's, taken
@@ -90,11 +94,7 @@ fn a_second_size_is_compared_with_the_first_within_each_round() {
     let j: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     let (small, large) =
         (samples(&j, "paper-100", "step (World::run)", 1), samples(&j, "paper-400", "step (World::run)", 1));
-    let over = samples(&j, "paper-400", "step rate over paper-100's", 1);
-    assert_eq!(over.len(), 3);
-    for ((s, a), b) in over.iter().zip(&small).zip(&large) {
-        assert!((s - b / a).abs() <= 1e-12 * s, "round ratio {s} against {b} / {a}");
-    }
+    assert_round_ratios(&samples(&j, "paper-400", "step rate over paper-100's", 1), &large, &small);
     let rows = j["rows"].as_array().unwrap();
     assert!(!rows.iter().any(|r| r["layer"] == "paper-100" && r["measurement"] == "step rate over paper-100's"));
 }
