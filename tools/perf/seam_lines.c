@@ -1,0 +1,102 @@
+// What the lines two threads hand each other per step cost (PERF.md, session 22): two threads,
+// pinned to cores 0 and 1, exchange LINES cache lines each way per round, as a two-thread step
+// exchanges its seam (core 0 reads LINES records core 1 wrote and adds onto LINES accumulator
+// lines core 1 reads; core 1 reads those and rewrites its records), with a little work after
+// each access, the lines scattered over a 0.3 MB region, and one hand-over each way per round.
+// Prints the microseconds per round with the lines shared and with each thread on private
+// copies (the same work, no line crossing), and their difference, five times each.
+//
+//   gcc -O2 -pthread tools/perf/seam_lines.c -o /tmp/seam_lines && /tmp/seam_lines
+#define _GNU_SOURCE
+#include <pthread.h>
+#include <sched.h>
+#include <stdatomic.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <time.h>
+
+#define LINES 75
+#define STRIDE 64 /* lines between two seam lines: 4.8 k lines, 0.3 MB per array */
+#define ROUNDS 20000
+#define WORK 10
+
+typedef struct {
+    _Alignas(64) double v[8];
+} line;
+
+static line shared_rec[LINES * STRIDE], shared_acc[LINES * STRIDE];
+static line own_rec[2][LINES * STRIDE], own_acc[2][LINES * STRIDE];
+static int at[LINES];
+static _Alignas(128) atomic_long turn_a;
+static _Alignas(128) atomic_long turn_b;
+static int private_copies;
+static volatile double sink;
+
+static void pin(int core) {
+    cpu_set_t set;
+    CPU_ZERO(&set);
+    CPU_SET(core, &set);
+    pthread_setaffinity_np(pthread_self(), sizeof set, &set);
+}
+
+static double work(double x) {
+    for (int i = 0; i < WORK; i++) x = x * 1.0000001 + 1e-9;
+    return x;
+}
+
+static void *core1(void *unused) {
+    (void)unused;
+    pin(1);
+    line *rec = private_copies ? own_rec[1] : shared_rec, *acc = private_copies ? own_acc[1] : shared_acc;
+    double x = 1;
+    for (long r = 0; r < ROUNDS; r++) {
+        while (atomic_load_explicit(&turn_a, memory_order_acquire) != r + 1) {
+        }
+        for (int k = 0; k < LINES; k++) x = work(x + acc[at[k]].v[0]);
+        for (int k = 0; k < LINES; k++) {
+            for (int j = 0; j < 8; j++) rec[at[k]].v[j] = x + j;
+            x = work(x);
+        }
+        atomic_store_explicit(&turn_b, r + 1, memory_order_release);
+    }
+    sink = x;
+    return 0;
+}
+
+static double round_us(int private) {
+    private_copies = private;
+    atomic_store(&turn_a, 0);
+    atomic_store(&turn_b, 0);
+    line *rec = private ? own_rec[0] : shared_rec, *acc = private ? own_acc[0] : shared_acc;
+    pthread_t other;
+    pthread_create(&other, 0, core1, 0);
+    struct timespec a, b;
+    clock_gettime(CLOCK_MONOTONIC, &a);
+    double x = 1;
+    for (long r = 0; r < ROUNDS; r++) {
+        for (int k = 0; k < LINES; k++) x = work(x + rec[at[k]].v[1]);
+        for (int k = 0; k < LINES; k++) {
+            acc[at[k]].v[0] += x;
+            x = work(x);
+        }
+        atomic_store_explicit(&turn_a, r + 1, memory_order_release);
+        while (atomic_load_explicit(&turn_b, memory_order_acquire) != r + 1) {
+        }
+    }
+    clock_gettime(CLOCK_MONOTONIC, &b);
+    pthread_join(other, 0);
+    sink = x;
+    return ((b.tv_sec - a.tv_sec) * 1e9 + (b.tv_nsec - a.tv_nsec)) / ROUNDS / 1e3;
+}
+
+int main(void) {
+    pin(0);
+    srand(7);
+    for (int k = 0; k < LINES; k++) at[k] = k * STRIDE + rand() % STRIDE;
+    for (int rep = 0; rep < 5; rep++) {
+        double s = round_us(0), p = round_us(1);
+        printf("%d lines each way: shared %.2f us, private %.2f us per round: %.2f us for the crossings\n", LINES,
+               s, p, s - p);
+    }
+    return 0;
+}
