@@ -12,8 +12,7 @@
 //
 //   gcc -O2 -pthread tools/perf/asymmetry.c -o /tmp/asymmetry && /tmp/asymmetry
 #define _GNU_SOURCE
-#include <pthread.h>
-#include <sched.h>
+#include "pin.h"
 #include <stdio.h>
 #include <stdlib.h>
 #include <x86intrin.h>
@@ -24,13 +23,6 @@
 
 static unsigned long long start[2][ITEMS + 1];
 static volatile double sink;
-
-static void pin(int core) {
-    cpu_set_t set;
-    CPU_ZERO(&set);
-    CPU_SET(core, &set);
-    pthread_setaffinity_np(pthread_self(), sizeof set, &set);
-}
 
 static void *work(void *arg) {
     int core = (int)(long)arg;

@@ -3,8 +3,7 @@
 //
 //   gcc -O2 -pthread tools/perf/pingpong.c -o /tmp/pingpong && /tmp/pingpong
 #define _GNU_SOURCE
-#include <pthread.h>
-#include <sched.h>
+#include "pin.h"
 #include <stdatomic.h>
 #include <stdio.h>
 #include <time.h>
@@ -12,13 +11,6 @@
 #define ROUND_TRIPS 2000000L
 
 static _Alignas(128) atomic_long word;
-
-static void pin(int core) {
-    cpu_set_t set;
-    CPU_ZERO(&set);
-    CPU_SET(core, &set);
-    pthread_setaffinity_np(pthread_self(), sizeof set, &set);
-}
 
 static void *answer(void *unused) {
     (void)unused;

@@ -8,8 +8,7 @@
 //
 //   gcc -O2 -pthread tools/perf/seam_lines.c -o /tmp/seam_lines && /tmp/seam_lines
 #define _GNU_SOURCE
-#include <pthread.h>
-#include <sched.h>
+#include "pin.h"
 #include <stdatomic.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -31,13 +30,6 @@ static _Alignas(128) atomic_long turn_a;
 static _Alignas(128) atomic_long turn_b;
 static int private_copies;
 static volatile double sink;
-
-static void pin(int core) {
-    cpu_set_t set;
-    CPU_ZERO(&set);
-    CPU_SET(core, &set);
-    pthread_setaffinity_np(pthread_self(), sizeof set, &set);
-}
 
 static double work(double x) {
     for (int i = 0; i < WORK; i++) x = x * 1.0000001 + 1e-9;
