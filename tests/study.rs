@@ -138,19 +138,30 @@ fn sigterm_inside_a_task_saves_it_and_the_next_run_continues_it() {
     let out = dir.path().join("O");
     let o = out.to_str().unwrap();
     let task = out.join("tasks/t0000-N400-s1");
-    let args = ["study", "run", s, "--out", o, "--checkpoint-every", "0.2", "--quiet"];
-    let child = Command::new(env!("CARGO_BIN_EXE_granresp"))
-        .args(args)
-        .stdout(std::process::Stdio::null())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
+    // A checkpoint every 20 ms: the deposition takes a few tenths of a second here.
+    let args = ["study", "run", s, "--out", o, "--checkpoint-every", "0.02", "--quiet"];
     // SIGTERM once the deposition has saved itself (as SLURM does at a time limit or requeue).
-    let t0 = std::time::Instant::now();
-    while !task.join("partial.ckpt").exists() {
-        assert!(t0.elapsed() < Duration::from_secs(120), "no partial checkpoint after 120 s");
-        std::thread::sleep(Duration::from_millis(2));
-    }
+    // A run that ends before its first checkpoint (a fast host) is started again from scratch.
+    let child = (0..5)
+        .find_map(|_| {
+            let _ = std::fs::remove_dir_all(&out);
+            let mut child = Command::new(env!("CARGO_BIN_EXE_granresp"))
+                .args(args)
+                .stdout(std::process::Stdio::null())
+                .stderr(std::process::Stdio::piped())
+                .spawn()
+                .unwrap();
+            let t0 = std::time::Instant::now();
+            while !task.join("partial.ckpt").exists() {
+                if child.try_wait().unwrap().is_some() {
+                    return None;
+                }
+                assert!(t0.elapsed() < Duration::from_secs(120), "no partial checkpoint after 120 s");
+                std::thread::sleep(Duration::from_millis(1));
+            }
+            Some(child)
+        })
+        .expect("five runs ended before their first partial checkpoint");
     Command::new("kill").args(["-TERM", &child.id().to_string()]).status().unwrap();
     let stopped = child.wait_with_output().unwrap();
     assert_eq!(stopped.status.code(), Some(130), "{}", String::from_utf8_lossy(&stopped.stderr));
