@@ -228,22 +228,17 @@ pub fn run_bench(a: &BenchOptions, observer: &dyn StudyObserver) -> Result<Repor
                     .with_samples(rates.clone())
                     .with_notes(format!("{steps} steps per run")),
             );
+            // `rates` over `under`, round by round.
+            let ratio_row = |what: &str, under: &[f64]| {
+                Row::new(preset, grains, what, Some(*t), "x")
+                    .with_samples(rates.iter().zip(under).map(|(r, u)| r / u).collect())
+                    .with_notes(within_rounds.clone())
+            };
             if let (Some(one), true) = (&one, *t != 1) {
-                let ratios = rates.iter().zip(one).map(|(r, o)| r / o).collect();
-                rows.push(
-                    Row::new(preset, grains, &format!("step speed-up, {t} over 1 thread"), Some(*t), "x")
-                        .with_samples(ratios)
-                        .with_notes(within_rounds.clone()),
-                );
+                rows.push(ratio_row(&format!("step speed-up, {t} over 1 thread"), one));
             }
             if l > 0 {
-                let ratios = rates.iter().zip(rate(0, k)).map(|(r, f)| r / f).collect();
-                let what = format!("step rate over {}'s", layers[0].label);
-                rows.push(
-                    Row::new(preset, grains, &what, Some(*t), "x")
-                        .with_samples(ratios)
-                        .with_notes(within_rounds.clone()),
-                );
+                rows.push(ratio_row(&format!("step rate over {}'s", layers[0].label), &rate(0, k)));
             }
         }
 
