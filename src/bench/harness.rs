@@ -8,6 +8,9 @@
 //!   rounds that run every layer on every thread count once; the speed-up of each thread
 //!   count over one thread, and each later layer's rate over the first layer's on the same
 //!   thread count: their median, min and max over the rounds of the ratio within a round;
+//!   and, right before each run on two threads or more, the round trip of a cache line
+//!   between two threads ([`super::round_trip`]), which sets the two-thread speed-up of a
+//!   shared host;
 //! - one neighbour rebuild, and one Morton sort + rebuild ([`Kernel::Rebuild`]);
 //! - the linear response ([`LinearBench`]): stiffness assembly, Cholesky factorization, and the
 //!   solve of a unit load on every surface grain in one call (faer sequential, residual check
@@ -20,6 +23,7 @@
 //! the caller prints [`markdown`] of the report.
 
 use super::layers::{self, Kernel, LinearBench};
+use super::round_trip::core_round_trip_ns;
 use crate::engine::Frictional;
 use crate::engine::World;
 use crate::io::provenance::Provenance;
@@ -38,6 +42,9 @@ const TARGET_S: f64 = 1.0;
 const QUICK_TARGET_S: f64 = 0.02;
 /// The measurement name of the step rate rows (M particle-steps/s of [`Kernel::Run`]).
 pub const STEP_FIGURE: &str = "step (World::run)";
+/// The measurement name of the cores' round trip before each run on two threads or more
+/// ([`core_round_trip_ns`]).
+pub const ROUND_TRIP_FIGURE: &str = "core-to-core round trip before the run";
 /// Hex digits of an abbreviated commit hash (git's own minimum abbreviation).
 pub const SHORT_COMMIT: usize = 7;
 /// Runs per measurement without `repeat`.
@@ -207,8 +214,13 @@ pub fn run_bench(a: &BenchOptions, observer: &dyn StudyObserver) -> Result<Repor
 
     // Full steps: every layer on every thread count once per round.
     let runs: Vec<(&BenchLayer, usize)> = layers.iter().flat_map(|l| (0..pools.len()).map(move |k| (l, k))).collect();
+    // The cores' round trip right before each run on two threads or more, run by run.
+    let mut trips: Vec<Vec<f64>> = vec![Vec::new(); runs.len()];
     let by_round = paired_rounds(repeat, runs.len(), &mut |q| {
         let (l, k) = runs[q];
+        if pools[k].0 >= 2 {
+            trips[q].push(core_round_trip_ns());
+        }
         samples(&pools[k].1, &l.w, 1, 1, &mut |c| Kernel::Run(l.steps).apply(c))[0]
     });
     let rate = |l: usize, k: usize| -> Vec<f64> {
@@ -236,6 +248,14 @@ pub fn run_bench(a: &BenchOptions, observer: &dyn StudyObserver) -> Result<Repor
             };
             if let (Some(one), true) = (&one, *t != 1) {
                 rows.push(ratio_row(&format!("step speed-up, {t} over 1 thread"), one));
+            }
+            let trips = &trips[l * pools.len() + k];
+            if !trips.is_empty() {
+                rows.push(
+                    Row::new(preset, grains, ROUND_TRIP_FIGURE, Some(*t), "ns")
+                        .with_samples(trips.clone())
+                        .with_notes(format!("one cache line between two threads, before each of the {repeat} runs")),
+                );
             }
             if l > 0 {
                 rows.push(ratio_row(&format!("step rate over {}'s", layers[0].label), &rate(0, k)));

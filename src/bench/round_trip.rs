@@ -1,0 +1,84 @@
+//! How far apart the machine's cores are: the round trip of one cache line between two
+//! threads, which `granresp bench` measures right before each run on two threads or more.
+//!
+//! Two threads stepping one world hand each other a few hundred cache lines a step (the
+//! rows near the cut between their halves, and the phase signals), so on a shared virtual
+//! machine the two-thread rate depends on where the host has put the two virtual CPUs: on
+//! the machine PERF.md describes, a round trip of about 110 ns (the same core complex) gave
+//! 1.95-1.97x on `paper-6400`, one of about 470 ns 1.73-1.76x, with the same code and each
+//! core at full speed (PERF.md, session 22). Recorded beside the speed-up, round by round,
+//! it tells a slow placement from a slow change.
+//!
+//! The same measurement as `tools/perf/pingpong.c`, without pinning: two spinning threads
+//! on a two-CPU machine run on the two CPUs.
+
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::{Duration, Instant};
+
+/// Round trips of one measurement: about 2 ms at 110 ns, 10 ms at 470 ns.
+const TRIPS: u64 = 20_000;
+/// Longest a measurement waits: on a machine with one CPU every hand-over waits for the
+/// scheduler, and the measurement ends early with the trips done so far.
+const LONGEST: Duration = Duration::from_millis(200);
+/// Spins before a waiting side yields its CPU.
+const SPINS_BEFORE_YIELD: u32 = 1 << 16;
+
+/// A value alone on its pair of cache lines (the adjacent-line prefetcher fetches two).
+#[repr(align(128))]
+struct Line(AtomicU64);
+
+/// Mean nanoseconds of a round trip of one cache line between two threads: one side writes
+/// an odd count and waits for the next even one, the other answers each odd count with the
+/// following even one, `TRIPS` times (or as many as [`LONGEST`] allows, at least one).
+pub fn core_round_trip_ns() -> f64 {
+    let line = Line(AtomicU64::new(0));
+    // Waits until the line holds `want`, spinning then yielding; false when the other side
+    // has given up (the line holds `u64::MAX`).
+    let wait_for = |want: u64| {
+        let mut spins = 0u32;
+        loop {
+            match line.0.load(Ordering::Acquire) {
+                v if v == want => return true,
+                u64::MAX => return false,
+                _ if spins < SPINS_BEFORE_YIELD => {
+                    spins += 1;
+                    std::hint::spin_loop();
+                }
+                _ => std::thread::yield_now(),
+            }
+        }
+    };
+    std::thread::scope(|s| {
+        s.spawn(|| {
+            let mut k = 1;
+            while wait_for(k) {
+                line.0.store(k + 1, Ordering::Release);
+                k += 2;
+            }
+        });
+        let start = Instant::now();
+        let mut trips = 0;
+        while trips < TRIPS && (trips == 0 || start.elapsed() < LONGEST) {
+            line.0.store(2 * trips + 1, Ordering::Release);
+            wait_for(2 * trips + 2);
+            trips += 1;
+        }
+        let ns = start.elapsed().as_secs_f64() * 1e9 / trips as f64;
+        line.0.store(u64::MAX, Ordering::Release);
+        ns
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A round trip takes at least one store and one load on each side, and on any machine
+    /// this runs on less than the time a loaded scheduler gives a thread (a few ms): a count
+    /// lost or repeated between the two sides would hang the measurement or end it at once.
+    #[test]
+    fn a_round_trip_takes_between_a_nanosecond_and_a_few_milliseconds() {
+        let ns = core_round_trip_ns();
+        assert!(ns.is_finite() && (1.0..5e6).contains(&ns), "{ns} ns");
+    }
+}
