@@ -15,10 +15,14 @@
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
-/// Round trips of one measurement: about 2 ms at 110 ns, 10 ms at 470 ns.
-const TRIPS: u64 = 20_000;
-/// Longest a measurement waits: on a machine with one CPU every hand-over waits for the
-/// scheduler, and the measurement ends early with the trips done so far.
+/// Blocks of one measurement; it reports the median block, so that a block in which the
+/// scheduler ran a third thread on one of the CPUs (a pool worker still spinning after the
+/// last run) does not enter it.
+const BLOCKS: usize = 15;
+/// Round trips of one block: 15 blocks take about 2 ms at 110 ns, 7 ms at 470 ns.
+const TRIPS_PER_BLOCK: u64 = 1_000;
+/// Longest a measurement runs: on a machine with one CPU every hand-over waits for the
+/// scheduler, and the measurement ends early with the blocks done so far (at least one).
 const LONGEST: Duration = Duration::from_millis(200);
 /// Spins before a waiting side yields its CPU.
 const SPINS_BEFORE_YIELD: u32 = 1 << 16;
@@ -27,9 +31,10 @@ const SPINS_BEFORE_YIELD: u32 = 1 << 16;
 #[repr(align(128))]
 struct Line(AtomicU64);
 
-/// Mean nanoseconds of a round trip of one cache line between two threads: one side writes
-/// an odd count and waits for the next even one, the other answers each odd count with the
-/// following even one, `TRIPS` times (or as many as [`LONGEST`] allows, at least one).
+/// Nanoseconds of a round trip of one cache line between two threads: one side writes an
+/// odd count and waits for the next even one, the other answers each odd count with the
+/// following even one; the median over [`BLOCKS`] blocks (or as many as [`LONGEST`] allows)
+/// of a block's mean over [`TRIPS_PER_BLOCK`] round trips.
 pub fn core_round_trip_ns() -> f64 {
     let line = Line(AtomicU64::new(0));
     // Waits until the line holds `want`, spinning then yielding; false when the other side
@@ -58,14 +63,19 @@ pub fn core_round_trip_ns() -> f64 {
         });
         let start = Instant::now();
         let mut trips = 0;
-        while trips < TRIPS && (trips == 0 || start.elapsed() < LONGEST) {
-            line.0.store(2 * trips + 1, Ordering::Release);
-            wait_for(2 * trips + 2);
-            trips += 1;
+        let mut blocks = Vec::with_capacity(BLOCKS);
+        while blocks.len() < BLOCKS && (blocks.is_empty() || start.elapsed() < LONGEST) {
+            let block = Instant::now();
+            for _ in 0..TRIPS_PER_BLOCK {
+                line.0.store(2 * trips + 1, Ordering::Release);
+                wait_for(2 * trips + 2);
+                trips += 1;
+            }
+            blocks.push(block.elapsed().as_secs_f64() * 1e9 / TRIPS_PER_BLOCK as f64);
         }
-        let ns = start.elapsed().as_secs_f64() * 1e9 / trips as f64;
         line.0.store(u64::MAX, Ordering::Release);
-        ns
+        blocks.sort_by(f64::total_cmp);
+        blocks[blocks.len() / 2]
     })
 }
 
