@@ -5,13 +5,18 @@
 // each access, the lines scattered over a 0.3 MB region, and one hand-over each way per round.
 // Prints the microseconds per round with the lines shared and with each thread on private
 // copies (the same work, no line crossing), and their difference, five times each.
+// With the argument `reread`, core 1 also reads its records again after core 0 has read
+// them (as chunk 1 reads the seam's records after chunk 0: PERF.md, session 23); if that
+// costs more than on private copies, a line one core reads from the other moves rather
+// than being shared.
 //
-//   gcc -O2 -pthread tools/perf/seam_lines.c -o /tmp/seam_lines && /tmp/seam_lines
+//   gcc -O2 -pthread tools/perf/seam_lines.c -o /tmp/seam_lines && /tmp/seam_lines [reread]
 #define _GNU_SOURCE
 #include "pin.h"
 #include <stdatomic.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 #include <time.h>
 
 #define LINES 75
@@ -28,7 +33,7 @@ static line own_rec[2][LINES * STRIDE], own_acc[2][LINES * STRIDE];
 static int at[LINES];
 static _Alignas(128) atomic_long turn_a;
 static _Alignas(128) atomic_long turn_b;
-static int private_copies;
+static int private_copies, reread;
 static volatile double sink;
 
 static double work(double x) {
@@ -45,6 +50,8 @@ static void *core1(void *unused) {
         while (atomic_load_explicit(&turn_a, memory_order_acquire) != r + 1) {
         }
         for (int k = 0; k < LINES; k++) x = work(x + acc[at[k]].v[0]);
+        if (reread)
+            for (int k = 0; k < LINES; k++) x = work(x + rec[at[k]].v[2]);
         for (int k = 0; k < LINES; k++) {
             for (int j = 0; j < 8; j++) rec[at[k]].v[j] = x + j;
             x = work(x);
@@ -81,14 +88,15 @@ static double round_us(int private) {
     return ((b.tv_sec - a.tv_sec) * 1e9 + (b.tv_nsec - a.tv_nsec)) / ROUNDS / 1e3;
 }
 
-int main(void) {
+int main(int argc, char **argv) {
+    reread = argc > 1 && strcmp(argv[1], "reread") == 0;
     pin(0);
     srand(7);
     for (int k = 0; k < LINES; k++) at[k] = k * STRIDE + rand() % STRIDE;
     for (int rep = 0; rep < 5; rep++) {
         double s = round_us(0), p = round_us(1);
-        printf("%d lines each way: shared %.2f us, private %.2f us per round: %.2f us for the crossings\n", LINES,
-               s, p, s - p);
+        printf("%d lines each way%s: shared %.2f us, private %.2f us per round: %.2f us for the crossings\n", LINES,
+               reread ? ", records read again by core 1" : "", s, p, s - p);
     }
     return 0;
 }
