@@ -249,11 +249,11 @@ pub fn run_bench(a: &BenchOptions, observer: &dyn StudyObserver) -> Result<Repor
             if let (Some(one), true) = (&one, *t != 1) {
                 rows.push(ratio_row(&format!("step speed-up, {t} over 1 thread"), one));
             }
-            let trips = &trips[l * pools.len() + k];
-            if !trips.is_empty() {
+            let round_trips = &trips[l * pools.len() + k];
+            if !round_trips.is_empty() {
                 rows.push(
                     Row::new(preset, grains, ROUND_TRIP_FIGURE, Some(*t), "ns")
-                        .with_samples(trips.clone())
+                        .with_samples(round_trips.clone())
                         .with_notes(format!("one cache line between two threads, before each of the {repeat} runs")),
                 );
             }

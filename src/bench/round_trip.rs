@@ -83,12 +83,14 @@ pub fn core_round_trip_ns() -> f64 {
 mod tests {
     use super::*;
 
-    /// A round trip takes at least one store and one load on each side, and on any machine
-    /// this runs on less than the time a loaded scheduler gives a thread (a few ms): a count
-    /// lost or repeated between the two sides would hang the measurement or end it at once.
+    /// A round trip moves the line to the other core and back: at least two cache-to-cache
+    /// transfers (each some 20 ns or more on any server core; a context switch when both
+    /// threads share one CPU), and less than a tenth of a second even when every hand-over
+    /// waits for a busy scheduler's time slice (a few ms). A side that did not wait for the
+    /// other's count would read its own line from L1, a few ns a trip.
     #[test]
-    fn a_round_trip_takes_between_a_nanosecond_and_a_few_milliseconds() {
+    fn a_round_trip_takes_between_ten_nanoseconds_and_a_tenth_of_a_second() {
         let ns = core_round_trip_ns();
-        assert!(ns.is_finite() && (1.0..5e6).contains(&ns), "{ns} ns");
+        assert!(ns.is_finite() && (10.0..1e8).contains(&ns), "{ns} ns");
     }
 }
