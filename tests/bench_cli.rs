@@ -5,6 +5,7 @@
 mod common;
 
 use common::granresp;
+use granresp::bench::harness::ROUND_TRIP_FIGURE as ROUND_TRIP;
 
 /// The table rows `| layer | grains | measurement | threads | median | min | max | unit | notes |`.
 fn table_rows(stdout: &str) -> Vec<Vec<String>> {
@@ -49,7 +50,7 @@ fn quick_bench_on_a_tiny_layer_prints_a_table_of_positive_numbers() {
     for want in [
         "step (World::run)",
         "step speed-up, 2 over 1 thread",
-        "core-to-core round trip before the run",
+        ROUND_TRIP,
         "neighbour rebuild",
         "Morton sort + rebuild",
         "stiffness assembly",
@@ -82,11 +83,11 @@ fn quick_bench_on_a_tiny_layer_prints_a_table_of_positive_numbers() {
         (samples(&j, "paper-100", "step (World::run)", 1), samples(&j, "paper-100", "step (World::run)", 2));
     assert_round_ratios(&samples(&j, "paper-100", "step speed-up, 2 over 1 thread", 2), &two, &one);
     // The cores' round trip is measured before each two-thread run, and only there.
-    let trips = samples(&j, "paper-100", "core-to-core round trip before the run", 2);
+    let trips = samples(&j, "paper-100", ROUND_TRIP, 2);
     assert_eq!(trips.len(), 3, "one per round: {trips:?}");
     assert!(trips.iter().all(|&ns| ns.is_finite() && ns > 0.0), "{trips:?}");
     let rows = j["rows"].as_array().unwrap();
-    assert!(!rows.iter().any(|r| r["measurement"] == "core-to-core round trip before the run" && r["threads"] == 1));
+    assert!(!rows.iter().any(|r| r["measurement"] == ROUND_TRIP && r["threads"] == 1));
 }
 
 /// With two sizes, the second one's step rate is also given over the first one's, taken
@@ -104,7 +105,7 @@ fn a_second_size_is_compared_with_the_first_within_each_round() {
     assert_round_ratios(&samples(&j, "paper-400", "step rate over paper-100's", 1), &large, &small);
     let rows = j["rows"].as_array().unwrap();
     assert!(!rows.iter().any(|r| r["layer"] == "paper-100" && r["measurement"] == "step rate over paper-100's"));
-    assert!(!rows.iter().any(|r| r["measurement"] == "core-to-core round trip before the run"), "one thread only");
+    assert!(!rows.iter().any(|r| r["measurement"] == ROUND_TRIP), "one thread only");
 }
 
 #[test]

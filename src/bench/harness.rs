@@ -214,6 +214,8 @@ pub fn run_bench(a: &BenchOptions, observer: &dyn StudyObserver) -> Result<Repor
 
     // Full steps: every layer on every thread count once per round.
     let runs: Vec<(&BenchLayer, usize)> = layers.iter().flat_map(|l| (0..pools.len()).map(move |k| (l, k))).collect();
+    // The index in `runs` of layer `l` on pool `k`.
+    let run_of = |l: usize, k: usize| l * pools.len() + k;
     // The cores' round trip right before each run on two threads or more, run by run.
     let mut trips: Vec<Vec<f64>> = vec![Vec::new(); runs.len()];
     let by_round = paired_rounds(repeat, runs.len(), &mut |q| {
@@ -225,8 +227,7 @@ pub fn run_bench(a: &BenchOptions, observer: &dyn StudyObserver) -> Result<Repor
     });
     let rate = |l: usize, k: usize| -> Vec<f64> {
         let layer = &layers[l];
-        let q = l * pools.len() + k;
-        by_round.iter().map(|round| layer.grains as f64 * layer.steps as f64 / round[q] / 1e6).collect()
+        by_round.iter().map(|round| layer.grains as f64 * layer.steps as f64 / round[run_of(l, k)] / 1e6).collect()
     };
     let within_rounds = format!("over the {repeat} rounds: each runs every layer and thread count once");
     let mut rows = Vec::new();
@@ -249,7 +250,7 @@ pub fn run_bench(a: &BenchOptions, observer: &dyn StudyObserver) -> Result<Repor
             if let (Some(one), true) = (&one, *t != 1) {
                 rows.push(ratio_row(&format!("step speed-up, {t} over 1 thread"), one));
             }
-            let round_trips = &trips[l * pools.len() + k];
+            let round_trips = &trips[run_of(l, k)];
             if !round_trips.is_empty() {
                 rows.push(
                     Row::new(preset, grains, ROUND_TRIP_FIGURE, Some(*t), "ns")

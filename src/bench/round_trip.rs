@@ -12,6 +12,7 @@
 //! The same measurement as `tools/perf/pingpong.c`, without pinning: two spinning threads
 //! on a two-CPU machine run on the two CPUs.
 
+use crate::engine::team::{Backoff, CacheLine};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
@@ -24,32 +25,22 @@ const TRIPS_PER_BLOCK: u64 = 1_000;
 /// Longest a measurement runs: on a machine with one CPU every hand-over waits for the
 /// scheduler, and the measurement ends early with the blocks done so far (at least one).
 const LONGEST: Duration = Duration::from_millis(200);
-/// Spins before a waiting side yields its CPU.
-const SPINS_BEFORE_YIELD: u32 = 1 << 16;
-
-/// A value alone on its pair of cache lines (the adjacent-line prefetcher fetches two).
-#[repr(align(128))]
-struct Line(AtomicU64);
-
 /// Nanoseconds of a round trip of one cache line between two threads: one side writes an
 /// odd count and waits for the next even one, the other answers each odd count with the
 /// following even one; the median over [`BLOCKS`] blocks (or as many as [`LONGEST`] allows)
 /// of a block's mean over [`TRIPS_PER_BLOCK`] round trips.
 pub fn core_round_trip_ns() -> f64 {
-    let line = Line(AtomicU64::new(0));
-    // Waits until the line holds `want`, spinning then yielding; false when the other side
-    // has given up (the line holds `u64::MAX`).
+    let line = CacheLine::<AtomicU64>::default();
+    // Waits until the line holds `want`, spinning then yielding ([`Backoff`], as the two
+    // threads of a world wait for each other); false when the other side has given up (the
+    // line holds `u64::MAX`).
     let wait_for = |want: u64| {
-        let mut spins = 0u32;
+        let mut b = Backoff::default();
         loop {
-            match line.0.load(Ordering::Acquire) {
+            match line.load(Ordering::Acquire) {
                 v if v == want => return true,
                 u64::MAX => return false,
-                _ if spins < SPINS_BEFORE_YIELD => {
-                    spins += 1;
-                    std::hint::spin_loop();
-                }
-                _ => std::thread::yield_now(),
+                _ => b.snooze(),
             }
         }
     };
@@ -57,7 +48,7 @@ pub fn core_round_trip_ns() -> f64 {
         s.spawn(|| {
             let mut k = 1;
             while wait_for(k) {
-                line.0.store(k + 1, Ordering::Release);
+                line.store(k + 1, Ordering::Release);
                 k += 2;
             }
         });
@@ -67,13 +58,13 @@ pub fn core_round_trip_ns() -> f64 {
         while blocks.len() < BLOCKS && (blocks.is_empty() || start.elapsed() < LONGEST) {
             let block = Instant::now();
             for _ in 0..TRIPS_PER_BLOCK {
-                line.0.store(2 * trips + 1, Ordering::Release);
+                line.store(2 * trips + 1, Ordering::Release);
                 wait_for(2 * trips + 2);
                 trips += 1;
             }
             blocks.push(block.elapsed().as_secs_f64() * 1e9 / TRIPS_PER_BLOCK as f64);
         }
-        line.0.store(u64::MAX, Ordering::Release);
+        line.store(u64::MAX, Ordering::Release);
         blocks.sort_by(f64::total_cmp);
         blocks[blocks.len() / 2]
     })

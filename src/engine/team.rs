@@ -30,10 +30,10 @@ pub struct Crew {
     finished: CacheLine<AtomicU32>,
 }
 
-/// A value alone on its (pair of) cache line(s).
+/// A value alone on its (pair of) cache line(s): the adjacent-line prefetcher fetches two.
 #[derive(Default)]
 #[repr(align(128))]
-struct CacheLine<T>(T);
+pub struct CacheLine<T>(T);
 
 impl<T> std::ops::Deref for CacheLine<T> {
     type Target = T;
