@@ -5,14 +5,21 @@
 // each access, the lines scattered over a 0.3 MB region, and one hand-over each way per round.
 // Prints the microseconds per round with the lines shared and with each thread on private
 // copies (the same work, no line crossing), and their difference, five times each.
-// With the argument `reread`, core 1 also reads its records again after core 0 has read
-// them (as chunk 1 reads the seam's records after chunk 0: PERF.md, session 23); if that
-// costs more than on private copies, a line one core reads from the other moves rather
-// than being shared.
+// One argument picks a variant:
+// - `reread`: core 1 also reads its records again after core 0 has read them (as chunk 1
+//   reads the seam's records after chunk 0: PERF.md, session 23); if that costs more than on
+//   private copies, a line one core reads from the other moves rather than being shared.
+// - `packed`: the LINES lines of each array are consecutive, as a mirror of the seam's rows
+//   packed in one block would hold them; if that costs less than scattered lines, the
+//   hardware prefetcher or the line fill buffers hide part of a crossing (PERF.md, session 24).
+// - `stream`: core 1 writes its records with non-temporal stores (then an `sfence`), which
+//   take each line out of every cache to memory; core 0 then reads it from memory instead of
+//   from core 1's cache (PERF.md, session 24).
 //
-//   gcc -O2 -pthread tools/perf/seam_lines.c -o /tmp/seam_lines && /tmp/seam_lines [reread]
+//   gcc -O2 -pthread tools/perf/seam_lines.c -o /tmp/seam_lines && /tmp/seam_lines [reread|packed|stream]
 #define _GNU_SOURCE
 #include "pin.h"
+#include <emmintrin.h>
 #include <stdatomic.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -33,7 +40,7 @@ static line own_rec[2][LINES * STRIDE], own_acc[2][LINES * STRIDE];
 static int at[LINES];
 static _Alignas(128) atomic_long turn_a;
 static _Alignas(128) atomic_long turn_b;
-static int private_copies, reread;
+static int private_copies, reread, packed, stream;
 static volatile double sink;
 
 static double work(double x) {
@@ -53,9 +60,14 @@ static void *core1(void *unused) {
         if (reread)
             for (int k = 0; k < LINES; k++) x = work(x + rec[at[k]].v[2]);
         for (int k = 0; k < LINES; k++) {
-            for (int j = 0; j < 8; j++) rec[at[k]].v[j] = x + j;
+            double *v = rec[at[k]].v;
+            if (stream)
+                for (int j = 0; j < 8; j += 2) _mm_stream_pd(v + j, _mm_set_pd(x + j + 1, x + j));
+            else
+                for (int j = 0; j < 8; j++) v[j] = x + j;
             x = work(x);
         }
+        if (stream) _mm_sfence();
         atomic_store_explicit(&turn_b, r + 1, memory_order_release);
     }
     sink = x;
@@ -89,14 +101,25 @@ static double round_us(int private) {
 }
 
 int main(int argc, char **argv) {
-    reread = argc > 1 && strcmp(argv[1], "reread") == 0;
+    const char *variant = argc > 1 ? argv[1] : "";
+    reread = strcmp(variant, "reread") == 0;
+    packed = strcmp(variant, "packed") == 0;
+    stream = strcmp(variant, "stream") == 0;
+    if (*variant && !reread && !packed && !stream) {
+        fprintf(stderr, "seam_lines: unknown variant `%s` (reread, packed or stream)\n", variant);
+        return 2;
+    }
     pin(0);
     srand(7);
-    for (int k = 0; k < LINES; k++) at[k] = k * STRIDE + rand() % STRIDE;
+    for (int k = 0; k < LINES; k++) at[k] = packed ? k : k * STRIDE + rand() % STRIDE;
     for (int rep = 0; rep < 5; rep++) {
         double s = round_us(0), p = round_us(1);
+        const char *how = reread   ? ", records read again by core 1"
+                          : packed ? ", packed"
+                          : stream ? ", records streamed to memory"
+                                   : "";
         printf("%d lines each way%s: shared %.2f us, private %.2f us per round: %.2f us for the crossings\n", LINES,
-               reread ? ", records read again by core 1" : "", s, p, s - p);
+               how, s, p, s - p);
     }
     return 0;
 }
