@@ -2,7 +2,8 @@
 // pinned to cores 0 and 1, exchange LINES cache lines each way per round, as a two-thread step
 // exchanges its seam (core 0 reads LINES records core 1 wrote and adds onto LINES accumulator
 // lines core 1 reads; core 1 reads those and rewrites its records), with a little work after
-// each access, the lines scattered over a 0.3 MB region, and one hand-over each way per round.
+// each access, the lines scattered over a 0.3 MB region (unless `packed`), and one hand-over
+// each way per round.
 // Prints the microseconds per round with the lines shared and with each thread on private
 // copies (the same work, no line crossing), and their difference, five times each.
 // One argument picks a variant:
@@ -112,12 +113,12 @@ int main(int argc, char **argv) {
     pin(0);
     srand(7);
     for (int k = 0; k < LINES; k++) at[k] = packed ? k : k * STRIDE + rand() % STRIDE;
+    const char *how = reread   ? ", records read again by core 1"
+                      : packed ? ", packed"
+                      : stream ? ", records streamed to memory"
+                               : "";
     for (int rep = 0; rep < 5; rep++) {
         double s = round_us(0), p = round_us(1);
-        const char *how = reread   ? ", records read again by core 1"
-                          : packed ? ", packed"
-                          : stream ? ", records streamed to memory"
-                                   : "";
         printf("%d lines each way%s: shared %.2f us, private %.2f us per round: %.2f us for the crossings\n", LINES,
                how, s, p, s - p);
     }
