@@ -41,7 +41,13 @@ static line own_rec[2][LINES * STRIDE], own_acc[2][LINES * STRIDE];
 static int at[LINES];
 static _Alignas(128) atomic_long turn_a;
 static _Alignas(128) atomic_long turn_b;
-static int private_copies, reread, packed, stream;
+static int private_copies;
+// The variants of the header, by their argument, and how a result line names each.
+enum variant { SCATTERED, REREAD, PACKED, STREAM, VARIANTS };
+static const char *const variant_arg[VARIANTS] = {"", "reread", "packed", "stream"};
+static const char *const variant_label[VARIANTS] = {"", ", records read again by core 1", ", packed",
+                                                     ", records streamed to memory"};
+static enum variant variant;
 static volatile double sink;
 
 static double work(double x) {
@@ -58,17 +64,17 @@ static void *core1(void *unused) {
         while (atomic_load_explicit(&turn_a, memory_order_acquire) != r + 1) {
         }
         for (int k = 0; k < LINES; k++) x = work(x + acc[at[k]].v[0]);
-        if (reread)
+        if (variant == REREAD)
             for (int k = 0; k < LINES; k++) x = work(x + rec[at[k]].v[2]);
         for (int k = 0; k < LINES; k++) {
             double *v = rec[at[k]].v;
-            if (stream)
+            if (variant == STREAM)
                 for (int j = 0; j < 8; j += 2) _mm_stream_pd(v + j, _mm_set_pd(x + j + 1, x + j));
             else
                 for (int j = 0; j < 8; j++) v[j] = x + j;
             x = work(x);
         }
-        if (stream) _mm_sfence();
+        if (variant == STREAM) _mm_sfence();
         atomic_store_explicit(&turn_b, r + 1, memory_order_release);
     }
     sink = x;
@@ -102,25 +108,19 @@ static double round_us(int private) {
 }
 
 int main(int argc, char **argv) {
-    const char *variant = argc > 1 ? argv[1] : "";
-    reread = strcmp(variant, "reread") == 0;
-    packed = strcmp(variant, "packed") == 0;
-    stream = strcmp(variant, "stream") == 0;
-    if (*variant && !reread && !packed && !stream) {
-        fprintf(stderr, "seam_lines: unknown variant `%s` (reread, packed or stream)\n", variant);
+    const char *arg = argc > 1 ? argv[1] : "";
+    while (variant < VARIANTS && strcmp(arg, variant_arg[variant]) != 0) variant++;
+    if (variant == VARIANTS) {
+        fprintf(stderr, "seam_lines: unknown variant `%s` (reread, packed or stream)\n", arg);
         return 2;
     }
     pin(0);
     srand(7);
-    for (int k = 0; k < LINES; k++) at[k] = packed ? k : k * STRIDE + rand() % STRIDE;
-    const char *how = reread   ? ", records read again by core 1"
-                      : packed ? ", packed"
-                      : stream ? ", records streamed to memory"
-                               : "";
+    for (int k = 0; k < LINES; k++) at[k] = variant == PACKED ? k : k * STRIDE + rand() % STRIDE;
     for (int rep = 0; rep < 5; rep++) {
         double s = round_us(0), p = round_us(1);
         printf("%d lines each way%s: shared %.2f us, private %.2f us per round: %.2f us for the crossings\n", LINES,
-               how, s, p, s - p);
+               variant_label[variant], s, p, s - p);
     }
     return 0;
 }
